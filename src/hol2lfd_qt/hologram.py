@@ -1,0 +1,125 @@
+"""The Hologram data model: a complex field that travels with its sampling."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+#: BCOM wavelengths (R, G, B) in metres.
+BCOM_WAVELENGTHS_M = (640e-9, 532e-9, 473e-9)
+
+
+@dataclass(frozen=True, eq=False)
+class Hologram:
+    """A complex optical field sampled on a plane.
+
+    Parameters
+    ----------
+    field : ndarray, complex64, shape (H, W, C)
+        One channel per wavelength, in the order of ``wavelengths``. Row 0 is the top row;
+        coordinates are centred on the array centre (row H/2, column W/2).
+    pitch : (float, float)
+        Sampling pitch (px, py) in metres.
+    wavelengths : tuple of float
+        One wavelength per channel, metres (R, G, B order for BCOM: 640, 532, 473 nm).
+    name : str
+        Short name used in output file names (e.g. ``dices4k``).
+    source : tuple of Path
+        The files it was read from (real, imag), empty for synthetic holograms.
+    """
+
+    field: np.ndarray
+    pitch: tuple[float, float]
+    wavelengths: tuple[float, ...]
+    name: str = "hologram"
+    source: tuple[Path, ...] = field(default=())
+
+    def __post_init__(self):
+        f = self.field
+        if not isinstance(f, np.ndarray):
+            raise TypeError("Hologram.field must be a numpy array")
+        if f.ndim == 2:
+            f = f[:, :, None]
+            object.__setattr__(self, "field", f)
+        if f.ndim != 3:
+            raise ValueError(f"Hologram.field must have shape (H, W, C), got {f.shape}")
+        if f.dtype != np.complex64:
+            object.__setattr__(self, "field", f.astype(np.complex64))
+        pitch = self.pitch
+        if np.isscalar(pitch):
+            pitch = (float(pitch), float(pitch))
+        pitch = tuple(float(p) for p in pitch)
+        if len(pitch) != 2 or not all(p > 0 and np.isfinite(p) for p in pitch):
+            raise ValueError(f"Hologram.pitch must be two positive numbers (m), got {self.pitch}")
+        object.__setattr__(self, "pitch", pitch)
+        wl = tuple(float(w) for w in np.atleast_1d(self.wavelengths))
+        if len(wl) != self.field.shape[2]:
+            raise ValueError(
+                f"Hologram has {self.field.shape[2]} channel(s) but {len(wl)} wavelength(s)"
+            )
+        if not all(0 < w < 1e-4 for w in wl):
+            raise ValueError(f"Hologram.wavelengths must be in metres, got {wl}")
+        object.__setattr__(self, "wavelengths", wl)
+        object.__setattr__(self, "source", tuple(Path(s) for s in self.source))
+
+    # -- convenience -------------------------------------------------------------------
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(H, W) in samples."""
+        return self.field.shape[0], self.field.shape[1]
+
+    @property
+    def channels(self) -> int:
+        return self.field.shape[2]
+
+    @property
+    def size_m(self) -> tuple[float, float]:
+        """Physical (width, height) in metres."""
+        h, w = self.shape
+        return w * self.pitch[0], h * self.pitch[1]
+
+    @property
+    def nbytes(self) -> int:
+        return self.field.nbytes
+
+    def channel(self, c: int) -> np.ndarray:
+        """The 2-D complex64 field of channel ``c``."""
+        return self.field[:, :, c]
+
+    def with_field(self, field: np.ndarray, **changes) -> Hologram:
+        return replace(self, field=field, **changes)
+
+    def summary(self) -> dict:
+        """A JSON-friendly description (no field values)."""
+        h, w = self.shape
+        return {
+            "name": self.name,
+            "height": h,
+            "width": w,
+            "channels": self.channels,
+            "pitch_m": list(self.pitch),
+            "wavelengths_m": list(self.wavelengths),
+            "size_mm": [s * 1e3 for s in self.size_m],
+            "source": [str(s) for s in self.source],
+        }
+
+    def __repr__(self) -> str:  # pragma: no cover - cosmetic
+        h, w = self.shape
+        wl = ", ".join(f"{x * 1e9:g}" for x in self.wavelengths)
+        return (f"Hologram({self.name!r}, {h}x{w}x{self.channels}, pitch={self.pitch[0] * 1e6:g} um,"
+                f" wavelengths=[{wl}] nm)")
+
+
+def memory_needed(shape: tuple[int, int], channels: int, *, zero_pad: bool = True) -> dict:
+    """Estimate the memory of loading and reconstructing a hologram, in bytes.
+
+    ``field``: the complex64 field; ``load_peak``: reading an EXR pair (about two copies);
+    ``reconstruct``: one padded FFT work array plus transfer function and output.
+    """
+    h, w = shape
+    field = h * w * channels * 8
+    pad = 4 if zero_pad else 1
+    work = h * w * pad * 8 * 2 + h * w * 4 * channels
+    return {"field": field, "load_peak": 2 * field, "reconstruct": field + work}
