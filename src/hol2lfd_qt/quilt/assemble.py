@@ -1,0 +1,206 @@
+"""Assemble views into a quilt and split a quilt back into views.
+
+Views are images with row 0 at the top: float arrays in [0, 1], or uint8 / uint16 arrays,
+shaped (H, W) or (H, W, C) with C = 1 or 3. All views of one quilt are tone-mapped with
+*one* mapping (:class:`ToneMap`), so a 16-bit value gives the same 8-bit value in every tile.
+Tiles keep the view's aspect: letterboxed (black bars) or centre-cropped, and resampled with
+Pillow's antialiased Lanczos filter in float precision.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.quilt.layout import QuiltLayout, tile_origin
+
+FITS = ("letterbox", "crop")
+
+
+@dataclass(frozen=True)
+class ToneMap:
+    """Linear map of input values ``[low, high]`` onto ``[0, 1]``, then a gamma.
+
+    ``out = clip((v - low) / (high - low), 0, 1) ** (1 / gamma)``; the quilt stores
+    ``round(255 * out)``.
+    """
+
+    low: float
+    high: float
+    gamma: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.low) and np.isfinite(self.high)) or self.high <= self.low:
+            raise ParameterError(f"expected low < high, got low={self.low}, high={self.high}",
+                                 field="tone")
+        if not self.gamma > 0:
+            raise ParameterError(f"gamma must be positive, got {self.gamma}", field="tone")
+
+    def apply(self, values: np.ndarray) -> np.ndarray:
+        """Map ``values`` to float32 in [0, 1]."""
+        out = (np.asarray(values, dtype=np.float32) - np.float32(self.low))
+        out *= np.float32(1.0 / (self.high - self.low))
+        np.clip(out, 0.0, 1.0, out=out)
+        if self.gamma != 1.0:
+            np.power(out, np.float32(1.0 / self.gamma), out=out)
+        return out
+
+    @classmethod
+    def for_views(cls, views: Sequence[np.ndarray], mode: str | None = None) -> ToneMap:
+        """The one mapping used for a set of views.
+
+        ``mode`` ``"full"``: the dtype's full range (float [0, 1], uint8 0–255, uint16
+        0–65535). ``"global"``: the minimum and maximum over *all* views together.
+        ``None``: ``"global"`` for uint16 views, ``"full"`` otherwise.
+        """
+        kind = _common_kind(views)
+        if mode is None:
+            mode = "global" if kind == "u16" else "full"
+        if mode == "full":
+            return {"f": cls(0.0, 1.0), "u8": cls(0.0, 255.0), "u16": cls(0.0, 65535.0)}[kind]
+        if mode == "global":
+            low = min(float(np.min(v)) for v in views)
+            high = max(float(np.max(v)) for v in views)
+            if high <= low:  # constant input: map it like the full range would
+                return cls.for_views(views, "full")
+            return cls(low, high)
+        raise ParameterError(f"expected 'full', 'global' or a ToneMap, got {mode!r}",
+                             field="tone")
+
+
+def _kind(view: np.ndarray) -> str:
+    if view.dtype == np.uint8:
+        return "u8"
+    if view.dtype == np.uint16:
+        return "u16"
+    if np.issubdtype(view.dtype, np.floating):
+        return "f"
+    raise ParameterError(f"views must be float, uint8 or uint16, got {view.dtype}",
+                         field="views")
+
+
+def _common_kind(views: Sequence[np.ndarray]) -> str:
+    kinds = {_kind(np.asarray(v)) for v in views}
+    if len(kinds) != 1:
+        raise ParameterError(f"all views must have the same type, got {sorted(kinds)}",
+                             field="views")
+    return kinds.pop()
+
+
+def _as_hwc(view: np.ndarray, index: int) -> np.ndarray:
+    view = np.asarray(view)
+    if view.ndim == 2:
+        view = view[:, :, None]
+    if view.ndim != 3 or view.shape[2] not in (1, 3) or min(view.shape[:2]) < 1:
+        raise ParameterError(f"view {index} has shape {view.shape}; expected (H, W), "
+                             "(H, W, 1) or (H, W, 3)", field="views")
+    if np.issubdtype(view.dtype, np.floating) and not np.all(np.isfinite(view)):
+        raise ParameterError(f"view {index} contains NaN or infinite values", field="views")
+    return view
+
+
+def _resize(channel: np.ndarray, width: int, height: int) -> np.ndarray:
+    """Antialiased resize of one float32 channel (Pillow Lanczos, mode 'F')."""
+    if channel.shape == (height, width):
+        return channel
+    from PIL import Image
+
+    img = Image.fromarray(np.ascontiguousarray(channel, dtype=np.float32), mode="F")
+    return np.asarray(img.resize((width, height), Image.Resampling.LANCZOS), dtype=np.float32)
+
+
+def fit_view(view: np.ndarray, tile_width: int, tile_height: int, *,
+             fit: str = "letterbox") -> np.ndarray:
+    """Fit one float32 (H, W, C) view into a tile, keeping its aspect.
+
+    ``fit="letterbox"`` scales the whole view into the tile and pads with black;
+    ``fit="crop"`` crops the centre of the view to the tile aspect and scales it to fill.
+    Returns float32 (tile_height, tile_width, C).
+    """
+    h, w, c = view.shape
+    out = np.zeros((tile_height, tile_width, c), dtype=np.float32)
+    if fit == "letterbox":
+        scale = min(tile_width / w, tile_height / h)
+        nw = min(tile_width, max(1, round(w * scale)))
+        nh = min(tile_height, max(1, round(h * scale)))
+        x0, y0 = (tile_width - nw) // 2, (tile_height - nh) // 2
+        for k in range(c):
+            out[y0:y0 + nh, x0:x0 + nw, k] = _resize(view[:, :, k], nw, nh)
+    elif fit == "crop":
+        target = tile_width / tile_height
+        if w / h > target:
+            cw = min(w, max(1, round(h * target)))
+            x0 = (w - cw) // 2
+            src = view[:, x0:x0 + cw]
+        else:
+            ch = min(h, max(1, round(w / target)))
+            y0 = (h - ch) // 2
+            src = view[y0:y0 + ch]
+        for k in range(c):
+            out[:, :, k] = _resize(src[:, :, k], tile_width, tile_height)
+    else:
+        raise ParameterError(f"expected one of {FITS}, got {fit!r}", field="fit")
+    return out
+
+
+def assemble(views: Sequence[np.ndarray], layout: QuiltLayout | None = None, *,
+             fit: str = "letterbox", tone: ToneMap | str | None = None) -> np.ndarray:
+    """Pack ``views`` (view 0 first) into a quilt image.
+
+    Parameters
+    ----------
+    views : sequence of arrays
+        ``layout.n_views`` images, (H, W) or (H, W, C) with C = 1 or 3, float in [0, 1]
+        or uint8 / uint16; all of the same type. Grey views are repeated on R, G, B.
+    layout : QuiltLayout, optional
+        Defaults to :meth:`QuiltLayout.portrait`.
+    fit : {"letterbox", "crop"}
+        Keep the view's aspect with black bars, or crop its centre.
+    tone : ToneMap, "full", "global" or None
+        One mapping applied to every tile (see :meth:`ToneMap.for_views`).
+
+    Returns
+    -------
+    numpy.ndarray
+        uint8 (layout.height, layout.width, 3); view 0 in the bottom-left tile.
+
+    Examples
+    --------
+    >>> views = [np.full((6, 8), i / 5) for i in range(6)]
+    >>> assemble(views, QuiltLayout(3, 2, 12, 6)).shape
+    (6, 12, 3)
+    """
+    layout = QuiltLayout.portrait() if layout is None else layout
+    if fit not in FITS:
+        raise ParameterError(f"expected one of {FITS}, got {fit!r}", field="fit")
+    views = [_as_hwc(v, i) for i, v in enumerate(views)]
+    if len(views) != layout.n_views:
+        raise ParameterError(f"got {len(views)} views for a {layout.cols}×{layout.rows} "
+                             f"quilt ({layout.n_views} views)", field="views")
+    mapping = tone if isinstance(tone, ToneMap) else ToneMap.for_views(views, tone)
+    quilt = np.zeros((layout.height, layout.width, 3), dtype=np.uint8)
+    tw, th = layout.tile_width, layout.tile_height
+    for i, view in enumerate(views):
+        tile = fit_view(mapping.apply(view), tw, th, fit=fit)
+        np.clip(tile, 0.0, 1.0, out=tile)
+        tile = np.rint(tile * np.float32(255.0)).astype(np.uint8)
+        x, y = tile_origin(i, layout)
+        quilt[y:y + th, x:x + tw] = tile  # broadcasts a grey tile onto R, G, B
+    return quilt
+
+
+def split(quilt: np.ndarray, layout: QuiltLayout) -> list[np.ndarray]:
+    """Cut a quilt back into its tiles, view 0 first (copies, shape (th, tw, C))."""
+    quilt = np.asarray(quilt)
+    if quilt.shape[:2] != (layout.height, layout.width):
+        raise ParameterError(f"quilt is {quilt.shape[1]}×{quilt.shape[0]} but the layout "
+                             f"says {layout.width}×{layout.height}", field="quilt")
+    tw, th = layout.tile_width, layout.tile_height
+    tiles = []
+    for i in range(layout.n_views):
+        x, y = tile_origin(i, layout)
+        tiles.append(quilt[y:y + th, x:x + tw].copy())
+    return tiles
