@@ -1,0 +1,29 @@
+"""Quilts: assemble views into the Looking Glass quilt, split, name, save, interleave.
+
+Public API::
+
+    QuiltLayout(cols=8, rows=6, width=3360, height=3360)  # .portrait(), .thesis()
+    assemble(views, layout, fit="letterbox"|"crop", tone=None) -> uint8 (H, W, 3)
+    split(quilt, layout) -> list of tiles, view 0 first
+    tile_origin(index, layout) -> (x, y) of the tile's top-left (row 0 = top)
+    quilt_filename(name, layout, ext="png"), parse_quilt_filename(name)
+    save_quilt(path, quilt, layout, metadata) -> Path; load_quilt(path)
+    native_image(quilt, layout, calibration) -> uint8 (screenH, screenW, 3)
+    virtual_lens_view(native, calibration, n_views, alpha_deg) -> image
+
+No Qt here.
+"""
+
+from hol2lfd_qt.quilt.assemble import ToneMap, assemble, fit_view, split
+from hol2lfd_qt.quilt.io import load_quilt, save_quilt
+from hol2lfd_qt.quilt.layout import QuiltLayout, tile_origin
+from hol2lfd_qt.quilt.lens import view_angle_deg, view_for_angle, virtual_lens_view
+from hol2lfd_qt.quilt.naming import QuiltName, parse_quilt_filename, quilt_filename
+from hol2lfd_qt.quilt.native import native_image, view_index_map
+
+__all__ = [
+    "QuiltLayout", "QuiltName", "ToneMap", "assemble", "fit_view", "load_quilt",
+    "native_image", "parse_quilt_filename", "quilt_filename", "save_quilt", "split",
+    "tile_origin", "view_angle_deg", "view_for_angle", "view_index_map",
+    "virtual_lens_view",
+]

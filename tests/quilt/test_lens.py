@@ -1,0 +1,82 @@
+"""The virtual lens: at the angle of view k an eye sees (mostly) view k."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hol2lfd_qt.lgp.calibration import Calibration
+from hol2lfd_qt.quilt import (
+    QuiltLayout,
+    native_image,
+    tile_origin,
+    view_angle_deg,
+    view_for_angle,
+    virtual_lens_view,
+)
+
+#: fraction of (pixel, channel) samples that must show exactly view k at α_k
+MIN_FRACTION = 0.97
+
+
+def constant_view_quilt(layout):
+    """Tile i is constant with per-channel values unique to i."""
+    quilt = np.zeros((layout.height, layout.width, 3), np.uint8)
+    colours = []
+    for i in range(layout.n_views):
+        colour = (4 * i + 3, 250 - 4 * i, 5 * i + 7)
+        colours.append(colour)
+        x, y = tile_origin(i, layout)
+        quilt[y:y + layout.tile_height, x:x + layout.tile_width] = colour
+    return quilt, np.array(colours)
+
+
+def panel(width, height):
+    """A smaller panel with the Portrait's optics (same DPI: same pixels per lenticule)."""
+    return Calibration.portrait_mock().replace(screen_w=width, screen_h=height)
+
+
+def test_angles_and_views_invert_each_other():
+    for k in range(48):
+        a = view_angle_deg(k, view_cone_deg=40, n_views=48)
+        assert view_for_angle(a, view_cone_deg=40, n_views=48) == k
+    assert view_for_angle(-90, view_cone_deg=40, n_views=48) == 0
+    assert view_for_angle(90, view_cone_deg=40, n_views=48) == 47
+
+
+@pytest.mark.parametrize("k", [0, 1, 17, 30, 47])
+def test_lens_at_view_angle_returns_mostly_that_view(k):
+    layout = QuiltLayout(8, 6, 8 * 30, 6 * 40)
+    cal = panel(192, 256)
+    quilt, colours = constant_view_quilt(layout)
+    native = native_image(quilt, layout, cal)
+    seen = virtual_lens_view(native, cal, layout.n_views,
+                             view_angle_deg(k, view_cone_deg=cal.view_cone_deg, n_views=48))
+    fraction = (seen == colours[k][None, None, :]).mean()
+    assert fraction >= MIN_FRACTION, f"view {k}: only {fraction:.3f} of samples show it"
+    # the native image itself shows view k on only about 1/48 of its subpixels
+    assert (native == colours[k][None, None, :]).mean() < 0.1
+
+
+def test_lens_reproduces_the_picture_of_tile_k():
+    """A spatial pattern (different per view) comes back at α_k, up to the window blur."""
+    layout = QuiltLayout(8, 6, 8 * 48, 6 * 64)
+    cal = panel(192, 256)
+    yy, xx = np.mgrid[:64, :48]
+    quilt = np.zeros((layout.height, layout.width, 3), np.uint8)
+    for i in range(layout.n_views):
+        x, y = tile_origin(i, layout)
+        # coarse blocks whose position depends on the view
+        pattern = (((xx + 4 * i) // 12 + yy // 16) % 2) * 200 + 20
+        quilt[y:y + 64, x:x + 48] = pattern[..., None].astype(np.uint8)
+    native = native_image(quilt, layout, cal)
+    k = 29
+    seen = virtual_lens_view(native, cal, 48, view_angle_deg(k, view_cone_deg=40, n_views=48))
+    x, y = tile_origin(k, layout)
+    tile = quilt[y:y + 64, x:x + 48, 0]
+    expected = np.repeat(np.repeat(tile, 4, axis=0), 4, axis=1)   # panel is 4× the tile
+    agree = (seen[..., 0] == expected).mean()
+    other = np.repeat(np.repeat(quilt[tile_origin(k + 3, layout)[1]:][:64,
+                                      tile_origin(k + 3, layout)[0]:][:, :48, 0], 4, 0), 4, 1)
+    assert agree >= 0.9, agree
+    assert agree > (seen[..., 0] == other).mean() + 0.2
