@@ -122,7 +122,6 @@ def _read_channels(info: ExrInfo, out: np.ndarray, part: str) -> None:
             )
         view[:, :, c] = pix
         del pix
-        chans[name].pixels = None
     del chans, f
 
 

@@ -220,7 +220,9 @@ def preset_from_dict(data: dict, *, path: str | Path | None = None) -> Preset:
                 cfg_path = (path.parent if path else Path.cwd()) / cfg_path
             base = load_config(cfg_path)
             if cfg_t:
-                text = format_config(base) + "".join(
+                keep = [ln for ln in format_config(base).splitlines()
+                        if ln.split(":", 1)[0].strip().lower() not in {k.lower() for k in cfg_t}]
+                text = "\n".join(keep) + "\n" + "".join(
                     f"{k} : {_toml_to_nrsh(v)}\n" for k, v in cfg_t.items())
                 base = parse_config(text, path=cfg_path, name=base.name)
             config = base

@@ -1,0 +1,144 @@
+"""CLI commands on hologram files: ``info``, ``synth``, ``demo``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("info", help="describe an EXR hologram pair (size, pitch, ranges, memory)")
+    p.add_argument("real", type=Path, help="real-part EXR")
+    p.add_argument("imag", type=Path, help="imaginary-part EXR")
+    p.add_argument("--config", type=Path, help="NRSH config (pitch, wavelengths)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser("synth", help="write a synthetic hologram pair and its NRSH config")
+    p.add_argument("out_dir", type=Path)
+    p.add_argument("--scene", choices=["demo", "points"], default="demo")
+    p.add_argument("--size", type=int, default=2048, help="samples per side (default 2048)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--half", action="store_true", help="store half floats instead of float32")
+    p.set_defaults(func=cmd_synth)
+
+    p = sub.add_parser("demo", help="make the demo hologram and render its quilt (no display needed)")
+    p.add_argument("-o", "--out", type=Path, default=Path("out"), help="output folder")
+    p.add_argument("--size", type=int, default=2048)
+    p.set_defaults(func=cmd_demo)
+
+
+def _fmt_bytes(n: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB"):
+        if n < 1024 or unit == "GiB":
+            return f"{n:.1f} {unit}" if unit != "B" else f"{int(n)} B"
+        n /= 1024
+    return f"{n:.1f} GiB"
+
+
+def hologram_report(holo, *, zero_pad: bool = True) -> dict:
+    """Summary of a hologram with value ranges and memory estimates (JSON-ready)."""
+    import numpy as np
+
+    from hol2lfd_qt.hologram import memory_needed
+
+    d = holo.summary()
+    f = holo.field
+    d["ranges"] = []
+    for c in range(holo.channels):
+        ch = f[:, :, c]
+        d["ranges"].append({
+            "channel": c,
+            "real": [float(ch.real.min()), float(ch.real.max())],
+            "imag": [float(ch.imag.min()), float(ch.imag.max())],
+            "amplitude_rms": float(np.sqrt(np.mean(np.abs(ch) ** 2))),
+        })
+    d["memory_bytes"] = memory_needed(holo.shape, holo.channels, zero_pad=zero_pad)
+    return d
+
+
+def print_report(d: dict, out=None) -> None:
+    out = out or sys.stdout
+    wl = ", ".join(f"{w * 1e9:g}" for w in d["wavelengths_m"])
+    print(f"{d['name']}: {d['width']} x {d['height']} samples, {d['channels']} channel(s)", file=out)
+    print(f"  pitch        {d['pitch_m'][0] * 1e6:g} x {d['pitch_m'][1] * 1e6:g} um "
+          f"({d['size_mm'][0]:.3f} x {d['size_mm'][1]:.3f} mm)", file=out)
+    print(f"  wavelengths  {wl} nm", file=out)
+    for r in d["ranges"]:
+        print(f"  channel {r['channel']}    real [{r['real'][0]:.4g}, {r['real'][1]:.4g}]  "
+              f"imag [{r['imag'][0]:.4g}, {r['imag'][1]:.4g}]  rms |U| {r['amplitude_rms']:.4g}",
+              file=out)
+    m = d["memory_bytes"]
+    print(f"  memory       field {_fmt_bytes(m['field'])}, loading peak {_fmt_bytes(m['load_peak'])}, "
+          f"reconstruction {_fmt_bytes(m['reconstruct'])}", file=out)
+    for s in d.get("source", []):
+        print(f"  file         {s}", file=out)
+
+
+def cmd_info(args) -> int:
+    from hol2lfd_qt.io.exr import read_pair
+    from hol2lfd_qt.io.nrsh_config import load_config
+
+    kw = {}
+    zero_pad = True
+    if args.config:
+        cfg = load_config(args.config)
+        kw = {"pitch": cfg.pixel_pitch, "wavelengths": cfg.wlen}
+        zero_pad = cfg.zero_pad
+    holo = read_pair(args.real, args.imag, **kw)
+    d = hologram_report(holo, zero_pad=zero_pad)
+    if args.json:
+        print(json.dumps(d, indent=2))
+    else:
+        print_report(d)
+    return 0
+
+
+def cmd_synth(args) -> int:
+    from hol2lfd_qt.errors import ParameterError
+    from hol2lfd_qt.io.exr import write_pair
+    from hol2lfd_qt.io.nrsh_config import save_config
+    from hol2lfd_qt.synth.demo import demo_config, demo_geometry, make_demo_hologram
+
+    if not 16 <= args.size <= 16384 or args.size % 2:
+        raise ParameterError(f"expected an even number of samples 16..16384, got {args.size}",
+                             field="--size")
+    geo = demo_geometry(args.size)
+    if args.scene == "demo":
+        holo = make_demo_hologram(args.size, args.seed)
+        name = holo.name
+    else:
+        import numpy as np
+
+        from hol2lfd_qt.synth import PointSource, point_cloud_hologram
+
+        rng = np.random.default_rng(args.seed)
+        z = geo["distance_m"]
+        half = args.size * geo["pitch_m"] / 2
+        pts = [PointSource(float(rng.uniform(-0.4, 0.4) * half), float(rng.uniform(-0.4, 0.4) * half),
+                           float(z * f)) for f in (0.8, 1.0, 1.25)]
+        name = f"points{args.size}"
+        holo = point_cloud_hologram(pts, shape=(args.size, args.size), pitch_m=geo["pitch_m"],
+                                    name=name)
+    real, imag = write_pair(holo, args.out_dir, name=name, half=args.half)
+    cfg = args.out_dir / f"{name}.txt"
+    save_config(demo_config(name), cfg, header=f"Synthetic {args.scene} hologram {name} "
+                f"(hol2lfd synth --seed {args.seed}); scaled focus distance {geo['distance_m']:.6g} m")
+    print(f"wrote {real}\nwrote {imag}\nwrote {cfg}\nsuggested distance: {geo['distance_m']:.6g} m")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    """Make (or reuse) the demo hologram and print its summary."""
+    from hol2lfd_qt.io.exr import read_pair
+    from hol2lfd_qt.synth.demo import demo_files, demo_geometry
+
+    real, imag, cfg = demo_files(args.size)
+    holo = read_pair(real, imag, name=real.name[: -len("_real.exr")])
+    print_report(hologram_report(holo))
+    print(f"  config       {cfg}")
+    print(f"  focus        {demo_geometry(args.size)['distance_m'] * 1e3:.3f} mm (thesis geometry scaled "
+          f"to {args.size} samples)")
+    return 0
