@@ -1,0 +1,284 @@
+"""Decoding a spherical hologram: maps of the field, views for chosen directions, rotation.
+
+Views (SHT.md "angle-based"): the object spectrum ``O_lm = f_lm / M_l`` (exact multiplier)
+is evaluated on the cap of half-angle ψ about a view direction ``d`` with tangent basis
+``(e1, e2)``, at ``b = λu e1 + λv e2 + sqrt(1 - λ²(u² + v²)) d`` for ``λ|(u, v)| <= sin ψ``,
+``(u, v)`` on a grid of spacing ``1/fov``; zero-padded to ``n_pixels`` and inverse-FFT'd,
+its intensity is the image of the object seen from ``d``. A point ``p`` appears at
+``x' = p·e1``, ``y' = p·e2``.
+
+Image convention: ``img[r, c]`` is at ``x' = (c - n//2) · fov/n``, ``y' = (n//2 - r) · fov/n``
+(row 0 at the top, +y up, +x right: as seen by a viewer on the +d axis looking back at
+the object). For horizontal angles θ (a turn about the y axis),
+``d = (sin θ, 0, cos θ)``, ``e1 = (cos θ, 0, -sin θ)``, ``e2 = (0, 1, 0)``, so a point
+moves to ``x' = x cos θ - z sin θ``, ``y' = y``.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from hol2lfd_qt.errors import SHTError
+from hol2lfd_qt.progress import CancelToken, Progress, ProgressGen, check, drive
+from hol2lfd_qt.sht import transform as tr
+from hol2lfd_qt.sht.field import SphericalField
+
+__all__ = [
+    "view_basis",
+    "h_angle_bases",
+    "view_pixel_coords",
+    "iter_views",
+    "decode_views",
+    "equirect_maps",
+    "save_field_maps",
+    "save_field_npz",
+    "load_field_npz",
+    "rotate_field",
+]
+
+
+def view_basis(direction: np.ndarray) -> np.ndarray:
+    """Tangent basis rows ``(e1, e2, d)`` for a view direction, with "up" = +y.
+
+    ``e2`` is +y made orthogonal to ``d``; ``e1 = e2 × d``. For ``d`` along ±y the
+    up vector falls back to -z.
+    """
+    d = np.asarray(direction, np.float64)
+    n = np.linalg.norm(d)
+    if d.shape != (3,) or not (n > 0 and np.isfinite(n)):
+        raise SHTError(f"directions: each must be a non-zero 3-vector, got {direction!r}")
+    d = d / n
+    up = np.array([0.0, 1.0, 0.0]) if abs(d[1]) < 1 - 1e-9 else np.array([0.0, 0.0, -1.0])
+    e2 = up - (up @ d) * d
+    e2 /= np.linalg.norm(e2)
+    e1 = np.cross(e2, d)
+    return np.stack([e1, e2, d])
+
+
+def h_angle_bases(h_angles_deg) -> np.ndarray:
+    """Bases (n, 3, 3) for horizontal view angles (degrees, turn about the y axis)."""
+    t = np.radians(np.asarray(h_angles_deg, np.float64).ravel())
+    c, s = np.cos(t), np.sin(t)
+    z = np.zeros_like(t)
+    e1 = np.stack([c, z, -s], axis=1)
+    e2 = np.stack([z, z + 1.0, z], axis=1)
+    d = np.stack([s, z, c], axis=1)
+    return np.stack([e1, e2, d], axis=1)
+
+
+def view_pixel_coords(n_pixels: int, fov_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """``x'`` of each column and ``y'`` of each row (metres) of a decoded view."""
+    dx = fov_m / n_pixels
+    i = np.arange(n_pixels)
+    return (i - n_pixels // 2) * dx, (n_pixels // 2 - i) * dx
+
+
+def _bases(directions, h_angles_deg) -> np.ndarray:
+    if (directions is None) == (h_angles_deg is None):
+        raise SHTError("directions: give either directions or h_angles_deg")
+    if h_angles_deg is not None:
+        return h_angle_bases(h_angles_deg)
+    arr = np.asarray(directions, np.float64)
+    if arr.ndim == 1:
+        arr = arr[None]
+    if arr.ndim == 2 and arr.shape[1] == 3:
+        return np.stack([view_basis(d) for d in arr])
+    if arr.ndim == 3 and arr.shape[1:] == (3, 3):
+        if not np.allclose(arr @ arr.transpose(0, 2, 1), np.eye(3), atol=1e-9):
+            raise SHTError("directions: bases (e1, e2, d) must be orthonormal")
+        return arr
+    raise SHTError(f"directions: expected (n, 3) vectors or (n, 3, 3) bases, got {arr.shape}")
+
+
+def iter_views(sph: SphericalField, directions=None, *, h_angles_deg=None,
+               aperture_deg: float, fov_m: float, n_pixels: int, focus_m: float = 0.0,
+               normalize: bool = True, backend: str = tr.DEFAULT_BACKEND,
+               cancel: CancelToken | None = None) -> ProgressGen[list[np.ndarray]]:
+    """Progress-generator form of :func:`decode_views` (one event per view, payload the
+    raw intensity of that view)."""
+    bases = _bases(directions, h_angles_deg)
+    if not (0 < aperture_deg < 90):
+        raise SHTError(f"aperture_deg: the cap half-angle must be in (0, 90) degrees, "
+                       f"got {aperture_deg}")
+    if not (fov_m > 0 and math.isfinite(fov_m)):
+        raise SHTError(f"fov_m: must be > 0, got {fov_m}")
+    if int(n_pixels) != n_pixels or n_pixels < 8:
+        raise SHTError(f"n_pixels: must be an integer >= 8, got {n_pixels}")
+    n_pixels = int(n_pixels)
+    lam = sph.wavelength_m
+    k = 2 * np.pi / lam
+    s_psi = math.sin(math.radians(aperture_deg))
+    m_max = int(math.floor(s_psi * fov_m / lam))
+    if 2 * m_max + 1 > n_pixels:
+        raise SHTError(f"n_pixels: the aperture of {aperture_deg}° over a {fov_m:g} m field "
+                       f"of view needs at least {2 * m_max + 1} pixels (pixel <= "
+                       f"λ/(2 sin ψ) = {lam / (2 * s_psi):.3g} m), got {n_pixels}")
+    ms = np.arange(-m_max, m_max + 1)
+    u = ms / fov_m
+    uu, vv = np.meshgrid(u, u, indexing="xy")          # rows: v, columns: u
+    rho2 = (lam * lam) * (uu * uu + vv * vv)
+    inside = rho2 <= s_psi * s_psi
+    w = np.sqrt(np.maximum(0.0, 1.0 - rho2[inside]))
+    lu, lv = lam * uu[inside], lam * vv[inside]
+    ri = (np.broadcast_to(ms[:, None], uu.shape)[inside]) % n_pixels   # row index from v
+    ci = (np.broadcast_to(ms[None, :], uu.shape)[inside]) % n_pixels   # column from u
+    ocoef = sph.object_coefficients()
+    rows = (2 * (n_pixels // 2) - np.arange(n_pixels)) % n_pixels
+    shift = n_pixels // 2
+    out: list[np.ndarray] = []
+    for i, (e1, e2, d) in enumerate(bases):
+        check(cancel)
+        b = lu[:, None] * e1 + lv[:, None] * e2 + w[:, None] * d
+        theta = np.arccos(np.clip(b[:, 2], -1.0, 1.0))
+        phi = np.arctan2(b[:, 1], b[:, 0])
+        vals = tr.evaluate(ocoef, theta, phi, backend=backend)
+        if focus_m:
+            vals = vals * np.exp(1j * k * w * focus_m)
+        spec = np.zeros((n_pixels, n_pixels), np.complex128)
+        spec[ri, ci] = vals
+        img = np.fft.ifft2(spec)
+        img = np.roll(img, (shift, shift), axis=(0, 1))[rows]
+        inten = (img.real ** 2 + img.imag ** 2).astype(np.float64)
+        out.append(inten)
+        yield Progress("view", i + 1, len(bases), f"view {i + 1}/{len(bases)}",
+                       payload=inten)
+    if normalize:
+        peak = max(float(v.max()) for v in out)
+        if peak > 0:
+            out = [(v / peak).astype(np.float32) for v in out]
+        else:
+            out = [v.astype(np.float32) for v in out]
+    return out
+
+
+def decode_views(sph: SphericalField, directions=None, *, h_angles_deg=None,
+                 aperture_deg: float, fov_m: float, n_pixels: int, focus_m: float = 0.0,
+                 normalize: bool = True, backend: str = tr.DEFAULT_BACKEND) -> list[np.ndarray]:
+    """Images of the object seen from view directions, decoded from a spherical field.
+
+    Parameters
+    ----------
+    sph : SphericalField
+    directions : array (n, 3) or (n, 3, 3), optional
+        View directions (basis from :func:`view_basis`) or explicit bases rows
+        ``(e1, e2, d)``.
+    h_angles_deg : sequence of float, optional
+        Horizontal view angles instead (turn about y; see :func:`h_angle_bases`).
+    aperture_deg : float
+        Half-angle ψ of the synthetic aperture (cap) on the sphere.
+    fov_m : float
+        Side of the square image in metres (periodic: the object must fit in it).
+    n_pixels : int
+        Image side in pixels; at least ``2 floor(sin ψ fov / λ) + 1``.
+    focus_m : float
+        Depth along each view direction of the plane in focus (0: through the origin).
+    normalize : bool
+        Divide every view by the largest intensity of all views (float32 in [0, 1]).
+
+    Returns
+    -------
+    list of ndarray (n_pixels, n_pixels)
+        Intensities (row 0 at the top; see the module docstring), ready for
+        :func:`hol2lfd_qt.quilt.assemble`.
+    """
+    return drive(iter_views(sph, directions, h_angles_deg=h_angles_deg,
+                            aperture_deg=aperture_deg, fov_m=fov_m, n_pixels=n_pixels,
+                            focus_m=focus_m, normalize=normalize, backend=backend))
+
+
+# ---------------------------------------------------------------------------- maps
+def equirect_maps(sph: SphericalField, *, n_lat: int | None = None
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The field resampled (exactly, from its SH coefficients) on an equirectangular grid.
+
+    Returns ``(field, colatitude, longitude)``: complex (n_lat, 2 n_lat) at colatitudes
+    ``(i + 1/2) π / n_lat`` (row 0 near the north pole) and longitudes ``2π j / (2 n_lat)``.
+    """
+    import ducc0
+
+    lmax = sph.lmax
+    n_lat = int(n_lat or max(2 * (lmax + 1), 16))
+    if n_lat < lmax + 1:
+        raise SHTError(f"n_lat: must be >= lmax + 1 = {lmax + 1} to hold the field, got {n_lat}")
+    pair = tr.cilm_to_pair(sph.coefficients)
+    parts = [ducc0.sht.synthesis_2d(alm=pair[i:i + 1], spin=0, lmax=lmax, geometry="F1",
+                                    ntheta=n_lat, nphi=2 * n_lat,
+                                    nthreads=tr._nthreads())[0] for i in range(2)]
+    colat = (np.arange(n_lat) + 0.5) * np.pi / n_lat
+    lon = 2 * np.pi * np.arange(2 * n_lat) / (2 * n_lat)
+    return parts[0] + 1j * parts[1], colat, lon
+
+
+def save_field_maps(sph: SphericalField, prefix: str | Path, *, n_lat: int | None = None
+                    ) -> tuple[Path, Path]:
+    """Write ``<prefix>_amplitude.png`` (|f| / max |f|) and ``<prefix>_phase.png``
+    (arg f from -π -> 0 to π -> 255), 8-bit grey, equirectangular; atomic."""
+    from PIL import Image
+
+    from hol2lfd_qt.io.atomic import atomic_path
+
+    f, _, _ = equirect_maps(sph, n_lat=n_lat)
+    amp = np.abs(f)
+    amp = amp / amp.max() if amp.max() > 0 else amp
+    ph = (np.angle(f) + np.pi) / (2 * np.pi)
+    prefix = Path(prefix)
+    paths = (prefix.with_name(prefix.name + "_amplitude.png"),
+             prefix.with_name(prefix.name + "_phase.png"))
+    for path, img in zip(paths, (amp, ph), strict=True):
+        with atomic_path(path) as tmp:
+            Image.fromarray(np.clip(np.rint(img * 255), 0, 255).astype(np.uint8)).save(tmp)
+    return paths
+
+
+def save_field_npz(sph: SphericalField, path: str | Path) -> Path:
+    """Write ``theta``, ``phi``, ``field`` (the convention of SHT.md) plus ``lmax``,
+    ``wavelength_m``, ``radius_m``, ``kernel`` to an npz file, atomically."""
+    from hol2lfd_qt.io.atomic import atomic_path
+
+    path = Path(path)
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        np.savez(fh, theta=sph.theta, phi=sph.phi, field=sph.field, lmax=sph.lmax,
+                 wavelength_m=sph.wavelength_m, radius_m=sph.radius_m,
+                 kernel=np.array(sph.kernel))
+    return path
+
+
+def load_field_npz(path: str | Path, *, backend: str = tr.DEFAULT_BACKEND) -> SphericalField:
+    """Read a file written by :func:`save_field_npz` (coefficients by analysis)."""
+    path = Path(path)
+    try:
+        with np.load(path) as z:
+            theta, phi, fld = z["theta"], z["phi"], z["field"]
+            lmax = int(z["lmax"])
+            lam, rad = float(z["wavelength_m"]), float(z["radius_m"])
+            kernel = str(z["kernel"]) if "kernel" in z else "exact"
+    except FileNotFoundError:
+        raise SHTError(f"{path}: no such file") from None
+    except (OSError, KeyError, ValueError) as err:
+        raise SHTError(f"{path}: not a spherical-field npz ({err})") from None
+    if fld.shape != (lmax + 1, 2 * lmax + 1):
+        raise SHTError(f"{path}: field shape {fld.shape} does not match lmax {lmax}")
+    coef = tr.analysis(fld, backend=backend)
+    return SphericalField(theta, phi, fld, lmax, lam, rad, coef, kernel)
+
+
+# ------------------------------------------------------------------------ rotation
+def rotate_field(sph: SphericalField, *, alpha_rad: float, beta_rad: float, gamma_rad: float,
+                 backend: str = tr.DEFAULT_BACKEND,
+                 memory_limit_bytes: int | None = None) -> SphericalField:
+    """The spherical hologram of the object rotated by ``R = Rz(α) Ry(β) Rz(γ)``.
+
+    ``f'(a) = f(R^T a)``: the field the object would give with every point moved to
+    ``R p`` (active z-y-z Euler angles, radians; :func:`~hol2lfd_qt.sht.transform.euler_matrix`).
+    Decoding the result along ``(e1, e2, d)`` equals decoding ``sph`` along
+    ``(R^T e1, R^T e2, R^T d)``. The pyshtools backends need ~8 (lmax+1)³ bytes (refused
+    above the memory limit); ducc0 rotates without matrices.
+    """
+    coef = tr.rotate(sph.coefficients, alpha_rad, beta_rad, gamma_rad, backend=backend,
+                     memory_limit_bytes=memory_limit_bytes)
+    grid = tr.synthesis(coef, backend=backend)
+    return SphericalField(sph.theta, sph.phi, grid, sph.lmax, sph.wavelength_m,
+                          sph.radius_m, coef, sph.kernel)

@@ -1,0 +1,312 @@
+"""Objects for spherical holograms: point clouds, voxel grids, their radius and band limit.
+
+Positions are in metres about the expansion centre (the origin, which is also the centre
+of the observation sphere). Amplitudes are complex, in the convention of SHT.md: a point
+``p_j`` of amplitude ``A_j`` radiates ``A_j exp(ik|r - p_j|) / |r - p_j|``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from hol2lfd_qt.errors import SHTError
+
+__all__ = [
+    "PointCloud",
+    "VoxelObject",
+    "load_points_csv",
+    "radius",
+    "lmax_for",
+    "lmax_rule",
+    "near_field_error",
+    "random_voxel_ball",
+    "SHTAccuracyWarning",
+]
+
+
+class SHTAccuracyWarning(UserWarning):
+    """The requested expansion cannot reach the promised accuracy (observation sphere
+    too close to the object, or a user ``lmax`` below the band limit)."""
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, copy=True)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class PointCloud:
+    """Point sources.
+
+    Parameters
+    ----------
+    positions : ndarray, shape (N, 3), float
+        Positions in metres (x, y, z) about the expansion centre.
+    amplitudes : ndarray, shape (N,), complex
+        Complex amplitudes ``A_j``.
+    name : str
+        Label (file name) for messages.
+
+    Examples
+    --------
+    >>> pc = PointCloud(np.zeros((1, 3)), np.ones(1))
+    >>> pc.n
+    1
+    """
+
+    positions: np.ndarray
+    amplitudes: np.ndarray
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        pos = np.asarray(self.positions, dtype=np.float64)
+        amp = np.asarray(self.amplitudes).astype(np.complex128, copy=False)
+        if pos.ndim != 2 or pos.shape[1] != 3:
+            raise SHTError(f"{self.name or 'point cloud'}: positions must have shape (N, 3), "
+                           f"got {pos.shape}")
+        if pos.shape[0] == 0:
+            raise SHTError(f"{self.name or 'point cloud'}: no points")
+        if amp.shape != (pos.shape[0],):
+            raise SHTError(f"{self.name or 'point cloud'}: amplitudes must have shape "
+                           f"({pos.shape[0]},), got {amp.shape}")
+        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(amp))):
+            raise SHTError(f"{self.name or 'point cloud'}: positions and amplitudes must be "
+                           "finite")
+        object.__setattr__(self, "positions", _readonly(pos))
+        object.__setattr__(self, "amplitudes", _readonly(amp))
+
+    @property
+    def n(self) -> int:
+        """Number of points."""
+        return int(self.positions.shape[0])
+
+    def rotated(self, matrix: np.ndarray) -> PointCloud:
+        """The cloud with every position mapped ``p -> matrix @ p`` (active rotation)."""
+        m = np.asarray(matrix, dtype=np.float64)
+        return PointCloud(self.positions @ m.T, self.amplitudes, self.name)
+
+    def as_point_cloud(self) -> PointCloud:
+        return self
+
+
+@dataclass(frozen=True, eq=False)
+class VoxelObject:
+    """A complex-valued object sampled on a regular cubic grid.
+
+    Voxel ``values[ix, iy, iz]`` sits at ``center_m + (i - (n - 1) / 2) * pitch_m`` on each
+    axis and radiates like a point of amplitude ``values[ix, iy, iz]``. Its spectrum on the
+    Ewald sphere is computed by a non-uniform FFT (ducc0), which needs
+    ``pitch_m <= wavelength / 2`` (checked by :func:`~hol2lfd_qt.sht.spectrum.object_spectrum`).
+
+    Parameters
+    ----------
+    values : ndarray, shape (nx, ny, nz), complex
+    pitch_m : float
+        Voxel pitch in metres.
+    center_m : tuple of 3 floats
+        Centre of the grid in metres.
+    """
+
+    values: np.ndarray
+    pitch_m: float
+    center_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    name: str = ""
+    _mask: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        v = np.asarray(self.values).astype(np.complex128, copy=False)
+        if v.ndim != 3 or min(v.shape) < 1:
+            raise SHTError(f"{self.name or 'voxel object'}: values must be a 3D array, "
+                           f"got shape {v.shape}")
+        if not np.all(np.isfinite(v)):
+            raise SHTError(f"{self.name or 'voxel object'}: values must be finite")
+        if not (self.pitch_m > 0 and math.isfinite(self.pitch_m)):
+            raise SHTError(f"{self.name or 'voxel object'}: pitch_m must be > 0, "
+                           f"got {self.pitch_m}")
+        mask = v != 0
+        if not mask.any():
+            raise SHTError(f"{self.name or 'voxel object'}: all voxels are zero")
+        object.__setattr__(self, "values", _readonly(v))
+        object.__setattr__(self, "center_m", tuple(float(c) for c in self.center_m))
+        object.__setattr__(self, "_mask", _readonly(mask))
+
+    @property
+    def n(self) -> int:
+        """Number of non-zero voxels."""
+        return int(self._mask.sum())
+
+    def voxel_positions(self) -> np.ndarray:
+        """Positions (nx, ny, nz, 3) of every voxel centre, in metres."""
+        axes = [(np.arange(s) - (s - 1) / 2) * self.pitch_m + c
+                for s, c in zip(self.values.shape, self.center_m, strict=True)]
+        return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+
+    def as_point_cloud(self) -> PointCloud:
+        """The non-zero voxels as a :class:`PointCloud` (for direct summation)."""
+        pos = self.voxel_positions()[self._mask]
+        return PointCloud(pos, self.values[self._mask], self.name)
+
+
+def random_voxel_ball(*, radius_m: float, pitch_m: float, rng: np.random.Generator,
+                      shell: bool = False) -> VoxelObject:
+    """A ball (or a one-voxel-thick shell) of voxels with random complex amplitudes.
+
+    A test and benchmark object: dense, and with a diffuse (random-phase) spectrum.
+    """
+    n = int(math.floor(radius_m / pitch_m)) * 2 + 1
+    c = (np.arange(n) - (n - 1) / 2) * pitch_m
+    x, y, z = np.meshgrid(c, c, c, indexing="ij")
+    r = np.sqrt(x * x + y * y + z * z)
+    mask = r <= radius_m
+    if shell:
+        mask &= r > radius_m - pitch_m
+    vals = np.zeros((n, n, n), np.complex128)
+    m = int(mask.sum())
+    vals[mask] = (0.5 + rng.random(m)) * np.exp(2j * np.pi * rng.random(m))
+    return VoxelObject(vals, float(pitch_m), name="random voxel ball")
+
+
+def load_points_csv(path: str | Path) -> PointCloud:
+    """Read a point cloud from CSV.
+
+    Rows are ``x,y,z,amplitude`` (real amplitude) or ``x,y,z,amplitude_re,amplitude_im``,
+    positions in metres. An optional header row naming the columns, blank lines and lines
+    starting with ``#`` are allowed.
+
+    Raises
+    ------
+    SHTError
+        Missing, empty or malformed file (the message names the file and line).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise SHTError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise SHTError(f"{path}: cannot read: {err}") from None
+    rows: list[list[float]] = []
+    ncol = None
+    for lineno, rec in enumerate(csv.reader(text.splitlines()), start=1):
+        cells = [c.strip() for c in rec]
+        if not cells or all(c == "" for c in cells) or cells[0].startswith("#"):
+            continue
+        try:
+            vals = [float(c) for c in cells]
+        except ValueError:
+            if not rows and ncol is None and all(c and not _is_number(c) for c in cells):
+                names = [c.lower() for c in cells]
+                if names[:3] != ["x", "y", "z"] or len(names) not in (4, 5):
+                    raise SHTError(f"{path}:{lineno}: header must be 'x,y,z,amplitude' or "
+                                   f"'x,y,z,amplitude_re,amplitude_im', got {','.join(cells)}"
+                                   ) from None
+                ncol = len(names)
+                continue
+            raise SHTError(f"{path}:{lineno}: expected numbers, got {','.join(cells)!r}"
+                           ) from None
+        if len(vals) not in (4, 5):
+            raise SHTError(f"{path}:{lineno}: expected 4 columns (x,y,z,amplitude) or 5 "
+                           f"(x,y,z,amplitude_re,amplitude_im), got {len(vals)}")
+        if ncol is None:
+            ncol = len(vals)
+        elif len(vals) != ncol:
+            raise SHTError(f"{path}:{lineno}: expected {ncol} columns like the rows above, "
+                           f"got {len(vals)}")
+        if not all(math.isfinite(v) for v in vals):
+            raise SHTError(f"{path}:{lineno}: values must be finite")
+        rows.append(vals)
+    if not rows:
+        raise SHTError(f"{path}: no points (empty file)")
+    a = np.array(rows, dtype=np.float64)
+    amp = a[:, 3] + (1j * a[:, 4] if a.shape[1] == 5 else 0.0)
+    return PointCloud(a[:, :3], amp, name=str(path))
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+    except ValueError:
+        return False
+    return True
+
+
+def radius(obj: PointCloud | VoxelObject) -> float:
+    """Object radius ``a``: the largest distance of a (non-zero) source from the origin, m."""
+    pos = obj.positions if isinstance(obj, PointCloud) else obj.voxel_positions()[obj._mask]
+    return float(np.sqrt((pos * pos).sum(axis=1)).max())
+
+
+def lmax_rule(ka: float) -> int:
+    """The band-limit rule of SHT.md: ``ceil(k a + 4 (k a)^(1/3) + 10)``."""
+    if not (ka >= 0 and math.isfinite(ka)):
+        raise SHTError(f"k·a must be finite and >= 0, got {ka}")
+    return int(math.ceil(ka + 4.0 * ka ** (1.0 / 3.0) + 10.0))
+
+
+#: Effective relative rounding error of the sampled spectrum's coefficients.
+_EPS_COEF = 1e-15
+
+
+def _error_curve(l_hi: int, *, k: float, a: float, radius_m: float) -> np.ndarray:
+    """Predicted relative error for every truncation degree L = 0..l_hi (see below)."""
+    from scipy.special import spherical_jn, spherical_yn
+
+    l_all = np.arange(0, l_hi + 201)
+    with np.errstate(over="ignore", invalid="ignore"):
+        jn = np.abs(spherical_jn(l_all, k * a))
+        h = np.hypot(spherical_jn(l_all, k * radius_m), spherical_yn(l_all, k * radius_m))
+    h = np.where(np.isfinite(h), h, np.inf)
+    with np.errstate(invalid="ignore", over="ignore"):
+        terms = (2 * l_all + 1) * jn * h * k * (radius_m - a)
+    # where h_l overflows, j_l h_l is in its power-law regime: (2l+1) j_l h_l -> (a/R)^l / kR
+    asym = (a / radius_m) ** l_all * (radius_m - a) / radius_m
+    terms = np.where(np.isfinite(terms), terms, asym)
+    tail = np.cumsum(terms[::-1])[::-1]                 # tail[L] = Σ_{l >= L}
+    noise = _EPS_COEF * np.maximum.accumulate(h) * k * radius_m * np.sqrt(l_all + 1.0)
+    return (tail[1:l_hi + 2] + noise[: l_hi + 1])
+
+
+def near_field_error(lmax: int, *, k: float, a: float, radius_m: float) -> float:
+    """Predicted relative error of the exact-kernel field when the expansion stops at ``lmax``.
+
+    Two terms: the truncated tail of ``i k Σ (2l+1) j_l(k a) h_l(k R) P_l`` for a point at
+    radius ``a`` seen from the nearest direction (relative to its field ``1/(R - a)``), and the
+    rounding noise of the sampled coefficients amplified by ``|k h_l(kR)| R`` (which grows
+    super-exponentially for ``l > kR``). Conservative: measured errors are 5-50x lower.
+    """
+    return float(_error_curve(int(lmax), k=k, a=a, radius_m=radius_m)[int(lmax)])
+
+
+def lmax_for(k: float, a: float, *, radius_m: float | None = None, rtol: float = 1e-6) -> int:
+    """Degree of the expansion for wavenumber ``k`` (rad/m) and object radius ``a`` (m).
+
+    The band-limit rule :func:`lmax_rule`. When the observation radius ``radius_m`` is
+    given and the rule's predicted error (:func:`near_field_error`) exceeds ``rtol`` (close
+    to the object, ``R < 1.5 a``, or small ``k a``), ``lmax`` is raised to the degree that
+    minimises the predicted error: the tail decays like ``(a/R)^l`` while, beyond ``kR``,
+    rounding noise is amplified by ``h_l(kR)``, so there is an optimum and accuracy degrades
+    gracefully; :func:`~hol2lfd_qt.sht.field.plan` warns (:class:`SHTAccuracyWarning`) when
+    even the optimum misses ``rtol``.
+
+    Examples
+    --------
+    >>> lmax_for(2 * np.pi / 0.5e-6, 20e-6)
+    287
+    """
+    base = lmax_rule(k * a)
+    if radius_m is None:
+        return base
+    if radius_m <= a:
+        raise SHTError(f"radius_m: the observation sphere (R = {radius_m:g} m) must lie "
+                       f"outside the object (a = {a:g} m)")
+    l_hi = 4 * base + 200
+    e = _error_curve(l_hi, k=k, a=a, radius_m=radius_m)
+    if e[base] <= rtol:
+        return base
+    return int(base + np.argmin(e[base:]))

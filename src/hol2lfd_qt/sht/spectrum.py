@@ -1,0 +1,111 @@
+"""The object spectrum on the Ewald sphere, ``O_s(b) = Σ_j A_j exp(-i k b·p_j)``.
+
+Sampled on the Gauss–Legendre grid of :func:`~hol2lfd_qt.sht.transform.glq_grid`:
+
+* point clouds by direct sums (chunked), or for large clouds by ducc0's type-3
+  non-uniform FFT;
+* voxel objects by ducc0's type-2 non-uniform FFT (uniform grid -> the grid directions),
+  which is where the spherical method pays (SHT.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hol2lfd_qt.errors import SHTError
+from hol2lfd_qt.progress import CancelToken, Progress, ProgressGen, check
+from hol2lfd_qt.sht.objects import PointCloud, VoxelObject
+from hol2lfd_qt.sht.transform import _nthreads, glq_grid
+
+__all__ = ["directions", "object_spectrum", "spectrum_at", "NUFFT_EPSILON"]
+
+#: Accuracy asked of the non-uniform FFTs (relative, double precision).
+NUFFT_EPSILON = 1e-12
+
+
+def directions(theta: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """Unit vectors ``(sinθ cosφ, sinθ sinφ, cosθ)`` of a (θ, φ) grid, shape (nθ, nφ, 3)."""
+    st = np.sin(theta)[:, None]
+    return np.stack(np.broadcast_arrays(st * np.cos(phi)[None, :], st * np.sin(phi)[None, :],
+                                        np.cos(theta)[:, None]), axis=-1)
+
+
+def _direct_sum(pc: PointCloud, b: np.ndarray, k: float, cancel: CancelToken | None,
+                stage: str) -> ProgressGen[np.ndarray]:
+    """``Σ_j A_j exp(-i k b·p_j)`` for unit vectors ``b`` (M, 3), chunked over points."""
+    m = b.shape[0]
+    out = np.zeros(m, np.complex128)
+    chunk = max(1, int(4_000_000 // max(m, 1)))
+    pos = pc.positions * k
+    for s in range(0, pc.n, chunk):
+        check(cancel)
+        ph = b @ pos[s:s + chunk].T                        # (M, c)
+        e = np.cos(ph) - 1j * np.sin(ph)
+        out += e @ pc.amplitudes[s:s + chunk]
+        yield Progress(stage, min(s + chunk, pc.n), pc.n, "spectrum (direct sums)")
+    return out
+
+
+def _nufft_points(pc: PointCloud, b: np.ndarray, k: float) -> np.ndarray:
+    from ducc0.nufft.experimental import nu2nu
+
+    return nu2nu(points_in=np.ascontiguousarray(pc.amplitudes),
+                 coord_in=np.ascontiguousarray(pc.positions * k),
+                 coord_out=np.ascontiguousarray(b), forward=True, epsilon=NUFFT_EPSILON,
+                 nthreads=_nthreads())
+
+
+def _nufft_voxels(vo: VoxelObject, b: np.ndarray, k: float) -> np.ndarray:
+    """Type-2 NUFFT: voxel index n_i = j_i - N_i//2 (ducc0 centred order)."""
+    from ducc0.nufft import u2nu
+
+    shape = np.array(vo.values.shape)
+    offset = (shape // 2 - (shape - 1) / 2) * vo.pitch_m + np.array(vo.center_m)
+    coord = np.ascontiguousarray(b * (k * vo.pitch_m))
+    vals = u2nu(grid=np.ascontiguousarray(vo.values), coord=coord, forward=True,
+                epsilon=NUFFT_EPSILON, nthreads=_nthreads())
+    return vals * np.exp(-1j * k * (b @ offset))
+
+
+def spectrum_at(obj: PointCloud | VoxelObject, b: np.ndarray, *, wavelength_m: float,
+                method: str = "auto", cancel: CancelToken | None = None,
+                stage: str = "spectrum") -> ProgressGen[np.ndarray]:
+    """``O_s`` at unit vectors ``b`` (M, 3); a progress generator returning (M,) complex.
+
+    ``method``: "direct" (sums), "nufft" (ducc0), or "auto" (NUFFT for voxel objects and
+    for clouds whose points × directions exceed 5e7).
+    """
+    if method not in ("auto", "direct", "nufft"):
+        raise SHTError(f"method: expected 'auto', 'direct' or 'nufft', got {method!r}")
+    if not (wavelength_m > 0 and math.isfinite(wavelength_m)):
+        raise SHTError(f"wavelength_m: must be > 0, got {wavelength_m}")
+    b = np.ascontiguousarray(np.asarray(b, np.float64).reshape(-1, 3))
+    k = 2 * np.pi / wavelength_m
+    if isinstance(obj, VoxelObject):
+        if method == "direct":
+            return (yield from _direct_sum(obj.as_point_cloud(), b, k, cancel, stage))
+        check(cancel)
+        out = _nufft_voxels(obj, b, k)
+        yield Progress(stage, 1, 1, "spectrum (voxel NUFFT)")
+        return out
+    if not isinstance(obj, PointCloud):
+        raise SHTError(f"object: expected a PointCloud or VoxelObject, got {type(obj).__name__}")
+    if method == "nufft" or (method == "auto" and obj.n * b.shape[0] > 5e7):
+        check(cancel)
+        out = _nufft_points(obj, b, k)
+        yield Progress(stage, 1, 1, "spectrum (point NUFFT)")
+        return out
+    return (yield from _direct_sum(obj, b, k, cancel, stage))
+
+
+def object_spectrum(obj: PointCloud | VoxelObject, *, wavelength_m: float, lmax: int,
+                    method: str = "auto", cancel: CancelToken | None = None
+                    ) -> ProgressGen[np.ndarray]:
+    """``O_s`` on the GLQ grid of degree ``lmax``: complex (lmax+1, 2 lmax+1)."""
+    theta, phi = glq_grid(lmax)
+    b = directions(theta, phi).reshape(-1, 3)
+    vals = yield from spectrum_at(obj, b, wavelength_m=wavelength_m, method=method,
+                                  cancel=cancel)
+    return vals.reshape(theta.size, phi.size)
