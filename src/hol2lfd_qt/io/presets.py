@@ -70,6 +70,11 @@ class DatasetSpec:
     size: int = 2048
     seed: int = 0
     notes: str = ""
+    #: JPEG Pleno test-condition distances (m) for this hologram, or "unknown".
+    test_distances_m: tuple[float, ...] | str = UNKNOWN
+    #: Dotted preset fields whose value could not be established (e.g. "config.perc_value"):
+    #: the preset then states in ``notes`` what it uses instead.
+    unknown: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -169,7 +174,32 @@ _DATASET_TYPES = {
     "licence": (str, "a string"), "parameters_source": (str, "a string"),
     "synthetic": (str, "a scene name"), "size": (int, "an integer"), "seed": (int, "an integer"),
     "notes": (str, "a string"),
+    "test_distances_m": ((list, str), "a list of distances in metres or \"unknown\""),
+    "unknown": (list, "a list of dotted field names"),
 }
+
+
+def _check_dataset_lists(path, ds: dict) -> dict:
+    """Validate and convert the list-valued dataset fields (TOML arrays become tuples)."""
+    ds = dict(ds)
+    td = ds.get("test_distances_m")
+    if isinstance(td, str):
+        if td != UNKNOWN:
+            raise PresetError(f"expected a list of distances or \"unknown\", got {td!r}",
+                              path=path, field="dataset.test_distances_m")
+    elif td is not None:
+        if not td or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                             and x >= 0 for x in td):
+            raise PresetError(f"expected a non-empty list of distances >= 0 m, got {td!r}",
+                              path=path, field="dataset.test_distances_m")
+        ds["test_distances_m"] = tuple(float(x) for x in td)
+    un = ds.get("unknown")
+    if un is not None:
+        if not all(isinstance(x, str) and x for x in un):
+            raise PresetError(f"expected a list of field names, got {un!r}", path=path,
+                              field="dataset.unknown")
+        ds["unknown"] = tuple(un)
+    return ds
 
 
 def preset_from_dict(data: dict, *, path: str | Path | None = None) -> Preset:
@@ -199,7 +229,12 @@ def preset_from_dict(data: dict, *, path: str | Path | None = None) -> Preset:
                               field=f"dataset.{k}")
     if "name" not in ds:
         raise PresetError("missing", path=path, field="dataset.name")
-    dataset = DatasetSpec(**ds)
+    for k in ("sha256_real", "sha256_imag"):
+        v = ds.get(k, UNKNOWN)
+        if v != UNKNOWN and not (len(v) == 64 and all(c in "0123456789abcdefABCDEF" for c in v)):
+            raise PresetError(f"expected 64 hex digits or \"unknown\", got {v!r}", path=path,
+                              field=f"dataset.{k}")
+    dataset = DatasetSpec(**_check_dataset_lists(path, ds))
     if not dataset.synthetic and not (dataset.real and dataset.imag):
         raise PresetError("a file dataset needs 'real' and 'imag' file names", path=path,
                           field="dataset.real")
@@ -252,6 +287,11 @@ def preset_from_dict(data: dict, *, path: str | Path | None = None) -> Preset:
         if not isinstance(v, int) or isinstance(v, bool) or not 16 <= v <= 16384:
             raise PresetError(f"expected an integer 16..16384, got {v!r}", path=path,
                               field=f"quilt.{k}")
+    for k, n in (("width", sweep.cols), ("height", sweep.rows)):
+        if getattr(quilt, k) % n:
+            raise PresetError(f"{getattr(quilt, k)} px is not a multiple of "
+                              f"sweep.{'cols' if k == 'width' else 'rows'} = {n}",
+                              path=path, field=f"quilt.{k}")
     if quilt.fit not in ("letterbox", "crop"):
         raise PresetError(f"expected 'letterbox' or 'crop', got {quilt.fit!r}", path=path,
                           field="quilt.fit")
@@ -306,7 +346,8 @@ def list_presets(folder: str | Path | None = None) -> list[Path]:
 def preset_to_dict(preset: Preset) -> dict:
     """The TOML-ready dict of ``preset`` (the config as a file reference when it had one)."""
     ds = {f.name: getattr(preset.dataset, f.name) for f in fields(DatasetSpec)}
-    ds = {k: v for k, v in ds.items() if v not in ("", None)}
+    ds = {k: list(v) if isinstance(v, tuple) else v for k, v in ds.items()
+          if v not in ("", None, ())}
     if preset.config_file:
         cfg: dict = {"file": preset.config_file}
     else:
@@ -347,3 +388,85 @@ def sha256_file(path: str | Path, *, chunk: int = 1 << 22) -> str:
                 break
             h.update(b)
     return h.hexdigest()
+
+
+# -- dataset check (``hol2lfd presets check``) -------------------------------------------
+
+@dataclass(frozen=True)
+class FileCheck:
+    """One verified expectation of a preset's dataset.
+
+    ``ok`` is True (matches), False (differs or missing) or None (nothing to compare with:
+    the preset marks the value unknown).
+    """
+
+    item: str  # e.g. "real.exists", "pair.size", "imag.sha256"
+    ok: bool | None
+    message: str
+    path: Path | None = None
+
+
+def check_dataset(preset: Preset, data_dir: str | Path | None = None, *,
+                  checksums: bool = True):
+    """Verify that the files ``preset`` expects are in ``data_dir`` and match.
+
+    A generator (hashing multi-GB EXR files takes a while): yields
+    :class:`~hol2lfd_qt.progress.Progress` events and returns a list of :class:`FileCheck`.
+    Checks existence, that the two files form an EXR pair (readable, same size and
+    channels), the expected width, height and channel count, byte sizes and SHA-256
+    checksums where the preset knows them.
+    """
+    from hol2lfd_qt.errors import HologramFileError
+    from hol2lfd_qt.io.exr import check_pair
+    from hol2lfd_qt.progress import Progress
+
+    ds = preset.dataset
+    real, imag = preset.hologram_files(data_dir)
+    out: list[FileCheck] = []
+    total = 3 + 2 * int(checksums)
+    yield Progress("check", 0, total, f"looking for {real.name}, {imag.name}")
+    present = True
+    for part, p in (("real", real), ("imag", imag)):
+        if p.is_file():
+            out.append(FileCheck(f"{part}.exists", True, f"{p} found", p))
+        else:
+            out.append(FileCheck(f"{part}.exists", False, f"{p} not found", p))
+            present = False
+    yield Progress("check", 1, total, "reading EXR headers")
+    if not present:
+        return out
+    try:
+        ri, _ = check_pair(real, imag)
+    except HologramFileError as err:
+        out.append(FileCheck("pair.exr", False, str(err), real))
+        return out
+    out.append(FileCheck("pair.exr", True, f"EXR pair, {ri.width}x{ri.height}, channels "
+                         f"{','.join(ri.channels)}", real))
+    for item, want, got in (("pair.width", ds.width, ri.width),
+                            ("pair.height", ds.height, ri.height),
+                            ("pair.channels", ds.channels, len(ri.channels))):
+        if want == UNKNOWN:
+            out.append(FileCheck(item, None, f"{got} (expected value unknown)", real))
+        else:
+            out.append(FileCheck(item, got == want, f"{got}, expected {want}", real))
+    yield Progress("check", 2, total, "file sizes")
+    for part, p, want in (("real", real, ds.bytes_real), ("imag", imag, ds.bytes_imag)):
+        got = p.stat().st_size
+        if want == UNKNOWN:
+            out.append(FileCheck(f"{part}.bytes", None, f"{got} bytes (expected size unknown)", p))
+        else:
+            out.append(FileCheck(f"{part}.bytes", got == want, f"{got} bytes, expected {want}", p))
+    done = 3
+    yield Progress("check", done, total, "checksums")
+    if checksums:
+        for part, p, want in (("real", real, ds.sha256_real), ("imag", imag, ds.sha256_imag)):
+            got = sha256_file(p)
+            if want == UNKNOWN:
+                out.append(FileCheck(f"{part}.sha256", None,
+                                     f"{got} (expected checksum unknown)", p))
+            else:
+                out.append(FileCheck(f"{part}.sha256", got == want.lower(),
+                                     f"{got}, expected {want.lower()}", p))
+            done += 1
+            yield Progress("check", done, total, f"sha256 {p.name}")
+    return out
