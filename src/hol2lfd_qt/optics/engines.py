@@ -1,0 +1,72 @@
+"""The engine protocol shared by the reference (NRSH-exact) and fast engines.
+
+An engine is built once per (hologram, config, distance) and then renders views::
+
+    Engine = get_engine("reference")
+    eng = Engine(hologram, config, distance_m=1.7e-3)
+    amp = eng.view_amplitude(h_angle_deg=5, v_angle_deg=0, aperture_deg=6,
+                             view="perspective")        # float32 (h, w, C), before clipping
+
+``view_amplitude`` returns |U| (|U|² when ``config.save_intensity``) before any clipping,
+row 0 at the top and x to the right, covering the same region of the reconstruction plane
+as the reference engine (a fast engine may return fewer pixels); ``output_pitch_m`` is the
+(px, py) sampling of that image.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from hol2lfd_qt.errors import ParameterError
+
+#: Engine name → (module, class).
+ENGINE_CLASSES = {
+    "reference": ("hol2lfd_qt.optics.reference", "ReferenceEngine"),
+    "fast": ("hol2lfd_qt.optics.fast", "FastEngine"),
+}
+
+
+@runtime_checkable
+class Engine(Protocol):
+    """What every engine provides (constructed as ``Cls(hologram, config, *, distance_m,
+    float64_phase=False)``)."""
+
+    def view_amplitude(self, *, h_angle_deg: float, v_angle_deg: float, aperture_deg,
+                       view: str, cancel=None) -> np.ndarray:
+        """float32 (h, w, C): |U| or |U|² before clipping."""
+        ...
+
+    @property
+    def output_pitch_m(self) -> tuple[float, float]:
+        """(px, py) of the images ``view_amplitude`` returns, metres."""
+        ...
+
+
+def get_engine(name: str) -> type:
+    """The engine class for ``name`` ("reference" or "fast"), imported lazily.
+
+    Raises
+    ------
+    ParameterError
+        (field "engine") for an unknown name, or when the engine's module is not available
+        in this installation yet.
+    """
+    if name not in ENGINE_CLASSES:
+        raise ParameterError(f"unknown engine {name!r}, expected one of "
+                             f"{', '.join(ENGINE_CLASSES)}", field="engine")
+    mod_name, cls_name = ENGINE_CLASSES[name]
+    try:
+        mod = importlib.import_module(mod_name)
+    except ModuleNotFoundError as err:
+        if err.name == mod_name:
+            raise ParameterError(f"the {name!r} engine is not available yet in this version; "
+                                 "use --engine reference", field="engine") from None
+        raise
+    try:
+        return getattr(mod, cls_name)
+    except AttributeError:
+        raise ParameterError(f"the {name!r} engine is not available yet ({mod_name} has no "
+                             f"{cls_name}); use --engine reference", field="engine") from None

@@ -1,0 +1,109 @@
+"""NRSH post-processing: amplitude, percentile clip (Hazen), stretch, quantisation.
+
+NRSH_PORT.md steps 3–5. Clip levels are computed jointly over all colour channels; the
+levels of the first view of a run are reused for all later views (:mod:`sweep`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hol2lfd_qt.io.nrsh_config import NRSHConfig
+
+
+def amplitude(u: np.ndarray, *, intensity: bool = False) -> np.ndarray:
+    """|U| (or |U|² with ``intensity``) as float32."""
+    a = np.abs(u).astype(np.float32, copy=False)
+    if intensity:
+        np.multiply(a, a, out=a)
+    return a
+
+
+def _absolute_levels(config: NRSHConfig) -> tuple[float, float] | None:
+    lo = config.extra.get("clip_min")
+    hi = config.extra.get("clip_max")
+    if lo is None or hi is None:
+        return None
+    lo = float(lo[0] if isinstance(lo, tuple) else lo)
+    hi = float(hi[0] if isinstance(hi, tuple) else hi)
+    return (lo, hi) if lo > -1 and hi > -1 else None
+
+
+def clip_levels(amplitude: np.ndarray, config: NRSHConfig) -> tuple[float, float]:
+    """The (min, max) stretch levels NRSH derives from one reconstruction.
+
+    Absolute levels from the config (``clip_min``/``clip_max``, both > −1) win. Otherwise,
+    with ``perc_clip``, the maximum is the ``perc_value``-th percentile of all values
+    (Hazen definition) and the minimum is the minimum of the clipped array; without it,
+    the array's min and max.
+
+    Examples
+    --------
+    >>> from hol2lfd_qt.io.nrsh_config import NRSHConfig
+    >>> cfg = NRSHConfig(wlen=(5e-7,), pixel_pitch=(1e-6,), perc_clip=True, perc_value=50)
+    >>> clip_levels(np.array([1.0, 2.0, 3.0, 10.0]), cfg)
+    (1.0, 2.5)
+    """
+    absolute = _absolute_levels(config)
+    if absolute is not None:
+        return absolute
+    a = np.asarray(amplitude)
+    if config.perc_clip:
+        hi = float(np.percentile(a, config.perc_value, method="hazen"))
+        lo = float(min(a.min(), hi))
+        return lo, hi
+    return float(a.min()), float(a.max())
+
+
+def apply_clip(amplitude: np.ndarray, levels: tuple[float, float],
+               config: NRSHConfig) -> np.ndarray:
+    """Clamp to ``levels`` and map to [0, 1]; float32, a new array.
+
+    With ``hist_stretch``: (x − lo)/(hi − lo), NRSH's stretch. Without it NRSH leaves the
+    clamped values as they are; this port then divides by ``hi`` so that the image is in
+    [0, 1] for the quilt path. The NRSH-faithful PNG is unaffected, because the final
+    quantisation renormalises every image by its own min and max anyway.
+    """
+    lo, hi = float(levels[0]), float(levels[1])
+    x = np.clip(np.asarray(amplitude, dtype=np.float32), np.float32(lo), np.float32(hi))
+    if config.hist_stretch:
+        span = hi - lo
+        x -= np.float32(lo)
+        if span > 0:
+            x /= np.float32(span)
+        else:
+            x[...] = 0
+    elif hi > 0:
+        x /= np.float32(hi)
+    return x
+
+
+def quantise(image: np.ndarray, bits: int) -> np.ndarray:
+    """NRSH's quantisation: x − min, ÷ max, × (2^bits − 1), round half away from zero.
+
+    Computed in float32 in NRSH's order; uint8 for 8 bits, uint16 for 16. A constant image
+    gives zeros.
+
+    Examples
+    --------
+    >>> quantise(np.array([0.0, 0.5, 1.0], np.float32), 8)
+    array([  0, 128, 255], dtype=uint8)
+    """
+    if bits not in (8, 16):
+        raise ValueError(f"bit depth must be 8 or 16, got {bits}")
+    x = np.asarray(image, dtype=np.float32) - np.float32(np.min(image))
+    m = np.float32(x.max()) if x.size else np.float32(0)
+    if m > 0:
+        x /= m
+    else:
+        x[...] = 0
+    x *= np.float32(2**bits - 1)
+    x = np.floor(x + np.float32(0.5))  # values are >= 0: half away from zero
+    return x.astype(np.uint8 if bits == 8 else np.uint16)
+
+
+def write_png(path, array: np.ndarray, *, text: dict | None = None):
+    """Write a uint8/uint16 gray or RGB image as PNG, atomically (see :mod:`pngio`)."""
+    from hol2lfd_qt.optics.pngio import write_png as _w
+
+    return _w(path, array, text=text)

@@ -1,0 +1,407 @@
+"""Propagation kernels of NRSH 13: ASM, single-FFT Fresnel, Fourier-Fresnel.
+
+Every function works on one 2-D complex64 channel (row 0 top, x right) and returns
+complex64. The ASM reproduces NRSH step by step (NRSH_PORT.md §2) but computes it fast:
+
+* scipy.fft with ``workers`` and ``overwrite_x`` on one work array (in place);
+* the transfer function is built once per (shape, pitch, wavelength, distance, precision)
+  and cached (:func:`asm_transfer`), already in FFT order, so no fftshift is ever applied
+  to a full array: NRSH's ifftshift of its centred frequency grid is done on the 1-D
+  frequency vectors;
+* pruned separable FFTs: with zero padding (or an aperture) most rows of the work array
+  are zero, so the first (row) pass of the forward FFT only transforms the rows that hold
+  data; the inverse only finishes the rows that survive the crop. Same numbers as a full
+  2-D FFT (floating-point rounding aside).
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from collections import OrderedDict
+from collections.abc import Callable
+
+import numpy as np
+
+#: Bytes of transfer functions kept in the cache (least recently used dropped first).
+CACHE_BYTES = int(os.environ.get("HOL2LFD_TF_CACHE_BYTES", 2 * 1024**3))
+
+_cache: OrderedDict[tuple, np.ndarray] = OrderedDict()
+_cache_lock = threading.Lock()
+_CHUNK_ROWS = 512
+
+
+def workers() -> int:
+    """Threads used by scipy.fft (all cores)."""
+    return os.cpu_count() or 1
+
+
+def _sfft():
+    import scipy.fft
+
+    return scipy.fft
+
+
+def clear_cache() -> None:
+    """Forget every cached transfer function."""
+    with _cache_lock:
+        _cache.clear()
+
+
+def cache_info() -> dict:
+    with _cache_lock:
+        return {"entries": len(_cache), "bytes": sum(a.nbytes for a in _cache.values())}
+
+
+def _cached(key: tuple, build: Callable[[], np.ndarray]) -> np.ndarray:
+    with _cache_lock:
+        if key in _cache:
+            _cache.move_to_end(key)
+            return _cache[key]
+    arr = build()
+    arr.setflags(write=False)
+    with _cache_lock:
+        _cache[key] = arr
+        _cache.move_to_end(key)
+        total = sum(a.nbytes for a in _cache.values())
+        while total > CACHE_BYTES and len(_cache) > 1:
+            _, old = _cache.popitem(last=False)
+            total -= old.nbytes
+    return arr
+
+
+def nrsh_frequencies(n: int, pitch_m: float) -> np.ndarray:
+    """NRSH's frequency vector in FFT order: ifftshift(−1/(2p) + k/(N p)), float32."""
+    k = np.arange(n, dtype=np.float64)
+    centred = (-1.0 / (2.0 * pitch_m) + k / (n * pitch_m)).astype(np.float32)
+    return np.fft.ifftshift(centred)
+
+
+def asm_transfer(
+    shape: tuple[int, int],
+    pitch: tuple[float, float],
+    *,
+    wavelength_m: float,
+    distance_m: float,
+    float64_phase: bool = False,
+    cache: bool = True,
+) -> np.ndarray:
+    """The ASM transfer function of NRSH in FFT order, complex64, cached (read-only).
+
+    T = exp(−i 2π z sqrt(max(0, 1/λ² − fx² − fy²))); every entry equal to exactly 1 is
+    set to 0 (NRSH's evanescent cut). NRSH's single-precision phase by default:
+    F = fx² + fy² in float32, θ = (−2π·sqrt(1/λ² − F))·z as float32 products,
+    T = cos θ + i sin θ. With ``float64_phase`` the frequencies and θ are float64 (more
+    accurate; differs from NRSH by ~1e-3 relative) and entries with no propagating part
+    (1/λ² − F ≤ 0) are set to 0.
+
+    Parameters
+    ----------
+    shape : (Ny, Nx)
+        Size of the (padded) FFT grid.
+    pitch : (px, py)
+        Sampling pitch, metres.
+    wavelength_m, distance_m : float
+        λ and z in metres (z > 0 refocuses a BCOM hologram).
+    cache : bool
+        Keep the result in the module cache (keyed by shape, pitch, wavelength, distance
+        and precision); ``False`` builds it without caching (or returns a cached copy).
+    """
+    ny, nx = int(shape[0]), int(shape[1])
+    px, py = float(pitch[0]), float(pitch[1])
+    key = ("asm", ny, nx, px, py, float(wavelength_m), float(distance_m), bool(float64_phase))
+
+    def build():
+        return _build_asm(ny, nx, px, py, float(wavelength_m), float(distance_m),
+                          bool(float64_phase))
+
+    if not cache:
+        with _cache_lock:
+            hit = _cache.get(key)
+        return hit if hit is not None else build()
+    return _cached(key, build)
+
+
+def _build_asm(ny, nx, px, py, lam, z, f64) -> np.ndarray:
+    out = np.empty((ny, nx), dtype=np.complex64)
+    if f64:
+        fx = nrsh_frequencies(nx, px).astype(np.float64)
+        fy = nrsh_frequencies(ny, py).astype(np.float64)
+        inv = 1.0 / (lam * lam)
+        for r0 in range(0, ny, _CHUNK_ROWS):
+            fyc = fy[r0:r0 + _CHUNK_ROWS, None]
+            arg = inv - (fx[None, :] ** 2 + fyc**2)
+            prop = arg > 0
+            theta = (-2.0 * np.pi * z) * np.sqrt(np.maximum(arg, 0.0))
+            blk = np.exp(1j * theta).astype(np.complex64)
+            blk[~prop] = 0
+            out[r0:r0 + _CHUNK_ROWS] = blk
+        return out
+    fx = nrsh_frequencies(nx, px)
+    fy = nrsh_frequencies(ny, py)
+    fx2 = fx * fx
+    fy2 = fy * fy
+    inv = np.float32(1.0 / lam**2)
+    m2pi = np.float32(-2.0 * np.pi)
+    zf = np.float32(z)
+    for r0 in range(0, ny, _CHUNK_ROWS):
+        f = fy2[r0:r0 + _CHUNK_ROWS, None] + fx2[None, :]  # float32
+        arg = inv - f
+        np.maximum(arg, np.float32(0), out=arg)
+        np.sqrt(arg, out=arg)
+        arg *= m2pi
+        arg *= zf
+        blk = out[r0:r0 + _CHUNK_ROWS]
+        blk.real = np.cos(arg)
+        blk.imag = np.sin(arg)
+        blk[(blk.real == 1) & (blk.imag == 0)] = 0
+    return out
+
+
+# -- ASM ------------------------------------------------------------------------------
+
+def asm_padded_shape(shape: tuple[int, int], zero_pad: bool) -> tuple[int, int]:
+    h, w = shape
+    return (2 * h, 2 * w) if zero_pad else (h, w)
+
+
+def asm_offset(shape: tuple[int, int], zero_pad: bool) -> tuple[int, int]:
+    """Row/column where the H×W field starts inside the padded array (H/2, W/2)."""
+    h, w = shape
+    return (h // 2, w // 2) if zero_pad else (0, 0)
+
+
+def asm_steps(
+    field: np.ndarray,
+    *,
+    pitch: tuple[float, float],
+    wavelength_m: float,
+    distance_m: float,
+    zero_pad: bool = False,
+    float64_phase: bool = False,
+    window=None,
+    apod: bool = False,
+    check: Callable[[], None] | None = None,
+    work: np.ndarray | None = None,
+):
+    """ASM propagation as a generator of step names, returning the propagated field.
+
+    Yields ``"fft"``, ``"multiply"``, ``"ifft"`` after each step (so a caller can check
+    for cancel between FFT steps) and returns the complex64 (H, W) result.
+
+    Parameters
+    ----------
+    field : complex64 (H, W)
+        The hologram channel; not modified.
+    window : aperture.Window or None
+        Synthetic aperture: the field is zeroed outside it (Hann-weighted inside with
+        ``apod``) while it is copied into the work array, and the row pass of the forward
+        FFT skips the rows outside it (known zeros). ``None``: the whole field.
+    check : callable or None
+        Called before each step (e.g. ``cancel.check``).
+    work : complex64 array of the padded shape or None
+        Scratch array to reuse (overwritten).
+    """
+    sfft = _sfft()
+    nw = workers()
+    h, w = field.shape
+    if distance_m == 0:
+        return field.astype(np.complex64, copy=True)
+    ph, pw = asm_padded_shape((h, w), zero_pad)
+    oy, ox = asm_offset((h, w), zero_pad)
+    if work is None or work.shape != (ph, pw) or work.dtype != np.complex64:
+        work = np.zeros((ph, pw), dtype=np.complex64)
+    else:
+        work.fill(0)
+    if window is None:
+        r0, r1 = 0, h
+        work[oy:oy + h, ox:ox + w] = field
+    else:
+        r0, r1 = window.first_row, window.last_row + 1
+        c0, c1 = window.first_col, window.last_col + 1
+        dst = work[oy + r0:oy + r1, ox + c0:ox + c1]
+        dst[...] = field[r0:r1, c0:c1]
+        if apod:
+            from hol2lfd_qt.optics.aperture import hann2d
+
+            dst *= hann2d(r1 - r0, c1 - c0)
+    t = asm_transfer((ph, pw), pitch, wavelength_m=wavelength_m, distance_m=distance_m,
+                     float64_phase=float64_phase)
+    if check:
+        check()
+    # forward: rows holding data, then every column
+    sfft.fft(work[oy + r0:oy + r1], axis=1, overwrite_x=True, workers=nw)
+    sfft.fft(work, axis=0, overwrite_x=True, workers=nw)
+    yield "fft"
+    if check:
+        check()
+    work *= t
+    yield "multiply"
+    if check:
+        check()
+    # inverse: every column, then only the rows that survive the crop
+    sfft.ifft(work, axis=0, overwrite_x=True, workers=nw)
+    band = work[oy:oy + h]
+    sfft.ifft(band, axis=1, overwrite_x=True, workers=nw)
+    out = np.array(band[:, ox:ox + w], dtype=np.complex64, copy=True)
+    yield "ifft"
+    return out
+
+
+def asm(field: np.ndarray, **kw) -> np.ndarray:
+    """ASM propagation of one channel (see :func:`asm_steps` for the parameters)."""
+    gen = asm_steps(field, **kw)
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return stop.value
+
+
+def asm_inverse(field: np.ndarray, *, pitch, wavelength_m: float, distance_m: float,
+                float64_phase: bool = True) -> np.ndarray:
+    """Unpadded ASM by −z: the exact inverse of the unpadded forward ASM on the
+    propagating band (used to check the propagator)."""
+    return asm(field, pitch=pitch, wavelength_m=wavelength_m, distance_m=-distance_m,
+               zero_pad=False, float64_phase=float64_phase)
+
+
+# -- Fresnel --------------------------------------------------------------------------
+
+def _centred_coords(n: int, pitch_m: float) -> np.ndarray:
+    return (np.arange(n) - n // 2) * pitch_m
+
+
+def fresnel_output_pitch(shape: tuple[int, int], pitch: tuple[float, float], *,
+                         wavelength_m: float, distance_m: float, zero_pad: bool = False
+                         ) -> tuple[float, float]:
+    """Output pitch of the single-FFT Fresnel transform, λ|z|/(N p) per axis.
+
+    With ``zero_pad`` the Fourier crop back to N samples doubles it (2λ|z|/(N p)).
+    """
+    h, w = shape
+    f = 2.0 if zero_pad else 1.0
+    return (f * wavelength_m * abs(distance_m) / (w * pitch[0]),
+            f * wavelength_m * abs(distance_m) / (h * pitch[1]))
+
+
+def _chirp(h: int, w: int, px: float, py: float, lam: float, z: float) -> np.ndarray:
+    """exp(−i k (X² + Y²)/(2z)) on centred coordinates, complex64 (float64 phase)."""
+    k = 2 * np.pi / lam
+    x = _centred_coords(w, px)
+    y = _centred_coords(h, py)
+    cx = np.exp(-1j * k * x * x / (2 * z))
+    cy = np.exp(-1j * k * y * y / (2 * z))
+    return (cy[:, None] * cx[None, :]).astype(np.complex64)
+
+
+def _fourier_resize(u: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Fourier interpolation/cropping of a complex field to ``shape`` (same extent)."""
+    sfft = _sfft()
+    h, w = u.shape
+    nh, nw = shape
+    s = np.fft.fftshift(sfft.fft2(u, workers=workers()))
+    out = np.zeros((nh, nw), dtype=np.complex64)
+    ch, cw = min(h, nh), min(w, nw)
+    si, sj = h // 2 - ch // 2, w // 2 - cw // 2
+    oi, oj = nh // 2 - ch // 2, nw // 2 - cw // 2
+    out[oi:oi + ch, oj:oj + cw] = s[si:si + ch, sj:sj + cw]
+    res = sfft.ifft2(np.fft.ifftshift(out), workers=workers(), overwrite_x=True)
+    return (res * (nh * nw / (h * w))).astype(np.complex64)
+
+
+def fresnel(field: np.ndarray, *, pitch: tuple[float, float], wavelength_m: float,
+            distance_m: float, zero_pad: bool = False) -> np.ndarray:
+    """Single-FFT Fresnel transform in the convention consistent with the ASM.
+
+    U = ifftshift(ifft2(u · exp(−i k (X² + Y²)/(2z)))) on centred coordinates
+    x = (−W/2 … W/2−1)·p: a BCOM hologram focuses at +z and a point at +x appears at +x,
+    as with the ASM (the convention of the kernel NRSH's shipped Fresnel configs use; see
+    docs/nrsh_port.md). Output pitch λ|z|/(N p) (:func:`fresnel_output_pitch`).
+
+    With ``zero_pad``: Fourier-interpolate to 2× samples (pitch/2), multiply by the
+    aliasing mask |X|/sqrt(X²+Y²+z²) < λ/(2p) (and the same for Y), transform, and
+    Fourier-crop back to H×W.
+    """
+    sfft = _sfft()
+    h, w = field.shape
+    if distance_m == 0:
+        return field.astype(np.complex64, copy=True)
+    px, py = pitch
+    lam, z = float(wavelength_m), float(distance_m)
+    if zero_pad:
+        u = _fourier_resize(field, (2 * h, 2 * w))
+        px2, py2 = px / 2, py / 2
+        u *= _chirp(2 * h, 2 * w, px2, py2, lam, z)
+        x = _centred_coords(2 * w, px2)[None, :]
+        y = _centred_coords(2 * h, py2)[:, None]
+        r = np.sqrt(x * x + y * y + z * z)
+        mask = (np.abs(x) / r < lam / (2 * px)) & (np.abs(y) / r < lam / (2 * py))
+        u *= mask
+        big = np.fft.ifftshift(sfft.ifft2(u, workers=workers(), overwrite_x=True))
+        return _fourier_resize(big.astype(np.complex64), (h, w))
+    u = field * _chirp(h, w, px, py, lam, z)
+    return np.fft.ifftshift(sfft.ifft2(u, workers=workers(), overwrite_x=True)).astype(
+        np.complex64)
+
+
+def fourier_fresnel(field: np.ndarray, *, pitch: tuple[float, float], wavelength_m: float,
+                    distance_m: float, ref_wave_rad: float) -> np.ndarray:
+    """NRSH's Fourier-Fresnel reconstruction of a Fourier hologram.
+
+    If z ≠ r (``ref_wave_rad``): z_eff = r·z/(r − z) and the field is multiplied by
+    exp(−i k (X²+Y²)/(2 z_eff)); then fftshift(fft2(·)). Odd sizes lose their last
+    row/column. Output pitch λ|z|/(N p).
+    """
+    sfft = _sfft()
+    h, w = field.shape
+    u = field[: h - (h % 2), : w - (w % 2)].astype(np.complex64, copy=True)
+    h, w = u.shape
+    z, r = float(distance_m), float(ref_wave_rad)
+    if z != r:
+        z_eff = r * z / (r - z)
+        u *= _chirp(h, w, pitch[0], pitch[1], float(wavelength_m), z_eff)
+    return np.fft.fftshift(sfft.fft2(u, workers=workers(), overwrite_x=True)).astype(
+        np.complex64)
+
+
+def resample_amplitude(a: np.ndarray, *, from_pitch: tuple[float, float],
+                       to_pitch: tuple[float, float], shape: tuple[int, int]) -> np.ndarray:
+    """Bilinear resampling of a centred image onto a centred grid of ``shape``/``to_pitch``.
+
+    Sample (r, c) sits at x = (c − W/2)·p_x, y = (H/2 − r)·p_y on both grids; points
+    outside the source are 0.
+    """
+    from scipy.ndimage import map_coordinates
+
+    h, w = a.shape
+    nh, nw = shape
+    cols = (np.arange(nw) - nw // 2) * (to_pitch[0] / from_pitch[0]) + w // 2
+    rows = (np.arange(nh) - nh // 2) * (to_pitch[1] / from_pitch[1]) + h // 2
+    rr, cc = np.meshgrid(rows, cols, indexing="ij")
+    return map_coordinates(a.astype(np.float32), [rr, cc], order=1, mode="constant",
+                           cval=0.0).astype(np.float32)
+
+
+def spectrum_bins(n: int, lo: int, hi: int) -> np.ndarray:
+    """FFT-order indices of the centred bins lo..hi (inclusive) of an n-point spectrum.
+
+    The centred spectrum is fftshift(fft(x)): centred index i holds FFT bin
+    (i − n//2) mod n. Used to fold NRSH's fftshifts into index arithmetic.
+    """
+    return (np.arange(lo, hi + 1) - n // 2) % n
+
+
+def check_even(shape: tuple[int, int]) -> bool:
+    return shape[0] % 2 == 0 and shape[1] % 2 == 0
+
+
+def nyquist(pitch_m: float) -> float:
+    return 1.0 / (2.0 * pitch_m)
+
+
+__all__ = [
+    "asm", "asm_steps", "asm_transfer", "asm_inverse", "clear_cache", "cache_info",
+    "fresnel", "fourier_fresnel", "fresnel_output_pitch", "nrsh_frequencies",
+    "resample_amplitude", "spectrum_bins",
+]

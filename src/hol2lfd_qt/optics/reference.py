@@ -1,0 +1,376 @@
+"""The reference engine: one view computed exactly as NRSH 13 computes it.
+
+Per view and colour channel (NRSH_PORT.md): aperture in the hologram plane (NRSH index
+rules, Hann with ``apod``) → ASM / Fresnel / Fourier-Fresnel on the whole (zero-padded)
+hologram → (NRSH orthographic: spectrum mask) → |U| or |U|². Work that does not depend on
+the view is done once per engine and kept:
+
+* transfer functions (module cache in :mod:`propagation`);
+* ``nrsh-orthographic``: the spectrum of the propagated, unmasked reconstruction;
+* ``orthographic`` (physical, ASM): the padded spectrum of the hologram times the
+  transfer function — each view is then one band-limited inverse FFT (pruned).
+
+The results equal the straightforward full-size computation to float rounding (tests).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hol2lfd_qt.errors import ApertureOutOfBounds, ParameterError
+from hol2lfd_qt.hologram import Hologram
+from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.optics import aperture as ap
+from hol2lfd_qt.optics import propagation as prop
+from hol2lfd_qt.optics.postprocess import amplitude
+from hol2lfd_qt.progress import Progress
+
+VIEWS = ("perspective", "orthographic", "nrsh-orthographic")
+
+
+def _drive(gen):
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return stop.value
+
+
+def _blocks(idx: np.ndarray) -> list[tuple[int, int]]:
+    """Contiguous [a, b) runs of a sorted-by-construction index array (may wrap once)."""
+    if idx.size == 0:
+        return []
+    runs, start = [], 0
+    for i in range(1, idx.size):
+        if idx[i] != idx[i - 1] + 1:
+            runs.append((int(idx[start]), int(idx[i - 1]) + 1))
+            start = i
+    runs.append((int(idx[start]), int(idx[-1]) + 1))
+    return runs
+
+
+class ReferenceEngine:
+    """NRSH-exact views of one hologram at one distance.
+
+    Parameters
+    ----------
+    hologram : Hologram
+        complex64 (H, W, C); its ``pitch`` and ``wavelengths`` are used.
+    config : NRSHConfig
+        Method, zero padding, apodisation, intensity (clipping happens later, in the sweep).
+    distance_m : float
+        Reconstruction distance z (NRSH sign convention).
+    float64_phase : bool
+        ASM phase in float64 instead of NRSH's float32.
+    """
+
+    name = "reference"
+
+    def __init__(self, hologram: Hologram, config: NRSHConfig, *, distance_m: float,
+                 float64_phase: bool = False):
+        if not math.isfinite(float(distance_m)):
+            raise ParameterError(f"must be a finite number of metres, got {distance_m}",
+                                 field="distance_m")
+        if len(config.wlen) != hologram.channels:
+            raise ParameterError(f"config {config.name!r} has {len(config.wlen)} wavelength(s) "
+                                 f"but the hologram has {hologram.channels} channel(s)",
+                                 field="wlen")
+        self.hologram = hologram
+        self.config = config
+        self.distance_m = float(distance_m)
+        self.float64_phase = bool(float64_phase)
+        self._work: np.ndarray | None = None
+        self._nrsh_ortho_spec: dict[int, np.ndarray] = {}
+        self._ortho_spec: dict[int, np.ndarray] = {}
+
+    # -- geometry ---------------------------------------------------------------------
+    @property
+    def method(self) -> str:
+        return self.config.method
+
+    @property
+    def output_pitch_m(self) -> tuple[float, float]:
+        """ASM: the hologram pitch. Fresnel / Fourier-Fresnel: λ_min|z|/(N p), the grid
+        every colour is resampled onto (the one all colours cover)."""
+        h, w = self.hologram.shape
+        if self.method == "asm" or self.distance_m == 0:
+            return self.hologram.pitch
+        lam = min(self.hologram.wavelengths)
+        if self.method == "fresnel":
+            return prop.fresnel_output_pitch((h, w), self.hologram.pitch, wavelength_m=lam,
+                                             distance_m=self.distance_m,
+                                             zero_pad=self.config.zero_pad)
+        return (lam * abs(self.distance_m) / ((w - w % 2) * self.hologram.pitch[0]),
+                lam * abs(self.distance_m) / ((h - h % 2) * self.hologram.pitch[1]))
+
+    def window(self, *, h_angle_deg: float, v_angle_deg: float, aperture_deg,
+               view: str = "perspective") -> ap.Window | None:
+        """The NRSH window of a view (``None``: no aperture, or the physical orthographic
+        model, which selects frequencies instead)."""
+        if view == "orthographic":
+            return None
+        return ap.aperture_window(self.hologram.shape, self.hologram.pitch,
+                                  distance_m=self.distance_m, h_angle_deg=h_angle_deg,
+                                  v_angle_deg=v_angle_deg, aperture_deg=aperture_deg)
+
+    def steps_per_view(self, view: str = "perspective") -> int:
+        per = {"asm": 3, "fresnel": 1, "fourier-fresnel": 1}[self.method]
+        if view == "nrsh-orthographic":
+            per += 1
+        if view == "orthographic":
+            per = 1
+        return per * self.hologram.channels
+
+    # -- rendering --------------------------------------------------------------------
+    def view_amplitude(self, *, h_angle_deg: float = 0.0, v_angle_deg: float = 0.0,
+                       aperture_deg=0.0, view: str = "perspective", cancel=None) -> np.ndarray:
+        """float32 (h, w, C): |U| (|U|² with ``save_intensity``) before clipping."""
+        return _drive(self.iter_view_amplitude(h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg,
+                                               aperture_deg=aperture_deg, view=view,
+                                               cancel=cancel))
+
+    def iter_view_amplitude(self, *, h_angle_deg: float = 0.0, v_angle_deg: float = 0.0,
+                            aperture_deg=0.0, view: str = "perspective", cancel=None):
+        """Generator form of :meth:`view_amplitude`: yields ``Progress("fft", …)`` after
+        each FFT step (cancel is checked between steps) and returns the amplitude."""
+        if view not in VIEWS:
+            raise ParameterError(f"expected one of {', '.join(VIEWS)}, got {view!r}",
+                                 field="view")
+        check = cancel.check if cancel is not None else None
+        if check:
+            check()
+        holo = self.hologram
+        nch = holo.channels
+        total = self.steps_per_view(view)
+        if view == "orthographic":
+            gen = self._orthographic(h_angle_deg, v_angle_deg, float(aperture_deg), check)
+            return (yield from self._wrap(gen, total))
+        win = self.window(h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg,
+                          aperture_deg=aperture_deg, view=view)
+        if win is not None and not win.valid:
+            raise ApertureOutOfBounds(
+                f"view at h={h_angle_deg:g}°, v={v_angle_deg:g}° (aperture "
+                f"{aperture_deg}) does not fit in the hologram: {win.reason}",
+                views=[(0, win.reason)])
+        channels = []
+        done = 0
+        for c in range(nch):
+            if view == "nrsh-orthographic":
+                gen = self._nrsh_orthographic_channel(c, win, check)
+            else:
+                gen = self._propagate_channel(c, win, check)
+            while True:
+                try:
+                    step = next(gen)
+                except StopIteration as stop:
+                    u = stop.value
+                    break
+                done += 1
+                yield Progress("fft", min(done, total), total,
+                               f"{holo.wavelengths[c] * 1e9:g} nm {step}")
+            channels.append(self._to_common_grid(c, amplitude(
+                u, intensity=self.config.save_intensity)))
+        return np.stack(channels, axis=2)
+
+    def _wrap(self, gen, total):
+        done = 0
+        while True:
+            try:
+                step = next(gen)
+            except StopIteration as stop:
+                return stop.value
+            done += 1
+            yield Progress("fft", min(done, total), total, step)
+
+    def _channel_pitch(self, c: int) -> tuple[float, float]:
+        h, w = self.hologram.shape
+        lam = self.hologram.wavelengths[c]
+        if self.method == "fresnel":
+            return prop.fresnel_output_pitch((h, w), self.hologram.pitch, wavelength_m=lam,
+                                             distance_m=self.distance_m,
+                                             zero_pad=self.config.zero_pad)
+        return (lam * abs(self.distance_m) / ((w - w % 2) * self.hologram.pitch[0]),
+                lam * abs(self.distance_m) / ((h - h % 2) * self.hologram.pitch[1]))
+
+    def _to_common_grid(self, c: int, a: np.ndarray) -> np.ndarray:
+        if self.method == "asm" or self.distance_m == 0:
+            return a
+        src = self._channel_pitch(c)
+        dst = self.output_pitch_m
+        if np.allclose(src, dst, rtol=1e-12, atol=0):
+            return a
+        return prop.resample_amplitude(a, from_pitch=src, to_pitch=dst, shape=a.shape)
+
+    def _propagate_channel(self, c: int, win: ap.Window | None, check):
+        """Generator: aperture + propagation of channel ``c``; returns complex64 U."""
+        holo, cfg = self.hologram, self.config
+        f = holo.channel(c)
+        lam = holo.wavelengths[c]
+        z = self.distance_m
+        if cfg.method == "asm":
+            shape = prop.asm_padded_shape(holo.shape, cfg.zero_pad)
+            if self._work is None or self._work.shape != shape:
+                self._work = None
+                self._work = np.zeros(shape, dtype=np.complex64)
+            return (yield from prop.asm_steps(
+                f, pitch=holo.pitch, wavelength_m=lam, distance_m=z, zero_pad=cfg.zero_pad,
+                float64_phase=self.float64_phase, window=win, apod=cfg.apod, check=check,
+                work=self._work))
+        if cfg.method == "fresnel":
+            masked = ap.apply_window(f, win, apod=cfg.apod)
+            u = prop.fresnel(masked, pitch=holo.pitch, wavelength_m=lam, distance_m=z,
+                             zero_pad=cfg.zero_pad)
+            yield "fresnel"
+            return u
+        # Fourier holograms are cropped to the window instead of masked
+        if win is not None:
+            rs, cs = win.slices
+            f = f[rs, cs]
+            if cfg.apod:
+                f = f * ap.hann2d(win.rows, win.cols)
+        u = prop.fourier_fresnel(f, pitch=holo.pitch, wavelength_m=lam, distance_m=z,
+                                 ref_wave_rad=float(cfg.ref_wave_rad))
+        yield "fourier-fresnel"
+        return u
+
+    # -- NRSH's orthographic option ---------------------------------------------------
+    def _nrsh_orthographic_channel(self, c: int, win: ap.Window | None, check):
+        """NRSH: propagate the whole hologram, centred spectrum, same index rules on it,
+        back. For even sizes the shifts fold into index arithmetic:
+        ifftshift(ifft2(fftshift(m·fftshift(fft2(ifftshift(U)))))) = ifft2(m'·fft2(U)),
+        m' being m moved to FFT order."""
+        sfft = prop._sfft()
+        nw = prop.workers()
+        spec = self._nrsh_ortho_spec.get(c)
+        if spec is None:
+            u = yield from self._propagate_channel(c, None, check)
+            if check:
+                check()
+            spec = sfft.fft2(u, workers=nw, overwrite_x=True)
+            spec.setflags(write=False)
+            self._nrsh_ortho_spec[c] = spec
+        else:
+            for _ in range(self.steps_per_view("perspective") // self.hologram.channels):
+                yield "cached"
+        if check:
+            check()
+        h, w = spec.shape
+        if win is None:
+            out = sfft.ifft2(spec, workers=nw)
+            yield "orthographic"
+            return out
+        if h % 2 or w % 2:
+            cs_ = np.fft.fftshift(spec)  # odd sizes: explicit shifts, as NRSH writes them
+            m = np.zeros_like(cs_)
+            rs, cl = win.slices
+            m[rs, cl] = cs_[rs, cl] * (ap.hann2d(win.rows, win.cols) if self.config.apod else 1)
+            out = sfft.ifft2(np.fft.ifftshift(m), workers=nw)
+            yield "orthographic"
+            return out
+        rows = prop.spectrum_bins(h, win.first_row, win.last_row)
+        cols = prop.spectrum_bins(w, win.first_col, win.last_col)
+        work = np.zeros((h, w), dtype=np.complex64)
+        sub = spec[np.ix_(rows, cols)]
+        if self.config.apod:
+            sub = sub * ap.hann2d(win.rows, win.cols)
+        work[np.ix_(rows, cols)] = sub
+        for a, b in _blocks(rows):  # only the window rows are non-zero
+            sfft.ifft(work[a:b], axis=1, overwrite_x=True, workers=nw)
+        sfft.ifft(work, axis=0, overwrite_x=True, workers=nw)
+        yield "orthographic"
+        return work
+
+    # -- physical orthographic view ---------------------------------------------------
+    def band_reason(self, *, h_angle_deg: float, v_angle_deg: float, aperture_deg: float) -> str:
+        return ap.orthographic_reason(self.hologram.pitch, self.hologram.wavelengths,
+                                      h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg,
+                                      aperture_deg=aperture_deg)
+
+    def _band_weights(self, freqs: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray,
+                                                                                np.ndarray]:
+        """FFT-order bins of ``freqs`` within [lo, hi] and their (Hann) weights."""
+        idx = np.nonzero((freqs >= lo) & (freqs <= hi))[0]
+        order = np.argsort(freqs[idx], kind="stable")
+        idx = idx[order]
+        if self.config.apod:
+            centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+            wgt = 0.5 * (1 + np.cos(np.pi * (freqs[idx].astype(np.float64) - centre) / half))
+        else:
+            wgt = np.ones(idx.size)
+        return idx, wgt.astype(np.float32)
+
+    def _orthographic(self, h_deg: float, v_deg: float, a_deg: float, check):
+        """Physical orthographic view: the directions within ψ of (θ, φ).
+
+        The propagated spectrum (padded FFT of the whole hologram × transfer function) is
+        kept per colour; a view keeps the band fx ∈ sin θ/λ ± sin ψ/λ, fy ∈ sin φ/λ ±
+        sin ψ/λ (fy along y, up; the array's row frequency is −fy), Hann-weighted with
+        ``apod``, and is one inverse FFT whose row pass only touches the band rows.
+        ψ = 0 keeps every direction (the plain reconstruction).
+        """
+        holo, cfg = self.hologram, self.config
+        if cfg.method != "asm":
+            raise ParameterError("the physical orthographic view needs method asm (use "
+                                 "nrsh-orthographic or perspective)", field="view")
+        if a_deg > 0:
+            reason = self.band_reason(h_angle_deg=h_deg, v_angle_deg=v_deg, aperture_deg=a_deg)
+            if reason:
+                raise ApertureOutOfBounds(f"orthographic view at h={h_deg:g}°, v={v_deg:g}°: "
+                                          f"{reason}", views=[(0, reason)])
+        sfft = prop._sfft()
+        nw = prop.workers()
+        h, w = holo.shape
+        shape = prop.asm_padded_shape((h, w), cfg.zero_pad)
+        oy, ox = prop.asm_offset((h, w), cfg.zero_pad)
+        px, py = holo.pitch
+        fx = prop.nrsh_frequencies(shape[1], px)
+        fy_rows = prop.nrsh_frequencies(shape[0], py)
+        out = []
+        for c, lam in enumerate(holo.wavelengths):
+            if check:
+                check()
+            spec = self._ortho_spec.get(c)
+            if spec is None:
+                if self.distance_m == 0:
+                    t = None
+                else:
+                    t = prop.asm_transfer(shape, holo.pitch, wavelength_m=lam,
+                                          distance_m=self.distance_m,
+                                          float64_phase=self.float64_phase, cache=False)
+                spec = np.zeros(shape, dtype=np.complex64)
+                spec[oy:oy + h, ox:ox + w] = holo.channel(c)
+                sfft.fft(spec[oy:oy + h], axis=1, overwrite_x=True, workers=nw)
+                sfft.fft(spec, axis=0, overwrite_x=True, workers=nw)
+                if t is not None:
+                    spec *= t
+                spec.setflags(write=False)
+                self._ortho_spec[c] = spec
+                if check:
+                    check()
+            work = np.zeros(shape, dtype=np.complex64)
+            if a_deg > 0:
+                (x0, x1), (y0, y1) = ap.band_limits(wavelength_m=lam, h_angle_deg=h_deg,
+                                                    v_angle_deg=v_deg, aperture_deg=a_deg)
+                cols, wc = self._band_weights(fx, x0, x1)
+                rows, wr = self._band_weights(fy_rows, -y1, -y0)
+                rows_sorted = np.sort(rows)
+                wr = wr[np.argsort(rows)]
+                cols_sorted = np.sort(cols)
+                wc = wc[np.argsort(cols)]
+                work[np.ix_(rows_sorted, cols_sorted)] = (
+                    spec[np.ix_(rows_sorted, cols_sorted)] * np.outer(wr, wc))
+                row_runs = _blocks(rows_sorted)
+            else:
+                work[...] = spec
+                row_runs = [(0, shape[0])]
+            for a, b in row_runs:
+                sfft.ifft(work[a:b], axis=1, overwrite_x=True, workers=nw)
+            band = work[:, ox:ox + w]
+            sfft.ifft(band, axis=0, overwrite_x=True, workers=nw)
+            u = band[oy:oy + h]
+            out.append(amplitude(u, intensity=cfg.save_intensity))
+            del work
+            yield f"{lam * 1e9:g} nm orthographic"
+        return np.stack(out, axis=2)

@@ -1,0 +1,352 @@
+"""The Hol2LFD angle sweep: N_h · N_v views, checked up front, as a progress generator.
+
+``run_sweep`` validates every aperture before any work (NRSH checks all views first),
+renders the views with the chosen engine, clips every view with the levels of the first
+one (NRSH's default) and returns a :class:`SweepResult`. It yields ``Progress`` events:
+"prepare", "fft" between FFT steps (cancel is checked there), and "view" with the
+finished :class:`ViewResult` as payload. ``write_sweep`` writes the NRSH-named PNGs and
+``views.json`` (DESIGN.md §5).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from hol2lfd_qt.errors import ApertureOutOfBounds
+from hol2lfd_qt.hologram import Hologram
+from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.optics import aperture as ap
+from hol2lfd_qt.optics.engines import get_engine
+from hol2lfd_qt.optics.params import SweepParams
+from hol2lfd_qt.optics.postprocess import apply_clip, clip_levels
+from hol2lfd_qt.progress import CancelToken, Progress, check
+
+
+@dataclass(frozen=True, eq=False)
+class ViewResult:
+    """One rendered view.
+
+    ``amplitude``: float32 (H, W, C) before clipping; ``image``: float32 after clip and
+    stretch, in [0, 1]; ``window``: the NRSH aperture window (``None``: whole hologram or
+    the physical orthographic view).
+    """
+
+    index: int
+    h_angle_deg: float
+    v_angle_deg: float
+    amplitude: np.ndarray
+    image: np.ndarray
+    window: ap.Window | None = None
+    output_pitch_m: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class ViewCheck:
+    index: int
+    h_angle_deg: float
+    v_angle_deg: float
+    valid: bool
+    reason: str = ""
+    window: ap.Window | None = None
+
+
+@dataclass(frozen=True)
+class SweepCheck:
+    """Per-view validity of a sweep and the largest angle that fits.
+
+    ``max_angle_deg``: the largest |θ| (horizontal, at the sweep's vertical angles) whose
+    aperture fits; ``max_v_angle_deg`` the same vertically; ``None`` when nothing fits.
+    """
+
+    views: tuple[ViewCheck, ...]
+    max_angle_deg: float | None
+    max_v_angle_deg: float | None = None
+
+    @property
+    def valid(self) -> bool:
+        return all(v.valid for v in self.views)
+
+    @property
+    def invalid(self) -> list[ViewCheck]:
+        return [v for v in self.views if not v.valid]
+
+    def message(self) -> str:
+        bad = self.invalid
+        if not bad:
+            return "all views fit"
+        first = bad[0]
+        idx = ", ".join(str(v.index) for v in bad[:8]) + (" …" if len(bad) > 8 else "")
+        msg = (f"{len(bad)} of {len(self.views)} view(s) fall outside the hologram (views "
+               f"{idx}; e.g. view {first.index} at h={first.h_angle_deg:g}°, "
+               f"v={first.v_angle_deg:g}°: {first.reason})")
+        if self.max_angle_deg is None:
+            msg += "; no angle fits at this distance and aperture"
+        else:
+            msg += f"; largest horizontal angle that fits: ±{self.max_angle_deg:g}°"
+        return msg
+
+
+@dataclass(frozen=True, eq=False)
+class SweepResult:
+    params: SweepParams
+    views: list[ViewResult]
+    clip: tuple[float, float]
+    skipped: list[int] = field(default_factory=list)
+
+
+def check_sweep(hologram: Hologram, params: SweepParams) -> SweepCheck:
+    """Check every view of ``params`` against NRSH's out-of-bounds rule (no work done).
+
+    Perspective and ``nrsh-orthographic`` use NRSH's window rule (the latter on the
+    spectrum array of the same size); the physical orthographic view needs its direction
+    band inside the sampled spectrum for every wavelength.
+    """
+    shape, pitch = hologram.shape, hologram.pitch
+    out = []
+    a = params.aperture_deg
+    for i, (th, ph) in enumerate(params.angles_deg()):
+        if params.view == "orthographic":
+            reason = ap.orthographic_reason(pitch, hologram.wavelengths, h_angle_deg=th,
+                                            v_angle_deg=ph, aperture_deg=a) if a > 0 else ""
+            out.append(ViewCheck(i, th, ph, not reason, reason))
+            continue
+        win = ap.aperture_window(shape, pitch, distance_m=params.distance_m, h_angle_deg=th,
+                                 v_angle_deg=ph, aperture_deg=a)
+        if win is None:
+            out.append(ViewCheck(i, th, ph, True))
+        else:
+            out.append(ViewCheck(i, th, ph, win.valid, win.reason, win))
+    vs = sorted({v.v_angle_deg for v in out}, key=abs)
+    worst_v = vs[-1] if vs else 0.0
+    if params.view == "orthographic":
+        mx = ap.max_orthographic_angle_deg(pitch, hologram.wavelengths, aperture_deg=a,
+                                           v_angle_deg=worst_v)
+        mv = ap.max_orthographic_angle_deg(pitch, hologram.wavelengths, aperture_deg=a,
+                                           axis="v")
+    else:
+        mx = ap.max_valid_angle_deg(shape, pitch, distance_m=params.distance_m, aperture_deg=a,
+                                    v_angle_deg=worst_v)
+        mv = ap.max_valid_angle_deg(shape, pitch, distance_m=params.distance_m, aperture_deg=a,
+                                    axis="v")
+    return SweepCheck(tuple(out), mx, mv)
+
+
+def validate_sweep(hologram: Hologram, params: SweepParams) -> SweepCheck:
+    """:func:`check_sweep`, raising :class:`ApertureOutOfBounds` when a view does not fit
+    (unless ``params.skip_out_of_bounds``) or when no view fits at all."""
+    res = check_sweep(hologram, params)
+    bad = res.invalid
+    if bad and (not params.skip_out_of_bounds or len(bad) == len(res.views)):
+        msg = res.message()
+        if params.skip_out_of_bounds:
+            msg = "no view fits: " + msg
+        else:
+            msg += " (or skip them with --skip-out-of-bounds)"
+        raise ApertureOutOfBounds(msg, views=[(v.index, v.reason) for v in bad],
+                                  max_angle_deg=res.max_angle_deg)
+    return res
+
+
+def _engine_iter(engine, *, h, v, a, view, cancel):
+    """The engine's step generator, or a one-step wrapper for engines without one."""
+    it = getattr(engine, "iter_view_amplitude", None)
+    if it is not None:
+        return it(h_angle_deg=h, v_angle_deg=v, aperture_deg=a, view=view, cancel=cancel)
+
+    def one():
+        return engine.view_amplitude(h_angle_deg=h, v_angle_deg=v, aperture_deg=a, view=view,
+                                     cancel=cancel)
+        yield  # pragma: no cover
+
+    return one()
+
+
+def run_sweep(hologram: Hologram, config: NRSHConfig, params: SweepParams, *,
+              cancel: CancelToken | None = None):
+    """Render every view of ``params`` (a generator; ``drive`` it).
+
+    Yields
+    ------
+    Progress
+        "prepare" once, "fft" between FFT steps, "view" (payload: ViewResult) per view.
+
+    Returns
+    -------
+    SweepResult
+        Views in quilt-tile order, the clip levels of the first view (used for all), the
+        indices of skipped (out-of-bounds) views.
+
+    Raises
+    ------
+    ApertureOutOfBounds
+        Before any work, when a view does not fit (see :func:`validate_sweep`).
+    Cancelled
+        When ``cancel`` is set; checked between FFT steps, so no view completes after it.
+    """
+    res = validate_sweep(hologram, params)
+    todo = [v for v in res.views if v.valid]
+    skipped = [v.index for v in res.views if not v.valid]
+    yield Progress("prepare", 0, len(todo),
+                   f"{len(todo)} view(s)" + (f", {len(skipped)} skipped" if skipped else ""))
+    check(cancel)
+    engine = get_engine(params.engine)(hologram, config, distance_m=params.distance_m,
+                                       float64_phase=params.float64_phase)
+    views: list[ViewResult] = []
+    levels = None
+    for n, vc in enumerate(todo):
+        check(cancel)
+        gen = _engine_iter(engine, h=vc.h_angle_deg, v=vc.v_angle_deg, a=params.aperture_deg,
+                           view=params.view, cancel=cancel)
+        while True:
+            try:
+                ev = next(gen)
+            except StopIteration as stop:
+                amp = stop.value
+                break
+            check(cancel)
+            yield Progress("fft", n, len(todo), f"view {vc.index}: {ev.message}")
+        check(cancel)
+        if levels is None:
+            levels = clip_levels(amp, config)
+        img = apply_clip(amp, levels, config)
+        vr = ViewResult(vc.index, vc.h_angle_deg, vc.v_angle_deg, amp, img, vc.window,
+                        tuple(engine.output_pitch_m))
+        views.append(vr)
+        yield Progress("view", n + 1, len(todo), f"view {vc.index} done", payload=vr)
+    return SweepResult(params, views, levels if levels is not None else (0.0, 0.0), skipped)
+
+
+def render_view(hologram: Hologram, config: NRSHConfig, *, distance_m: float,
+                h_angle_deg: float = 0.0, v_angle_deg: float = 0.0, aperture_deg=0.0,
+                view: str = "perspective", engine: str = "reference",
+                clip: tuple[float, float] | None = None, cancel: CancelToken | None = None,
+                float64_phase: bool = False) -> ViewResult:
+    """Render one view; ``clip`` reuses given levels, else this view's own (NRSH).
+
+    Raises ApertureOutOfBounds (before work) when the aperture does not fit, naming the
+    largest angle that would.
+    """
+    if view != "orthographic":
+        win = ap.aperture_window(hologram.shape, hologram.pitch, distance_m=distance_m,
+                                 h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg,
+                                 aperture_deg=aperture_deg)
+        if win is not None and not win.valid:
+            mx = None
+            if not ap.is_pixel_aperture(aperture_deg):
+                mx = ap.max_valid_angle_deg(hologram.shape, hologram.pitch,
+                                            distance_m=distance_m, aperture_deg=aperture_deg,
+                                            v_angle_deg=v_angle_deg)
+            hint = (f"; largest horizontal angle that fits: ±{mx:g}°" if mx is not None
+                    else "; no angle fits at this distance and aperture")
+            raise ApertureOutOfBounds(
+                f"view at h={h_angle_deg:g}°, v={v_angle_deg:g}° does not fit in the "
+                f"hologram: {win.reason}{hint}", views=[(0, win.reason)], max_angle_deg=mx)
+    else:
+        win = None
+        reason = ap.orthographic_reason(hologram.pitch, hologram.wavelengths,
+                                        h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg,
+                                        aperture_deg=float(aperture_deg)) \
+            if float(aperture_deg) > 0 else ""
+        if reason:
+            mx = ap.max_orthographic_angle_deg(hologram.pitch, hologram.wavelengths,
+                                               aperture_deg=float(aperture_deg),
+                                               v_angle_deg=v_angle_deg)
+            raise ApertureOutOfBounds(f"orthographic view at h={h_angle_deg:g}°: {reason}; "
+                                      f"largest horizontal angle that fits: ±{mx}°",
+                                      views=[(0, reason)], max_angle_deg=mx)
+    eng = get_engine(engine)(hologram, config, distance_m=distance_m,
+                             float64_phase=float64_phase)
+    amp = eng.view_amplitude(h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg,
+                             aperture_deg=aperture_deg, view=view, cancel=cancel)
+    levels = clip if clip is not None else clip_levels(amp, config)
+    return ViewResult(0, float(h_angle_deg), float(v_angle_deg), amp,
+                      apply_clip(amp, levels, config), win, tuple(eng.output_pitch_m))
+
+
+# -- output ----------------------------------------------------------------------------
+
+def view_stems(result: SweepResult, config: NRSHConfig) -> list[str]:
+    """NRSH file stems of the views (duplicates disambiguated with ``_i<index>``)."""
+    from hol2lfd_qt.optics.naming import nrsh_name, unique_names
+
+    prefix = str(config.extra.get("name_prefix", "") or "")
+    p = result.params
+    return unique_names([nrsh_name(config.name, h_angle_deg=v.h_angle_deg,
+                                   v_angle_deg=v.v_angle_deg, aperture=p.aperture_deg,
+                                   distance_m=p.distance_m, prefix=prefix)
+                         for v in result.views])
+
+
+def _png_array(image: np.ndarray, bits: int) -> np.ndarray:
+    from hol2lfd_qt.optics.postprocess import quantise
+
+    q = quantise(image, bits)
+    return q[:, :, 0] if q.ndim == 3 and q.shape[2] == 1 else q
+
+
+def views_document(result: SweepResult, hologram: Hologram, config: NRSHConfig,
+                   files: list[str], npys: list[str | None]) -> dict:
+    """The views.json content (DESIGN.md §5)."""
+    p = result.params
+    return {
+        "format": 1,
+        "hologram": hologram.summary(),
+        "config": config.name,
+        "view": p.view,
+        "engine": p.engine,
+        "cols": p.cols,
+        "rows": p.rows,
+        "distance_m": p.distance_m,
+        "aperture_deg": p.aperture_deg,
+        "clip": [float(result.clip[0]), float(result.clip[1])],
+        "skipped": list(result.skipped),
+        "views": [
+            {"index": v.index, "file": f, "npy": n, "h_angle_deg": v.h_angle_deg,
+             "v_angle_deg": v.v_angle_deg,
+             "window": v.window.as_list() if v.window is not None else None}
+            for v, f, n in zip(result.views, files, npys, strict=True)
+        ],
+    }
+
+
+def write_sweep(result: SweepResult, hologram: Hologram, config: NRSHConfig,
+                out_dir: str | Path, *, npy: bool = False) -> Path:
+    """Write the views as NRSH-named PNGs (``bit_depth`` bits, NRSH quantisation) and
+    ``views.json`` into ``out_dir`` (atomic writes, no timestamps). Returns the path of
+    views.json."""
+    from hol2lfd_qt.io.atomic import atomic_path, write_text
+    from hol2lfd_qt.optics.pngio import write_png
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    stems = view_stems(result, config)
+    files, npys = [], []
+    for v, stem in zip(result.views, stems, strict=True):
+        write_png(out / f"{stem}.png", _png_array(v.image, config.bit_depth))
+        files.append(f"{stem}.png")
+        if npy:
+            with atomic_path(out / f"{stem}.npy") as tmp, open(tmp, "wb") as fh:
+                np.save(fh, v.image)
+            npys.append(f"{stem}.npy")
+        else:
+            npys.append(None)
+    doc = views_document(result, hologram, config, files, npys)
+    return write_text(out / "views.json", json.dumps(doc, indent=2) + "\n")
+
+
+def write_view(view: ViewResult, config: NRSHConfig, path: str | Path, *,
+               npy: bool = False) -> Path:
+    """Write one view as a PNG (and ``.npy`` of the float image with ``npy``)."""
+    from hol2lfd_qt.io.atomic import atomic_path
+    from hol2lfd_qt.optics.pngio import write_png
+
+    path = Path(path)
+    write_png(path, _png_array(view.image, config.bit_depth))
+    if npy:
+        with atomic_path(path.with_suffix(".npy")) as tmp, open(tmp, "wb") as fh:
+            np.save(fh, view.image)
+    return path
