@@ -1,0 +1,193 @@
+"""One interface for every way of putting a quilt on a Looking Glass.
+
+``open_display(transport)`` returns a :class:`Display`:
+
+============  ==========================================================================
+transport     what it does
+============  ==========================================================================
+"service"     HoloPlay Service: CBOR over NNG req/rep (``ipc://`` or ``ws://`` address)
+"bridge"      Looking Glass Bridge: HTTP on localhost:33334
+"window"      driverless: interleave here, full-screen window on the Portrait's screen (Qt)
+"file"        write ``<name>_qs<cols>x<rows>a<aspect>.png`` (+ sidecar) for another player
+"auto"        the first of service, bridge, window that answers
+============  ==========================================================================
+
+Every display has ``transport`` (the name above), ``info() -> DisplayInfo``,
+``show(quilt, layout=None)`` (``quilt`` a file path or a uint8 (H, W, 3) array), ``hide()``
+and ``close()``, and is a context manager. Failures raise
+:class:`~hol2lfd_qt.errors.DeviceError` with ``transport`` and, for replies carrying an
+error, ``code``.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from hol2lfd_qt.errors import DeviceError, Hol2LFDError, ParameterError
+from hol2lfd_qt.lgp.calibration import Calibration
+from hol2lfd_qt.quilt.layout import QuiltLayout
+
+TRANSPORTS = ("auto", "service", "bridge", "window", "file")
+
+
+@dataclass(frozen=True)
+class DisplayInfo:
+    """What a transport knows about the display it drives.
+
+    ``calibration`` and ``default_layout`` are ``None`` when the transport cannot tell
+    (e.g. the file transport without a calibration).
+    """
+
+    transport: str
+    name: str = ""
+    calibration: Calibration | None = None
+    default_layout: QuiltLayout | None = None
+    hwid: str = ""
+    index: int = 0
+    state: str = "ok"
+    version: str = ""
+    address: str = ""
+    extra: dict = field(default_factory=dict, compare=False)
+
+
+@runtime_checkable
+class Display(Protocol):
+    """The interface every transport implements."""
+
+    transport: str
+
+    def info(self) -> DisplayInfo: ...
+
+    def show(self, quilt: str | Path | np.ndarray, layout: QuiltLayout | None = None) -> Any: ...
+
+    def hide(self) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class BaseDisplay:
+    """Context-manager plumbing shared by the transports."""
+
+    transport = "?"
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:  # pragma: no cover - overridden
+        pass
+
+
+@dataclass(frozen=True)
+class PreparedQuilt:
+    """A quilt ready to send: its encoded file bytes, its layout, its path if any."""
+
+    data: bytes
+    layout: QuiltLayout
+    path: Path | None
+    array: np.ndarray | None = None
+
+
+def encode_png(quilt: np.ndarray, *, compress_level: int = 1) -> bytes:
+    """PNG file bytes of a uint8 (H, W, 3) array (fast compression)."""
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(quilt), mode="RGB").save(
+        buf, format="PNG", compress_level=compress_level)
+    return buf.getvalue()
+
+
+def prepare_quilt(quilt: str | Path | np.ndarray, layout: QuiltLayout | None = None, *,
+                  need_bytes: bool = True, need_array: bool = False) -> PreparedQuilt:
+    """Resolve a quilt argument into bytes + layout.
+
+    A path is sent as its exact file bytes; its layout is ``layout`` if given, else read
+    from the file (text chunk, sidecar or ``_qs`` name). An array needs ``layout``, unless
+    it has the Portrait's default 3360 × 3360 size.
+    """
+    if isinstance(quilt, str | Path):
+        path = Path(quilt)
+        if not path.is_file():
+            raise ParameterError(f"{path}: no such quilt file", field="quilt")
+        array = None
+        if layout is None or need_array:
+            from hol2lfd_qt.quilt.io import load_quilt
+
+            array, found, _ = load_quilt(path)
+            layout = layout or found
+        data = path.read_bytes() if need_bytes else b""
+        return PreparedQuilt(data, layout, path, array)
+    array = np.asarray(quilt)
+    if array.dtype != np.uint8 or array.ndim != 3 or array.shape[2] != 3:
+        raise ParameterError(f"expected a uint8 (H, W, 3) quilt, got {array.dtype} "
+                             f"{array.shape}", field="quilt")
+    if layout is None:
+        if array.shape[:2] == (3360, 3360):
+            layout = QuiltLayout.portrait()
+        else:
+            raise ParameterError("a quilt array needs its layout", field="layout")
+    if array.shape[:2] != (layout.height, layout.width):
+        raise ParameterError(f"quilt is {array.shape[1]}×{array.shape[0]}, layout says "
+                             f"{layout.width}×{layout.height}", field="layout")
+    return PreparedQuilt(encode_png(array) if need_bytes else b"", layout, None, array)
+
+
+def open_display(transport: str = "auto", address: str | None = None, *,
+                 timeout_s: float = 5.0, calibration: Calibration | None = None,
+                 **options) -> Display:
+    """Open a display by transport name.
+
+    Parameters
+    ----------
+    transport : {"auto", "service", "bridge", "window", "file"}
+    address : str, optional
+        Service: an NNG address (default ``ipc:///tmp/holoplay-driver.ipc``; ``ws://…``
+        works too). Bridge: base URL (default ``http://localhost:33334``). File: output
+        folder or file. Window: a Qt screen name. Auto: passed to the service.
+    timeout_s : float
+        How long to wait for a reply (service, bridge).
+    calibration : Calibration, optional
+        Window transport: the calibration to interleave with (else discovered from the
+        calibration drive / USB). File transport: reported by ``info()``.
+
+    Raises
+    ------
+    DeviceError
+        When the transport is not available; for ``auto``, naming why each one failed.
+    """
+    if transport not in TRANSPORTS:
+        raise ParameterError(f"expected one of {TRANSPORTS}, got {transport!r}",
+                             field="transport")
+    if transport == "service":
+        from hol2lfd_qt.lgp.service import ServiceDisplay
+
+        return ServiceDisplay(address, timeout_s=timeout_s, **options)
+    if transport == "bridge":
+        from hol2lfd_qt.lgp.bridge import BridgeDisplay
+
+        return BridgeDisplay(address, timeout_s=timeout_s, **options)
+    if transport == "window":
+        from hol2lfd_qt.lgp.window import WindowDisplay
+
+        return WindowDisplay(calibration=calibration, screen_name=address, **options)
+    if transport == "file":
+        from hol2lfd_qt.lgp.file import FileDisplay
+
+        return FileDisplay(address, calibration=calibration, **options)
+    reasons = []
+    for name in ("service", "bridge", "window"):
+        try:
+            return open_display(name, address if name == "service" else None,
+                                timeout_s=timeout_s, calibration=calibration)
+        except Hol2LFDError as err:
+            reasons.append(f"{name}: {err}")
+    raise DeviceError("no Looking Glass transport answered (" + "; ".join(reasons) + ")",
+                      transport="auto")
