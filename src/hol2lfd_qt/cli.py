@@ -17,6 +17,7 @@ import sys
 COMMAND_MODULES = [
     "hol2lfd_qt.commands.io",
     "hol2lfd_qt.commands.presets",
+    "hol2lfd_qt.commands.sht",
 ]
 
 

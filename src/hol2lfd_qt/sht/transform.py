@@ -69,9 +69,12 @@ def _psh_module(backend: str):
 
 @lru_cache(maxsize=16)
 def _glq(lmax: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    from pyshtools.expand import SHGLQ
+    from scipy.special import roots_legendre
 
-    zero, w = SHGLQ(lmax)
+    # the Gauss–Legendre nodes of pyshtools' SHGLQ (cos colatitude, north first), without
+    # importing pyshtools for the ducc0 backend
+    x, wx = roots_legendre(lmax + 1)
+    zero, w = np.ascontiguousarray(x[::-1]), np.ascontiguousarray(wx[::-1])
     theta = np.arccos(zero)
     phi = 2 * np.pi * np.arange(2 * lmax + 1) / (2 * lmax + 1)
     for a in (zero, w, theta, phi):
