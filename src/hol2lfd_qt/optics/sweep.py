@@ -23,7 +23,7 @@ from hol2lfd_qt.optics import aperture as ap
 from hol2lfd_qt.optics.engines import get_engine
 from hol2lfd_qt.optics.params import SweepParams
 from hol2lfd_qt.optics.postprocess import apply_clip, clip_levels
-from hol2lfd_qt.progress import CancelToken, Progress, check
+from hol2lfd_qt.progress import CancelToken, Progress, check, drive
 
 
 @dataclass(frozen=True, eq=False)
@@ -224,8 +224,10 @@ def render_view(hologram: Hologram, config: NRSHConfig, *, distance_m: float,
                 h_angle_deg: float = 0.0, v_angle_deg: float = 0.0, aperture_deg=0.0,
                 view: str = "perspective", engine: str = "reference",
                 clip: tuple[float, float] | None = None, cancel: CancelToken | None = None,
-                float64_phase: bool = False) -> ViewResult:
+                float64_phase: bool = False, on_progress=None) -> ViewResult:
     """Render one view; ``clip`` reuses given levels, else this view's own (NRSH).
+
+    ``on_progress`` (optional) receives the engine's "fft" Progress events.
 
     Raises ApertureOutOfBounds (before work) when the aperture does not fit, naming the
     largest angle that would.
@@ -260,8 +262,8 @@ def render_view(hologram: Hologram, config: NRSHConfig, *, distance_m: float,
                                       views=[(0, reason)], max_angle_deg=mx)
     eng = get_engine(engine)(hologram, config, distance_m=distance_m,
                              float64_phase=float64_phase)
-    amp = eng.view_amplitude(h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg,
-                             aperture_deg=aperture_deg, view=view, cancel=cancel)
+    amp = drive(_engine_iter(eng, h=h_angle_deg, v=v_angle_deg, a=aperture_deg, view=view,
+                             cancel=cancel), on_progress)
     levels = clip if clip is not None else clip_levels(amp, config)
     return ViewResult(0, float(h_angle_deg), float(v_angle_deg), amp,
                       apply_clip(amp, levels, config), win, tuple(eng.output_pitch_m))

@@ -1,0 +1,188 @@
+"""CLI commands of the NRSH port: ``render`` (one view) and ``sweep`` (all views).
+
+Input is an EXR pair with an NRSH config (``--real --imag --config``) or a preset
+(``--preset NAME|FILE``, whose values the flags override). Heavy imports happen inside
+the command functions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def _aperture(text: str):
+    """``6`` (degrees) or NRSH's pixel mode ``2048x2048``."""
+    t = text.strip().lower().strip("[]")
+    if "x" in t:
+        try:
+            a, b = (int(s) for s in t.split("x"))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected DEG or HxW pixels, got {text!r}") from None
+        return (a, b)
+    try:
+        return float(t)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected DEG or HxW pixels, got {text!r}") from None
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("input (an EXR pair with its NRSH config, or a preset)")
+    g.add_argument("--real", type=Path, help="real-part EXR")
+    g.add_argument("--imag", type=Path, help="imaginary-part EXR")
+    g.add_argument("--config", type=Path, help="NRSH config (.txt)")
+    g.add_argument("--preset", help="preset name or .toml file (flags override its values)")
+    g.add_argument("--data-dir", type=Path, help="folder holding the preset's EXR pair")
+    p.add_argument("--distance", type=float, metavar="M", help="reconstruction distance z (m)")
+    p.add_argument("--aperture", type=_aperture, metavar="DEG",
+                   help="aperture half-angle in degrees (0 = whole hologram) or HxW pixels")
+    p.add_argument("--engine", choices=["reference", "fast"], help="default: reference")
+    p.add_argument("--view", choices=["perspective", "orthographic", "nrsh-orthographic"],
+                   help="view model (default perspective)")
+    p.add_argument("--float64-phase", action="store_true",
+                   help="ASM phase in float64 instead of NRSH's float32")
+    p.add_argument("--npy", action="store_true",
+                   help="also save the float image before quantisation (.npy)")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("render", help="reconstruct one view (NRSH semantics) to a PNG")
+    _common(p)
+    p.add_argument("--h-angle", type=float, metavar="DEG", help="horizontal angle (default 0)")
+    p.add_argument("--v-angle", type=float, metavar="DEG", help="vertical angle (default 0)")
+    p.add_argument("-o", "--out", type=Path,
+                   help="output PNG, or a folder for the NRSH-named PNG (default: .)")
+    p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser("sweep", help="render the views of an angle sweep (NRSH-named PNGs + "
+                       "views.json)")
+    _common(p)
+    p.add_argument("--h-range", type=float, nargs=2, metavar=("MIN", "MAX"),
+                   help="horizontal angle range in degrees")
+    p.add_argument("--v-range", type=float, nargs=2, metavar=("MIN", "MAX"),
+                   help="vertical angle range in degrees")
+    p.add_argument("--cols", type=int, metavar="N_h", help="quilt columns")
+    p.add_argument("--rows", type=int, metavar="N_v", help="quilt rows")
+    p.add_argument("--grid", action="store_true",
+                   help="2D grid: θ over columns, φ over rows (default: one sweep)")
+    p.add_argument("--skip-out-of-bounds", action="store_true",
+                   help="skip views whose aperture leaves the hologram instead of failing")
+    p.add_argument("-o", "--out", type=Path, required=True, help="output folder")
+    p.set_defaults(func=cmd_sweep)
+
+
+def _load_inputs(args):
+    """(hologram, config, base SweepParams or None) from the flags or a preset."""
+    from hol2lfd_qt.errors import ParameterError
+    from hol2lfd_qt.io.exr import read_pair
+    from hol2lfd_qt.io.nrsh_config import load_config
+
+    base = None
+    if args.preset:
+        if args.real or args.imag:
+            raise ParameterError("give either --preset or --real/--imag, not both",
+                                 field="preset")
+        from hol2lfd_qt.io.presets import load_preset
+
+        preset = load_preset(args.preset)
+        config = load_config(args.config) if args.config else preset.config
+        base = preset.sweep
+        real, imag = preset.hologram_files(args.data_dir)
+        name = preset.dataset.name
+    else:
+        missing = [f"--{n}" for n in ("real", "imag", "config") if getattr(args, n) is None]
+        if missing:
+            raise ParameterError(f"missing {', '.join(missing)} (or give --preset)",
+                                 field=missing[0].lstrip("-"))
+        config = load_config(args.config)
+        real, imag = args.real, args.imag
+        name = config.name
+    if args.engine == "fast":
+        from hol2lfd_qt.optics.engines import get_engine
+
+        get_engine("fast")  # a clear error before reading gigabytes, if not available
+    holo = read_pair(real, imag, pitch=config.pixel_pitch, wavelengths=config.wlen, name=name)
+    return holo, config, base
+
+
+def _sweep_params(args, base, *, single: bool):
+    from hol2lfd_qt.errors import ParameterError
+    from hol2lfd_qt.optics.params import SweepParams
+
+    d = base.to_dict() if base is not None else {}
+    if args.distance is not None:
+        d["distance_m"] = args.distance
+    if "distance_m" not in d:
+        raise ParameterError("missing --distance (metres)", field="distance")
+    if args.aperture is not None:
+        d["aperture_deg"] = args.aperture
+    elif base is None:
+        d["aperture_deg"] = 0.0
+    for flag, key in (("engine", "engine"), ("view", "view")):
+        if getattr(args, flag) is not None:
+            d[key] = getattr(args, flag)
+    if args.float64_phase:
+        d["float64_phase"] = True
+    if single:
+        return d
+    for flag, key in (("h_range", "h_range_deg"), ("v_range", "v_range_deg"),
+                      ("cols", "cols"), ("rows", "rows")):
+        if getattr(args, flag) is not None:
+            d[key] = tuple(getattr(args, flag)) if flag.endswith("range") else getattr(args, flag)
+    if args.grid:
+        d["grid"] = True
+    if args.skip_out_of_bounds:
+        d["skip_out_of_bounds"] = True
+    if not isinstance(d.get("aperture_deg", 0.0), float | int):
+        raise ParameterError("pixel-mode apertures are for single views (render); the sweep "
+                             "takes an angle in degrees", field="aperture")
+    return SweepParams.from_dict(d)
+
+
+def cmd_render(args) -> int:
+    from hol2lfd_qt.optics.naming import nrsh_name
+    from hol2lfd_qt.optics.sweep import render_view, write_view
+    from hol2lfd_qt.progress import TerminalBar
+
+    holo, config, base = _load_inputs(args)
+    d = _sweep_params(args, base, single=True)
+    h = args.h_angle if args.h_angle is not None else 0.0
+    v = args.v_angle if args.v_angle is not None else 0.0
+    a = d.get("aperture_deg", 0.0)
+    view = render_view(holo, config, distance_m=d["distance_m"], h_angle_deg=h, v_angle_deg=v,
+                       aperture_deg=a, view=d.get("view", "perspective"),
+                       engine=d.get("engine", "reference"),
+                       float64_phase=d.get("float64_phase", False),
+                       on_progress=TerminalBar("render"))
+    out = args.out if args.out is not None else Path(".")
+    if out.suffix.lower() != ".png":
+        prefix = str(config.extra.get("name_prefix", "") or "")
+        out = out / (nrsh_name(config.name, h_angle_deg=h, v_angle_deg=v, aperture=a,
+                               distance_m=d["distance_m"], prefix=prefix) + ".png")
+    write_view(view, config, out, npy=args.npy)
+    print(out)
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    from hol2lfd_qt.optics.sweep import run_sweep, write_sweep
+    from hol2lfd_qt.progress import Progress, TerminalBar, drive
+
+    holo, config, base = _load_inputs(args)
+    params = _sweep_params(args, base, single=False)
+    bar = TerminalBar("sweep")
+
+    def on_progress(ev: Progress) -> None:
+        if ev.stage in ("view", "prepare"):
+            bar(ev)
+        elif ev.stage == "fft":
+            bar(Progress("fft", ev.done, ev.total, ev.message))
+
+    result = drive(run_sweep(holo, config, params), on_progress)
+    path = write_sweep(result, holo, config, args.out, npy=args.npy)
+    if result.skipped:
+        print(f"skipped {len(result.skipped)} out-of-bounds view(s): "
+              f"{', '.join(map(str, result.skipped))}", file=sys.stderr)
+    print(path)
+    return 0
