@@ -1,0 +1,122 @@
+"""Dask runner: ``scheduler="local"`` starts a :class:`distributed.LocalCluster`, any other
+string is the address of an existing scheduler to join (``tcp://host:8786``).
+
+One Dask task per job (the unit that pays: see docs/batch.md). Workers write their outputs
+themselves, so with a remote cluster ``out_dir`` and the input files must be on a file
+system every worker sees under the same path. Progress comes back over a
+:class:`distributed.Queue`, cancellation goes out over a :class:`distributed.Event`.
+
+Yields the same runner messages as :func:`hol2lfd_qt.batch.local.run_local`.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+import uuid
+from pathlib import Path
+
+from hol2lfd_qt.errors import ParameterError
+
+
+def _dask_task(job, out_dir: str, queue_name: str, event_name: str):
+    from distributed import Event, Queue
+
+    from hol2lfd_qt.batch.execute import execute_job, worker_label
+    from hol2lfd_qt.batch.local import EventCancel
+
+    q = Queue(queue_name)
+    q.put(("started", job.name, worker_label()))
+
+    def emit(ev):
+        try:
+            q.put(ev)
+        except Exception:  # progress is best effort; the job result is what counts
+            pass
+
+    return execute_job(job, Path(out_dir), on_event=emit, cancel=EventCancel(Event(event_name)))
+
+
+def open_client(scheduler: str, *, workers: int | None = None, processes: bool = True,
+                timeout_s: float = 30.0):
+    """(client, cluster or None) for ``scheduler`` ("local" or an address)."""
+    from distributed import Client, LocalCluster
+
+    if scheduler == "local":
+        from hol2lfd_qt.batch.local import cpu_count
+
+        n = workers or cpu_count()
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        return Client(cluster), cluster
+    try:
+        return Client(scheduler, timeout=timeout_s), None
+    except (OSError, TimeoutError, ValueError) as err:
+        raise ParameterError(f"cannot join the Dask scheduler at {scheduler!r} ({err})",
+                             field="scheduler") from err
+
+
+def run_dask(jobs, out_dir, *, scheduler: str = "local", workers: int | None = None,
+             cancel=None, processes: bool = True, poll_s: float = 0.1):
+    """Render ``jobs`` on Dask; yields runner messages. ``processes=False`` runs a local
+    cluster's workers as threads of this process (fast to start, used by quick tests)."""
+    from distributed import Event, Queue
+
+    from hol2lfd_qt.batch.execute import JobOutcome
+
+    jobs = list(jobs)
+    if not jobs:
+        return
+    client, cluster = open_client(scheduler, workers=workers, processes=processes)
+    tag = uuid.uuid4().hex[:8]
+    qname, ename = f"hol2lfd-progress-{tag}", f"hol2lfd-cancel-{tag}"
+    try:
+        q = Queue(qname, client=client)
+        ev = Event(ename, client=client)
+        futures = {client.submit(_dask_task, job, str(out_dir), qname, ename,
+                                 key=f"hol2lfd-{job.name}-{tag}", pure=False,
+                                 retries=0): job for job in jobs}
+        pending = set(futures)
+        cancelled = False
+        while pending:
+            if cancel is not None and cancel.cancelled and not cancelled:
+                cancelled = True
+                ev.set()
+                for f in pending:
+                    if f.status == "pending":
+                        f.cancel()
+            yield from _drain(q)
+            finished = [f for f in pending if f.status in ("finished", "error", "cancelled",
+                                                           "lost")]
+            for f in finished:
+                pending.discard(f)
+                job = futures[f]
+                if f.status == "finished":
+                    outcome = f.result()
+                elif f.status == "cancelled":
+                    outcome = JobOutcome(job.name, False, error="cancelled before it started",
+                                         error_type="Cancelled", cancelled=True)
+                else:
+                    try:
+                        exc = f.exception()
+                    except Exception as err:  # pragma: no cover
+                        exc = err
+                    outcome = JobOutcome(job.name, False,
+                                         error=f"Dask task failed: {type(exc).__name__}: {exc}",
+                                         error_type=type(exc).__name__)
+                yield ("outcome", outcome)
+            if not finished:
+                time.sleep(poll_s)
+        yield from _drain(q)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _drain(q):
+    try:
+        msgs = q.get(batch=True)
+    except Exception:  # pragma: no cover - scheduler gone
+        return
+    yield from (tuple(m) for m in msgs)

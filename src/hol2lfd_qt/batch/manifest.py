@@ -1,0 +1,135 @@
+"""The resumable-batch manifest: what each finished job was rendered from and produced.
+
+``<out_dir>/hol2lfd-manifest.json`` records, per job name: the job's parameter key
+(:meth:`Job.key`) and parameters, the SHA-256 of its two input files, and every output
+file with its size and SHA-256. A job is *current* (skipped on re-run) when all of these
+still match; anything else (new job, changed parameter, changed input, output missing or
+modified) re-renders it, and the reason is reported.
+
+Input checksums are cached by (absolute path, size, mtime) so a re-run of big datasets
+does not re-hash unchanged files. The manifest is written atomically by the process that
+drives the batch (never by workers). It carries no timestamps.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from hol2lfd_qt.io.atomic import write_text
+from hol2lfd_qt.io.presets import sha256_file
+
+MANIFEST_NAME = "hol2lfd-manifest.json"
+MANIFEST_FORMAT = 1
+
+
+@dataclass(frozen=True)
+class OutputFile:
+    """One output file, relative to the batch output folder."""
+
+    file: str
+    bytes: int
+    sha256: str
+
+    def to_dict(self) -> dict:
+        return {"file": self.file, "bytes": self.bytes, "sha256": self.sha256}
+
+
+def describe_outputs(out_dir: Path, folder: Path) -> list[OutputFile]:
+    """Every file under ``folder`` (sorted), with sizes and checksums, relative to ``out_dir``."""
+    files = sorted(p for p in folder.rglob("*") if p.is_file())
+    return [OutputFile(p.relative_to(out_dir).as_posix(), p.stat().st_size, sha256_file(p))
+            for p in files]
+
+
+def _flatten(d, prefix=""):
+    out = {}
+    if isinstance(d, dict):
+        for k, v in d.items():
+            out.update(_flatten(v, f"{prefix}.{k}" if prefix else str(k)))
+    else:
+        out[prefix] = d
+    return out
+
+
+def changed_fields(old: dict, new: dict) -> list[str]:
+    """Dotted names of the parameters that differ between two :meth:`Job.parameters`."""
+    a, b = _flatten(old), _flatten(new)
+    return sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+
+
+class Manifest:
+    """The manifest of one output folder (see the module docstring)."""
+
+    def __init__(self, out_dir: str | Path, data: dict | None = None):
+        self.out_dir = Path(out_dir)
+        data = data or {}
+        self.jobs: dict[str, dict] = dict(data.get("jobs", {}))
+        self.input_cache: dict[str, dict] = dict(data.get("inputs", {}))
+
+    @property
+    def path(self) -> Path:
+        return self.out_dir / MANIFEST_NAME
+
+    @classmethod
+    def load(cls, out_dir: str | Path) -> Manifest:
+        """Read ``<out_dir>/hol2lfd-manifest.json``; a missing or unreadable one is empty
+        (everything re-renders, which is always safe)."""
+        out_dir = Path(out_dir)
+        p = out_dir / MANIFEST_NAME
+        try:
+            data = json.loads(p.read_text(encoding="utf-8"))
+            if data.get("format") != MANIFEST_FORMAT:
+                data = None
+        except (OSError, ValueError, AttributeError):
+            data = None
+        return cls(out_dir, data)
+
+    def save(self) -> Path:
+        data = {"format": MANIFEST_FORMAT, "jobs": dict(sorted(self.jobs.items())),
+                "inputs": dict(sorted(self.input_cache.items()))}
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        return write_text(self.path, json.dumps(data, indent=1, sort_keys=True) + "\n")
+
+    # -- inputs ----------------------------------------------------------------------------
+    def input_sha256(self, path: str | Path) -> str:
+        """SHA-256 of an input file, cached by (absolute path, size, mtime_ns)."""
+        p = Path(path).resolve()
+        st = p.stat()
+        ent = self.input_cache.get(str(p))
+        if ent and ent.get("bytes") == st.st_size and ent.get("mtime_ns") == st.st_mtime_ns:
+            return ent["sha256"]
+        digest = sha256_file(p)
+        self.input_cache[str(p)] = {"bytes": st.st_size, "mtime_ns": st.st_mtime_ns,
+                                    "sha256": digest}
+        return digest
+
+    # -- jobs ------------------------------------------------------------------------------
+    def status(self, job, inputs: dict[str, str]) -> tuple[bool, str]:
+        """(current, reason): whether ``job`` with these input checksums is already done."""
+        ent = self.jobs.get(job.name)
+        if ent is None:
+            return False, "new job"
+        if ent.get("key") != job.key():
+            changed = changed_fields(ent.get("parameters", {}), job.parameters())
+            return False, "parameters changed: " + (", ".join(changed) or "(format)")
+        if ent.get("inputs") != inputs:
+            return False, "input files changed"
+        for o in ent.get("outputs", []):
+            p = self.out_dir / o["file"]
+            if not p.is_file():
+                return False, f"output missing: {o['file']}"
+            if p.stat().st_size != o["bytes"] or sha256_file(p) != o["sha256"]:
+                return False, f"output modified: {o['file']}"
+        if not ent.get("outputs"):
+            return False, "no outputs recorded"
+        return True, "up to date"
+
+    def record(self, job, inputs: dict[str, str], outputs: list[OutputFile]) -> None:
+        self.jobs[job.name] = {"key": job.key(), "parameters": job.parameters(),
+                               "inputs": dict(inputs),
+                               "outputs": [o.to_dict() for o in outputs]}
+
+    def forget(self, name: str) -> None:
+        self.jobs.pop(name, None)
