@@ -18,6 +18,7 @@ COMMAND_MODULES = [
     "hol2lfd_qt.commands.io",
     "hol2lfd_qt.commands.optics",
     "hol2lfd_qt.commands.presets",
+    "hol2lfd_qt.commands.batch",
     "hol2lfd_qt.commands.sht",
 ]
 
