@@ -1,0 +1,162 @@
+"""CLI commands on quilts: ``quilt`` (views → quilt) and ``interleave`` (quilt → native)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+from pathlib import Path
+
+_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".npy")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("quilt", help="assemble a folder of views into a quilt "
+                       "(<name>_qs<cols>x<rows>a<aspect>.png)")
+    p.add_argument("views_dir", type=Path, help="folder of views (uses views.json if present)")
+    p.add_argument("--cols", type=int, help="tile columns (default: views.json, else 8)")
+    p.add_argument("--rows", type=int, help="tile rows (default: views.json, else 6)")
+    size = p.add_mutually_exclusive_group()
+    size.add_argument("--tile", metavar="WxH", help="tile size in pixels (default 420x560)")
+    size.add_argument("--thesis", action="store_true", help="1024x1024 tiles (8192x6144 for 8x6)")
+    p.add_argument("--fit", choices=["letterbox", "crop"], default="letterbox",
+                   help="keep the view's aspect with black bars or by cropping its centre")
+    p.add_argument("--tone", choices=["full", "global"], default=None,
+                   help="one 8-bit mapping for all tiles: the dtype's full range, or the "
+                   "global min..max (default: global for 16-bit views, full otherwise)")
+    p.add_argument("--name", help="name stem of the output (default: hologram or folder name)")
+    p.add_argument("-o", "--out", type=Path, help="output file (default: in VIEWS_DIR)")
+    p.set_defaults(func=cmd_quilt)
+
+    p = sub.add_parser("interleave", help="compute the native (lenticular) panel image of a "
+                       "quilt for a display calibration")
+    p.add_argument("quilt", type=Path, help="quilt image (layout from its metadata or _qs name)")
+    p.add_argument("--calibration", type=Path, help="visual.json (default: the Portrait "
+                   "calibration of the mock device)")
+    p.add_argument("--view-angle", type=float, metavar="DEG",
+                   help="write what an eye at this horizontal angle sees (virtual lens) "
+                   "instead of the native image")
+    p.add_argument("-o", "--out", type=Path, required=True, help="output PNG")
+    p.set_defaults(func=cmd_interleave)
+
+
+def _natural_key(path: Path):
+    return [int(t) if t.isdigit() else t.lower() for t in re.split(r"(\d+)", path.name)]
+
+
+def read_view(path: Path):
+    """A view image as uint8/uint16/float array (PNG 8/16 bit, other Pillow formats, .npy);
+    an alpha channel is dropped."""
+    image = _read_view(path)
+    if image.ndim == 3 and image.shape[2] in (2, 4):
+        image = image[:, :, :image.shape[2] - 1]
+    return image
+
+
+def _read_view(path: Path):
+    import numpy as np
+
+    from hol2lfd_qt.errors import ParameterError
+
+    if not path.is_file():
+        raise ParameterError(f"{path}: view file not found", field="views")
+    try:
+        if path.suffix.lower() == ".npy":
+            return np.load(path, allow_pickle=False)
+        if path.suffix.lower() == ".png":
+            from hol2lfd_qt.optics.pngio import read_png
+
+            try:
+                return read_png(path)
+            except Exception:  # interlaced or palette PNGs: let Pillow read them
+                pass
+        from PIL import Image
+
+        with Image.open(path) as img:
+            if img.mode in ("I;16", "I;16B", "I;16L"):
+                return np.asarray(img, dtype=np.uint16)
+            return np.asarray(img.convert("RGB" if img.mode not in ("L",) else "L"))
+    except (OSError, ValueError) as err:
+        raise ParameterError(f"{path}: cannot read view: {err}", field="views") from err
+
+
+def collect_views(views_dir: Path) -> tuple[list[Path], dict]:
+    """View files in quilt order, and the views.json document (``{}`` without one)."""
+    from hol2lfd_qt.errors import ParameterError
+
+    if not views_dir.is_dir():
+        raise ParameterError(f"{views_dir}: not a folder", field="views_dir")
+    doc_path = views_dir / "views.json"
+    if doc_path.is_file():
+        try:
+            doc = json.loads(doc_path.read_text(encoding="utf-8"))
+            entries = sorted(doc["views"], key=lambda v: int(v.get("index", 0)))
+            files = [views_dir / str(v["file"]) for v in entries]
+        except (OSError, json.JSONDecodeError, KeyError, TypeError, ValueError) as err:
+            raise ParameterError(f"{doc_path}: unreadable views list ({err})",
+                                 field="views") from err
+        return files, doc
+    files = sorted((p for p in views_dir.iterdir()
+                    if p.suffix.lower() in _IMAGE_SUFFIXES and "_qs" not in p.name),
+                   key=_natural_key)
+    if not files:
+        raise ParameterError(f"{views_dir}: no view images and no views.json", field="views")
+    return files, {}
+
+
+def cmd_quilt(args) -> int:
+    from hol2lfd_qt.errors import ParameterError
+    from hol2lfd_qt.quilt import QuiltLayout, assemble, quilt_filename, save_quilt
+
+    files, doc = collect_views(args.views_dir)
+    cols = args.cols or int(doc.get("cols") or 8)
+    rows = args.rows or int(doc.get("rows") or 6)
+    if args.thesis:
+        tile = (1024, 1024)
+    elif args.tile:
+        match = re.fullmatch(r"(\d+)[xX×](\d+)", args.tile)
+        if not match:
+            raise ParameterError(f"expected WxH, got {args.tile!r}", field="--tile")
+        tile = (int(match[1]), int(match[2]))
+    else:
+        tile = (420, 560)
+    layout = QuiltLayout.from_tiles(cols, rows, *tile)
+    if len(files) != layout.n_views:
+        raise ParameterError(f"{args.views_dir}: {len(files)} views for a {cols}×{rows} "
+                             f"quilt ({layout.n_views} views)", field="views")
+    views = [read_view(f) for f in files]
+    quilt = assemble(views, layout, fit=args.fit, tone=args.tone)
+    name = args.name or (doc.get("hologram") or {}).get("name") or args.views_dir.resolve().name
+    out = args.out or args.views_dir / quilt_filename(name, layout)
+    metadata = {"views_dir": str(args.views_dir), "views": [f.name for f in files],
+                "fit": args.fit, "tone": args.tone or "default"}
+    for key in ("hologram", "config", "view", "engine", "distance_m", "aperture_deg"):
+        if key in doc:
+            metadata[key] = doc[key]
+    if doc.get("views"):
+        metadata["angles_deg"] = [[v.get("h_angle_deg"), v.get("v_angle_deg")]
+                                  for v in sorted(doc["views"], key=lambda v: v.get("index", 0))]
+    path = save_quilt(out, quilt, layout, metadata)
+    print(f"wrote {path} ({layout.cols}×{layout.rows} views, {layout.width}×{layout.height})")
+    return 0
+
+
+def cmd_interleave(args) -> int:
+    from PIL import Image
+
+    from hol2lfd_qt.io.atomic import atomic_path
+    from hol2lfd_qt.lgp.calibration import Calibration
+    from hol2lfd_qt.quilt import load_quilt, native_image, virtual_lens_view
+
+    quilt, layout, _ = load_quilt(args.quilt)
+    cal = Calibration.from_visual_json(args.calibration) if args.calibration \
+        else Calibration.portrait_mock()
+    image = native_image(quilt, layout, cal)
+    if args.view_angle is not None:
+        image = virtual_lens_view(image, cal, layout.n_views, args.view_angle)
+    with atomic_path(args.out) as tmp:
+        Image.fromarray(image).save(tmp, format="PNG")
+    what = f"virtual-lens view at {args.view_angle:g}°" if args.view_angle is not None \
+        else "native image"
+    print(f"wrote {args.out} ({what}, {cal.screen_w}×{cal.screen_h})")
+    return 0

@@ -1,0 +1,71 @@
+"""``hol2lfd quilt`` and ``hol2lfd interleave``."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from hol2lfd_qt.cli import main
+from hol2lfd_qt.lgp import Calibration
+from hol2lfd_qt.quilt import QuiltLayout, load_quilt, native_image, split
+
+
+def write_views(folder, n, *, with_json):
+    folder.mkdir()
+    names = []
+    for i in range(n):
+        view = np.zeros((32, 24, 3), np.uint8)
+        view[..., 0] = 10 + 20 * i
+        name = f"view_{i}.png"            # natural order: view_2 before view_10
+        Image.fromarray(view).save(folder / name)
+        names.append(name)
+    if with_json:
+        # listed out of order: the index decides
+        entries = [{"index": i, "file": names[i], "h_angle_deg": -5 + i, "v_angle_deg": 0}
+                   for i in reversed(range(n))]
+        (folder / "views.json").write_text(json.dumps({
+            "cols": 4, "rows": 3, "hologram": {"name": "scene"}, "views": entries}))
+
+
+@pytest.mark.parametrize("with_json", [True, False])
+def test_quilt_command_keeps_view_order(tmp_path, capsys, with_json):
+    views = tmp_path / "views"
+    write_views(views, 12, with_json=with_json)
+    out = tmp_path / "q.png"
+    argv = ["quilt", str(views), "--tile", "24x32", "-o", str(out)]
+    if not with_json:
+        argv += ["--cols", "4", "--rows", "3"]
+    assert main(argv) == 0
+    quilt, layout, meta = load_quilt(out)
+    assert layout == QuiltLayout(4, 3, 96, 96)
+    assert [int(t[0, 0, 0]) for t in split(quilt, layout)] == [10 + 20 * i for i in range(12)]
+    if with_json:
+        assert meta["hologram"] == {"name": "scene"}
+        assert meta["angles_deg"][0] == [-5, 0]
+
+
+def test_quilt_default_name_and_wrong_count(tmp_path, capsys):
+    views = tmp_path / "views"
+    write_views(views, 12, with_json=True)
+    assert main(["quilt", str(views), "--tile", "24x32"]) == 0
+    assert (views / "scene_qs4x3a0.75.png").is_file()
+    assert main(["quilt", str(views), "--cols", "5", "--rows", "3"]) == 2
+    assert "12 views for a 5×3 quilt" in capsys.readouterr().err
+
+
+def test_interleave_command(tmp_path, capsys):
+    layout = QuiltLayout(8, 6, 8 * 21, 6 * 28)
+    quilt = np.random.default_rng(2).integers(0, 256, (layout.height, layout.width, 3),
+                                              dtype=np.uint8)
+    qpath = tmp_path / "s_qs8x6a0.75.png"
+    Image.fromarray(quilt).save(qpath)
+    cal = Calibration.portrait_mock().replace(screen_w=96, screen_h=128)
+    visual = tmp_path / "visual.json"
+    visual.write_text(json.dumps(cal.to_visual_json()))
+    out = tmp_path / "native.png"
+    assert main(["interleave", str(qpath), "--calibration", str(visual), "-o", str(out)]) == 0
+    np.testing.assert_array_equal(np.asarray(Image.open(out)),
+                                  native_image(quilt, layout, cal.replace(hwid="")))
