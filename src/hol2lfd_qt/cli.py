@@ -20,6 +20,8 @@ COMMAND_MODULES = [
     "hol2lfd_qt.commands.presets",
     "hol2lfd_qt.commands.batch",
     "hol2lfd_qt.commands.sht",
+    "hol2lfd_qt.commands.quilt",
+    "hol2lfd_qt.commands.lgp",
 ]
 
 
