@@ -1,0 +1,179 @@
+"""View models: perspective / orthographic parallax, orthoscopy (DESIGN.md §5, §7), and
+the reference engine's shortcuts against the plain full-size computation."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hol2lfd_qt.errors import ApertureOutOfBounds, ParameterError
+from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.optics.aperture import aperture_window
+from hol2lfd_qt.optics.reference import ReferenceEngine
+from hol2lfd_qt.synth.points import PointSource, point_cloud_hologram, scaled_distance
+
+N = 256
+P = 0.4e-6
+GREEN = 532e-9
+Z = scaled_distance(N)  # 0.106 mm: the thesis geometry scaled to 256 samples
+PSI = 5.0
+THETA = 10.0
+
+
+def config(**kw):
+    base = dict(wlen=(GREEN,), pixel_pitch=(P, P), method="asm", zero_pad=True, apod=True)
+    base.update(kw)
+    return NRSHConfig(**base)
+
+
+@pytest.fixture(scope="module")
+def scene():
+    """Three points in three bands of rows: in focus (y = +25 µm), near (0), deep (-25)."""
+    pts = [PointSource(5e-6, 25e-6, Z), PointSource(-5e-6, 0.0, 0.7 * Z),
+           PointSource(0.0, -25e-6, 1.5 * Z)]
+    return point_cloud_hologram(pts, shape=(N, N), wavelengths_m=(GREEN,))
+
+
+def centroid_x(img, y_lo_m, y_hi_m):
+    """Intensity centroid along x (metres) of the rows with y in [y_lo, y_hi]."""
+    rows = np.arange(N)
+    y = (N / 2 - rows) * P
+    band = img[(y >= y_lo_m) & (y <= y_hi_m)] ** 2
+    x = (np.arange(N) - N / 2) * P
+    prof = band.sum(axis=0)
+    return float((prof * x).sum() / prof.sum())
+
+
+def positions(engine, theta, view):
+    a = engine.view_amplitude(h_angle_deg=theta, v_angle_deg=0, aperture_deg=PSI, view=view)
+    img = a[:, :, 0]
+    return {"focus": centroid_x(img, 12.5e-6, 40e-6), "near": centroid_x(img, -12e-6, 12e-6),
+            "deep": centroid_x(img, -40e-6, -12.5e-6)}
+
+
+@pytest.fixture(scope="module")
+def engine(scene):
+    return ReferenceEngine(scene, config(), distance_m=Z)
+
+
+def test_perspective_parallax(engine):
+    p0 = positions(engine, 0.0, "perspective")
+    p1 = positions(engine, THETA, "perspective")
+    x_c = Z * math.tan(math.radians(THETA))
+    for key, z_o in (("deep", 1.5 * Z), ("near", 0.7 * Z)):
+        expected = x_c * (1 - Z / z_o)
+        assert abs((p1[key] - p0[key]) - expected) < 0.1 * abs(expected) + P, key
+    assert abs(p1["focus"] - p0["focus"]) < P  # the in-focus point stays put
+
+
+def test_orthographic_parallax_same_direction(engine):
+    p0 = positions(engine, 0.0, "orthographic")
+    p1 = positions(engine, THETA, "orthographic")
+    t = math.tan(math.radians(THETA))
+    deep = p1["deep"] - p0["deep"]
+    near = p1["near"] - p0["near"]
+    assert abs(deep - 0.5 * Z * t) < 0.1 * 0.5 * Z * t + P  # |z_o - z| tanθ
+    assert abs(near + 0.3 * Z * t) < 0.1 * 0.3 * Z * t + P
+    assert abs(p1["focus"] - p0["focus"]) < P
+    # the same direction as the perspective view for the same θ
+    q0 = positions(engine, 0.0, "perspective")
+    q1 = positions(engine, THETA, "perspective")
+    assert np.sign(deep) == np.sign(q1["deep"] - q0["deep"]) == 1
+    assert np.sign(near) == np.sign(q1["near"] - q0["near"]) == -1
+
+
+@pytest.mark.parametrize("view", ["perspective", "orthographic", "nrsh-orthographic"])
+def test_orthoscopic_from_first_to_last_view(engine, view):
+    # DESIGN.md §7: from view 0 (θ < 0) to the last view (θ > 0) the camera moves to +x;
+    # a point deeper than the focus moves the same way, a nearer one the opposite way.
+    first = positions(engine, -THETA, view)
+    last = positions(engine, THETA, view)
+    assert last["deep"] - first["deep"] > 2 * P
+    assert last["near"] - first["near"] < -2 * P
+    assert abs(last["focus"] - first["focus"]) < 1.5 * P
+
+
+def test_nrsh_orthographic_equals_explicit_shifts(scene):
+    cfg = config()
+    eng = ReferenceEngine(scene, cfg, distance_m=Z, float64_phase=True)
+    got = eng.view_amplitude(h_angle_deg=8, v_angle_deg=-3, aperture_deg=PSI,
+                             view="nrsh-orthographic")[:, :, 0]
+    # NRSH written out: propagate, fftshift(fft2(ifftshift(U))), window, back
+    u = np.fft.ifft2(np.fft.fft2(np.pad(scene.channel(0), N // 2)) *
+                     eng_tf(2 * N, Z))[N // 2:N // 2 + N, N // 2:N // 2 + N]
+    s = np.fft.fftshift(np.fft.fft2(np.fft.ifftshift(u)))
+    w = aperture_window((N, N), (P, P), distance_m=Z, h_angle_deg=8, v_angle_deg=-3,
+                        aperture_deg=PSI)
+    m = np.zeros_like(s)
+    rs, cs = w.slices
+    m[rs, cs] = s[rs, cs] * np.outer(np.hanning(w.rows), np.hanning(w.cols))
+    ref = np.abs(np.fft.ifftshift(np.fft.ifft2(np.fft.fftshift(m))))
+    assert np.linalg.norm(got - ref) / np.linalg.norm(ref) < 1e-5
+
+
+def eng_tf(n, z):
+    f = np.fft.fftfreq(n, P)
+    fx, fy = np.meshgrid(f, f)
+    arg = 1 / GREEN**2 - fx**2 - fy**2
+    t = np.exp(-2j * np.pi * z * np.sqrt(np.maximum(arg, 0)))
+    t[arg <= 0] = 0
+    return t
+
+
+def test_physical_orthographic_equals_full_size_band_filter(scene):
+    eng = ReferenceEngine(scene, config(), distance_m=Z, float64_phase=True)
+    th, ph = 7.0, 2.0
+    got = eng.view_amplitude(h_angle_deg=th, v_angle_deg=ph, aperture_deg=PSI,
+                             view="orthographic")[:, :, 0]
+    n2 = 2 * N
+    f = np.fft.fftfreq(n2, P)
+    fx, fyr = np.meshgrid(f, f)
+    fy = -fyr  # array rows run down, y up
+    s = math.sin(math.radians(PSI)) / GREEN
+    cx, cy = math.sin(math.radians(th)) / GREEN, math.sin(math.radians(ph)) / GREEN
+    inside = (np.abs(fx - cx) <= s) & (np.abs(fy - cy) <= s)
+    hann = (0.5 * (1 + np.cos(np.pi * (fx - cx) / s)) * 0.5 * (1 + np.cos(np.pi * (fy - cy) / s)))
+    spec = np.fft.fft2(np.pad(scene.channel(0), N // 2)) * eng_tf(n2, Z) * hann * inside
+    ref = np.abs(np.fft.ifft2(spec))[N // 2:N // 2 + N, N // 2:N // 2 + N]
+    assert np.linalg.norm(got - ref) / np.linalg.norm(ref) < 1e-4
+
+
+def test_out_of_bounds_view_is_refused(scene):
+    eng = ReferenceEngine(scene, config(), distance_m=Z)
+    with pytest.raises(ApertureOutOfBounds):
+        eng.view_amplitude(h_angle_deg=40, aperture_deg=PSI)
+    with pytest.raises(ApertureOutOfBounds):
+        eng.view_amplitude(h_angle_deg=60, aperture_deg=PSI, view="orthographic")
+    with pytest.raises(ParameterError, match="view"):
+        eng.view_amplitude(view="sideways")
+
+
+def test_intensity_and_channels_and_mismatch():
+    h = point_cloud_hologram([PointSource(0, 0, Z)], shape=(64, 64))
+    cfg3 = NRSHConfig(wlen=h.wavelengths, pixel_pitch=(P,), save_intensity=True)
+    eng = ReferenceEngine(h, cfg3, distance_m=Z / 4)
+    a = eng.view_amplitude()
+    amp = ReferenceEngine(h, cfg3.with_overrides(save_intensity=False),
+                          distance_m=Z / 4).view_amplitude()
+    assert a.shape == (64, 64, 3) and a.dtype == np.float32
+    assert np.allclose(a, amp**2, rtol=1e-5)
+    with pytest.raises(ParameterError, match="wlen"):
+        ReferenceEngine(h, config(), distance_m=Z)
+
+
+def test_fresnel_engine_resamples_colours_to_one_grid():
+    # paraxial geometry (4 µm pitch); each colour's Fresnel pitch is λz/(Np); the engine
+    # returns every colour on the blue grid, so a white point lands on one pixel.
+    n, p = 128, 4e-6
+    wl = (640e-9, 532e-9, 473e-9)
+    z = n * p * p / wl[2]
+    h = point_cloud_hologram([PointSource(100e-6, 60e-6, z)], shape=(n, n), pitch_m=p,
+                             wavelengths_m=wl)
+    cfg = NRSHConfig(wlen=wl, pixel_pitch=(p,), method="fresnel")
+    eng = ReferenceEngine(h, cfg, distance_m=z)
+    assert eng.output_pitch_m == pytest.approx((p, p))
+    a = eng.view_amplitude()
+    exp = (round(n / 2 - 60e-6 / p), round(n / 2 + 100e-6 / p))
+    for c in range(3):
+        r, cc = np.unravel_index(np.argmax(a[:, :, c]), a.shape[:2])
+        assert abs(r - exp[0]) <= 1 and abs(cc - exp[1]) <= 1, c
