@@ -107,6 +107,9 @@ class Preset:
     colour: str = "rgb"  # rgb | R | G | B (one channel shown as grey)
     path: Path | None = field(default=None, compare=False)
     config_file: str = ""  # as written in the preset (relative), for saving back
+    #: NRSH keys given inline in [config] beside ``file`` (they override the file), kept
+    #: so that saving the preset writes them back.
+    config_overrides: dict = field(default_factory=dict, compare=False)
 
     # -- helpers ------------------------------------------------------------------------
     def hologram_files(self, data_dir: str | Path | None = None) -> tuple[Path, Path]:
@@ -309,6 +312,7 @@ def preset_from_dict(data: dict, *, path: str | Path | None = None) -> Preset:
         description=_typed(path, "description", data.get("description", ""), str, "a string"),
         version=_typed(path, "version", data.get("version", 1), int, "an integer"),
         colour=colour, path=path, config_file=str(config_file),
+        config_overrides=dict(cfg_t) if config_file else {},
     )
 
 
@@ -349,7 +353,7 @@ def preset_to_dict(preset: Preset) -> dict:
     ds = {k: list(v) if isinstance(v, tuple) else v for k, v in ds.items()
           if v not in ("", None, ())}
     if preset.config_file:
-        cfg: dict = {"file": preset.config_file}
+        cfg: dict = {"file": preset.config_file, **preset.config_overrides}
     else:
         c = preset.config
         cfg = {"wlen": list(c.wlen), "pixel_pitch": list(c.pixel_pitch), "method": c.method,
