@@ -9,7 +9,13 @@ import pytest
 from PIL import Image
 
 from hol2lfd_qt.errors import ParameterError
-from hol2lfd_qt.quilt import QuiltLayout, load_quilt, quilt_filename, save_quilt
+from hol2lfd_qt.quilt import (
+    QuiltLayout,
+    load_quilt,
+    quilt_filename,
+    quilt_layout_of,
+    save_quilt,
+)
 from hol2lfd_qt.quilt.io import TEXT_KEY, sidecar_path
 
 LAYOUT = QuiltLayout(4, 3, 4 * 10, 3 * 12)
@@ -28,6 +34,7 @@ def test_png_round_trip_with_text_chunk_and_sidecar(tmp_path):
     got, layout, got_meta = load_quilt(path)
     np.testing.assert_array_equal(got, q)
     assert layout == LAYOUT and got_meta == meta
+    assert quilt_layout_of(path) == (LAYOUT, meta)       # without decoding the pixels
     with Image.open(path) as im:
         record = json.loads(im.text[TEXT_KEY])
     assert record["layout"]["cols"] == 4 and record["metadata"] == meta

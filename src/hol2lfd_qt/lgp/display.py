@@ -118,11 +118,15 @@ def prepare_quilt(quilt: str | Path | np.ndarray, layout: QuiltLayout | None = N
         if not path.is_file():
             raise ParameterError(f"{path}: no such quilt file", field="quilt")
         array = None
-        if layout is None or need_array:
+        if need_array:
             from hol2lfd_qt.quilt.io import load_quilt
 
             array, found, _ = load_quilt(path)
             layout = layout or found
+        elif layout is None:
+            from hol2lfd_qt.quilt.io import quilt_layout_of
+
+            layout = quilt_layout_of(path)[0]
         data = path.read_bytes() if need_bytes else b""
         return PreparedQuilt(data, layout, path, array)
     array = np.asarray(quilt)

@@ -15,7 +15,7 @@ No Qt here.
 """
 
 from hol2lfd_qt.quilt.assemble import ToneMap, assemble, fit_view, split
-from hol2lfd_qt.quilt.io import load_quilt, save_quilt
+from hol2lfd_qt.quilt.io import load_quilt, quilt_layout_of, save_quilt
 from hol2lfd_qt.quilt.layout import QuiltLayout, tile_origin
 from hol2lfd_qt.quilt.lens import view_angle_deg, view_for_angle, virtual_lens_view
 from hol2lfd_qt.quilt.naming import QuiltName, parse_quilt_filename, quilt_filename
@@ -23,7 +23,7 @@ from hol2lfd_qt.quilt.native import native_image, view_index_map
 
 __all__ = [
     "QuiltLayout", "QuiltName", "ToneMap", "assemble", "fit_view", "load_quilt",
-    "native_image", "parse_quilt_filename", "quilt_filename", "save_quilt", "split",
+    "native_image", "parse_quilt_filename", "quilt_layout_of", "quilt_filename", "save_quilt", "split",
     "tile_origin", "view_angle_deg", "view_for_angle", "view_index_map",
     "virtual_lens_view",
 ]

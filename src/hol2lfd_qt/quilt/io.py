@@ -65,7 +65,8 @@ def save_quilt(path: str | Path, quilt: np.ndarray, layout: QuiltLayout,
 
 
 def _record_from(path: Path, image) -> dict | None:
-    raw = getattr(image, "text", {}).get(TEXT_KEY) if hasattr(image, "text") else None
+    """The parameter record from the text chunk (read before the pixels), else the sidecar."""
+    raw = image.info.get(TEXT_KEY) if image.format == "PNG" else None
     if raw is None:
         side = sidecar_path(path)
         if side.exists():
@@ -85,6 +86,45 @@ def _record_from(path: Path, image) -> dict | None:
     return record
 
 
+def _layout_from(path: Path, record: dict | None, width: int, height: int
+                 ) -> tuple[QuiltLayout, dict]:
+    if record is not None:
+        layout = QuiltLayout.from_dict(record["layout"])
+        metadata = record.get("metadata") or {}
+    else:
+        try:
+            name = parse_quilt_filename(path)
+        except ParameterError as err:
+            raise ParameterError(f"{path}: no quilt parameters (no text chunk, no sidecar) "
+                                 "and the name has no _qs<cols>x<rows>a<aspect> suffix",
+                                 field="layout") from err
+        layout = QuiltLayout(name.cols, name.rows, width, height)
+        metadata = {}
+    if (layout.width, layout.height) != (width, height):
+        raise ParameterError(f"{path}: image is {width}×{height} but its parameters say "
+                             f"{layout.width}×{layout.height}", field="layout")
+    return layout, metadata
+
+
+def _open(path: Path):
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        return Image.open(path)
+    except FileNotFoundError as err:
+        raise ParameterError(f"{path}: no such file", field="path") from err
+    except (UnidentifiedImageError, OSError) as err:
+        raise ParameterError(f"{path}: not a readable image ({err})", field="path") from err
+
+
+def quilt_layout_of(path: str | Path) -> tuple[QuiltLayout, dict]:
+    """Layout and metadata of a quilt file without decoding its pixels (see
+    :func:`load_quilt` for where they come from)."""
+    path = Path(path)
+    with _open(path) as image:
+        return _layout_from(path, _record_from(path, image), *image.size)
+
+
 def load_quilt(path: str | Path) -> tuple[np.ndarray, QuiltLayout, dict]:
     """Read a quilt and its parameters.
 
@@ -97,31 +137,12 @@ def load_quilt(path: str | Path) -> tuple[np.ndarray, QuiltLayout, dict]:
         uint8 (H, W, 3) array, :class:`QuiltLayout`, metadata dict (empty when unknown).
     """
     path = Path(path)
-    from PIL import Image, UnidentifiedImageError
-
-    try:
-        with Image.open(path) as image:
-            image.load()
+    with _open(path) as image:
+        try:
             record = _record_from(path, image)
             quilt = np.asarray(image.convert("RGB"), dtype=np.uint8)
-    except FileNotFoundError as err:
-        raise ParameterError(f"{path}: no such file", field="path") from err
-    except (UnidentifiedImageError, OSError) as err:
-        raise ParameterError(f"{path}: not a readable image ({err})", field="path") from err
-    h, w = quilt.shape[:2]
-    if record is not None:
-        layout = QuiltLayout.from_dict(record["layout"])
-        metadata = record.get("metadata") or {}
-    else:
-        try:
-            name = parse_quilt_filename(path)
-        except ParameterError as err:
-            raise ParameterError(f"{path}: no quilt parameters (no text chunk, no sidecar) "
-                                 "and the name has no _qs<cols>x<rows>a<aspect> suffix",
-                                 field="layout") from err
-        layout = QuiltLayout(name.cols, name.rows, w, h)
-        metadata = {}
-    if (layout.width, layout.height) != (w, h):
-        raise ParameterError(f"{path}: image is {w}×{h} but its parameters say "
-                             f"{layout.width}×{layout.height}", field="layout")
+        except OSError as err:
+            raise ParameterError(f"{path}: not a readable image ({err})",
+                                 field="path") from err
+    layout, metadata = _layout_from(path, record, quilt.shape[1], quilt.shape[0])
     return quilt, layout, metadata
