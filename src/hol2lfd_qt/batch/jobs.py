@@ -177,7 +177,10 @@ def _override_config(base: NRSHConfig, overrides: dict, *, path, fieldname) -> N
             return ", ".join(repr(float(x)) for x in v)
         return str(v)
 
-    text = format_config(base) + "".join(f"{k} : {nrsh(v)}\n" for k, v in overrides.items())
+    keys = {k.lower() for k in overrides}
+    kept = [ln for ln in format_config(base).splitlines(keepends=True)
+            if ln.split(":", 1)[0].strip().lower() not in keys]
+    text = "".join(kept) + "".join(f"{k} : {nrsh(v)}\n" for k, v in overrides.items())
     try:
         return parse_config(text, path=base.path, name=base.name)
     except Hol2LFDError as err:
