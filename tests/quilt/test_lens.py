@@ -16,7 +16,8 @@ from hol2lfd_qt.quilt import (
 )
 
 #: fraction of (pixel, channel) samples that must show exactly view k at α_k
-MIN_FRACTION = 0.97
+#: (measured ≈ 0.998 on this 192 × 256 panel, ≈ 0.9998 on the full Portrait panel)
+MIN_FRACTION = 0.99
 
 
 def constant_view_quilt(layout):
@@ -44,10 +45,12 @@ def test_angles_and_views_invert_each_other():
     assert view_for_angle(90, view_cone_deg=40, n_views=48) == 47
 
 
+@pytest.mark.parametrize("changes", [{}, {"inv_view": False}, {"flip_image_x": True},
+                                     {"flip_subp": True}, {"slope": 5.3, "center": 0.2}])
 @pytest.mark.parametrize("k", [0, 1, 17, 30, 47])
-def test_lens_at_view_angle_returns_mostly_that_view(k):
+def test_lens_at_view_angle_returns_mostly_that_view(k, changes):
     layout = QuiltLayout(8, 6, 8 * 30, 6 * 40)
-    cal = panel(192, 256)
+    cal = panel(192, 256).replace(**changes)
     quilt, colours = constant_view_quilt(layout)
     native = native_image(quilt, layout, cal)
     seen = virtual_lens_view(native, cal, layout.n_views,

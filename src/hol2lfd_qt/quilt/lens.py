@@ -14,8 +14,8 @@ views, so a purely horizontal neighbourhood cannot contain every view. The searc
 therefore one lenticule period wide and as many rows tall as needed (along the slanted
 lenticule) for its phase offsets to leave no gap wider than one view (``1 / N``); about ±4
 rows on the Portrait. In that window the subpixel whose phase is closest to the centre of
-view ``k(α)``'s phase bin is taken. Near the panel edges the window is clipped, so a few
-edge pixels may show a neighbouring view.
+view ``k(α)``'s phase bin is taken. Near the panel edges only the part of the window on the
+panel is searched, so a few edge pixels may show a neighbouring view.
 """
 
 from __future__ import annotations
@@ -100,19 +100,14 @@ def virtual_lens_view(native: np.ndarray, calibration, n_views: int,
         raise ParameterError("expected a finite angle", field="alpha_deg")
     k = view_for_angle(alpha_deg, view_cone_deg=calibration.view_cone_deg, n_views=n_views)
     offsets = search_window(calibration, n_views)
+    hy, hx = int(np.abs(offsets[:, 0]).max()), int(np.abs(offsets[:, 1]).max())
     step_x, step_y = _phase_steps(calibration)
     shift = np.mod(offsets[:, 1] * step_x + offsets[:, 0] * step_y, 1.0)
-    order = np.argsort(shift)
-    shift, offsets = shift[order], offsets[order]
-    # circular neighbours for the nearest-phase lookup
-    table = np.concatenate([shift[-1:] - 1.0, shift, shift[:1] + 1.0])
-    table_offsets = np.concatenate([offsets[-1:], offsets, offsets[:1]])
 
     u, v = panel_uv(calibration)
-    rows = np.arange(h)[:, None]
-    cols = np.arange(w)[None, :]
     out = np.empty_like(native)
     target = (k + 0.5) / n_views
+    row_groups, col_groups = _edge_groups(h, hy), _edge_groups(w, hx)
     for c, pos in enumerate(subpixel_offsets(calibration)):
         a = (u[None, :] + pos * calibration.subp) + (v * calibration.tilt)[:, None]
         a *= calibration.pitch_prime
@@ -121,12 +116,39 @@ def virtual_lens_view(native: np.ndarray, calibration, n_views: int,
         if calibration.inv_view:
             f = 1.0 - f
         want = np.mod(target - f, 1.0)              # phase shift that lands on view k
-        idx = np.searchsorted(table, want)          # table[idx-1] <= want < table[idx]
-        idx = np.clip(idx, 1, len(table) - 1)
-        pick = np.where(want - table[idx - 1] <= table[idx] - want, idx - 1, idx)
-        dy = table_offsets[pick, 0]
-        dx = table_offsets[pick, 1]
-        rr = np.clip(rows + dy, 0, h - 1)
-        cc = np.clip(cols + dx, 0, w - 1)
-        out[:, :, c] = native[rr, cc, c]
+        # near the edges only the offsets that stay on the panel are candidates
+        for r0, r1, dy_lo, dy_hi in row_groups:
+            for c0, c1, dx_lo, dx_hi in col_groups:
+                keep = ((offsets[:, 0] >= dy_lo) & (offsets[:, 0] <= dy_hi)
+                        & (offsets[:, 1] >= dx_lo) & (offsets[:, 1] <= dx_hi))
+                dy, dx = _nearest_phase(want[r0:r1, c0:c1], shift[keep], offsets[keep])
+                rows = np.arange(r0, r1)[:, None] + dy
+                cols = np.arange(c0, c1)[None, :] + dx
+                out[r0:r1, c0:c1, c] = native[rows, cols, c]
     return out
+
+
+def _edge_groups(n: int, half: int) -> list[tuple[int, int, int, int]]:
+    """Runs ``(start, stop, lo, hi)`` of indices 0..n-1 sharing the offset range
+    ``lo..hi`` (clipped to ``-half..half``) that keeps ``index + offset`` inside 0..n-1."""
+    groups: list[tuple[int, int, int, int]] = []
+    for i in range(n):
+        lo, hi = max(-half, -i), min(half, n - 1 - i)
+        if groups and groups[-1][2:] == (lo, hi):
+            groups[-1] = (groups[-1][0], i + 1, lo, hi)
+        else:
+            groups.append((i, i + 1, lo, hi))
+    return groups
+
+
+def _nearest_phase(want: np.ndarray, shift: np.ndarray, offsets: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """For each wanted phase shift, the offset ``(dy, dx)`` whose shift is circularly
+    nearest."""
+    order = np.argsort(shift)
+    shift, offsets = shift[order], offsets[order]
+    table = np.concatenate([shift[-1:] - 1.0, shift, shift[:1] + 1.0])
+    table_offsets = np.concatenate([offsets[-1:], offsets, offsets[:1]])
+    idx = np.clip(np.searchsorted(table, want), 1, len(table) - 1)
+    pick = np.where(want - table[idx - 1] <= table[idx] - want, idx - 1, idx)
+    return table_offsets[pick, 0], table_offsets[pick, 1]
