@@ -177,3 +177,21 @@ def test_fresnel_engine_resamples_colours_to_one_grid():
     for c in range(3):
         r, cc = np.unravel_index(np.argmax(a[:, :, c]), a.shape[:2])
         assert abs(r - exp[0]) <= 1 and abs(cc - exp[1]) <= 1, c
+
+
+@pytest.mark.parametrize("view", ["perspective", "orthographic", "nrsh-orthographic"])
+def test_colour_channels_are_independent(view):
+    # each channel of a 3-colour view equals the same view of that channel alone (no
+    # state leaks between channels through the reused work array or the caches)
+    wl = (640e-9, 532e-9, 473e-9)
+    h3 = point_cloud_hologram([PointSource(4e-6, -3e-6, Z / 2)], shape=(128, 128),
+                              wavelengths_m=wl)
+    cfg3 = NRSHConfig(wlen=wl, pixel_pitch=(P,), zero_pad=True, apod=True)
+    eng = ReferenceEngine(h3, cfg3, distance_m=Z / 2)
+    for _ in range(2):  # second pass uses the cached spectra
+        a3 = eng.view_amplitude(h_angle_deg=5, aperture_deg=PSI, view=view)
+        for c, lam in enumerate(wl):
+            h1 = h3.with_field(h3.field[:, :, c:c + 1].copy(), wavelengths=(lam,))
+            one = ReferenceEngine(h1, cfg3.with_overrides(wlen=(lam,)), distance_m=Z / 2)
+            a1 = one.view_amplitude(h_angle_deg=5, aperture_deg=PSI, view=view)[:, :, 0]
+            assert np.allclose(a3[:, :, c], a1, rtol=1e-5, atol=1e-6 * a1.max()), (view, c)

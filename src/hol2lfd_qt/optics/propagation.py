@@ -8,10 +8,11 @@ complex64. The ASM reproduces NRSH step by step (NRSH_PORT.md §2) but computes 
   and cached (:func:`asm_transfer`), already in FFT order, so no fftshift is ever applied
   to a full array: NRSH's ifftshift of its centred frequency grid is done on the 1-D
   frequency vectors;
-* pruned separable FFTs: with zero padding (or an aperture) most rows of the work array
-  are zero, so the first (row) pass of the forward FFT only transforms the rows that hold
-  data; the inverse only finishes the rows that survive the crop. Same numbers as a full
-  2-D FFT (floating-point rounding aside).
+* pruned separable FFTs: with zero padding (or an aperture) most columns of the work
+  array are zero, so the forward column pass only transforms the columns that hold data,
+  and the inverse column pass only the columns that survive the crop; the row passes
+  (contiguous in memory, the cheaper direction) run over every row. Same numbers as a
+  full 2-D FFT (floating-point rounding aside).
 """
 
 from __future__ import annotations
@@ -183,6 +184,7 @@ def asm_steps(
     apod: bool = False,
     check: Callable[[], None] | None = None,
     work: np.ndarray | None = None,
+    copy: bool = True,
 ):
     """ASM propagation as a generator of step names, returning the propagated field.
 
@@ -201,6 +203,8 @@ def asm_steps(
         Called before each step (e.g. ``cancel.check``).
     work : complex64 array of the padded shape or None
         Scratch array to reuse (overwritten).
+    copy : bool
+        ``False`` returns a view into ``work`` (valid until ``work`` is reused).
     """
     sfft = _sfft()
     nw = workers()
@@ -214,7 +218,7 @@ def asm_steps(
     else:
         work.fill(0)
     if window is None:
-        r0, r1 = 0, h
+        c0, c1 = 0, w
         work[oy:oy + h, ox:ox + w] = field
     else:
         r0, r1 = window.first_row, window.last_row + 1
@@ -229,9 +233,10 @@ def asm_steps(
                      float64_phase=float64_phase)
     if check:
         check()
-    # forward: rows holding data, then every column
-    sfft.fft(work[oy + r0:oy + r1], axis=1, overwrite_x=True, workers=nw)
-    sfft.fft(work, axis=0, overwrite_x=True, workers=nw)
+    # Forward: the column pass only over the columns holding data (the others are zero
+    # and stay zero), then the (contiguous, cheaper) row pass over every row.
+    sfft.fft(work[:, ox + c0:ox + c1], axis=0, overwrite_x=True, workers=nw)
+    sfft.fft(work, axis=1, overwrite_x=True, workers=nw)
     yield "fft"
     if check:
         check()
@@ -239,11 +244,14 @@ def asm_steps(
     yield "multiply"
     if check:
         check()
-    # inverse: every column, then only the rows that survive the crop
-    sfft.ifft(work, axis=0, overwrite_x=True, workers=nw)
-    band = work[oy:oy + h]
-    sfft.ifft(band, axis=1, overwrite_x=True, workers=nw)
-    out = np.array(band[:, ox:ox + w], dtype=np.complex64, copy=True)
+    # Inverse: the row pass over every row, then the column pass only over the columns
+    # that survive the crop.
+    sfft.ifft(work, axis=1, overwrite_x=True, workers=nw)
+    crop = work[:, ox:ox + w]
+    sfft.ifft(crop, axis=0, overwrite_x=True, workers=nw)
+    out = crop[oy:oy + h]
+    if copy:
+        out = np.array(out, dtype=np.complex64, copy=True)
     yield "ifft"
     return out
 

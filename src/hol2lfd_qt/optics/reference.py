@@ -217,7 +217,7 @@ class ReferenceEngine:
             return (yield from prop.asm_steps(
                 f, pitch=holo.pitch, wavelength_m=lam, distance_m=z, zero_pad=cfg.zero_pad,
                 float64_phase=self.float64_phase, window=win, apod=cfg.apod, check=check,
-                work=self._work))
+                work=self._work, copy=False))
         if cfg.method == "fresnel":
             masked = ap.apply_window(f, win, apod=cfg.apod)
             u = prop.fresnel(masked, pitch=holo.pitch, wavelength_m=lam, distance_m=z,
@@ -248,7 +248,7 @@ class ReferenceEngine:
             u = yield from self._propagate_channel(c, None, check)
             if check:
                 check()
-            spec = sfft.fft2(u, workers=nw, overwrite_x=True)
+            spec = sfft.fft2(np.array(u, copy=True), workers=nw, overwrite_x=True)
             spec.setflags(write=False)
             self._nrsh_ortho_spec[c] = spec
         else:
@@ -341,8 +341,8 @@ class ReferenceEngine:
                                           float64_phase=self.float64_phase, cache=False)
                 spec = np.zeros(shape, dtype=np.complex64)
                 spec[oy:oy + h, ox:ox + w] = holo.channel(c)
-                sfft.fft(spec[oy:oy + h], axis=1, overwrite_x=True, workers=nw)
-                sfft.fft(spec, axis=0, overwrite_x=True, workers=nw)
+                sfft.fft(spec[:, ox:ox + w], axis=0, overwrite_x=True, workers=nw)
+                sfft.fft(spec, axis=1, overwrite_x=True, workers=nw)
                 if t is not None:
                     spec *= t
                 spec.setflags(write=False)
