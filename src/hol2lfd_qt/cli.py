@@ -16,6 +16,7 @@ import sys
 #: Command groups, in the order they appear in ``--help``.
 COMMAND_MODULES = [
     "hol2lfd_qt.commands.io",
+    "hol2lfd_qt.commands.gui",
     "hol2lfd_qt.commands.optics",
     "hol2lfd_qt.commands.presets",
     "hol2lfd_qt.commands.batch",

@@ -1,0 +1,109 @@
+"""Start the application: ``run_gui(demo=..., screenshot=...)`` (used by ``hol2lfd gui``)."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+from hol2lfd_qt.errors import Hol2LFDError
+
+_T_START = time.perf_counter()
+
+
+def has_display() -> bool:
+    """Whether Qt can open windows here (an X/Wayland display, or a platform was chosen)."""
+    if sys.platform in ("win32", "darwin"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+                or os.environ.get("QT_QPA_PLATFORM"))
+
+
+def demo_preset(size: int = 2048):
+    """The demo preset (presets/demo.toml), rescaled to a ``size``² demo hologram.
+
+    At another size than the preset's 2048 the distance is scaled with the width
+    (DESIGN.md §5) so that the same angles fit.
+    """
+    from dataclasses import replace
+
+    from hol2lfd_qt.io.presets import load_preset
+    from hol2lfd_qt.synth.demo import demo_geometry, demo_name
+
+    preset = load_preset("demo")
+    if size == preset.dataset.size:
+        return preset
+    geo = demo_geometry(size)
+    name = demo_name(size)
+    return replace(preset,
+                   dataset=replace(preset.dataset, size=size, width=size, height=size,
+                                   name=name),
+                   sweep=preset.sweep.replace(distance_m=geo["distance_m"]),
+                   output=replace(preset.output, name=name),
+                   config=preset.config.with_overrides(name=name))
+
+
+def ensure_app(argv=None):
+    from PySide6.QtWidgets import QApplication
+
+    app = QApplication.instance()
+    if app is None:
+        app = QApplication(list(argv or sys.argv[:1]))
+        app.setOrganizationName("hol2lfd_qt")
+        app.setApplicationName("hol2lfd")
+        app.setApplicationDisplayName("hol2lfd")
+    return app
+
+
+def run_gui(*, demo: bool = False, demo_size: int = 2048, screenshot: str | None = None,
+            page: str | None = None, timeout_s: float = 600.0) -> int:
+    """Open the main window; with ``screenshot`` render it to that file once loaded and exit."""
+    if not has_display():
+        if screenshot:
+            os.environ["QT_QPA_PLATFORM"] = "offscreen"
+        else:
+            raise Hol2LFDError("no display available (DISPLAY/WAYLAND_DISPLAY unset): run "
+                               "'make demo' (or 'hol2lfd demo -o out') to render the demo "
+                               "quilt without one")
+    app = ensure_app()
+    from PySide6.QtCore import QTimer
+
+    from hol2lfd_qt.gui.main_window import MainWindow
+
+    win = MainWindow()
+    win.show()
+    shown_s = time.perf_counter() - _T_START
+    win.log(f"window shown {shown_s:.2f} s after start")
+    print(f"hol2lfd gui: window shown {shown_s:.2f} s after start", file=sys.stderr)
+    if page:
+        win.show_page(page)
+    if demo:
+        win.pages["input"].load_preset_object(demo_preset(demo_size))
+    if screenshot:
+        t0 = time.perf_counter()
+        state = {"code": 0}
+
+        def ready() -> bool:
+            if demo and win.model.hologram is None:
+                return False
+            return not win.pool.running
+
+        def poll():
+            if ready() or time.perf_counter() - t0 > timeout_s:
+                if not ready():
+                    print("hol2lfd gui: timed out waiting for the demo to load", file=sys.stderr)
+                    state["code"] = 1
+                app.processEvents()
+                Path(screenshot).parent.mkdir(parents=True, exist_ok=True)
+                win.grab().save(str(screenshot))
+                print(f"hol2lfd gui: screenshot written to {screenshot}")
+                win.close()
+                app.quit()
+            else:
+                QTimer.singleShot(100, poll)
+
+        QTimer.singleShot(300, poll)
+        app.exec()
+        return state["code"]
+    return int(app.exec())

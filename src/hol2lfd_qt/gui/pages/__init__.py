@@ -1,0 +1,1 @@
+"""The main window's pages, one module each, in workflow order."""

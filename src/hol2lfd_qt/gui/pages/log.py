@@ -1,0 +1,93 @@
+"""Log page: everything the session printed (loads, sweeps, errors with tracebacks), copyable."""
+
+from __future__ import annotations
+
+import logging
+import time
+
+from PySide6.QtCore import QObject, Signal
+from PySide6.QtGui import QFontDatabase
+from PySide6.QtWidgets import (
+    QApplication,
+    QFileDialog,
+    QHBoxLayout,
+    QPlainTextEdit,
+    QPushButton,
+    QVBoxLayout,
+)
+
+from hol2lfd_qt.gui.pages.base import Page
+
+
+class _Relay(QObject):
+    line = Signal(str)
+
+
+class QtLogHandler(logging.Handler):
+    """A logging handler that forwards records to the log page (thread-safe: a queued signal)."""
+
+    def __init__(self):
+        super().__init__()
+        self.relay = _Relay()
+        self.setFormatter(logging.Formatter("%(asctime)s %(levelname)-7s %(name)s: %(message)s",
+                                            "%H:%M:%S"))
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            self.relay.line.emit(self.format(record))
+        except RuntimeError:  # the page is gone (window closed)
+            pass
+
+
+class LogPage(Page):
+    title = "Log"
+
+    def __init__(self, ctx, parent=None):
+        super().__init__(ctx, parent)
+        lay = QVBoxLayout(self)
+        self.text = QPlainTextEdit()
+        self.text.setObjectName("log")
+        self.text.setReadOnly(True)
+        self.text.setMaximumBlockCount(20000)
+        self.text.setFont(QFontDatabase.systemFont(QFontDatabase.SystemFont.FixedFont))
+        lay.addWidget(self.text, 1)
+        row = QHBoxLayout()
+        self.copy_button = QPushButton("Copy all")
+        self.copy_button.setObjectName("copy_log")
+        self.save_button = QPushButton("Save…")
+        self.clear_button = QPushButton("Clear")
+        row.addWidget(self.copy_button)
+        row.addWidget(self.save_button)
+        row.addWidget(self.clear_button)
+        row.addStretch(1)
+        lay.addLayout(row)
+        self.copy_button.clicked.connect(self.copy)
+        self.save_button.clicked.connect(self.save)
+        self.clear_button.clicked.connect(self.text.clear)
+        self.handler = QtLogHandler()
+        self.handler.relay.line.connect(self.append)
+        self._logger = logging.getLogger("hol2lfd_qt")
+        self._logger.addHandler(self.handler)
+        if self._logger.level == logging.NOTSET or self._logger.level > logging.INFO:
+            self._logger.setLevel(logging.INFO)
+
+    def append(self, line: str) -> None:
+        self.text.appendPlainText(line)
+
+    def write(self, message: str, level: str = "info") -> None:
+        stamp = time.strftime("%H:%M:%S")
+        self.append(f"{stamp} {level.upper():<7} {message}")
+
+    def copy(self) -> None:
+        QApplication.clipboard().setText(self.text.toPlainText())
+
+    def save(self) -> None:
+        path, _ = QFileDialog.getSaveFileName(self, "Save log", "hol2lfd.log",
+                                              "Text (*.log *.txt)")
+        if path:
+            from hol2lfd_qt.io.atomic import write_text
+
+            write_text(path, self.text.toPlainText() + "\n")
+
+    def detach(self) -> None:
+        self._logger.removeHandler(self.handler)

@@ -1,0 +1,345 @@
+"""Parameters page: the sweep (θ, φ, N_h, N_v, z, ψ, method, view, colour) and its live
+validation: each view's aperture footprint over the hologram thumbnail, failing views marked,
+the largest valid angle offered."""
+
+from __future__ import annotations
+
+from PySide6.QtCore import Qt, QTimer, Signal
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QDoubleSpinBox,
+    QFormLayout,
+    QGroupBox,
+    QHBoxLayout,
+    QLabel,
+    QPushButton,
+    QSpinBox,
+    QVBoxLayout,
+)
+
+from hol2lfd_qt.gui.models import backend_missing, hologram_thumbnail
+from hol2lfd_qt.gui.pages.base import Page
+from hol2lfd_qt.gui.widgets import ImageView, error_label, set_status
+
+ENGINES = [("fast", "fast"), ("NRSH-exact (reference)", "reference")]
+VIEWS = [("perspective (NRSH default)", "perspective"), ("orthographic", "orthographic"),
+         ("NRSH orthographic", "nrsh-orthographic")]
+COLOURS = [("RGB", "rgb"), ("red only", "R"), ("green only", "G"), ("blue only", "B")]
+
+
+def view_windows(check) -> list[tuple[int, object, bool, str]]:
+    """(index, window or None, valid, reason) for every view of a SweepCheck."""
+    out = []
+    for i, v in enumerate(check.views):
+        window = getattr(v, "window", None)
+        valid = bool(getattr(v, "valid", window is None or getattr(window, "valid", True)))
+        reason = getattr(v, "reason", "") or (getattr(window, "reason", "") if window else "")
+        out.append((getattr(v, "index", i), window, valid, reason or ""))
+    return out
+
+
+def ranges_text(indices: list[int]) -> str:
+    """``[0, 1, 2, 5]`` → ``"0–2, 5"``."""
+    if not indices:
+        return ""
+    parts, start, prev = [], indices[0], indices[0]
+    for i in indices[1:] + [None]:
+        if i is not None and i == prev + 1:
+            prev = i
+            continue
+        parts.append(f"{start}" if start == prev else f"{start}–{prev}")
+        if i is not None:
+            start = prev = i
+    return ", ".join(parts)
+
+
+class ParamsPage(Page):
+    title = "Parameters"
+    #: (ok_to_run, message) after every validation
+    validity = Signal(bool, str)
+
+    def __init__(self, ctx, parent=None):
+        super().__init__(ctx, parent)
+        lay = QHBoxLayout(self)
+        left = QVBoxLayout()
+        lay.addLayout(left, 2)
+
+        box = QGroupBox("Sweep")
+        form = QFormLayout(box)
+
+        def dspin(name, lo, hi, val, dec=2, step=1.0, suffix=" °"):
+            s = QDoubleSpinBox()
+            s.setObjectName(name)
+            s.setRange(lo, hi)
+            s.setDecimals(dec)
+            s.setSingleStep(step)
+            s.setValue(val)
+            s.setSuffix(suffix)
+            s.setKeyboardTracking(False)
+            return s
+
+        self.theta_min = dspin("theta_min", -80, 80, -20)
+        self.theta_max = dspin("theta_max", -80, 80, 20)
+        self.phi_min = dspin("phi_min", -80, 80, 0)
+        self.phi_max = dspin("phi_max", -80, 80, 0)
+        self.cols = QSpinBox()
+        self.cols.setObjectName("cols")
+        self.cols.setRange(1, 64)
+        self.cols.setValue(8)
+        self.rows = QSpinBox()
+        self.rows.setObjectName("rows")
+        self.rows.setRange(1, 64)
+        self.rows.setValue(6)
+        self.distance = dspin("distance_mm", -1000, 1000, 1.7, dec=5, step=0.01, suffix=" mm")
+        self.aperture = dspin("aperture", 0, 80, 6, step=0.5)
+        self.engine = QComboBox()
+        self.engine.setObjectName("engine")
+        for label, value in ENGINES:
+            self.engine.addItem(label, value)
+        self.view = QComboBox()
+        self.view.setObjectName("view")
+        for label, value in VIEWS:
+            self.view.addItem(label, value)
+        self.colour = QComboBox()
+        self.colour.setObjectName("colour")
+        for label, value in COLOURS:
+            self.colour.addItem(label, value)
+        self.skip = QCheckBox("Skip views whose aperture leaves the hologram")
+        self.skip.setObjectName("skip")
+
+        theta = QHBoxLayout()
+        theta.addWidget(self.theta_min)
+        theta.addWidget(QLabel("to"))
+        theta.addWidget(self.theta_max)
+        phi = QHBoxLayout()
+        phi.addWidget(self.phi_min)
+        phi.addWidget(QLabel("to"))
+        phi.addWidget(self.phi_max)
+        grid = QHBoxLayout()
+        grid.addWidget(self.cols)
+        grid.addWidget(QLabel("×"))
+        grid.addWidget(self.rows)
+        self.n_label = QLabel()
+        grid.addWidget(self.n_label)
+        grid.addStretch(1)
+        form.addRow("θ horizontal:", theta)
+        form.addRow("φ vertical:", phi)
+        form.addRow("Views N_h × N_v:", grid)
+        form.addRow("Distance z:", self.distance)
+        form.addRow("Aperture ψ:", self.aperture)
+        form.addRow("Method:", self.engine)
+        form.addRow("View model:", self.view)
+        form.addRow("Colour:", self.colour)
+        form.addRow(self.skip)
+        left.addWidget(box)
+
+        self.status = error_label()
+        self.status.setObjectName("validation")
+        left.addWidget(self.status)
+        self.fix_button = QPushButton("Use the largest valid angle")
+        self.fix_button.setObjectName("use_max_angle")
+        self.fix_button.setVisible(False)
+        left.addWidget(self.fix_button)
+        left.addStretch(1)
+
+        right = QVBoxLayout()
+        self.legend = QLabel("Aperture footprints over the hologram: "
+                             "<span style='color:#3c3'>■</span> fits, "
+                             "<span style='color:#e33'>■</span> falls outside")
+        self.legend.setTextFormat(Qt.TextFormat.RichText)
+        right.addWidget(self.legend)
+        self.footprints = ImageView(placeholder="load a hologram to see the apertures")
+        right.addWidget(self.footprints, 1)
+        lay.addLayout(right, 3)
+
+        self._timer = QTimer(self)
+        self._timer.setSingleShot(True)
+        self._timer.setInterval(120)
+        self._timer.timeout.connect(self.validate)
+        for w in (self.theta_min, self.theta_max, self.phi_min, self.phi_max, self.distance,
+                  self.aperture):
+            w.valueChanged.connect(self._changed)
+        for w in (self.cols, self.rows):
+            w.valueChanged.connect(self._changed)
+        for w in (self.engine, self.view, self.colour):
+            w.currentIndexChanged.connect(self._changed)
+        self.skip.toggled.connect(self._changed)
+        self.fix_button.clicked.connect(self.use_max_angle)
+        self.model.on("preset", self._preset_changed)
+        self.model.on("hologram", self._hologram_changed)
+        self._thumb_step = 1
+        self._max_angle = None
+        self.ok = False
+        self._restore()
+        self._changed()
+
+    # -- filling ------------------------------------------------------------------------
+    def set_params(self, params, colour: str | None = None) -> None:
+        """Fill every field from a SweepParams (a preset, saved settings)."""
+        widgets = (self.theta_min, self.theta_max, self.phi_min, self.phi_max, self.cols,
+                   self.rows, self.distance, self.aperture)
+        for w in widgets:
+            w.blockSignals(True)
+        self.theta_min.setValue(params.h_range_deg[0])
+        self.theta_max.setValue(params.h_range_deg[1])
+        self.phi_min.setValue(params.v_range_deg[0])
+        self.phi_max.setValue(params.v_range_deg[1])
+        self.cols.setValue(params.cols)
+        self.rows.setValue(params.rows)
+        self.distance.setValue(params.distance_m * 1e3)
+        self.aperture.setValue(params.aperture_deg)
+        for w in widgets:
+            w.blockSignals(False)
+        self._set_combo(self.engine, params.engine)
+        self._set_combo(self.view, params.view)
+        if colour is not None:
+            self._set_combo(self.colour, colour)
+        self.skip.setChecked(params.skip_out_of_bounds)
+        self._changed()
+
+    @staticmethod
+    def _set_combo(combo: QComboBox, value) -> None:
+        i = combo.findData(value)
+        if i >= 0:
+            combo.setCurrentIndex(i)
+
+    def _preset_changed(self, preset) -> None:
+        if preset is not None:
+            self.set_params(preset.sweep, preset.colour)
+
+    def _hologram_changed(self, holo) -> None:
+        if holo is None:
+            self.footprints.set_image(None)
+            return
+        if self.model.preset is None and not self.ctx.settings.get("params/last"):
+            from hol2lfd_qt.synth import scaled_distance
+
+            self.distance.setValue(scaled_distance(holo.shape[1], pitch_m=holo.pitch[0]) * 1e3)
+        thumb, self._thumb_step = hologram_thumbnail(holo, 384)
+        self.footprints.set_image(thumb, fit=True)
+        self._changed()
+
+    # -- reading ------------------------------------------------------------------------
+    def params(self):
+        """The SweepParams of the fields (raises ParameterError when a value is wrong)."""
+        from hol2lfd_qt.optics.params import SweepParams
+
+        return SweepParams(
+            distance_m=self.distance.value() * 1e-3,
+            h_range_deg=(self.theta_min.value(), self.theta_max.value()),
+            v_range_deg=(self.phi_min.value(), self.phi_max.value()),
+            cols=self.cols.value(), rows=self.rows.value(),
+            aperture_deg=self.aperture.value(), view=self.engine_view()[1],
+            engine=self.engine_view()[0], skip_out_of_bounds=self.skip.isChecked(),
+        )
+
+    def engine_view(self) -> tuple[str, str]:
+        return self.engine.currentData(), self.view.currentData()
+
+    @property
+    def colour_value(self) -> str:
+        return self.colour.currentData()
+
+    def _changed(self, *_):
+        self.n_label.setText(f"= {self.cols.value() * self.rows.value()} views")
+        self._timer.start()
+
+    # -- validation ---------------------------------------------------------------------
+    def validate(self) -> bool:
+        """Build the SweepParams, check every aperture, draw the footprints; emits validity."""
+        self._timer.stop()
+        self.footprints.clear_overlays()
+        self.fix_button.setVisible(False)
+        try:
+            params = self.params()
+        except Exception as err:
+            return self._result(False, str(err), "error")
+        self.model.set_params(params, self.colour_value)
+        holo = self.model.hologram
+        if holo is None:
+            return self._result(False, "load a hologram first (Input page)", "plain")
+        missing = backend_missing("hol2lfd_qt.optics.sweep", "check_sweep", "run_sweep")
+        if missing:
+            return self._result(False, missing, "warn")
+        if params.engine == "fast":
+            missing = backend_missing("hol2lfd_qt.optics.fast", "FastEngine")
+            if missing:
+                return self._result(False, missing + ": choose NRSH-exact", "warn")
+        from hol2lfd_qt.optics.sweep import check_sweep
+
+        holo_c, _ = self.model.colour_inputs()
+        try:
+            check = check_sweep(holo_c, params)
+        except Exception as err:
+            return self._result(False, str(err), "error")
+        self.model.set_check(check)
+        views = view_windows(check)
+        self._draw(views)
+        bad = [i for i, _w, ok, _r in views if not ok]
+        self._max_angle = getattr(check, "max_angle_deg", None)
+        if not bad:
+            return self._result(True, f"all {len(views)} views fit in the hologram", "info")
+        reasons = {r for _i, _w, ok, r in views if not ok and r}
+        msg = (f"{len(bad)} of {len(views)} views fall outside the hologram (views "
+               f"{ranges_text(bad)})" + (f": {sorted(reasons)[0]}" if reasons else ""))
+        if self._max_angle is not None:
+            msg += f". Largest angle that fits: {self._max_angle:.2f}°"
+            self.fix_button.setText(f"Use the largest valid angle (±{self._max_angle:.2f}°)")
+            self.fix_button.setVisible(True)
+        if params.skip_out_of_bounds:
+            if len(bad) == len(views):
+                return self._result(False, msg + ". No view fits.", "error")
+            return self._result(True, msg + f"; they will be skipped ({len(views) - len(bad)} "
+                                "rendered).", "warn")
+        return self._result(False, msg + ". Fix the angles or tick 'Skip'.", "error")
+
+    def _result(self, ok: bool, msg: str, kind: str) -> bool:
+        self.ok = ok
+        set_status(self.status, msg, kind)
+        self.validity.emit(ok, msg)
+        return ok
+
+    def _draw(self, views) -> None:
+        s = float(self._thumb_step)
+        for _i, window, ok, _r in views:
+            if window is None:
+                continue
+            x0, x1 = window.first_col / s, (window.last_col + 1) / s
+            y0, y1 = window.first_row / s, (window.last_row + 1) / s
+            self.footprints.add_rect(x0, y0, x1 - x0, y1 - y0, "#3c3" if ok else "#e33",
+                                     width=1.5 if ok else 2.5, fill_alpha=0 if ok else 40)
+
+    def use_max_angle(self) -> None:
+        m = self._max_angle
+        if m is None:
+            return
+        m = abs(m)
+        mv = getattr(self.model.check, "max_v_angle_deg", None)
+        mv = abs(mv) if mv is not None else m
+        # the spin boxes show 2 decimals: round towards zero so the shown value still fits
+        m, mv = (int(x * 100) / 100 for x in (m, mv))
+        self.theta_min.setValue(max(self.theta_min.value(), -m))
+        self.theta_max.setValue(min(self.theta_max.value(), m))
+        self.phi_min.setValue(max(self.phi_min.value(), -mv))
+        self.phi_max.setValue(min(self.phi_max.value(), mv))
+        self.validate()
+
+    # -- settings -----------------------------------------------------------------------
+    def _restore(self) -> None:
+        d = self.ctx.settings.get("params/last")
+        if not d:
+            return
+        from hol2lfd_qt.optics.params import SweepParams
+
+        try:
+            self.set_params(SweepParams.from_dict(d["sweep"]), d.get("colour", "rgb"))
+        except Exception:  # settings from an older version: ignore
+            pass
+
+    def save_settings(self) -> None:
+        try:
+            self.ctx.settings.set("params/last", {"sweep": self.params().to_dict(),
+                                                  "colour": self.colour_value})
+        except Exception:
+            pass

@@ -1,0 +1,116 @@
+"""GUI test fixtures: settings in a temporary INI, small synthetic EXR pairs, presets."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("pytestqt")
+
+
+@pytest.fixture(autouse=True)
+def isolated_settings(tmp_path, monkeypatch):
+    """Every test gets its own settings file and presets folder (never the user's)."""
+    ini = tmp_path / "settings" / "hol2lfd.ini"
+    monkeypatch.setenv("HOL2LFD_SETTINGS_FILE", str(ini))
+    presets = tmp_path / "presets"
+    presets.mkdir()
+    monkeypatch.setenv("HOL2LFD_PRESETS_DIR", str(presets))
+    return ini
+
+
+def make_pair(folder: Path, size: int, name: str | None = None, seed: int = 0):
+    """The synthetic dice scene at ``size``² written as an EXR pair + NRSH config."""
+    from hol2lfd_qt.io.exr import write_pair
+    from hol2lfd_qt.io.nrsh_config import save_config
+    from hol2lfd_qt.synth.demo import demo_config, make_demo_hologram
+
+    name = name or f"scene{size}"
+    holo = make_demo_hologram(size, seed)
+    real, imag = write_pair(holo, folder, name=name)
+    cfg = folder / f"{name}.txt"
+    save_config(demo_config(name), cfg)
+    return real, imag, cfg
+
+
+@pytest.fixture(scope="session")
+def pair128(tmp_path_factory):
+    return make_pair(tmp_path_factory.mktemp("holo128"), 128)
+
+
+@pytest.fixture(scope="session")
+def pair256(tmp_path_factory):
+    return make_pair(tmp_path_factory.mktemp("holo256"), 256)
+
+
+def write_preset(folder: Path, name: str, pair, *, size: int, cols: int = 2, rows: int = 1,
+                 engine: str = "reference", theta: float = 10.0) -> Path:
+    """A preset TOML for ``pair`` with the geometry scaled to ``size``."""
+    from hol2lfd_qt.synth import scaled_distance
+
+    real, imag, cfg = pair
+    z = scaled_distance(size)
+    text = textwrap.dedent(f"""\
+        format = 1
+        name = "{name}"
+        description = "test preset {name}"
+        [dataset]
+        name = "{name}"
+        real = "{real}"
+        imag = "{imag}"
+        width = {size}
+        height = {size}
+        [config]
+        file = "{cfg}"
+        [sweep]
+        distance_m = {z!r}
+        h_range_deg = [{-theta}, {theta}]
+        v_range_deg = [0.0, 0.0]
+        cols = {cols}
+        rows = {rows}
+        aperture_deg = 6.0
+        view = "perspective"
+        engine = "{engine}"
+        [quilt]
+        width = {cols * 64}
+        height = {rows * 64}
+        fit = "letterbox"
+        format = "png"
+        [output]
+        name = "{name}"
+        views = false
+        """)
+    path = folder / f"{name}.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+@pytest.fixture
+def pair_factory():
+    """``make_pair(folder, size, name)``: write a scene pair + config."""
+    return make_pair
+
+
+@pytest.fixture
+def preset_factory():
+    """``write_preset(folder, name, pair, size=, cols=, rows=, theta=)``."""
+    return write_preset
+
+
+@pytest.fixture
+def presets_dir(tmp_path):
+    return tmp_path / "presets"
+
+
+@pytest.fixture
+def window(qtbot):
+    from hol2lfd_qt.gui.main_window import MainWindow
+
+    win = MainWindow()
+    qtbot.addWidget(win)
+    win.show()
+    qtbot.waitExposed(win)
+    yield win
+    win.close()

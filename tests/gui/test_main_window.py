@@ -1,0 +1,321 @@
+"""The main window driven through its widgets (pytest-qt, offscreen).
+
+Small synthetic holograms (the dice scene at 128² / 256², geometry scaled with the size) are
+written as EXR pairs into temporary folders and loaded through the input widgets.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from PySide6.QtCore import Qt, QTimer
+
+pytestmark = pytest.mark.gui
+
+WAIT_MS = 60_000  # generous: the machine is shared
+
+
+def type_path(qtbot, field, path) -> None:
+    field.edit.clear()
+    qtbot.keyClicks(field.edit, str(path))
+    qtbot.keyClick(field.edit, Qt.Key.Key_Return)
+
+
+def load_pair(qtbot, win, real, imag, cfg=None) -> None:
+    page = win.pages["input"]
+    type_path(qtbot, page.real_field, real)
+    type_path(qtbot, page.imag_field, imag)
+    if cfg is not None:
+        type_path(qtbot, page.config_field, cfg)
+    qtbot.mouseClick(page.load_button, Qt.MouseButton.LeftButton)
+
+
+def load_ok(qtbot, win, pair) -> None:
+    load_pair(qtbot, win, *pair)
+    qtbot.waitUntil(lambda: win.model.hologram is not None, timeout=WAIT_MS)
+
+
+def wait_valid(qtbot, win, expected: bool) -> None:
+    params = win.pages["params"]
+    qtbot.waitUntil(lambda: not params._timer.isActive(), timeout=WAIT_MS)
+    qtbot.waitUntil(lambda: params.ok is expected, timeout=WAIT_MS)
+
+
+def set_sweep(qtbot, win, *, cols, rows, theta=None, engine="reference") -> None:
+    p = win.pages["params"]
+    p.cols.setValue(cols)
+    p.rows.setValue(rows)
+    if theta is not None:
+        p.theta_min.setValue(-theta)
+        p.theta_max.setValue(theta)
+    p.engine.setCurrentIndex(p.engine.findData(engine))
+
+
+# -- input --------------------------------------------------------------------------------
+
+def test_loading_pair_fills_dataset_card(qtbot, window, pair128):
+    real, imag, cfg = pair128
+    load_ok(qtbot, window, pair128)
+    card = window.pages["input"].card_labels
+    assert card["Size"].text().startswith("128 × 128 px, 3 channel")
+    assert card["Pitch"].text() == "0.4 µm"
+    assert card["Wavelengths"].text() == "640, 532, 473 nm"
+    # memory: 128² × 3 channels × 8 bytes = 384 KiB for the field
+    assert "field 384.0 KiB" in card["Memory"].text()
+    assert window.model.hologram.shape == (128, 128)
+    # the pair is remembered as a recent file
+    recent = window.pages["input"].recent_combo
+    assert any(recent.itemData(i) and recent.itemData(i)["real"] == str(real)
+               for i in range(recent.count()))
+
+
+def test_mismatched_and_corrupt_pairs_show_errors_and_window_stays_usable(
+        qtbot, window, pair128, tmp_path, pair_factory):
+    page = window.pages["input"]
+    small = pair_factory(tmp_path, 64, "small")
+    real128, _, cfg = pair128
+    load_pair(qtbot, window, real128, small[1], cfg)
+    qtbot.waitUntil(lambda: page.status.property("kind") == "error" and
+                    page.load_button.isEnabled(), timeout=WAIT_MS)
+    assert "differ in size" in page.status.text()
+    assert window.model.hologram is None
+
+    corrupt = tmp_path / "corrupt_real.exr"
+    corrupt.write_bytes(b"\x76\x2f\x31\x01" + b"garbage" * 50)  # EXR magic, broken header
+    load_pair(qtbot, window, corrupt, small[1], cfg)
+    qtbot.waitUntil(lambda: page.load_button.isEnabled() and
+                    str(corrupt) in page.status.text(), timeout=WAIT_MS)
+    assert page.status.property("kind") == "error"
+    assert window.model.hologram is None
+    assert any(where == "load" for where, _ in window.errors)
+    assert str(corrupt) in window.log_page.text.toPlainText()
+
+    # still usable: a good pair loads afterwards
+    load_ok(qtbot, window, pair128)
+    assert page.status.property("kind") == "info"
+
+
+# -- parameters ---------------------------------------------------------------------------
+
+def test_angles_beyond_limit_mark_views_and_disable_run(qtbot, window, pair128):
+    load_ok(qtbot, window, pair128)
+    params, run = window.pages["params"], window.pages["run"]
+    window.tabs.setCurrentWidget(params)
+    set_sweep(qtbot, window, cols=4, rows=2, theta=20)
+    wait_valid(qtbot, window, True)
+    assert run.run_button.isEnabled()
+    n_ok = len(params.footprints._overlays)
+    assert n_ok == 8  # one footprint per view
+
+    params.theta_max.setValue(60)  # far beyond what fits
+    wait_valid(qtbot, window, False)
+    assert not run.run_button.isEnabled()
+    assert not window.run_action.isEnabled()
+    check = window.model.check
+    bad = [v.index for v in check.views if not v.valid]
+    assert bad and bad[-1] == 7  # the last (most positive θ) views fail
+    assert "fall outside" in params.status.text()
+    red = [it for it in params.footprints._overlays if it.pen().color().name() == "#ee3333"]
+    assert len(red) == len(bad)
+    assert params.fix_button.isVisible()
+
+    # skipping makes it runnable again ...
+    qtbot.mouseClick(params.skip, Qt.MouseButton.LeftButton)
+    wait_valid(qtbot, window, True)
+    assert run.run_button.isEnabled()
+    qtbot.mouseClick(params.skip, Qt.MouseButton.LeftButton)
+    wait_valid(qtbot, window, False)
+    # ... and so does the offered largest valid angle
+    qtbot.mouseClick(params.fix_button, Qt.MouseButton.LeftButton)
+    wait_valid(qtbot, window, True)
+    assert params.theta_max.value() <= check.max_angle_deg + 1e-9
+    assert all(v.valid for v in window.model.check.views)
+    assert run.run_button.isEnabled()
+
+
+# -- preview ------------------------------------------------------------------------------
+
+def test_preview_renders_and_changes_with_angle(qtbot, window, pair128):
+    load_ok(qtbot, window, pair128)
+    set_sweep(qtbot, window, cols=4, rows=2, theta=15)
+    wait_valid(qtbot, window, True)
+    prev = window.pages["preview"]
+    window.tabs.setCurrentWidget(prev)
+    qtbot.waitUntil(lambda: prev.view.has_image, timeout=WAIT_MS)
+    qtbot.waitUntil(lambda: prev._worker is None, timeout=WAIT_MS)
+    with qtbot.waitSignal(prev.rendered, timeout=WAIT_MS) as first:
+        prev.slider.setValue(prev.slider.minimum())
+    with qtbot.waitSignal(prev.rendered, timeout=WAIT_MS) as second:
+        prev.slider.setValue(prev.slider.maximum())
+    a, b = first.args[0], second.args[0]
+    assert a.shape == b.shape
+    # different apertures see different parts of the scene
+    assert np.abs(a.astype(np.float64) - b).mean() > 0.01
+    assert "θ = 15.0°" in prev.status.text()
+    zoom = prev.view.zoom
+    from PySide6.QtCore import QPoint, QPointF
+    from PySide6.QtGui import QWheelEvent
+
+    ev = QWheelEvent(QPointF(50, 50), QPointF(50, 50), QPoint(0, 0), QPoint(0, 120),
+                     Qt.MouseButton.NoButton, Qt.KeyboardModifier.NoModifier,
+                     Qt.ScrollPhase.NoScrollPhase, False)
+    prev.view.wheelEvent(ev)
+    assert prev.view.zoom > zoom
+
+
+# -- run: event loop alive, cancel leaves no quilt -----------------------------------------
+
+def test_sweep_keeps_event_loop_running_and_cancel_stops_it(qtbot, window, pair256):
+    load_ok(qtbot, window, pair256)
+    set_sweep(qtbot, window, cols=8, rows=6, theta=20)
+    wait_valid(qtbot, window, True)
+    run = window.pages["run"]
+    ticks = []
+    timer = QTimer()
+    timer.setInterval(5)
+    timer.timeout.connect(lambda: ticks.append(run.views_received))
+    timer.start()
+    with qtbot.waitSignal(run.view_done, timeout=WAIT_MS):
+        qtbot.mouseClick(run.run_button, Qt.MouseButton.LeftButton)
+    assert run.cancel_button.isEnabled()
+    assert len(ticks) > 0  # the GUI thread ran while the first view was computed
+    worker = run.worker
+    with qtbot.waitSignal(run.finished, timeout=WAIT_MS) as fin:
+        qtbot.mouseClick(run.cancel_button, Qt.MouseButton.LeftButton)
+    timer.stop()
+    assert fin.args[0] == "cancelled"
+    # at most the view that was finishing when Cancel was clicked (generous bound)
+    assert worker.stages_after_cancel.count("view") <= 1
+    assert run.views_received < 48
+    assert window.model.quilt is None and window.model.result is None
+    assert not window.pages["quilt"].view.has_image
+    assert "cancelled" in run.status.text()
+    assert run.run_button.isEnabled()
+
+
+# -- full sweep → quilt → mock device ------------------------------------------------------
+
+def test_full_sweep_makes_quilt_and_send_delivers_it_to_mock(qtbot, window, pair128, tmp_path):
+    load_ok(qtbot, window, pair128)
+    set_sweep(qtbot, window, cols=4, rows=2, theta=15)
+    wait_valid(qtbot, window, True)
+    run, quilt_page, disp = (window.pages[k] for k in ("run", "quilt", "display"))
+    window.tabs.setCurrentWidget(run)
+    with qtbot.waitSignal(run.quilt_ready, timeout=WAIT_MS):
+        qtbot.keyClick(window, Qt.Key.Key_R, Qt.KeyboardModifier.ControlModifier)
+    assert run.thumbs.count() == 8
+    quilt = window.model.quilt
+    lay = window.model.layout
+    assert (lay.cols, lay.rows) == (4, 2)
+    assert quilt.shape == (lay.height, lay.width, 3)
+    assert quilt_page.view.has_image and quilt_page.view.image_shape == quilt.shape[:2]
+    assert quilt_page.save_button.isEnabled()
+
+    # look around: the virtual lens view appears for the slider's angle
+    window.tabs.setCurrentWidget(quilt_page)
+    with qtbot.waitSignal(quilt_page.lens_shown, timeout=WAIT_MS):
+        quilt_page.lens_slider.setValue(50)
+    assert quilt_page.lens_view.has_image
+
+    # save with the naming convention
+    name = quilt_page.default_filename()
+    assert name.endswith("_qs4x2a0.75.png")
+    saved = quilt_page.save_to(tmp_path / name)
+    assert saved.exists()
+
+    # the mock device, started in-process, receives exactly this quilt
+    window.tabs.setCurrentWidget(disp)
+    qtbot.mouseClick(disp.mock_button, Qt.MouseButton.LeftButton)
+    assert disp.mock is not None
+    with qtbot.waitSignal(disp.connected, timeout=WAIT_MS):
+        qtbot.mouseClick(disp.connect_button, Qt.MouseButton.LeftButton)
+    assert disp.devices.topLevelItemCount() == 1
+    assert "52.5818" in disp.calibration_text.toPlainText()  # the Portrait's pitch
+    assert disp.send_button.isEnabled()
+    with qtbot.waitSignal(disp.sent, timeout=WAIT_MS):
+        qtbot.mouseClick(disp.send_button, Qt.MouseButton.LeftButton)
+    shown = disp.mock.shown
+    assert len(shown) == 1
+    settings = shown[0].args["quilt"]["settings"]
+    assert (settings["vx"], settings["vy"], settings["vtotal"]) == (4, 2, 8)
+    assert settings["aspect"] == pytest.approx(0.75)
+    assert shown[0].bin == saved.read_bytes()  # the saved file's exact bytes
+    np.testing.assert_array_equal(shown[0].image, quilt)
+    qtbot.mouseClick(disp.hide_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(lambda: disp.mock.received[-1].verb in ("hide", "wipe"), timeout=WAIT_MS)
+    qtbot.mouseClick(disp.mock_button, Qt.MouseButton.LeftButton)  # stop it
+    assert disp.mock is None
+
+
+# -- batch --------------------------------------------------------------------------------
+
+def test_batch_of_two_presets_runs_to_completion(qtbot, pair128, presets_dir, tmp_path,
+                                                 preset_factory):
+    preset_factory(presets_dir, "alpha", pair128, size=128, cols=2, rows=1, theta=10)
+    preset_factory(presets_dir, "beta", pair128, size=128, cols=3, rows=1, theta=5)
+    from hol2lfd_qt.gui.main_window import MainWindow
+
+    win = MainWindow()
+    qtbot.addWidget(win)
+    win.show()
+    page = win.pages["batch"]
+    win.tabs.setCurrentWidget(page)
+    out = tmp_path / "batch-out"
+    page.out_dir.clear()
+    qtbot.keyClicks(page.out_dir, str(out))
+    for name in ("alpha", "beta"):
+        page.preset_combo.setCurrentIndex(page.preset_combo.findText(name))
+        qtbot.mouseClick(page.add_button, Qt.MouseButton.LeftButton)
+        qtbot.waitUntil(lambda n=name: any(j["job"].name == n for j in page.jobs),
+                        timeout=WAIT_MS)
+    assert page.table.rowCount() == 2
+    qtbot.waitUntil(page.run_button.isEnabled, timeout=WAIT_MS)
+    with qtbot.waitSignal(page.finished, timeout=120_000) as fin:
+        qtbot.mouseClick(page.run_button, Qt.MouseButton.LeftButton)
+    assert fin.args[0] == "result"
+    assert [j["state"] for j in page.jobs] == ["rendered", "rendered"]
+    for row, (name, n) in enumerate((("alpha", 2), ("beta", 3))):
+        assert page.table.item(row, 1).text() == "rendered"
+        assert page.table.cellWidget(row, 2).value() == 1000
+        result = page.table.item(row, 3).text()
+        assert result.endswith(f"{name}_qs{n}x1a1.png"), result
+        from pathlib import Path
+
+        assert Path(result).exists()
+    assert page.report.summary()["views_rendered"] == 5
+    win.close()
+
+
+# -- settings and log ---------------------------------------------------------------------
+
+def test_settings_persist_between_windows(qtbot, pair128, isolated_settings):
+    from hol2lfd_qt.gui.main_window import MainWindow
+
+    win = MainWindow()
+    qtbot.addWidget(win)
+    win.show()
+    load_ok(qtbot, win, pair128)
+    win.pages["params"].theta_max.setValue(12.5)
+    win.pages["params"].cols.setValue(5)
+    win.resize(1100, 700)
+    win.close()
+    assert isolated_settings.exists()
+
+    again = MainWindow()
+    qtbot.addWidget(again)
+    assert again.pages["params"].theta_max.value() == 12.5
+    assert again.pages["params"].cols.value() == 5
+    assert again.settings.geometry() is not None  # (offscreen clips sizes to its screen)
+    recent = again.pages["input"].recent_combo
+    assert recent.count() == 2 and recent.itemData(1)["real"] == str(pair128[0])
+    again.close()
+
+
+def test_log_is_copyable(qtbot, window, pair128):
+    load_ok(qtbot, window, pair128)
+    page = window.pages["log"]
+    qtbot.mouseClick(page.copy_button, Qt.MouseButton.LeftButton)
+    from PySide6.QtWidgets import QApplication
+
+    text = QApplication.clipboard().text()
+    assert "loaded Hologram('scene128'" in text
