@@ -131,14 +131,53 @@ def cmd_synth(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    """Make (or reuse) the demo hologram and print its summary."""
+    """Make (or reuse) the demo hologram, render its sweep and quilt into ``args.out``.
+
+    Uses presets/demo.toml (its geometry scaled to ``--size``), the fast engine when it is
+    available (else the preset's NRSH-exact reference engine); writes the NRSH-named views
+    and views.json to ``<out>/<name>_views/`` and the quilt ``<name>_qs8x6a0.75.png``.
+    """
+    import time
+
     from hol2lfd_qt.io.exr import read_pair
+    from hol2lfd_qt.io.presets import load_preset
+    from hol2lfd_qt.optics.sweep import run_sweep, write_sweep
+    from hol2lfd_qt.progress import TerminalBar, drive
+    from hol2lfd_qt.quilt import assemble, quilt_filename, save_quilt
     from hol2lfd_qt.synth.demo import demo_files, demo_geometry
 
     real, imag, cfg = demo_files(args.size)
     holo = read_pair(real, imag, name=real.name[: -len("_real.exr")])
     print_report(hologram_report(holo))
+    geo = demo_geometry(args.size)
     print(f"  config       {cfg}")
-    print(f"  focus        {demo_geometry(args.size)['distance_m'] * 1e3:.3f} mm (thesis geometry scaled "
+    print(f"  focus        {geo['distance_m'] * 1e3:.3f} mm (thesis geometry scaled "
           f"to {args.size} samples)")
+
+    preset = load_preset("demo")
+    config = preset.config.with_overrides(name=holo.name)
+    sweep = preset.sweep.replace(distance_m=geo["distance_m"])
+    try:
+        from hol2lfd_qt.optics.engines import get_engine
+
+        get_engine("fast")
+        sweep = sweep.replace(engine="fast")
+    except Exception:  # the fast engine is optional: keep the preset's reference engine
+        pass
+    out = Path(args.out)
+    t0 = time.perf_counter()
+    result = drive(run_sweep(holo, config, sweep),
+                   TerminalBar(f"demo sweep ({sweep.engine})"))
+    t_sweep = time.perf_counter() - t0
+    views_dir = write_sweep(result, holo, config, out / f"{holo.name}_views")
+    layout = preset.quilt_layout()
+    quilt = assemble([v.image for v in result.views], layout, fit=preset.quilt.fit)
+    qpath = save_quilt(out / quilt_filename(holo.name, layout, preset.quilt.format), quilt,
+                       layout, {"name": holo.name, "sweep": sweep.to_dict(),
+                                "clip": [float(c) for c in result.clip],
+                                "hologram": holo.summary()})
+    print(f"  sweep        {len(result.views)} views, {sweep.engine} engine, "
+          f"{t_sweep:.1f} s")
+    print(f"  views        {views_dir}")
+    print(f"  quilt        {qpath}")
     return 0
