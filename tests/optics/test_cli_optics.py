@@ -67,14 +67,18 @@ def test_out_of_bounds_one_line_with_largest_angle(files, tmp_path, capsys):
     assert not (tmp_path / "x" / "views.json").exists()
 
 
-def test_fast_engine_refused_clearly_until_available(files, tmp_path, capsys):
-    import importlib.util
+def test_fast_engine_refused_clearly_until_available(files, tmp_path, capsys, monkeypatch):
+    # stand in for an installation without optics/fast.py
+    from hol2lfd_qt.optics import engines
 
-    if importlib.util.find_spec("hol2lfd_qt.optics.fast") is not None:
-        pytest.skip("the fast engine exists")
+    monkeypatch.setitem(engines.ENGINE_CLASSES, "fast",
+                        ("hol2lfd_qt.optics._no_such_fast_module", "FastEngine"))
     rc = main(["render", *files, "--distance", str(Z), "--engine", "fast", "-o",
                str(tmp_path / "f.png")])
-    assert rc == 2 and "not available" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert rc == 2 and "not available" in err and "engine" in err
+    assert err.count("\n") == 1
+    assert not (tmp_path / "f.png").exists()
 
 
 def test_bad_inputs(files, tmp_path, capsys):

@@ -132,11 +132,14 @@ def _build_asm(ny, nx, px, py, lam, z, f64) -> np.ndarray:
         for r0 in range(0, ny, _CHUNK_ROWS):
             fyc = fy[r0:r0 + _CHUNK_ROWS, None]
             arg = inv - (fx[None, :] ** 2 + fyc**2)
-            prop = arg > 0
-            theta = (-2.0 * np.pi * z) * np.sqrt(np.maximum(arg, 0.0))
-            blk = np.exp(1j * theta).astype(np.complex64)
-            blk[~prop] = 0
-            out[r0:r0 + _CHUNK_ROWS] = blk
+            dead = arg <= 0
+            np.maximum(arg, 0.0, out=arg)
+            np.sqrt(arg, out=arg)
+            arg *= -2.0 * np.pi * z
+            blk = out[r0:r0 + _CHUNK_ROWS]
+            blk.real = np.cos(arg)
+            blk.imag = np.sin(arg)
+            blk[dead] = 0
         return out
     fx = nrsh_frequencies(nx, px)
     fy = nrsh_frequencies(ny, py)
