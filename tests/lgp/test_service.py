@@ -191,3 +191,30 @@ def test_raw_websocket_sends_large_quilts_and_reports_no_service():
 def test_auto_picks_the_service_when_it_answers(mock):
     with open_display("auto", mock.address, timeout_s=2) as lkg:
         assert lkg.transport == "service"
+
+
+def test_a_message_too_big_for_the_service_is_reported(tmp_path):
+    big = QuiltLayout(8, 6, 8 * 64, 6 * 85)
+    pixels = np.random.default_rng(0).integers(0, 256, (big.height, big.width, 3),
+                                               dtype=np.uint8)
+    with MockService(max_message_bytes=64 * 1024) as mock:
+        with ServiceDisplay(mock.address, timeout_s=0.5) as lkg:
+            start = time.monotonic()
+            with pytest.raises(DeviceError, match="no reply") as info:
+                lkg.show(pixels, big)
+            assert time.monotonic() - start < 10
+            assert info.value.code is None
+            assert not any(r.verb == "show" for r in mock.received)   # it never arrived
+
+
+def test_service_gone_mid_session_is_reported_and_recoverable(quilt_file):
+    mock = MockService().start()
+    lkg = ServiceDisplay(mock.address, timeout_s=0.5)
+    assert lkg.info().calibration == mock.calibration
+    mock.stop()
+    with pytest.raises(DeviceError) as info:
+        lkg.show(quilt_file[0])
+    assert info.value.code is None and info.value.transport == "service"
+    lkg.close()                                      # still closes cleanly
+    with pytest.raises(DeviceError, match="closed"):
+        lkg.info()

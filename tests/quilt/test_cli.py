@@ -10,7 +10,7 @@ from PIL import Image
 
 from hol2lfd_qt.cli import main
 from hol2lfd_qt.lgp import Calibration
-from hol2lfd_qt.quilt import QuiltLayout, load_quilt, native_image, split
+from hol2lfd_qt.quilt import QuiltLayout, load_quilt, native_image, split, virtual_lens_view
 
 
 def write_views(folder, n, *, with_json):
@@ -67,5 +67,24 @@ def test_interleave_command(tmp_path, capsys):
     visual.write_text(json.dumps(cal.to_visual_json()))
     out = tmp_path / "native.png"
     assert main(["interleave", str(qpath), "--calibration", str(visual), "-o", str(out)]) == 0
-    np.testing.assert_array_equal(np.asarray(Image.open(out)),
-                                  native_image(quilt, layout, cal.replace(hwid="")))
+    native = native_image(quilt, layout, cal.replace(hwid=""))
+    np.testing.assert_array_equal(np.asarray(Image.open(out)), native)
+    seen = tmp_path / "seen.png"
+    assert main(["interleave", str(qpath), "--calibration", str(visual), "--view-angle", "3",
+                 "-o", str(seen)]) == 0
+    np.testing.assert_array_equal(np.asarray(Image.open(seen)),
+                                  virtual_lens_view(native, cal, 48, 3.0))
+
+
+def test_interleave_with_mock_calibration_and_bad_calibration(tmp_path, capsys):
+    layout = QuiltLayout(8, 6, 8 * 21, 6 * 28)
+    quilt = np.full((layout.height, layout.width, 3), 100, np.uint8)   # compresses fast
+    qpath = tmp_path / "s_qs8x6a0.75.png"
+    Image.fromarray(quilt).save(qpath)
+    out = tmp_path / "seen.png"
+    assert main(["interleave", str(qpath), "--calibration", "mock", "-o", str(out)]) == 0
+    got = np.asarray(Image.open(out))
+    assert got.shape == (2048, 1536, 3) and (got == 100).all()
+    assert main(["interleave", str(qpath), "--calibration", str(tmp_path / "none.json"),
+                 "-o", str(out)]) == 2
+    assert "none.json" in capsys.readouterr().err

@@ -31,8 +31,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("interleave", help="compute the native (lenticular) panel image of a "
                        "quilt for a display calibration")
     p.add_argument("quilt", type=Path, help="quilt image (layout from its metadata or _qs name)")
-    p.add_argument("--calibration", type=Path, help="visual.json (default: the Portrait "
-                   "calibration of the mock device)")
+    p.add_argument("--calibration", help="visual.json, or 'mock' for the mock Portrait "
+                   "(default: the calibration drive / USB device found by discovery)")
     p.add_argument("--view-angle", type=float, metavar="DEG",
                    help="write what an eye at this horizontal angle sees (virtual lens) "
                    "instead of the native image")
@@ -146,11 +146,16 @@ def cmd_interleave(args) -> int:
 
     from hol2lfd_qt.io.atomic import atomic_path
     from hol2lfd_qt.lgp.calibration import Calibration
+    from hol2lfd_qt.lgp.discovery import find_calibration
     from hol2lfd_qt.quilt import load_quilt, native_image, virtual_lens_view
 
     quilt, layout, _ = load_quilt(args.quilt)
-    cal = Calibration.from_visual_json(args.calibration) if args.calibration \
-        else Calibration.portrait_mock()
+    if args.calibration == "mock":
+        cal = Calibration.portrait_mock()
+    elif args.calibration:
+        cal = Calibration.from_visual_json(Path(args.calibration))
+    else:
+        cal = find_calibration()
     image = native_image(quilt, layout, cal)
     if args.view_angle is not None:
         image = virtual_lens_view(image, cal, layout.n_views, args.view_angle)

@@ -9,7 +9,8 @@
   be produced: 1 (bad CBOR), 2 (unknown verb / malformed command), 3 (unreadable image or
   tile geometry), 4 (``no_device=True``), 5 (unknown cache name), 6 (``init`` after other
   commands), and any code with :meth:`MockService.fail_next`. ``respond=False`` makes it
-  record requests and never answer (timeouts). Every request is appended to
+  record requests and never answer (timeouts); ``max_message_bytes`` makes NNG drop
+  larger messages, as a service with a receive limit does. Every request is appended to
   ``.received`` as a :class:`ReceivedRequest` with its raw bytes.
 - :class:`MockBridge`: an HTTP stand-in for Looking Glass Bridge on 127.0.0.1 (free
   port), recording every call in ``.calls``.
@@ -77,7 +78,8 @@ class MockService:
 
     def __init__(self, address: str | None = None, *, calibration: Calibration | None = None,
                  no_device: bool = False, respond: bool = True, reply_delay_s: float = 0.0,
-                 default_quilt_as_string: bool = False, version: str = "1.2.4-mock"):
+                 default_quilt_as_string: bool = False, version: str = "1.2.4-mock",
+                 max_message_bytes: int = 0):
         self.requested_address = address or short_ipc_address()
         self.address = self.requested_address
         self.calibration = calibration or Calibration.portrait_mock()
@@ -86,6 +88,7 @@ class MockService:
         self.reply_delay_s = reply_delay_s
         self.default_quilt_as_string = default_quilt_as_string
         self.version = version
+        self.max_message_bytes = int(max_message_bytes)   # 0: unlimited (NNG drops larger)
         self.received: list[ReceivedRequest] = []
         self.cache: dict[str, bytes] = {}
         self._fail_next: list[int] = []
@@ -99,7 +102,7 @@ class MockService:
     def start(self) -> MockService:
         import pynng
 
-        sock = pynng.Rep0(recv_timeout=50, recv_max_size=0)
+        sock = pynng.Rep0(recv_timeout=50, recv_max_size=self.max_message_bytes)
         listener = sock.listen(self.requested_address)
         if self.requested_address.startswith(("tcp://", "ws://")):
             host_port = str(listener.local_address)          # "127.0.0.1:40123"

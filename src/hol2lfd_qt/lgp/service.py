@@ -325,12 +325,25 @@ class ServiceDisplay(BaseDisplay):
             raise DeviceError("display is closed", transport="service")
         try:
             self._sock.send(body)
-            raw = self._sock.recv()
         except pynng.Timeout as err:
-            raise DeviceError(f"no reply from HoloPlay Service at {self.address} within "
-                              f"{self.timeout_s:g} s to '{verb}'", transport="service") from err
+            raise DeviceError(f"could not send '{verb}' to HoloPlay Service at {self.address} "
+                              f"within {self.timeout_s:g} s (service gone or connection lost)",
+                              transport="service") from err
         except pynng.MessageTooLarge as err:
             raise DeviceError(f"message too big for the service ({len(body)} bytes)",
+                              transport="service") from err
+        except pynng.NNGException as err:
+            raise DeviceError(f"sending '{verb}' to HoloPlay Service failed (broken pipe?): "
+                              f"{err}", transport="service") from err
+        try:
+            raw = self._sock.recv()
+        except pynng.Timeout as err:
+            hint = ""
+            if len(body) > 1 << 20:
+                hint = (f"; {len(body)} bytes were sent, a service that refuses messages "
+                        "that big drops them without a reply")
+            raise DeviceError(f"no reply from HoloPlay Service at {self.address} within "
+                              f"{self.timeout_s:g} s to '{verb}'{hint}",
                               transport="service") from err
         except (pynng.Closed, pynng.ConnectionReset, pynng.ConnectionAborted) as err:
             raise DeviceError(f"connection to HoloPlay Service lost (broken pipe): {err}",
