@@ -86,8 +86,13 @@ def cmd_devices(args) -> int:
 
 
 def cmd_send(args) -> int:
+    from hol2lfd_qt.errors import ParameterError
     from hol2lfd_qt.lgp import Calibration, open_display
+    from hol2lfd_qt.quilt.io import quilt_layout_of
 
+    if not args.quilt.is_file():
+        raise ParameterError(f"{args.quilt}: no such quilt file", field="quilt")
+    quilt_layout_of(args.quilt)          # a clear error for unreadable / unnamed quilts first
     calibration = Calibration.from_visual_json(args.calibration) if args.calibration else None
     display = open_display(args.transport, args.address, timeout_s=args.timeout,
                            calibration=calibration)
