@@ -116,6 +116,11 @@ class WindowDisplay(BaseDisplay):
         Use the Qt screen of that name instead of matching the panel size.
     usb_backend, drive_roots
         Passed to discovery when no calibration is given.
+
+    Notes
+    -----
+    ``show``/``hide``/``close`` create and change widgets: call them from the Qt GUI
+    thread. A QApplication is created when none exists (the CLI).
     """
 
     transport = "window"
