@@ -75,11 +75,12 @@ def test_lens_reproduces_the_picture_of_tile_k():
     native = native_image(quilt, layout, cal)
     k = 29
     seen = virtual_lens_view(native, cal, 48, view_angle_deg(k, view_cone_deg=40, n_views=48))
-    x, y = tile_origin(k, layout)
-    tile = quilt[y:y + 64, x:x + 48, 0]
-    expected = np.repeat(np.repeat(tile, 4, axis=0), 4, axis=1)   # panel is 4× the tile
-    agree = (seen[..., 0] == expected).mean()
-    other = np.repeat(np.repeat(quilt[tile_origin(k + 3, layout)[1]:][:64,
-                                      tile_origin(k + 3, layout)[0]:][:, :48, 0], 4, 0), 4, 1)
+    def on_panel(view):        # tile `view` as the 4× larger panel shows it
+        x, y = tile_origin(view, layout)
+        tile = quilt[y:y + 64, x:x + 48, 0]
+        return np.repeat(np.repeat(tile, 4, axis=0), 4, axis=1)
+
+    agree = (seen[..., 0] == on_panel(k)).mean()
     assert agree >= 0.9, agree
-    assert agree > (seen[..., 0] == other).mean() + 0.2
+    # much closer to tile k than to a neighbouring view's (shifted) pattern
+    assert agree > (seen[..., 0] == on_panel(k + 3)).mean() + 0.2
