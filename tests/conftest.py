@@ -12,4 +12,6 @@ os.environ["XDG_CACHE_HOME"] = os.path.join(_TMP, "xdg-cache")
 os.environ["XDG_CONFIG_HOME"] = os.path.join(_TMP, "xdg-config")
 os.environ["XDG_RUNTIME_DIR"] = os.path.join(_TMP, "xdg-runtime")
 os.makedirs(os.environ["XDG_RUNTIME_DIR"], mode=0o700, exist_ok=True)
+for _key in ("HOL2LFD_CACHE_DIR", "XDG_CACHE_HOME", "XDG_CONFIG_HOME"):
+    os.makedirs(os.environ[_key], exist_ok=True)
 os.environ.setdefault("MPLBACKEND", "Agg")
