@@ -12,6 +12,16 @@ from hol2lfd_qt.errors import Hol2LFDError
 _T_START = time.perf_counter()
 
 
+def seconds_since_process_start() -> float:
+    """Wall time since this process was created (psutil), else since this module loaded."""
+    try:
+        import psutil
+
+        return time.time() - psutil.Process().create_time()
+    except Exception:  # pragma: no cover - psutil is a dependency; be safe anyway
+        return time.perf_counter() - _T_START
+
+
 def has_display() -> bool:
     """Whether Qt can open windows here (an X/Wayland display, or a platform was chosen)."""
     if sys.platform in ("win32", "darwin"):
@@ -73,9 +83,11 @@ def run_gui(*, demo: bool = False, demo_size: int = 2048, screenshot: str | None
 
     win = MainWindow()
     win.show()
-    shown_s = time.perf_counter() - _T_START
-    win.log(f"window shown {shown_s:.2f} s after start")
-    print(f"hol2lfd gui: window shown {shown_s:.2f} s after start", file=sys.stderr)
+    app.processEvents()
+    shown_s = seconds_since_process_start()
+    win.log(f"window shown {shown_s:.2f} s after the process started")
+    print(f"hol2lfd gui: window shown {shown_s:.2f} s after the process started",
+          file=sys.stderr)
     if page:
         win.show_page(page)
     if demo:

@@ -294,27 +294,29 @@ class PreviewSession:
     """Renders single preview views with the fast path, keeping its set-up between calls.
 
     Uses ``hol2lfd_qt.optics.preview.Previewer`` (built once per hologram, config and
-    distance) when it exists, else ``optics.sweep.render_view`` with the fast engine (or the
-    reference engine when the fast one is missing). Called from one worker thread at a time.
+    distance) when it exists; otherwise it keeps one optics engine per (hologram, config,
+    distance) — the fast engine when installed, else the reference engine — and clips each
+    view with its own levels (``optics.postprocess``). A *coarse* request (while the slider
+    is dragged) uses the fast engine with ``oversample=1`` (half the output samples).
+    Called from one worker thread at a time.
     """
 
     def __init__(self):
         self._key = None
         self._previewer = None
+        self._engines: dict = {}
         self.engine_name = ""
 
     def reset(self) -> None:
         self._key = None
         self._previewer = None
+        self._engines = {}
 
     @staticmethod
     def missing() -> str | None:
         if backend_missing("hol2lfd_qt.optics.preview", "Previewer") is None:
             return None
-        if backend_missing("hol2lfd_qt.optics.sweep", "render_view") is None:
-            return None
-        return ("not available: hol2lfd_qt.optics.preview missing (and "
-                "hol2lfd_qt.optics.sweep.render_view too)")
+        return backend_missing("hol2lfd_qt.optics.engines", "get_engine")
 
     def render(self, hologram, config, params, h_angle_deg: float, v_angle_deg: float, *,
                coarse: bool = False, cancel=None) -> np.ndarray:
@@ -322,15 +324,40 @@ class PreviewSession:
         if backend_missing("hol2lfd_qt.optics.preview", "Previewer") is None:
             return self._render_previewer(hologram, config, params, h_angle_deg, v_angle_deg,
                                           coarse=coarse, cancel=cancel)
-        from hol2lfd_qt.optics.sweep import render_view
+        from hol2lfd_qt.errors import ApertureOutOfBounds
+        from hol2lfd_qt.optics.aperture import aperture_window
+        from hol2lfd_qt.optics.postprocess import apply_clip, clip_levels
 
-        engine = "fast" if backend_missing("hol2lfd_qt.optics.fast") is None else "reference"
-        self.engine_name = f"render_view, {engine} engine"
-        res = render_view(hologram, config, distance_m=params.distance_m,
-                          h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg,
-                          aperture_deg=params.aperture_deg, view=params.view, engine=engine,
-                          cancel=cancel)
-        return res.image
+        if params.view != "orthographic":
+            win = aperture_window(hologram.shape, hologram.pitch, distance_m=params.distance_m,
+                                  h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg,
+                                  aperture_deg=params.aperture_deg)
+            if win is not None and not win.valid:
+                raise ApertureOutOfBounds(f"view at θ = {h_angle_deg:g}°, φ = {v_angle_deg:g}° "
+                                          f"does not fit in the hologram: {win.reason}",
+                                          views=[(0, win.reason)])
+        engine = self._engine(hologram, config, params, coarse)
+        amp = engine.view_amplitude(h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg,
+                                    aperture_deg=params.aperture_deg, view=params.view,
+                                    cancel=cancel)
+        return apply_clip(amp, clip_levels(amp, config), config)
+
+    def _engine(self, hologram, config, params, coarse: bool):
+        from hol2lfd_qt.optics.engines import get_engine
+
+        fast = backend_missing("hol2lfd_qt.optics.fast", "FastEngine") is None
+        name = "fast" if fast and params.view != "nrsh-orthographic" else "reference"
+        coarse = coarse and name == "fast"
+        key = (id(hologram), id(config), params.distance_m, name, coarse)
+        if self._key != (id(hologram), id(config), params.distance_m):
+            self._engines = {}
+            self._key = (id(hologram), id(config), params.distance_m)
+        if key not in self._engines:
+            kwargs = {"oversample": 1.0} if coarse else {}
+            self._engines[key] = get_engine(name)(hologram, config,
+                                                  distance_m=params.distance_m, **kwargs)
+        self.engine_name = f"{name} engine"
+        return self._engines[key]
 
     def _render_previewer(self, hologram, config, params, h_angle_deg, v_angle_deg, *,
                           coarse, cancel):

@@ -41,6 +41,16 @@ TRANSPORTS = [
 MOCK_LABEL = "Mock Portrait (in-process)"
 
 
+def calibration_text(cal) -> str:
+    """The calibration as ``key: value`` lines (visual.json names)."""
+    lines = []
+    for key, value in cal.to_visual_json().items():
+        if isinstance(value, dict) and "value" in value:
+            value = value["value"]
+        lines.append(f"{key:>14}: {json.dumps(value) if isinstance(value, str) else value}")
+    return "\n".join(lines)
+
+
 def _open(transport, address, calibration=None, cancel=None):
     from hol2lfd_qt.lgp.display import open_display
 
@@ -269,7 +279,7 @@ class DisplayPage(Page):
             self.devices.resizeColumnToContents(i)
         cal = info.calibration
         if cal is not None:
-            text = json.dumps(cal.to_visual_json(), indent=1)
+            text = calibration_text(cal)
             if info.default_layout is not None:
                 lay = info.default_layout
                 text = (f"default quilt: {lay.cols} × {lay.rows}, {lay.width} × {lay.height}, "
@@ -316,8 +326,7 @@ class DisplayPage(Page):
         cals = [d for d in devices or [] if d.calibration is not None]
         if cals and self.display is None:
             self.calibration_text.setPlainText(
-                f"from {cals[0].kind} {cals[0].name}:\n"
-                + json.dumps(cals[0].calibration.to_visual_json(), indent=1))
+                f"from {cals[0].kind} {cals[0].name}:\n" + calibration_text(cals[0].calibration))
         n = len(devices or [])
         notes = list(getattr(devices, "notes", []) or [])
         msg = f"discovery: {n} Looking Glass device(s) found"

@@ -84,9 +84,10 @@ class PreviewPage(Page):
         missing = self.session.missing()
         self.banner.setText(missing or "")
         self.banner.setVisible(bool(missing))
-        self.focus_button.setEnabled(self.model.hologram is not None and
-                                     backend_missing("hol2lfd_qt.optics.focus",
-                                                     "autofocus") is None)
+        focus_missing = backend_missing("hol2lfd_qt.optics.focus", "autofocus")
+        self.focus_button.setEnabled(self.model.hologram is not None and not focus_missing)
+        self.focus_button.setToolTip(focus_missing or "Find the distance that maximises "
+                                     "sharpness (fast path)")
         return missing
 
     def _inputs_changed(self) -> None:

@@ -85,6 +85,7 @@ class RunPage(Page):
         self.views_after_cancel = 0
         self._cancel_requested = False
         self._t0 = 0.0
+        self._run_hologram = None
         self._update_enabled()
 
     # -- enabling -----------------------------------------------------------------------
@@ -129,6 +130,7 @@ class RunPage(Page):
                    f"{params.view})…", "plain")
         self.ctx.log(f"sweep started: {holo!r}, {params}")
         self._t0 = time.perf_counter()
+        self._run_hologram = self.model.hologram
         w = Worker(run_sweep, holo, cfg, params, name="sweep")
         w.progress.connect(self._progress)
         w.result.connect(self._result)
@@ -171,6 +173,10 @@ class RunPage(Page):
 
     def _result(self, result) -> None:
         dt = time.perf_counter() - self._t0
+        if self.model.hologram is not self._run_hologram:  # another hologram was loaded
+            set_status(self.status, "the sweep finished, but another hologram has been "
+                       "loaded since: result discarded", "warn")
+            return
         self.model.set_result(result)
         skipped = list(getattr(result, "skipped", []) or [])
         self.summary.setText(f"{len(result.views)} views in {dt:.1f} s"
