@@ -197,8 +197,9 @@ def test_dask_local_cluster_gives_identical_bytes(first_run, tmp_path):
     jobs, out, report, _ = first_run
     dask_out = tmp_path / "dask"
     dreport, _ = _run(jobs, dask_out, scheduler="local", workers=2, processes=True)
-    assert [j.state for j in dreport.jobs] == ["rendered", "rendered", "failed"]
+    assert [j.state for j in dreport.jobs] == ["rendered", "rendered", "failed"], \
+        [(j.name, j.state, j.reason) for j in dreport.jobs]
     assert dreport.scheduler == "dask-local"
     local_files, dask_files = _files(out), _files(dask_out)
-    assert local_files and local_files == dask_files
+    assert local_files and local_files == dask_files, (sorted(local_files), sorted(dask_files))
     assert len({j.worker for j in dreport.rendered}) >= 1
