@@ -1,0 +1,647 @@
+"""The fast engine: the reference engine's pictures at tile resolution, far less work.
+
+Same protocol as :class:`~hol2lfd_qt.optics.reference.ReferenceEngine` (see
+:mod:`hol2lfd_qt.optics.engines`): ``FastEngine(hologram, config, *, distance_m)`` then
+``view_amplitude(h_angle_deg=…, v_angle_deg=…, aperture_deg=…, view=…)`` returns float32
+(h, w, C) |U| (|U|² with ``save_intensity``) before clipping, row 0 at the top, x to the
+right, covering exactly the region of the reference image (the hologram's area) on a
+coarser grid whose pitch is :attr:`FastEngine.output_pitch_m`. The phase of the transfer
+function is always evaluated in float64. docs/fast_engine.md gives the method and the
+measured error.
+
+Orthographic (physical, DESIGN.md §5) — exact:
+    once per colour, the zero-padded spectrum of the hologram times the ASM transfer
+    function (kept); per view, the reference's band (same bins, same Hann weights) placed
+    in a small array of ``oversample`` × the band width, one inverse FFT of that size.
+    The samples are the full-size reconstruction at the coarse grid's cell centres (the
+    band-limited field evaluated there), equal to it to float rounding.
+
+Perspective — exact factorisation, approximate only in sampling:
+    the ASM transfer function is split into the paraxial (Fresnel) part and a
+    non-paraxial residual, T = T_quad · T_res. Per view and colour the aperture window
+    (NRSH index rules, Hann with ``apod``) is placed in an array just large enough for
+    the light the residual displaces, T_res is applied there (one FFT pair of roughly
+    aperture size, restricted to the directions that can reach the image), and the
+    Fresnel part is one single-FFT transform whose output grid (pitch λz/(N p)) covers the
+    whole image at the resolution the aperture supports. The intensity is resampled
+    linearly onto the common output grid. Nothing of size "whole padded hologram" is
+    touched per view. If the geometry does not allow it (the Fresnel period λz/p shorter
+    than the image plus the aperture), the view is computed by the full ASM and binned
+    (no speed-up, same numbers as the reference).
+
+Non-ASM methods (Fresnel, Fourier-Fresnel) are delegated to the reference engine.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hol2lfd_qt.errors import ApertureOutOfBounds, ParameterError
+from hol2lfd_qt.hologram import Hologram
+from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.optics import aperture as ap
+from hol2lfd_qt.optics import propagation as prop
+from hol2lfd_qt.progress import Progress
+
+VIEWS = ("perspective", "orthographic")
+
+
+def _drive(gen):
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return stop.value
+
+
+def _fast_len(n: int, *, even: bool = True) -> int:
+    import scipy.fft
+
+    n = max(int(math.ceil(n)), 2)
+    m = scipy.fft.next_fast_len(n)
+    while even and m % 2:
+        m = scipy.fft.next_fast_len(m + 1)
+    return m
+
+
+def band_bins(freqs: np.ndarray, lo: float, hi: float, *, apod: bool):
+    """FFT-order bins of ``freqs`` within [lo, hi], sorted by frequency, and their weights.
+
+    The same selection and Hann weights as the reference engine's physical orthographic
+    view: w = ½(1 + cos(π (f − centre)/half)) with ``apod``, else 1.
+    """
+    idx = np.nonzero((freqs >= lo) & (freqs <= hi))[0]
+    idx = idx[np.argsort(freqs[idx], kind="stable")]
+    if apod:
+        centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        wgt = 0.5 * (1 + np.cos(np.pi * (freqs[idx].astype(np.float64) - centre) / half))
+    else:
+        wgt = np.ones(idx.size)
+    return idx, wgt.astype(np.float32)
+
+
+def residual_transfer(shape: tuple[int, int], pitch: tuple[float, float], *,
+                      wavelength_m: float, distance_m: float) -> np.ndarray:
+    """T_res = T / T_quad in FFT order (complex64): the non-paraxial part of the ASM.
+
+    T = exp(−i2πz·sqrt(1/λ² − f²)) (NRSH's sign), T_quad = exp(−i2πz/λ)·exp(iπλz f²);
+    the phase −2πz(kz − 1/λ + λf²/2) = 2πz/λ · u²/(2(1 + sqrt(1 − u))²), u = λ²f², is
+    evaluated in float64 in that cancellation-free form. Evanescent entries are 0.
+    """
+    ny, nx = shape
+    px, py = pitch
+    lam, z = float(wavelength_m), float(distance_m)
+    fx = np.fft.fftfreq(nx, px)
+    fy = np.fft.fftfreq(ny, py)
+    u = (lam * lam) * (fx[None, :] ** 2 + fy[:, None] ** 2)
+    prop_ = u < 1
+    r = np.sqrt(np.where(prop_, 1 - u, 0.0))
+    phase = (2 * np.pi * z / lam) * u * u / (2 * (1 + r) ** 2)
+    out = np.exp(1j * phase).astype(np.complex64)
+    out[~prop_] = 0
+    return out
+
+
+def _soft_band(s: np.ndarray, lo: float, hi: float, taper_lo: float,
+               taper_hi: float) -> np.ndarray:
+    """1 inside [lo, hi], raised cosine to 0 over ``taper_lo`` below / ``taper_hi`` above."""
+    t = np.zeros(s.shape)
+    below, above = s < lo, s > hi
+    t[below] = (lo - s[below]) / taper_lo if taper_lo > 0 else 1.0
+    t[above] = (s[above] - hi) / taper_hi if taper_hi > 0 else 1.0
+    t = np.clip(t, 0.0, 1.0)
+    return (0.5 + 0.5 * np.cos(np.pi * t)).astype(np.float32)
+
+
+def _sin_of_tan(t: float) -> float:
+    return t / math.sqrt(1 + t * t)
+
+
+def _lin_weights(pos: np.ndarray, n: int):
+    """Linear-interpolation indices (mod n) and weights for real positions ``pos``."""
+    k0 = np.floor(pos)
+    w = (pos - k0).astype(np.float32)
+    k0 = k0.astype(np.int64) % n
+    return k0, (k0 + 1) % n, w
+
+
+class FastEngine:
+    """Fast views of one hologram at one distance (see the module docstring).
+
+    Parameters
+    ----------
+    hologram : Hologram
+        complex64 (H, W, C).
+    config : NRSHConfig
+        Method (ASM for the fast paths), zero padding, apodisation, intensity.
+    distance_m : float
+        Reconstruction distance z (NRSH sign convention).
+    float64_phase : bool
+        Accepted for the engine protocol; the fast engine always uses a float64 phase.
+    oversample : float
+        Output samples per band width (≥ 2 gives alias-free intensity).
+    """
+
+    name = "fast"
+
+    def __init__(self, hologram: Hologram, config: NRSHConfig, *, distance_m: float,
+                 float64_phase: bool = False, oversample: float = 2.0):
+        if not math.isfinite(float(distance_m)):
+            raise ParameterError(f"must be a finite number of metres, got {distance_m}",
+                                 field="distance_m")
+        if len(config.wlen) != hologram.channels:
+            raise ParameterError(f"config {config.name!r} has {len(config.wlen)} wavelength(s) "
+                                 f"but the hologram has {hologram.channels} channel(s)",
+                                 field="wlen")
+        if not (math.isfinite(oversample) and oversample >= 1):
+            raise ParameterError(f"expected a number >= 1, got {oversample}", field="oversample")
+        self.hologram = hologram
+        self.config = config
+        self.distance_m = float(distance_m)
+        self.float64_phase = True
+        self.oversample = float(oversample)
+        self._spec: dict[int, np.ndarray] = {}
+        self._tres: dict[tuple, np.ndarray] = {}
+        self._pitch = hologram.pitch
+        self._reference = None
+        self.last_method = ""
+
+    # -- geometry ---------------------------------------------------------------------
+    @property
+    def output_pitch_m(self) -> tuple[float, float]:
+        """(px, py) of the image returned by the most recent :meth:`view_amplitude` call
+        (the hologram pitch before any call)."""
+        return tuple(self._pitch)
+
+    @property
+    def padded_shape(self) -> tuple[int, int]:
+        return prop.asm_padded_shape(self.hologram.shape, self.config.zero_pad)
+
+    def window(self, *, h_angle_deg: float, v_angle_deg: float, aperture_deg,
+               view: str = "perspective") -> ap.Window | None:
+        if view == "orthographic":
+            return None
+        return ap.aperture_window(self.hologram.shape, self.hologram.pitch,
+                                  distance_m=self.distance_m, h_angle_deg=h_angle_deg,
+                                  v_angle_deg=v_angle_deg, aperture_deg=aperture_deg)
+
+    def _reference_engine(self):
+        if self._reference is None:
+            from hol2lfd_qt.optics.reference import ReferenceEngine
+
+            self._reference = ReferenceEngine(self.hologram, self.config,
+                                              distance_m=self.distance_m, float64_phase=True)
+        return self._reference
+
+    # -- one-time preparation -----------------------------------------------------------
+    def prepare(self, *, cancel=None):
+        """Generator: the padded spectrum × transfer function of every colour (kept).
+
+        Yields ``Progress("prepare", c, C)``; later orthographic views (and ψ = 0 views)
+        start from it. Perspective views with an aperture do not need it.
+        """
+        n = self.hologram.channels
+        for c in range(n):
+            if cancel is not None:
+                cancel.check()
+            self._spectrum(c)
+            yield Progress("prepare", c + 1, n, f"{self.hologram.wavelengths[c] * 1e9:g} nm")
+
+    @property
+    def prepared(self) -> bool:
+        return len(self._spec) == self.hologram.channels
+
+    def _spectrum(self, c: int) -> np.ndarray:
+        spec = self._spec.get(c)
+        if spec is not None:
+            return spec
+        sfft = prop._sfft()
+        nw = prop.workers()
+        holo = self.hologram
+        h, w = holo.shape
+        shape = self.padded_shape
+        oy, ox = prop.asm_offset((h, w), self.config.zero_pad)
+        spec = np.zeros(shape, dtype=np.complex64)
+        spec[oy:oy + h, ox:ox + w] = holo.channel(c)
+        spec[oy:oy + h] = sfft.fft(spec[oy:oy + h], axis=1, overwrite_x=True, workers=nw)
+        spec = sfft.fft(spec, axis=0, overwrite_x=True, workers=nw)
+        if self.distance_m != 0:
+            spec *= prop.asm_transfer(shape, holo.pitch, wavelength_m=holo.wavelengths[c],
+                                      distance_m=self.distance_m, float64_phase=True,
+                                      cache=False)
+        spec.setflags(write=False)
+        self._spec[c] = spec
+        return spec
+
+    # -- rendering --------------------------------------------------------------------
+    def view_amplitude(self, *, h_angle_deg: float = 0.0, v_angle_deg: float = 0.0,
+                       aperture_deg=0.0, view: str = "perspective", cancel=None) -> np.ndarray:
+        """float32 (h, w, C): |U| (|U|² with ``save_intensity``) before clipping."""
+        return _drive(self.iter_view_amplitude(h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg,
+                                               aperture_deg=aperture_deg, view=view,
+                                               cancel=cancel))
+
+    def iter_view_amplitude(self, *, h_angle_deg: float = 0.0, v_angle_deg: float = 0.0,
+                            aperture_deg=0.0, view: str = "perspective", cancel=None):
+        """Generator form of :meth:`view_amplitude`: yields ``Progress("fft", …)`` between
+        FFT steps (``cancel`` is checked there) and returns the amplitude."""
+        if view == "nrsh-orthographic":
+            raise ParameterError("nrsh-orthographic exists for parity with NRSH and needs the "
+                                 "reference engine (--engine reference)", field="view")
+        if view not in VIEWS:
+            raise ParameterError(f"expected one of {', '.join(VIEWS)}, got {view!r}",
+                                 field="view")
+        check = cancel.check if cancel is not None else None
+        if check:
+            check()
+        if self.config.method != "asm":
+            ref = self._reference_engine()
+            out = yield from ref.iter_view_amplitude(
+                h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg, aperture_deg=aperture_deg,
+                view=view, cancel=cancel)
+            self._pitch = ref.output_pitch_m
+            self.last_method = "reference"
+            return out
+        if ap.is_pixel_aperture(aperture_deg):
+            raise ParameterError("the fast engine takes an aperture angle in degrees, not a "
+                                 "pixel-mode aperture", field="aperture_deg")
+        a = float(aperture_deg)
+        if view == "orthographic":
+            if a > 0:
+                reason = ap.orthographic_reason(self.hologram.pitch, self.hologram.wavelengths,
+                                                h_angle_deg=h_angle_deg,
+                                                v_angle_deg=v_angle_deg, aperture_deg=a)
+                if reason:
+                    raise ApertureOutOfBounds(f"orthographic view at h={h_angle_deg:g}°, "
+                                              f"v={v_angle_deg:g}°: {reason}",
+                                              views=[(0, reason)])
+            if a == 0:
+                return (yield from self._full(check))
+            return (yield from self._orthographic(h_angle_deg, v_angle_deg, a, check))
+        win = self.window(h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg, aperture_deg=a)
+        if win is None:
+            return (yield from self._full(check))
+        if not win.valid:
+            raise ApertureOutOfBounds(
+                f"view at h={h_angle_deg:g}°, v={v_angle_deg:g}° (aperture {a:g}°) does not "
+                f"fit in the hologram: {win.reason}", views=[(0, win.reason)])
+        return (yield from self._perspective(win, a, check))
+
+    def _finish(self, channels: list[np.ndarray]) -> np.ndarray:
+        out = np.stack(channels, axis=2).astype(np.float32, copy=False)
+        return out
+
+    def _amp_from_intensity(self, inten: np.ndarray) -> np.ndarray:
+        inten = np.maximum(inten, 0, out=inten)
+        if self.config.save_intensity:
+            return inten.astype(np.float32, copy=False)
+        return np.sqrt(inten, out=inten).astype(np.float32, copy=False)
+
+    # -- ψ = 0: the plain reconstruction from the kept spectrum -------------------------
+    def _full(self, check):
+        sfft = prop._sfft()
+        nw = prop.workers()
+        h, w = self.hologram.shape
+        oy, ox = prop.asm_offset((h, w), self.config.zero_pad)
+        out = []
+        for c in range(self.hologram.channels):
+            if check:
+                check()
+            spec = self._spectrum(c)
+            yield Progress("fft", 2 * c + 1, 2 * self.hologram.channels, "spectrum")
+            if check:
+                check()
+            work = sfft.ifft(spec[:, ox:ox + w], axis=0, workers=nw)
+            u = sfft.ifft(work[oy:oy + h], axis=1, workers=nw, overwrite_x=True)
+            del work
+            a = np.abs(u).astype(np.float32)
+            if self.config.save_intensity:
+                a *= a
+            out.append(a)
+            yield Progress("fft", 2 * c + 2, 2 * self.hologram.channels, "ifft")
+        self._pitch = self.hologram.pitch
+        self.last_method = "full"
+        return self._finish(out)
+
+    # -- orthographic -------------------------------------------------------------------
+    def orthographic_grid(self, aperture_deg: float) -> tuple[int, int]:
+        """(My, Mx): the sub-band array size over the padded period for aperture ψ."""
+        holo = self.hologram
+        ny, nx = self.padded_shape
+        px, py = holo.pitch
+        lam = min(holo.wavelengths)
+        s = math.sin(math.radians(aperture_deg)) / lam
+        bx = 2 * s * nx * px + 2
+        by = 2 * s * ny * py + 2
+        step = 4 if self.config.zero_pad else 2
+        mx = min(nx, _round_up(_fast_len(self.oversample * bx), step))
+        my = min(ny, _round_up(_fast_len(self.oversample * by), step))
+        return my, mx
+
+    def orthographic_samples(self, c: int, *, h_angle_deg: float, v_angle_deg: float,
+                             aperture_deg: float, size: tuple[int, int],
+                             start: tuple[float, float]) -> np.ndarray:
+        """Complex field of the orthographic view of colour ``c`` at fine positions.
+
+        Sample (l, m) is the full-size (padded) reconstruction evaluated at hologram row
+        ``start[0] + l·Ny/size[0]``, column ``start[1] + m·Nx/size[1]`` (0-based hologram
+        indices, Ny × Nx the padded grid), up to a phase; the whole padded period is
+        returned (``size`` samples).
+        """
+        holo, cfg = self.hologram, self.config
+        sfft = prop._sfft()
+        nw = prop.workers()
+        spec = self._spectrum(c)
+        ny, nx = spec.shape
+        h, w = holo.shape
+        oy, ox = prop.asm_offset((h, w), cfg.zero_pad)
+        my, mx = size
+        lam = holo.wavelengths[c]
+        (x0, x1), (y0, y1) = ap.band_limits(wavelength_m=lam, h_angle_deg=h_angle_deg,
+                                            v_angle_deg=v_angle_deg,
+                                            aperture_deg=aperture_deg)
+        fx = prop.nrsh_frequencies(nx, holo.pitch[0])
+        fy_rows = prop.nrsh_frequencies(ny, holo.pitch[1])
+        cols, wc = band_bins(fx, x0, x1, apod=cfg.apod)
+        rows, wr = band_bins(fy_rows, -y1, -y0, apod=cfg.apod)
+        if cols.size > mx or rows.size > my:
+            raise ParameterError(f"sub-band {rows.size}x{cols.size} larger than the grid "
+                                 f"{my}x{mx}", field="oversample")
+        # signed bin numbers, relative to the first bin of the band
+        kc = np.where(cols >= (nx + 1) // 2, cols - nx, cols)
+        kr = np.where(rows >= (ny + 1) // 2, rows - ny, rows)
+        jc, jr = kc - kc[0], kr - kr[0]
+        # positions in padded coordinates: n = start + offset; shift theorem
+        sx = start[1] + ox
+        sy = start[0] + oy
+        phx = np.exp(2j * np.pi * jc * (sx / nx)).astype(np.complex64) * wc
+        phy = np.exp(2j * np.pi * jr * (sy / ny)).astype(np.complex64) * wr
+        sub = spec[np.ix_(rows, cols)]
+        sub *= phy[:, None]
+        sub *= phx[None, :]
+        work = np.zeros((my, mx), dtype=np.complex64)
+        work[:jr[-1] + 1, :jc[-1] + 1][np.ix_(jr, jc)] = sub
+        nr = jr[-1] + 1
+        work[:nr] = sfft.ifft(work[:nr], axis=1, overwrite_x=True, workers=nw)
+        work = sfft.ifft(work, axis=0, overwrite_x=True, workers=nw)
+        work *= np.float32(my * mx / (ny * nx))
+        return work
+
+    def _orthographic(self, h_deg: float, v_deg: float, a_deg: float, check):
+        holo, cfg = self.hologram, self.config
+        h, w = holo.shape
+        ny, nx = self.padded_shape
+        my, mx = self.orthographic_grid(a_deg)
+        # output cells: the hologram region split into (oy_n, ox_n) equal cells
+        fy_, fx_ = (2 if cfg.zero_pad else 1), (2 if cfg.zero_pad else 1)
+        n_out_y, n_out_x = my // fy_, mx // fx_
+        cy, cx = h / n_out_y, w / n_out_x  # cell size in hologram pixels (= ny/my)
+        start = (-0.5 + 0.5 * cy, -0.5 + 0.5 * cx)
+        total = holo.channels
+        out = []
+        for c in range(holo.channels):
+            if check:
+                check()
+            field = self.orthographic_samples(c, h_angle_deg=h_deg, v_angle_deg=v_deg,
+                                              aperture_deg=a_deg, size=(my, mx), start=start)
+            u = field[:n_out_y, :n_out_x]
+            a = np.abs(u).astype(np.float32)
+            if cfg.save_intensity:
+                a *= a
+            out.append(a)
+            yield Progress("fft", c + 1, total,
+                           f"{holo.wavelengths[c] * 1e9:g} nm orthographic {my}x{mx}")
+        self._pitch = (holo.pitch[0] * cx, holo.pitch[1] * cy)
+        self.last_method = "orthographic-subband"
+        return self._finish(out)
+
+    # -- perspective ----------------------------------------------------------------------
+    def perspective_grid(self, aperture_deg: float) -> tuple[int, int]:
+        """(rows, cols) of the perspective output grid for aperture ψ: ``oversample``
+        samples per local band width 2 tan ψ/λ_min, at most the hologram's size."""
+        holo = self.hologram
+        h, w = holo.shape
+        px, py = holo.pitch
+        lam = min(holo.wavelengths)
+        t = math.tan(math.radians(aperture_deg))
+        nxo = _round_up(int(math.ceil(self.oversample * 2 * t * w * px / lam)), 2)
+        nyo = _round_up(int(math.ceil(self.oversample * 2 * t * h * py / lam)), 2)
+        return min(h, max(nyo, 2)), min(w, max(nxo, 2))
+
+    def _axis_plan(self, *, n: int, i0: int, i1: int, pitch: float, lam: float,
+                   other: tuple[float, float], n_out: int):
+        """Per-axis plan of the split transform (sizes, placement, mask, positions).
+
+        ``other`` is the (t_lo, t_hi) tangent range of the other axis. Returns None when
+        the Fresnel period is too short for this geometry.
+        """
+        z = self.distance_m
+        az = abs(z)
+        mg = max(8.0, 0.01 * n)  # landing margin (pixels) beyond the image
+        taper_px = mg
+        # landing X = x' − z·t (NRSH sign); keep t with X within the image ± margin
+        xs = (np.array([i0, i1]) * pitch)
+        xo = np.array([-0.5 - mg - taper_px, n - 0.5 + mg + taper_px]) * pitch
+        t_ends = [(xs[0] - xo[1]) / z, (xs[1] - xo[0]) / z]
+        t_lo, t_hi = min(t_ends), max(t_ends)
+        t_in = [(xs[0] - (n - 0.5 + mg) * pitch) / z, (xs[1] - (-0.5 - mg) * pitch) / z]
+        ti_lo, ti_hi = min(t_in), max(t_in)
+        s_lo, s_hi = _sin_of_tan(t_lo), _sin_of_tan(t_hi)
+        si_lo, si_hi = _sin_of_tan(ti_lo), _sin_of_tan(ti_hi)
+        nyq = lam / (2 * pitch)
+        s_lo, s_hi = max(s_lo, -nyq), min(s_hi, nyq)
+        # residual displacement d = −z(t − s) (pixels) over the kept directions; the other
+        # axis' obliquity makes |t| larger: use its largest tangent
+        to2 = max(other[0] ** 2, other[1] ** 2)
+        d = []
+        for s in (s_lo, s_hi):
+            c2 = 1 - s * s - to2 * (1 - s * s) / (1 + to2)
+            c2 = max(c2, 1e-6)
+            t = s / math.sqrt(c2) if abs(s) < 1 else s
+            d.append(-z * (t - s) / pitch)
+        ring = 24 + 0.02 * (i1 - i0 + 1)
+        lo = i0 + min(d + [0.0]) - ring
+        hi = i1 + max(d + [0.0]) + ring
+        support = hi - lo + 1
+        n_sample = lam * az * n_out / (pitch * pitch * n)  # λ|z|/(p·q_out)
+        big_n = _fast_len(max(support, n_sample, i1 - i0 + 1 + 2 * ring))
+        base = int(math.floor(lo))
+        if support < big_n:
+            base = int(math.floor(lo - (big_n - support) / 2))
+        centre = 0.5 * (i0 + i1)
+        fr = np.fft.fftfreq(big_n, pitch) * lam
+        mask = _soft_band(fr, si_lo, si_hi, si_lo - s_lo, s_hi - si_hi)
+        # The Fresnel output is periodic with λ|z|/p2 (p2 the input pitch): it must hold
+        # the image plus all light landing beside it (up to the margins plus the aperture
+        # width), else light leaving one edge would come back in at the other. When λ|z|/p
+        # is too short, g' is Fourier-interpolated to a finer pitch p2 = p·N/N2.
+        span = (n + mg + taper_px + (i1 - i0 + 1) + 2) * pitch
+        n2 = big_n
+        if lam * az / pitch < span:
+            n2 = _fast_len(big_n * span * pitch / (lam * az))
+        p2 = pitch * big_n / n2
+        xrel = (base + np.arange(n2) * (big_n / n2) - centre) * pitch
+        chirp = np.exp(-1j * np.pi * xrel * xrel / (lam * z)).astype(np.complex64)
+        q_out = n / n_out  # output cell in pixels
+        x_out = -0.5 + (np.arange(n_out) + 0.5) * q_out
+        k = (x_out - centre) * pitch * n2 * p2 / (lam * z)
+        return {"N": big_n, "N2": n2, "p2": p2, "base": base, "mask": mask, "chirp": chirp,
+                "interp": _lin_weights(k, n2), "t": (t_lo, t_hi), "cell": q_out}
+
+    def _tres_for(self, c: int, shape: tuple[int, int]) -> np.ndarray:
+        key = (c, shape)
+        t = self._tres.get(key)
+        if t is None:
+            t = residual_transfer(shape, self.hologram.pitch,
+                                  wavelength_m=self.hologram.wavelengths[c],
+                                  distance_m=self.distance_m)
+            t.setflags(write=False)
+            if len(self._tres) >= 12:
+                self._tres.pop(next(iter(self._tres)))
+            self._tres[key] = t
+        return t
+
+    def _perspective(self, win: ap.Window, a_deg: float, check):
+        holo, cfg = self.hologram, self.config
+        h, w = holo.shape
+        px, py = holo.pitch
+        n_out_y, n_out_x = self.perspective_grid(a_deg)
+        sfft = prop._sfft()
+        nw = prop.workers()
+        total = 3 * holo.channels
+        step = 0
+        rs, cs = win.slices
+        hann = ap.hann2d(win.rows, win.cols) if cfg.apod else None
+        z = self.distance_m
+        out = []
+        for c, lam in enumerate(holo.wavelengths):
+            ty0 = (win.first_row * py - (h - 0.5) * py) / z
+            ty1 = (win.last_row * py + 0.5 * py) / z
+            tx0 = (win.first_col * px - (w - 0.5) * px) / z
+            tx1 = (win.last_col * px + 0.5 * px) / z
+            plan_x = self._axis_plan(n=w, i0=win.first_col, i1=win.last_col, pitch=px, lam=lam,
+                                     other=(ty0, ty1), n_out=n_out_x)
+            plan_y = self._axis_plan(n=h, i0=win.first_row, i1=win.last_row, pitch=py, lam=lam,
+                                     other=(tx0, tx1), n_out=n_out_y)
+            if z == 0:
+                return (yield from self._perspective_full(win, n_out_y, n_out_x, check))
+            if check:
+                check()
+            big = (plan_y["N"], plan_x["N"])
+            work = np.zeros(big, dtype=np.complex64)
+            r0 = win.first_row - plan_y["base"]
+            c0 = win.first_col - plan_x["base"]
+            g = holo.field[rs, cs, c]
+            if hann is not None:
+                g = g * hann
+            work[r0:r0 + win.rows, c0:c0 + win.cols] = g
+            work[r0:r0 + win.rows] = sfft.fft(work[r0:r0 + win.rows], axis=1,
+                                              overwrite_x=True, workers=nw)
+            work = sfft.fft(work, axis=0, overwrite_x=True, workers=nw)
+            step += 1
+            yield Progress("fft", step, total, f"{lam * 1e9:g} nm aperture spectrum")
+            if check:
+                check()
+            work *= self._tres_for(c, big)
+            work *= plan_y["mask"][:, None]
+            work *= plan_x["mask"][None, :]
+            big2 = (plan_y["N2"], plan_x["N2"])
+            if big2 != big:
+                work = _zero_pad_spectrum(work, big2)
+                work *= np.float32(big2[0] * big2[1] / (big[0] * big[1]))
+            work = sfft.ifft2(work, overwrite_x=True, workers=nw)
+            step += 1
+            yield Progress("fft", step, total, f"{lam * 1e9:g} nm non-paraxial residual")
+            if check:
+                check()
+            work *= plan_y["chirp"][:, None]
+            work *= plan_x["chirp"][None, :]
+            work = sfft.ifft2(work, overwrite_x=True, workers=nw)
+            scale = np.float32((plan_x["p2"] * plan_y["p2"] / (lam * abs(z))) * big2[0] * big2[1])
+            ky0, ky1, wy = plan_y["interp"]
+            kx0, kx1, wx = plan_x["interp"]
+            rows0 = work[ky0]
+            rows1 = work[ky1]
+            i_r = (np.abs(rows0) ** 2) * (1 - wy)[:, None] + (np.abs(rows1) ** 2) * wy[:, None]
+            inten = i_r[:, kx0] * (1 - wx)[None, :] + i_r[:, kx1] * wx[None, :]
+            inten *= scale * scale
+            del work, rows0, rows1, i_r
+            out.append(self._amp_from_intensity(inten))
+            step += 1
+            yield Progress("fft", step, total, f"{lam * 1e9:g} nm Fresnel {big2[0]}x{big2[1]}")
+        self._pitch = (px * w / n_out_x, py * h / n_out_y)
+        self.last_method = "perspective-split"
+        return self._finish(out)
+
+    def _perspective_full(self, win: ap.Window, n_out_y: int, n_out_x: int, check):
+        """Fallback: the full ASM of the windowed hologram, intensity binned to the grid."""
+        holo, cfg = self.hologram, self.config
+        h, w = holo.shape
+        out = []
+        for c, lam in enumerate(holo.wavelengths):
+            u = yield from _fft_progress(prop.asm_steps(
+                holo.channel(c), pitch=holo.pitch, wavelength_m=lam, distance_m=self.distance_m,
+                zero_pad=cfg.zero_pad, float64_phase=True, window=win, apod=cfg.apod,
+                check=check))
+            inten = (np.abs(u) ** 2).astype(np.float64)
+            out.append(self._amp_from_intensity(bin_to_grid(inten, (n_out_y, n_out_x))
+                                                .astype(np.float32)))
+        self._pitch = (holo.pitch[0] * w / n_out_x, holo.pitch[1] * h / n_out_y)
+        self.last_method = "perspective-full"
+        return self._finish(out)
+
+
+def _zero_pad_spectrum(spec: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """An FFT-order spectrum placed in a larger FFT-order array (band-limited
+    interpolation of the field it represents)."""
+    ny, nx = spec.shape
+    my, mx = shape
+    out = np.zeros(shape, dtype=spec.dtype)
+    hy, hx = (ny + 1) // 2, (nx + 1) // 2
+    ry, rx = ny - hy, nx - hx
+    out[:hy, :hx] = spec[:hy, :hx]
+    out[:hy, mx - rx:] = spec[:hy, hx:]
+    out[my - ry:, :hx] = spec[hy:, :hx]
+    out[my - ry:, mx - rx:] = spec[hy:, hx:]
+    return out
+
+
+def _fft_progress(gen):
+    n = 0
+    while True:
+        try:
+            step = next(gen)
+        except StopIteration as stop:
+            return stop.value
+        n += 1
+        yield Progress("fft", n, 3, str(step))
+
+
+def _round_up(n: int, step: int) -> int:
+    return int(-(-int(n) // step) * step)
+
+
+def bin_to_grid(a: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Area-average a 2-D (or (H, W, C)) array onto ``shape`` cells covering the same area.
+
+    Exact fractional-overlap weights (each output cell is the mean of the input over its
+    area), so sizes need not divide. Used for "the same picture" comparisons and the
+    fallback path.
+    """
+    a = np.asarray(a, dtype=np.float64)
+    ay = _area_matrix(a.shape[0], shape[0])
+    ax = _area_matrix(a.shape[1], shape[1])
+    if a.ndim == 2:
+        return ay @ a @ ax.T
+    return np.einsum("ij,jkc,lk->ilc", ay, a, ax)
+
+
+def _area_matrix(n_in: int, n_out: int) -> np.ndarray:
+    edges_in = np.arange(n_in + 1) / n_in
+    edges_out = np.arange(n_out + 1) / n_out
+    lo = np.maximum(edges_out[:-1, None], edges_in[None, :-1])
+    hi = np.minimum(edges_out[1:, None], edges_in[None, 1:])
+    m = np.clip(hi - lo, 0, None)
+    return m / m.sum(axis=1, keepdims=True)
