@@ -218,3 +218,24 @@ def test_spectrum_bins_fold_fftshift():
     x = np.arange(9)
     assert np.array_equal(x[prop.spectrum_bins(9, 0, 8)], np.fft.fftshift(x))
     assert math.isclose(prop.nyquist(0.5), 1.0)
+
+
+@pytest.mark.parametrize("shape", [(64, 96), (63, 80), (2, 4)])
+def test_transfer_quarter_expansion_equals_full_grid(shape):
+    # T depends on fx², fy² only; the quarter-based multiply equals the plain full T
+    pitch = (0.4e-6, 0.5e-6)
+    ny, nx = shape
+    fx = np.fft.ifftshift(((np.arange(nx) - nx / 2) / (nx * pitch[0])).astype(np.float32))
+    fy = np.fft.ifftshift(((np.arange(ny) - ny / 2) / (ny * pitch[1])).astype(np.float32))
+    f = fy[:, None] ** 2 + fx[None, :] ** 2
+    th = (np.float32(-2 * np.pi) * np.sqrt(np.maximum(np.float32(1 / GREEN**2) - f, 0)))
+    th = th * np.float32(20e-6)
+    full = (np.cos(th) + 1j * np.sin(th)).astype(np.complex64)
+    full[full == 1] = 0
+    t = prop.asm_transfer(shape, pitch, wavelength_m=GREEN, distance_m=20e-6)
+    assert np.array_equal(t, full)
+    rng = np.random.default_rng(0)
+    work = (rng.normal(size=shape) + 1j * rng.normal(size=shape)).astype(np.complex64)
+    expect = work * full
+    prop.multiply_transfer(work, pitch, wavelength_m=GREEN, distance_m=20e-6)
+    assert np.array_equal(work, expect)

@@ -157,7 +157,7 @@ def aperture_window(
     >>> w = aperture_window((64, 64), 1e-6, distance_m=1e-4, h_angle_deg=0,
     ...                     v_angle_deg=0, aperture_deg=10)
     >>> w.as_list(), w.valid
-    ([14, 49, 14, 49], True)
+    ([13, 49, 13, 49], True)
     """
     h, w = int(shape[0]), int(shape[1])
     px, py = (float(pitch), float(pitch)) if np.isscalar(pitch) else map(float, pitch)

@@ -71,11 +71,39 @@ def _cached(key: tuple, build: Callable[[], np.ndarray]) -> np.ndarray:
     return arr
 
 
-def nrsh_frequencies(n: int, pitch_m: float) -> np.ndarray:
-    """NRSH's frequency vector in FFT order: ifftshift(−1/(2p) + k/(N p)), float32."""
+def nrsh_frequencies(n: int, pitch_m: float, *, dtype=np.float32) -> np.ndarray:
+    """NRSH's frequency vector in FFT order: ifftshift(−1/(2p) + k/(N p)), k = 0…N−1.
+
+    Evaluated as (k − N/2)/(N p) in float64 (one rounding, so f[N−k] = −f[k] exactly for
+    even N, as MATLAB's symmetric colon ranges give) and stored as ``dtype`` (float32 as
+    NRSH; float64 for the float64 phase).
+    """
     k = np.arange(n, dtype=np.float64)
-    centred = (-1.0 / (2.0 * pitch_m) + k / (n * pitch_m)).astype(np.float32)
+    centred = ((k - n / 2.0) / (n * pitch_m)).astype(dtype)
     return np.fft.ifftshift(centred)
+
+
+def _key(kind, ny, nx, pitch, wavelength_m, distance_m, float64_phase):
+    return (kind, int(ny), int(nx), float(pitch[0]), float(pitch[1]), float(wavelength_m),
+            float(distance_m), bool(float64_phase))
+
+
+def _get(key, build, cache: bool):
+    if not cache:
+        with _cache_lock:
+            hit = _cache.get(key)
+        return hit if hit is not None else build()
+    return _cached(key, build)
+
+
+def _even(ny: int, nx: int) -> bool:
+    return ny % 2 == 0 and nx % 2 == 0
+
+
+def _mirror(n: int) -> np.ndarray:
+    """Index of each FFT-order bin in the quarter: k for k <= N/2, else N − k."""
+    k = np.arange(n)
+    return np.where(k <= n // 2, k, n - k)
 
 
 def asm_transfer(
@@ -94,7 +122,9 @@ def asm_transfer(
     F = fx² + fy² in float32, θ = (−2π·sqrt(1/λ² − F))·z as float32 products,
     T = cos θ + i sin θ. With ``float64_phase`` the frequencies and θ are float64 (more
     accurate; differs from NRSH by ~1e-3 relative) and entries with no propagating part
-    (1/λ² − F ≤ 0) are set to 0.
+    (1/λ² − F ≤ 0) are set to 0. For even sizes it is expanded from
+    :func:`asm_transfer_quarter` (T depends on fx², fy² only), so both hold the same
+    numbers.
 
     Parameters
     ----------
@@ -109,25 +139,74 @@ def asm_transfer(
         and precision); ``False`` builds it without caching (or returns a cached copy).
     """
     ny, nx = int(shape[0]), int(shape[1])
-    px, py = float(pitch[0]), float(pitch[1])
-    key = ("asm", ny, nx, px, py, float(wavelength_m), float(distance_m), bool(float64_phase))
+    key = _key("asm", ny, nx, pitch, wavelength_m, distance_m, float64_phase)
 
     def build():
-        return _build_asm(ny, nx, px, py, float(wavelength_m), float(distance_m),
-                          bool(float64_phase))
+        if _even(ny, nx):
+            q = asm_transfer_quarter((ny, nx), pitch, wavelength_m=wavelength_m,
+                                     distance_m=distance_m, float64_phase=float64_phase,
+                                     cache=cache)
+            return q[np.ix_(_mirror(ny), _mirror(nx))]
+        dt = np.float64 if float64_phase else np.float32
+        return _build_asm(nrsh_frequencies(nx, pitch[0], dtype=dt),
+                          nrsh_frequencies(ny, pitch[1], dtype=dt), float(wavelength_m),
+                          float(distance_m), bool(float64_phase))
 
-    if not cache:
-        with _cache_lock:
-            hit = _cache.get(key)
-        return hit if hit is not None else build()
-    return _cached(key, build)
+    return _get(key, build, cache)
 
 
-def _build_asm(ny, nx, px, py, lam, z, f64) -> np.ndarray:
+def asm_transfer_quarter(
+    shape: tuple[int, int],
+    pitch: tuple[float, float],
+    *,
+    wavelength_m: float,
+    distance_m: float,
+    float64_phase: bool = False,
+    cache: bool = True,
+) -> np.ndarray:
+    """The non-redundant quarter of :func:`asm_transfer` for an even (Ny, Nx) grid.
+
+    Shape (Ny/2 + 1, Nx/2 + 1): FFT-order bins 0…N/2 of each axis; bin N − k equals bin k
+    (f[N−k] = −f[k]). A quarter of the memory and of the build time; cached alike.
+    """
+    ny, nx = int(shape[0]), int(shape[1])
+    if not _even(ny, nx):
+        raise ValueError(f"the quarter transfer function needs even sizes, got {shape}")
+    key = _key("asmq", ny, nx, pitch, wavelength_m, distance_m, float64_phase)
+    dt = np.float64 if float64_phase else np.float32
+
+    def build():
+        fx = nrsh_frequencies(nx, pitch[0], dtype=dt)[: nx // 2 + 1]
+        fy = nrsh_frequencies(ny, pitch[1], dtype=dt)[: ny // 2 + 1]
+        return _build_asm(fx, fy, float(wavelength_m), float(distance_m), bool(float64_phase))
+
+    return _get(key, build, cache)
+
+
+def multiply_transfer(work: np.ndarray, pitch: tuple[float, float], *, wavelength_m: float,
+                      distance_m: float, float64_phase: bool = False) -> None:
+    """``work *= T`` in place (FFT order), using the cached quarter for even sizes."""
+    ny, nx = work.shape
+    if not _even(ny, nx):
+        work *= asm_transfer((ny, nx), pitch, wavelength_m=wavelength_m,
+                             distance_m=distance_m, float64_phase=float64_phase)
+        return
+    q = asm_transfer_quarter((ny, nx), pitch, wavelength_m=wavelength_m,
+                             distance_m=distance_m, float64_phase=float64_phase)
+    hy, hx = ny // 2, nx // 2
+    work[: hy + 1, : hx + 1] *= q
+    work[: hy + 1, hx + 1:] *= q[:, hx - 1:0:-1]
+    work[hy + 1:, : hx + 1] *= q[hy - 1:0:-1, :]
+    work[hy + 1:, hx + 1:] *= q[hy - 1:0:-1, hx - 1:0:-1]
+
+
+def _build_asm(fx: np.ndarray, fy: np.ndarray, lam: float, z: float, f64: bool) -> np.ndarray:
+    """T on the grid fy (rows) × fx (columns), in row chunks."""
+    ny, nx = fy.size, fx.size
     out = np.empty((ny, nx), dtype=np.complex64)
     if f64:
-        fx = nrsh_frequencies(nx, px).astype(np.float64)
-        fy = nrsh_frequencies(ny, py).astype(np.float64)
+        fx = fx.astype(np.float64)
+        fy = fy.astype(np.float64)
         inv = 1.0 / (lam * lam)
         for r0 in range(0, ny, _CHUNK_ROWS):
             fyc = fy[r0:r0 + _CHUNK_ROWS, None]
@@ -141,8 +220,6 @@ def _build_asm(ny, nx, px, py, lam, z, f64) -> np.ndarray:
             blk.imag = np.sin(arg)
             blk[dead] = 0
         return out
-    fx = nrsh_frequencies(nx, px)
-    fy = nrsh_frequencies(ny, py)
     fx2 = fx * fx
     fy2 = fy * fy
     inv = np.float32(1.0 / lam**2)
@@ -232,8 +309,10 @@ def asm_steps(
             from hol2lfd_qt.optics.aperture import hann2d
 
             dst *= hann2d(r1 - r0, c1 - c0)
-    t = asm_transfer((ph, pw), pitch, wavelength_m=wavelength_m, distance_m=distance_m,
-                     float64_phase=float64_phase)
+    # build (or fetch) the transfer function before the FFTs, so a cold build is a step
+    (asm_transfer_quarter if _even(ph, pw) else asm_transfer)(
+        (ph, pw), pitch, wavelength_m=wavelength_m, distance_m=distance_m,
+        float64_phase=float64_phase)
     if check:
         check()
     # Forward: the column pass only over the columns holding data (the others are zero
@@ -243,7 +322,8 @@ def asm_steps(
     yield "fft"
     if check:
         check()
-    work *= t
+    multiply_transfer(work, pitch, wavelength_m=wavelength_m, distance_m=distance_m,
+                      float64_phase=float64_phase)
     yield "multiply"
     if check:
         check()

@@ -333,18 +333,14 @@ class ReferenceEngine:
                 check()
             spec = self._ortho_spec.get(c)
             if spec is None:
-                if self.distance_m == 0:
-                    t = None
-                else:
-                    t = prop.asm_transfer(shape, holo.pitch, wavelength_m=lam,
-                                          distance_m=self.distance_m,
-                                          float64_phase=self.float64_phase, cache=False)
                 spec = np.zeros(shape, dtype=np.complex64)
                 spec[oy:oy + h, ox:ox + w] = holo.channel(c)
                 sfft.fft(spec[:, ox:ox + w], axis=0, overwrite_x=True, workers=nw)
                 sfft.fft(spec, axis=1, overwrite_x=True, workers=nw)
-                if t is not None:
-                    spec *= t
+                if self.distance_m != 0:
+                    prop.multiply_transfer(spec, holo.pitch, wavelength_m=lam,
+                                           distance_m=self.distance_m,
+                                           float64_phase=self.float64_phase)
                 spec.setflags(write=False)
                 self._ortho_spec[c] = spec
                 if check:
