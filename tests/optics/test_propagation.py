@@ -239,3 +239,31 @@ def test_transfer_quarter_expansion_equals_full_grid(shape):
     expect = work * full
     prop.multiply_transfer(work, pitch, wavelength_m=GREEN, distance_m=20e-6)
     assert np.array_equal(work, expect)
+
+
+@pytest.mark.parametrize("n", [64, 63])
+def test_fresnel_equals_literal_formula(n):
+    # ifftshift(ifft2(u · exp(−ik(X²+Y²)/2z))) written out, even and odd sizes
+    rng = np.random.default_rng(2)
+    u = (rng.normal(size=(n, n)) + 1j * rng.normal(size=(n, n))).astype(np.complex64)
+    p, z = 4e-6, 5e-3
+    x = (np.arange(n) - n // 2) * p
+    xx, yy = np.meshgrid(x, x)
+    ref = np.fft.ifftshift(np.fft.ifft2(u * np.exp(-1j * 2 * np.pi / GREEN * (xx**2 + yy**2)
+                                                   / (2 * z))))
+    got = prop.fresnel(u, pitch=(p, p), wavelength_m=GREEN, distance_m=z)
+    assert np.linalg.norm(got - ref) / np.linalg.norm(ref) < 1e-5
+
+
+def test_fourier_fresnel_equals_literal_formula():
+    rng = np.random.default_rng(3)
+    n, p, z, r = 64, 4e-6, 0.05, 0.08
+    u = (rng.normal(size=(n, n)) + 1j * rng.normal(size=(n, n))).astype(np.complex64)
+    x = (np.arange(n) - n // 2) * p
+    xx, yy = np.meshgrid(x, x)
+    z_eff = r * z / (r - z)
+    ref = np.fft.fftshift(np.fft.fft2(u * np.exp(-1j * 2 * np.pi / GREEN * (xx**2 + yy**2)
+                                                 / (2 * z_eff))))
+    got = prop.fourier_fresnel(u, pitch=(p, p), wavelength_m=GREEN, distance_m=z,
+                               ref_wave_rad=r)
+    assert np.linalg.norm(got - ref) / np.linalg.norm(ref) < 1e-5

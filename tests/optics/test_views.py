@@ -195,3 +195,22 @@ def test_colour_channels_are_independent(view):
             one = ReferenceEngine(h1, cfg3.with_overrides(wlen=(lam,)), distance_m=Z / 2)
             a1 = one.view_amplitude(h_angle_deg=5, aperture_deg=PSI, view=view)[:, :, 0]
             assert np.allclose(a3[:, :, c], a1, rtol=1e-5, atol=1e-6 * a1.max()), (view, c)
+
+
+def test_fourier_fresnel_engine_crops_to_the_window():
+    # a Fourier hologram is cropped to the aperture (not masked): the view has the crop's
+    # size and pitch λ_min z/(n p)
+    n, p = 128, 4e-6
+    wl = (640e-9, 532e-9)
+    rng = np.random.default_rng(0)
+    f = (rng.normal(size=(n, n, 2)) + 1j * rng.normal(size=(n, n, 2))).astype(np.complex64)
+    from hol2lfd_qt.hologram import Hologram
+
+    h = Hologram(field=f, pitch=(p, p), wavelengths=wl)
+    cfg = NRSHConfig(wlen=wl, pixel_pitch=(p,), method="fourier-fresnel", ref_wave_rad=0.1)
+    eng = ReferenceEngine(h, cfg, distance_m=0.1)
+    a = eng.view_amplitude(aperture_deg=(64, 64), h_angle_deg=0, v_angle_deg=0)
+    assert a.shape == (64, 64, 2)
+    assert eng.output_pitch_m == pytest.approx((wl[1] * 0.1 / (64 * p),) * 2)
+    with pytest.raises(ParameterError, match="distance"):
+        ReferenceEngine(h, cfg, distance_m=0)

@@ -376,14 +376,34 @@ def fresnel_output_pitch(shape: tuple[int, int], pitch: tuple[float, float], *,
             f * wavelength_m * abs(distance_m) / (h * pitch[1]))
 
 
-def _chirp(h: int, w: int, px: float, py: float, lam: float, z: float) -> np.ndarray:
-    """exp(−i k (X² + Y²)/(2z)) on centred coordinates, complex64 (float64 phase)."""
+def _chirp(h: int, w: int, px: float, py: float, lam: float, z: float | None, *,
+           shift: bool = False) -> np.ndarray:
+    """exp(−i k (X² + Y²)/(2z)) on centred coordinates, complex64 (float64 phase).
+
+    ``z=None``: no chirp (ones). ``shift``: times (−1)^(r+c), which for even sizes turns
+    fft2 into fftshift∘fft2 and ifft2 into ifftshift∘ifft2 (shift theorem), so the output
+    shift costs nothing. Separable, built from two 1-D factors.
+    """
     k = 2 * np.pi / lam
     x = _centred_coords(w, px)
     y = _centred_coords(h, py)
-    cx = np.exp(-1j * k * x * x / (2 * z))
-    cy = np.exp(-1j * k * y * y / (2 * z))
+    if z is None:
+        cx = np.ones(w, np.complex128)
+        cy = np.ones(h, np.complex128)
+    else:
+        cx = np.exp(-1j * k * x * x / (2 * z))
+        cy = np.exp(-1j * k * y * y / (2 * z))
+    if shift:
+        cx[1::2] *= -1
+        cy[1::2] *= -1
     return (cy[:, None] * cx[None, :]).astype(np.complex64)
+
+
+def _kernel(kind: str, h: int, w: int, px: float, py: float, lam: float, z, shift: bool):
+    """Cached read-only chirp kernels (key: kind, shape, pitch, λ, z, shift)."""
+    key = (kind, h, w, float(px), float(py), float(lam), None if z is None else float(z),
+           bool(shift))
+    return _cached(key, lambda: _chirp(h, w, px, py, lam, z, shift=shift))
 
 
 def _fourier_resize(u: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
@@ -423,17 +443,22 @@ def fresnel(field: np.ndarray, *, pitch: tuple[float, float], wavelength_m: floa
     if zero_pad:
         u = _fourier_resize(field, (2 * h, 2 * w))
         px2, py2 = px / 2, py / 2
-        u *= _chirp(2 * h, 2 * w, px2, py2, lam, z)
+        even = check_even((2 * h, 2 * w))
+        u *= _kernel("fresnel", 2 * h, 2 * w, px2, py2, lam, z, even)
         x = _centred_coords(2 * w, px2)[None, :]
         y = _centred_coords(2 * h, py2)[:, None]
         r = np.sqrt(x * x + y * y + z * z)
-        mask = (np.abs(x) / r < lam / (2 * px)) & (np.abs(y) / r < lam / (2 * py))
-        u *= mask
-        big = np.fft.ifftshift(sfft.ifft2(u, workers=workers(), overwrite_x=True))
-        return _fourier_resize(big.astype(np.complex64), (h, w))
-    u = field * _chirp(h, w, px, py, lam, z)
-    return np.fft.ifftshift(sfft.ifft2(u, workers=workers(), overwrite_x=True)).astype(
-        np.complex64)
+        u *= (np.abs(x) / r < lam / (2 * px)) & (np.abs(y) / r < lam / (2 * py))
+        big = sfft.ifft2(u, workers=workers(), overwrite_x=True)
+        if not even:
+            big = np.fft.ifftshift(big)
+        return _fourier_resize(big.astype(np.complex64, copy=False), (h, w))
+    even = check_even((h, w))
+    u = field * _kernel("fresnel", h, w, px, py, lam, z, even)
+    out = sfft.ifft2(u, workers=workers(), overwrite_x=True)
+    if not even:  # odd sizes: the explicit shift (the checkerboard trick needs even N)
+        out = np.fft.ifftshift(out)
+    return out.astype(np.complex64, copy=False)
 
 
 def fourier_fresnel(field: np.ndarray, *, pitch: tuple[float, float], wavelength_m: float,
@@ -449,11 +474,14 @@ def fourier_fresnel(field: np.ndarray, *, pitch: tuple[float, float], wavelength
     u = field[: h - (h % 2), : w - (w % 2)].astype(np.complex64, copy=True)
     h, w = u.shape
     z, r = float(distance_m), float(ref_wave_rad)
-    if z != r:
-        z_eff = r * z / (r - z)
-        u *= _chirp(h, w, pitch[0], pitch[1], float(wavelength_m), z_eff)
-    return np.fft.fftshift(sfft.fft2(u, workers=workers(), overwrite_x=True)).astype(
-        np.complex64)
+    if z == 0:
+        from hol2lfd_qt.errors import ParameterError
+
+        raise ParameterError("Fourier-Fresnel needs a non-zero distance", field="distance_m")
+    z_eff = None if z == r else r * z / (r - z)
+    # sizes are even here: fftshift(fft2(·)) = fft2(· × (−1)^(r+c)), folded into the kernel
+    u *= _kernel("fourier-fresnel", h, w, pitch[0], pitch[1], float(wavelength_m), z_eff, True)
+    return sfft.fft2(u, workers=workers(), overwrite_x=True).astype(np.complex64, copy=False)
 
 
 def resample_amplitude(a: np.ndarray, *, from_pitch: tuple[float, float],

@@ -84,6 +84,9 @@ class ReferenceEngine:
         self._work: np.ndarray | None = None
         self._nrsh_ortho_spec: dict[int, np.ndarray] = {}
         self._ortho_spec: dict[int, np.ndarray] = {}
+        self._last_shape: tuple[int, int] | None = None
+        if config.method == "fourier-fresnel" and self.distance_m == 0:
+            raise ParameterError("Fourier-Fresnel needs a non-zero distance", field="distance_m")
 
     # -- geometry ---------------------------------------------------------------------
     @property
@@ -93,17 +96,23 @@ class ReferenceEngine:
     @property
     def output_pitch_m(self) -> tuple[float, float]:
         """ASM: the hologram pitch. Fresnel / Fourier-Fresnel: λ_min|z|/(N p), the grid
-        every colour is resampled onto (the one all colours cover)."""
-        h, w = self.hologram.shape
+        every colour is resampled onto (the one all colours cover); for a Fourier hologram
+        cropped to an aperture, N is the crop of the last view rendered."""
         if self.method == "asm" or self.distance_m == 0:
             return self.hologram.pitch
-        lam = min(self.hologram.wavelengths)
-        if self.method == "fresnel":
-            return prop.fresnel_output_pitch((h, w), self.hologram.pitch, wavelength_m=lam,
-                                             distance_m=self.distance_m,
-                                             zero_pad=self.config.zero_pad)
-        return (lam * abs(self.distance_m) / ((w - w % 2) * self.hologram.pitch[0]),
-                lam * abs(self.distance_m) / ((h - h % 2) * self.hologram.pitch[1]))
+        if self._last_shape is not None:
+            return self._pitch_for(min(self.hologram.wavelengths), self._last_shape)
+        h, w = self.hologram.shape
+        if self.method == "fourier-fresnel":
+            h, w = h - h % 2, w - w % 2
+        return self._pitch_for(min(self.hologram.wavelengths), (h, w))
+
+    def _pitch_for(self, lam: float, shape: tuple[int, int]) -> tuple[float, float]:
+        """Output pitch λ|z|/(N p) (×2 for zero-padded Fresnel) of an (N_y, N_x) result."""
+        f = 2.0 if (self.method == "fresnel" and self.config.zero_pad) else 1.0
+        px, py = self.hologram.pitch
+        return (f * lam * abs(self.distance_m) / (shape[1] * px),
+                f * lam * abs(self.distance_m) / (shape[0] * py))
 
     def window(self, *, h_angle_deg: float, v_angle_deg: float, aperture_deg,
                view: str = "perspective") -> ap.Window | None:
@@ -184,21 +193,12 @@ class ReferenceEngine:
             done += 1
             yield Progress("fft", min(done, total), total, step)
 
-    def _channel_pitch(self, c: int) -> tuple[float, float]:
-        h, w = self.hologram.shape
-        lam = self.hologram.wavelengths[c]
-        if self.method == "fresnel":
-            return prop.fresnel_output_pitch((h, w), self.hologram.pitch, wavelength_m=lam,
-                                             distance_m=self.distance_m,
-                                             zero_pad=self.config.zero_pad)
-        return (lam * abs(self.distance_m) / ((w - w % 2) * self.hologram.pitch[0]),
-                lam * abs(self.distance_m) / ((h - h % 2) * self.hologram.pitch[1]))
-
     def _to_common_grid(self, c: int, a: np.ndarray) -> np.ndarray:
         if self.method == "asm" or self.distance_m == 0:
             return a
-        src = self._channel_pitch(c)
-        dst = self.output_pitch_m
+        self._last_shape = a.shape
+        src = self._pitch_for(self.hologram.wavelengths[c], a.shape)
+        dst = self._pitch_for(min(self.hologram.wavelengths), a.shape)
         if np.allclose(src, dst, rtol=1e-12, atol=0):
             return a
         return prop.resample_amplitude(a, from_pitch=src, to_pitch=dst, shape=a.shape)
