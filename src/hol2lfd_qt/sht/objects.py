@@ -250,35 +250,43 @@ def lmax_rule(ka: float) -> int:
 
 
 #: Effective relative rounding error of the sampled spectrum's coefficients.
-_EPS_COEF = 1e-15
+_EPS_COEF = 1e-14
 
 
 def _error_curve(l_hi: int, *, k: float, a: float, radius_m: float) -> np.ndarray:
-    """Predicted relative error for every truncation degree L = 0..l_hi (see below)."""
+    """Predicted relative L2 error on the sphere for every truncation degree L = 0..l_hi.
+
+    For one point at radius ``a`` the field is ``i k Σ_l (2l+1) j_l(ka) h_l(kR) P_l(cos γ)``,
+    whose squared L2 norm over the sphere is ``4π k² Σ_l (2l+1) |j_l(ka) h_l(kR)|²``: the
+    truncation error is the tail of that sum. Rounding noise (relative ``_EPS_COEF``) in the
+    sampled coefficients is amplified by ``|h_l(kR)| / |h_0(kR)|``, which grows
+    super-exponentially for ``l > kR``.
+    """
     from scipy.special import spherical_jn, spherical_yn
 
     l_all = np.arange(0, l_hi + 201)
-    with np.errstate(over="ignore", invalid="ignore"):
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
         jn = np.abs(spherical_jn(l_all, k * a))
         h = np.hypot(spherical_jn(l_all, k * radius_m), spherical_yn(l_all, k * radius_m))
-    h = np.where(np.isfinite(h), h, np.inf)
-    with np.errstate(invalid="ignore", over="ignore"):
-        terms = (2 * l_all + 1) * jn * h * k * (radius_m - a)
-    # where h_l overflows, j_l h_l is in its power-law regime: (2l+1) j_l h_l -> (a/R)^l / kR
-    asym = (a / radius_m) ** l_all * (radius_m - a) / radius_m
-    terms = np.where(np.isfinite(terms), terms, asym)
-    tail = np.cumsum(terms[::-1])[::-1]                 # tail[L] = Σ_{l >= L}
-    noise = _EPS_COEF * np.maximum.accumulate(h) * k * radius_m * np.sqrt(l_all + 1.0)
-    return (tail[1:l_hi + 2] + noise[: l_hi + 1])
+        h = np.where(np.isfinite(h), h, np.inf)
+        terms = (2 * l_all + 1) * (jn * h) ** 2
+        # where h_l overflows, (2l+1) j_l h_l -> (a/R)^l / (kR): the power-law regime
+        asym = ((a / radius_m) ** l_all / (k * radius_m)) ** 2 / (2 * l_all + 1)
+        terms = np.where(np.isfinite(terms), terms, asym)
+        total = terms.sum()
+        tail = np.sqrt(np.cumsum(terms[::-1])[::-1] / total)     # tail[L] = Σ_{l >= L}
+        noise = _EPS_COEF * np.maximum.accumulate(h) * (k * radius_m)
+    return tail[1:l_hi + 2] + noise[: l_hi + 1]
 
 
 def near_field_error(lmax: int, *, k: float, a: float, radius_m: float) -> float:
     """Predicted relative error of the exact-kernel field when the expansion stops at ``lmax``.
 
     Two terms: the truncated tail of ``i k Σ (2l+1) j_l(k a) h_l(k R) P_l`` for a point at
-    radius ``a`` seen from the nearest direction (relative to its field ``1/(R - a)``), and the
+    radius ``a`` (see :func:`_error_curve`), and the
     rounding noise of the sampled coefficients amplified by ``|k h_l(kR)| R`` (which grows
-    super-exponentially for ``l > kR``). Conservative: measured errors are 5-50x lower.
+    super-exponentially for ``l > kR``). In the relative L2 norm over the sphere, for a point
+    on the object's boundary (the worst case).
     """
     return float(_error_curve(int(lmax), k=k, a=a, radius_m=radius_m)[int(lmax)])
 

@@ -69,13 +69,28 @@ def _nufft_voxels(vo: VoxelObject, b: np.ndarray, k: float) -> np.ndarray:
     return vals * np.exp(-1j * k * (b @ offset))
 
 
+def _nufft_pays(pc: PointCloud, n_dirs: int, k: float) -> bool:
+    """Whether ducc0's type-3 NUFFT beats direct sums for a point cloud.
+
+    Its fine grid has about (2.4 k a)^3 cells whatever the number of points (measured:
+    1.8 GB and 2.6 s at k a = 200, 12 GB and 25 s at k a = 400, 2 cores), while direct sums
+    cost about 50 ns per point and direction. Used only when faster and under 1 GiB.
+    """
+    ka = k * float(np.sqrt((pc.positions ** 2).sum(axis=1)).max())
+    t_nufft = 2.6 * (ka / 200.0) ** 3 + 1e-7 * (pc.n + n_dirs)
+    mem_nufft = 16 * (2.4 * ka) ** 3
+    t_direct = 5e-8 * pc.n * n_dirs
+    return t_nufft < 0.5 * t_direct and mem_nufft < 2**30
+
+
 def spectrum_at(obj: PointCloud | VoxelObject, b: np.ndarray, *, wavelength_m: float,
                 method: str = "auto", cancel: CancelToken | None = None,
                 stage: str = "spectrum") -> ProgressGen[np.ndarray]:
     """``O_s`` at unit vectors ``b`` (M, 3); a progress generator returning (M,) complex.
 
-    ``method``: "direct" (sums), "nufft" (ducc0), or "auto" (NUFFT for voxel objects and
-    for clouds whose points × directions exceed 5e7).
+    ``method``: "direct" (sums), "nufft" (ducc0), or "auto" (NUFFT for voxel objects, and
+    for point clouds where it is predicted faster and small enough; see
+    :func:`_nufft_pays`).
     """
     if method not in ("auto", "direct", "nufft"):
         raise SHTError(f"method: expected 'auto', 'direct' or 'nufft', got {method!r}")
@@ -92,7 +107,7 @@ def spectrum_at(obj: PointCloud | VoxelObject, b: np.ndarray, *, wavelength_m: f
         return out
     if not isinstance(obj, PointCloud):
         raise SHTError(f"object: expected a PointCloud or VoxelObject, got {type(obj).__name__}")
-    if method == "nufft" or (method == "auto" and obj.n * b.shape[0] > 5e7):
+    if method == "nufft" or (method == "auto" and _nufft_pays(obj, b.shape[0], k)):
         check(cancel)
         out = _nufft_points(obj, b, k)
         yield Progress(stage, 1, 1, "spectrum (point NUFFT)")
