@@ -203,3 +203,52 @@ def test_dask_local_cluster_gives_identical_bytes(first_run, tmp_path):
     local_files, dask_files = _files(out), _files(dask_out)
     assert local_files and local_files == dask_files, (sorted(local_files), sorted(dask_files))
     assert len({j.worker for j in dreport.rendered}) >= 1
+
+
+def test_cancel_mid_run_leaves_no_partial_output(holo_dir, make_job, tmp_path):
+    """Cancel as soon as the first view of a 16-view job completes: the running job stops
+    between FFT steps, is reported cancelled, and leaves neither its folder nor a manifest
+    entry; the next run renders it."""
+    tok = CancelToken()
+    job = make_job(holo_dir, "beta", cols=4, rows=4)
+    out = tmp_path / "out"
+    gen = run_batch([job], out_dir=out, workers=1, cancel=tok)
+    views_seen = 0
+    try:
+        while True:
+            ev = next(gen)
+            if ev.stage == "view":
+                views_seen += 1
+                tok.cancel()
+    except StopIteration as stop:
+        report = stop.value
+    assert report["beta"].state == "cancelled", report["beta"].reason
+    assert 1 <= views_seen < 16
+    assert not (out / "beta").exists()
+    assert not [p for p in out.iterdir() if p.name.startswith(".partial")]
+    again, _ = _run([job], out, workers=1)
+    assert again["beta"].state == "rendered" and again["beta"].reason == "new job"
+
+
+def test_dask_joins_an_existing_scheduler(holo_dir, make_job, tmp_path):
+    """``scheduler=ADDRESS`` joins a running cluster (here a threaded LocalCluster)."""
+    distributed = pytest.importorskip("distributed")
+    import logging
+
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None, silence_logs=logging.ERROR) as cl:
+        report, _ = _run([make_job(holo_dir, "alpha")], tmp_path / "out",
+                         scheduler=cl.scheduler_address)
+    assert report["alpha"].state == "rendered", report["alpha"].reason
+    assert report.scheduler == f"dask:{cl.scheduler_address}"
+    local, _ = _run([make_job(holo_dir, "alpha")], tmp_path / "local", workers=1)
+    assert _files(tmp_path / "out") == _files(tmp_path / "local")
+
+
+def test_unreachable_scheduler_is_a_clear_error(holo_dir, make_job, tmp_path):
+    from hol2lfd_qt.batch import dask_runner
+    from hol2lfd_qt.errors import ParameterError
+
+    pytest.importorskip("distributed")
+    with pytest.raises(ParameterError, match="scheduler"):
+        dask_runner.open_client("tcp://127.0.0.1:9", timeout_s=2)
