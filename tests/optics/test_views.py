@@ -214,3 +214,29 @@ def test_fourier_fresnel_engine_crops_to_the_window():
     assert eng.output_pitch_m == pytest.approx((wl[1] * 0.1 / (64 * p),) * 2)
     with pytest.raises(ParameterError, match="distance"):
         ReferenceEngine(h, cfg, distance_m=0)
+
+
+@pytest.mark.parametrize("n", [64, 63])
+def test_nrsh_orthographic_literal_even_and_odd(n):
+    # unpadded Fresnel-free case: U = ASM(u); NRSH's four shifts written out
+    cfg = config(zero_pad=False)
+    h = point_cloud_hologram([PointSource(3e-6, 2e-6, Z / 4)], shape=(n, n),
+                             wavelengths_m=(GREEN,))
+    eng = ReferenceEngine(h, cfg, distance_m=Z / 4, float64_phase=True)
+    got = eng.view_amplitude(h_angle_deg=6, v_angle_deg=2, aperture_deg=PSI,
+                             view="nrsh-orthographic")[:, :, 0]
+    u = ReferenceEngine(h, cfg, distance_m=Z / 4, float64_phase=True)._propagate_channel(
+        0, None, None)
+    try:
+        while True:
+            next(u)
+    except StopIteration as stop:
+        u = np.array(stop.value)
+    s = np.fft.fftshift(np.fft.fft2(np.fft.ifftshift(u)))
+    w = aperture_window((n, n), (P, P), distance_m=Z / 4, h_angle_deg=6, v_angle_deg=2,
+                        aperture_deg=PSI)
+    m = np.zeros_like(s)
+    rs, cs = w.slices
+    m[rs, cs] = s[rs, cs] * np.outer(np.hanning(w.rows), np.hanning(w.cols))
+    ref = np.abs(np.fft.ifftshift(np.fft.ifft2(np.fft.fftshift(m))))
+    assert np.linalg.norm(got - ref) / np.linalg.norm(ref) < 1e-5

@@ -248,7 +248,10 @@ class ReferenceEngine:
             u = yield from self._propagate_channel(c, None, check)
             if check:
                 check()
-            spec = sfft.fft2(np.array(u, copy=True), workers=nw, overwrite_x=True)
+            if u.shape[0] % 2 or u.shape[1] % 2:  # odd sizes: NRSH's shifts, literally
+                spec = np.fft.fftshift(sfft.fft2(np.fft.ifftshift(u), workers=nw))
+            else:
+                spec = sfft.fft2(np.array(u, copy=True), workers=nw, overwrite_x=True)
             spec.setflags(write=False)
             self._nrsh_ortho_spec[c] = spec
         else:
@@ -257,16 +260,17 @@ class ReferenceEngine:
         if check:
             check()
         h, w = spec.shape
+        odd = bool(h % 2 or w % 2)
         if win is None:
-            out = sfft.ifft2(spec, workers=nw)
+            out = (np.fft.ifftshift(sfft.ifft2(np.fft.fftshift(spec), workers=nw)) if odd
+                   else sfft.ifft2(spec, workers=nw))
             yield "orthographic"
             return out
-        if h % 2 or w % 2:
-            cs_ = np.fft.fftshift(spec)  # odd sizes: explicit shifts, as NRSH writes them
-            m = np.zeros_like(cs_)
+        if odd:  # spec is the centred spectrum here
+            m = np.zeros_like(spec)
             rs, cl = win.slices
-            m[rs, cl] = cs_[rs, cl] * (ap.hann2d(win.rows, win.cols) if self.config.apod else 1)
-            out = sfft.ifft2(np.fft.ifftshift(m), workers=nw)
+            m[rs, cl] = spec[rs, cl] * (ap.hann2d(win.rows, win.cols) if self.config.apod else 1)
+            out = np.fft.ifftshift(sfft.ifft2(np.fft.fftshift(m), workers=nw))
             yield "orthographic"
             return out
         rows = prop.spectrum_bins(h, win.first_row, win.last_row)
