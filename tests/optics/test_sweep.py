@@ -163,3 +163,10 @@ def test_write_sweep_names_schema_and_bytes(holo, cfg, tmp_path):
     assert img.min() == 0 and img.max() == 65535  # NRSH renormalises each image
     assert j2.name == "views.json"
     assert not list((tmp_path / "a").glob(".*part*"))  # no temporary files left
+
+
+def test_nrsh_run_order_distance_fastest():
+    order = sw.nrsh_run_order([1e-3, 2e-3], [-5, 5], [0, 1], [6, 3])
+    assert len(order) == 16
+    assert order[:3] == [(1e-3, -5, 0, 6), (2e-3, -5, 0, 6), (1e-3, 5, 0, 6)]
+    assert order[4] == (1e-3, -5, 1, 6) and order[8] == (1e-3, -5, 0, 3)

@@ -352,3 +352,14 @@ def write_view(view: ViewResult, config: NRSHConfig, path: str | Path, *,
         with atomic_path(path.with_suffix(".npy")) as tmp, open(tmp, "wb") as fh:
             np.save(fh, view.image)
     return path
+
+
+def nrsh_run_order(distances_m, h_angles_deg, v_angles_deg, apertures) -> list[tuple]:
+    """NRSH's order of reconstructions for lists of parameters: every combination, the
+    distance varying fastest, then h, then v, then the aperture.
+
+    >>> nrsh_run_order([1, 2], [10, 20], [0], [6])
+    [(1, 10, 0, 6), (2, 10, 0, 6), (1, 20, 0, 6), (2, 20, 0, 6)]
+    """
+    return [(z, h, v, a) for a in apertures for v in v_angles_deg for h in h_angles_deg
+            for z in distances_m]
