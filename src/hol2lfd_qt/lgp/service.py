@@ -237,6 +237,31 @@ class _RawWebSocket:
                                   f"{self.timeout_s:g} s", transport="service")
 
     def close(self) -> None:
+        """Close politely: a short pause, a close frame, the peer's close frame, then the
+        TCP socket. NNG's websocket server (nng 1.x, see nanomsg/nng#2110) can crash when
+        a peer disconnects while it is still completing its last reply; the pause (25 ms)
+        lets it finish first."""
+        time.sleep(0.025)
+        try:
+            self._send_frame(0x8, struct.pack(">H", 1000))
+            self.sock.settimeout(min(self.timeout_s, 1.0))
+            deadline = time.monotonic() + min(self.timeout_s, 1.0)
+            while time.monotonic() < deadline:
+                b0, b1 = self._read_exact(2)
+                n = b1 & 0x7F
+                if n == 126:
+                    (n,) = struct.unpack(">H", self._read_exact(2))
+                elif n == 127:
+                    (n,) = struct.unpack(">Q", self._read_exact(8))
+                self._read_exact(n + (4 if b1 & 0x80 else 0))
+                if b0 & 0x0F == 0x8:
+                    break
+        except (DeviceError, OSError):
+            pass
+        try:
+            self.sock.shutdown(socket.SHUT_RDWR)
+        except OSError:
+            pass
         try:
             self.sock.close()
         except OSError:
