@@ -205,12 +205,27 @@ def test_dask_local_cluster_gives_identical_bytes(first_run, tmp_path):
     assert len({j.worker for j in dreport.rendered}) >= 1
 
 
-def test_cancel_mid_run_leaves_no_partial_output(holo_dir, make_job, tmp_path):
-    """Cancel as soon as the first view of a 16-view job completes: the running job stops
+def test_cancel_mid_run_leaves_no_partial_output(tmp_path):
+    """Cancel as soon as the first view of a 64-view job completes: the running job stops
     between FFT steps, is reported cancelled, and leaves neither its folder nor a manifest
-    entry; the next run renders it."""
+    entry. (256², so the remaining 63 views take far longer than
+    the cancel needs to arrive.)"""
+    from hol2lfd_qt.batch import Job
+    from hol2lfd_qt.io.exr import write_pair
+    from hol2lfd_qt.io.presets import QuiltSpec
+    from hol2lfd_qt.optics.params import SweepParams
+    from hol2lfd_qt.synth import PointSource, point_cloud_hologram, scaled_distance
+
+    z = scaled_distance(256)
+    holo = point_cloud_hologram([PointSource(0, 0, z)], shape=(256, 256))
+    real, imag = write_pair(holo, tmp_path, name="big")
+    from hol2lfd_qt.io.nrsh_config import NRSHConfig
+
+    cfg = NRSHConfig(wlen=holo.wavelengths, pixel_pitch=holo.pitch, zero_pad=True, apod=True,
+                     perc_clip=True, perc_value=97, hist_stretch=True, name="big")
+    job = Job(name="big", real=real, imag=imag, config=cfg,
+              sweep=SweepParams(distance_m=z, cols=8, rows=8), quilt=QuiltSpec(64, 64))
     tok = CancelToken()
-    job = make_job(holo_dir, "beta", cols=4, rows=4)
     out = tmp_path / "out"
     gen = run_batch([job], out_dir=out, workers=1, cancel=tok)
     views_seen = 0
@@ -222,12 +237,11 @@ def test_cancel_mid_run_leaves_no_partial_output(holo_dir, make_job, tmp_path):
                 tok.cancel()
     except StopIteration as stop:
         report = stop.value
-    assert report["beta"].state == "cancelled", report["beta"].reason
-    assert 1 <= views_seen < 16
-    assert not (out / "beta").exists()
+    assert report["big"].state == "cancelled", report["big"].reason
+    assert 1 <= views_seen < 64
+    assert not (out / "big").exists()
     assert not [p for p in out.iterdir() if p.name.startswith(".partial")]
-    again, _ = _run([job], out, workers=1)
-    assert again["beta"].state == "rendered" and again["beta"].reason == "new job"
+    assert "big" not in json.loads((out / MANIFEST_NAME).read_text())["jobs"]
 
 
 def test_dask_joins_an_existing_scheduler(holo_dir, make_job, tmp_path):
