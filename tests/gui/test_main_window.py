@@ -319,3 +319,66 @@ def test_log_is_copyable(qtbot, window, pair128):
 
     text = QApplication.clipboard().text()
     assert "loaded Hologram('scene128'" in text
+
+
+# -- robustness ---------------------------------------------------------------------------
+
+def test_dropping_a_pair_on_a_field_fills_both(qtbot, window, pair128):
+    from PySide6.QtCore import QMimeData, QPointF, QUrl
+    from PySide6.QtGui import QDropEvent
+
+    real, imag, _ = pair128
+    page = window.pages["input"]
+    mime = QMimeData()
+    mime.setUrls([QUrl.fromLocalFile(str(imag)), QUrl.fromLocalFile(str(real))])
+    ev = QDropEvent(QPointF(5, 5), Qt.DropAction.CopyAction, mime, Qt.MouseButton.LeftButton,
+                    Qt.KeyboardModifier.NoModifier)
+    # QApplication only routes Drop events during a real drag; deliver it to the widget's
+    # own drop handler, as the drag manager would
+    page.real_field.dropEvent(ev)
+    assert ev.isAccepted()
+    assert page.real_field.text() == str(real)
+    assert page.imag_field.text() == str(imag)
+    # the card already shows the header facts before loading
+    assert page.card_labels["Size"].text().startswith("128 × 128 px")
+
+
+def test_sweep_error_is_shown_and_leaves_no_quilt(qtbot, window, pair128, monkeypatch):
+    import hol2lfd_qt.optics.sweep as sweep_mod
+    from hol2lfd_qt.errors import ParameterError
+
+    load_ok(qtbot, window, pair128)
+    set_sweep(qtbot, window, cols=2, rows=1, theta=5)
+    wait_valid(qtbot, window, True)
+    real_run = sweep_mod.run_sweep
+
+    def failing(hologram, config, params, *, cancel=None):
+        gen = real_run(hologram, config, params, cancel=cancel)
+        for ev in gen:
+            yield ev
+            if ev.stage == "view":
+                raise ParameterError("simulated failure after one view", field="engine")
+
+    monkeypatch.setattr(sweep_mod, "run_sweep", failing)
+    run = window.pages["run"]
+    with qtbot.waitSignal(run.finished, timeout=WAIT_MS) as fin:
+        qtbot.mouseClick(run.run_button, Qt.MouseButton.LeftButton)
+    assert fin.args[0] == "error"
+    assert "simulated failure after one view" in run.status.text()
+    assert run.status.property("kind") == "error"
+    assert "simulated failure" in window.log_page.text.toPlainText()
+    assert window.model.quilt is None and window.model.result is None
+    assert run.run_button.isEnabled()
+
+
+def test_connecting_to_a_missing_service_reports_it(qtbot, window):
+    disp = window.pages["display"]
+    disp.transport.setCurrentIndex(0)  # HoloPlay Service over NNG
+    disp.address.clear()
+    qtbot.keyClicks(disp.address, "ipc:///tmp/h2l-no-such-service.ipc")
+    qtbot.mouseClick(disp.connect_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(lambda: disp.status.property("kind") == "error", timeout=WAIT_MS)
+    assert "connect" in disp.status.text()
+    assert disp.display is None
+    assert not disp.send_button.isEnabled()
+    assert disp.connect_button.isEnabled()

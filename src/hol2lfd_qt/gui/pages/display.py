@@ -198,17 +198,22 @@ class DisplayPage(Page):
         return self.info.calibration if self.info is not None else None
 
     def _run(self, func, *args, on_result, what: str) -> None:
+        """Run ``func`` in a worker; ``on_result`` is called once the page is idle again
+        (so the buttons it enables are enabled when its signals go out)."""
         w = Worker(func, *args, name=what)
-        w.result.connect(on_result)
+        box: list = []
+        w.result.connect(box.append)
         w.error.connect(lambda err: self._failed(what, err))
-        w.done.connect(self._done)
+        w.done.connect(lambda: self._done(on_result, box))
         self._busy = w
         self._update_enabled()
         self.ctx.pool.start(w)
 
-    def _done(self) -> None:
+    def _done(self, on_result=None, box=()) -> None:
         self._busy = None
         self._update_enabled()
+        if on_result is not None and box:
+            on_result(box[0])
 
     def _failed(self, what: str, err) -> None:
         set_status(self.status, f"{what}: {err}", "error")

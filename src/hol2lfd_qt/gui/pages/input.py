@@ -238,10 +238,13 @@ class InputPage(Page):
         self.load_button.setEnabled(True)
 
     def _failed(self, what: str, err: Exception) -> None:
+        if what == "load":
+            self._load_done()
         set_status(self.status, str(err), "error")
         self.ctx.report_error(what, err)
 
     def _loaded(self, out) -> None:
+        self._load_done()  # idle again before anyone hears about the new hologram
         holo, cfg = out
         self.model.set_inputs(self.real_field.text(), self.imag_field.text(),
                               self.config_field.text() or None)
