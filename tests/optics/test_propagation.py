@@ -267,3 +267,30 @@ def test_fourier_fresnel_equals_literal_formula():
     got = prop.fourier_fresnel(u, pitch=(p, p), wavelength_m=GREEN, distance_m=z,
                                ref_wave_rad=r)
     assert np.linalg.norm(got - ref) / np.linalg.norm(ref) < 1e-5
+
+
+@pytest.mark.parametrize("backend", ["scipy", "ducc0"])
+def test_fft_backends_agree(backend, monkeypatch):
+    monkeypatch.setenv("HOL2LFD_FFT", backend)
+    if backend == "ducc0" and prop.fft_backend() != "ducc0":
+        pytest.skip("ducc0 not installed")
+    assert prop.fft_backend() == backend
+    rng = np.random.default_rng(5)
+    a = (rng.normal(size=(32, 48)) + 1j * rng.normal(size=(32, 48))).astype(np.complex64)
+    b = a.copy()
+    view = b[:, 8:40]
+    assert prop.fft_inplace(view, (0,)) is view
+    assert np.allclose(b[:, 8:40], np.fft.fft(a[:, 8:40], axis=0), atol=1e-4)
+    assert np.array_equal(b[:, :8], a[:, :8])  # outside the view untouched
+    prop.fft_inplace(b, (0, 1), inverse=True)
+    expect = a.astype(np.complex128).copy()
+    expect[:, 8:40] = np.fft.fft(expect[:, 8:40], axis=0)
+    assert np.allclose(b, np.fft.ifft2(expect), atol=1e-5)
+    # and the whole ASM against the textbook form
+    n = 64
+    h = point_cloud_hologram([PointSource(3e-6, -2e-6, 30e-6)], shape=(n, n),
+                             wavelengths_m=(GREEN,))
+    ref = _textbook_asm(h.channel(0), pitch=P, lam=GREEN, z=30e-6, zero_pad=True)
+    got = prop.asm(h.channel(0), pitch=h.pitch, wavelength_m=GREEN, distance_m=30e-6,
+                   zero_pad=True, float64_phase=True)
+    assert np.linalg.norm(got - ref) / np.linalg.norm(ref) < 1e-5

@@ -43,6 +43,42 @@ def _sfft():
     return scipy.fft
 
 
+def fft_backend() -> str:
+    """FFT library for the in-place passes: ``ducc0`` (pocketfft's successor, about 1.5×
+    faster here on 8192² passes, in place on strided views) when importable, else
+    ``scipy``; ``HOL2LFD_FFT=scipy`` forces scipy.fft."""
+    want = os.environ.get("HOL2LFD_FFT", "").lower()
+    if want != "scipy":
+        try:
+            import ducc0  # noqa: F401
+
+            return "ducc0"
+        except ImportError:  # pragma: no cover - ducc0 is a dependency
+            pass
+    return "scipy"
+
+
+def fft_inplace(a: np.ndarray, axes: tuple[int, ...], *, inverse: bool = False) -> np.ndarray:
+    """In-place complex FFT of ``a`` (a complex64 array or a strided view) along ``axes``.
+
+    Forward unnormalised, inverse divided by the transform size (numpy's convention).
+    Returns ``a``.
+    """
+    nw = workers()
+    if fft_backend() == "ducc0":
+        import ducc0
+
+        ducc0.fft.c2c(a, axes=axes, forward=not inverse, inorm=2 if inverse else 0, out=a,
+                      nthreads=nw)
+        return a
+    sfft = _sfft()
+    fn = sfft.ifftn if inverse else sfft.fftn
+    out = fn(a, axes=axes, overwrite_x=True, workers=nw)
+    if not np.shares_memory(out, a):
+        a[...] = out
+    return a
+
+
 def clear_cache() -> None:
     """Forget every cached transfer function."""
     with _cache_lock:
@@ -286,8 +322,6 @@ def asm_steps(
     copy : bool
         ``False`` returns a view into ``work`` (valid until ``work`` is reused).
     """
-    sfft = _sfft()
-    nw = workers()
     h, w = field.shape
     if distance_m == 0:
         return field.astype(np.complex64, copy=True)
@@ -317,8 +351,8 @@ def asm_steps(
         check()
     # Forward: the column pass only over the columns holding data (the others are zero
     # and stay zero), then the (contiguous, cheaper) row pass over every row.
-    sfft.fft(work[:, ox + c0:ox + c1], axis=0, overwrite_x=True, workers=nw)
-    sfft.fft(work, axis=1, overwrite_x=True, workers=nw)
+    fft_inplace(work[:, ox + c0:ox + c1], (0,))
+    fft_inplace(work, (1,))
     yield "fft"
     if check:
         check()
@@ -329,9 +363,9 @@ def asm_steps(
         check()
     # Inverse: the row pass over every row, then the column pass only over the columns
     # that survive the crop.
-    sfft.ifft(work, axis=1, overwrite_x=True, workers=nw)
+    fft_inplace(work, (1,), inverse=True)
     crop = work[:, ox:ox + w]
-    sfft.ifft(crop, axis=0, overwrite_x=True, workers=nw)
+    fft_inplace(crop, (0,), inverse=True)
     out = crop[oy:oy + h]
     if copy:
         out = np.array(out, dtype=np.complex64, copy=True)

@@ -251,7 +251,7 @@ class ReferenceEngine:
             if u.shape[0] % 2 or u.shape[1] % 2:  # odd sizes: NRSH's shifts, literally
                 spec = np.fft.fftshift(sfft.fft2(np.fft.ifftshift(u), workers=nw))
             else:
-                spec = sfft.fft2(np.array(u, copy=True), workers=nw, overwrite_x=True)
+                spec = prop.fft_inplace(np.array(u, dtype=np.complex64, copy=True), (0, 1))
             spec.setflags(write=False)
             self._nrsh_ortho_spec[c] = spec
         else:
@@ -281,8 +281,8 @@ class ReferenceEngine:
             sub = sub * ap.hann2d(win.rows, win.cols)
         work[np.ix_(rows, cols)] = sub
         for a, b in _blocks(rows):  # only the window rows are non-zero
-            sfft.ifft(work[a:b], axis=1, overwrite_x=True, workers=nw)
-        sfft.ifft(work, axis=0, overwrite_x=True, workers=nw)
+            prop.fft_inplace(work[a:b], (1,), inverse=True)
+        prop.fft_inplace(work, (0,), inverse=True)
         yield "orthographic"
         return work
 
@@ -323,8 +323,6 @@ class ReferenceEngine:
             if reason:
                 raise ApertureOutOfBounds(f"orthographic view at h={h_deg:g}°, v={v_deg:g}°: "
                                           f"{reason}", views=[(0, reason)])
-        sfft = prop._sfft()
-        nw = prop.workers()
         h, w = holo.shape
         shape = prop.asm_padded_shape((h, w), cfg.zero_pad)
         oy, ox = prop.asm_offset((h, w), cfg.zero_pad)
@@ -339,8 +337,8 @@ class ReferenceEngine:
             if spec is None:
                 spec = np.zeros(shape, dtype=np.complex64)
                 spec[oy:oy + h, ox:ox + w] = holo.channel(c)
-                sfft.fft(spec[:, ox:ox + w], axis=0, overwrite_x=True, workers=nw)
-                sfft.fft(spec, axis=1, overwrite_x=True, workers=nw)
+                prop.fft_inplace(spec[:, ox:ox + w], (0,))
+                prop.fft_inplace(spec, (1,))
                 if self.distance_m != 0:
                     prop.multiply_transfer(spec, holo.pitch, wavelength_m=lam,
                                            distance_m=self.distance_m,
@@ -366,9 +364,9 @@ class ReferenceEngine:
                 work[...] = spec
                 row_runs = [(0, shape[0])]
             for a, b in row_runs:
-                sfft.ifft(work[a:b], axis=1, overwrite_x=True, workers=nw)
+                prop.fft_inplace(work[a:b], (1,), inverse=True)
             band = work[:, ox:ox + w]
-            sfft.ifft(band, axis=0, overwrite_x=True, workers=nw)
+            prop.fft_inplace(band, (0,), inverse=True)
             u = band[oy:oy + h]
             out.append(amplitude(u, intensity=cfg.save_intensity))
             del work
