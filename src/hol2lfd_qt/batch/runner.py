@@ -21,6 +21,7 @@ The generator returns the :class:`~hol2lfd_qt.batch.report.BatchReport`.
 
 from __future__ import annotations
 
+import copy
 import time
 from pathlib import Path
 
@@ -75,7 +76,9 @@ def run_batch(jobs, *, out_dir, scheduler: str | None = None, workers: int | Non
     finished = 0
 
     def job_event(rep: JobReport, msg: str = "") -> Progress:
-        return Progress("job", finished, total, msg or f"{rep.name}: {rep.state}", payload=rep)
+        # a snapshot: the GUI may read it in another thread while the batch goes on
+        return Progress("job", finished, total, msg or f"{rep.name}: {rep.state}",
+                        payload=copy.copy(rep))
 
     # -- plan ------------------------------------------------------------------------------
     to_run = []
@@ -142,7 +145,7 @@ def run_batch(jobs, *, out_dir, scheduler: str | None = None, workers: int | Non
                 rep.views_done = msg[2]
                 views_done += 1
                 yield Progress("view", views_done, views_total,
-                               f"{name}: view {msg[2]}/{msg[3]}", payload=rep)
+                               f"{name}: view {msg[2]}/{msg[3]}", payload=copy.copy(rep))
             elif kind == "outcome":
                 out = msg[1]
                 rep.timings, rep.worker = out.timings, out.worker or rep.worker
