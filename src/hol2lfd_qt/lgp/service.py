@@ -100,6 +100,12 @@ def default_layout_from_device(device: dict) -> QuiltLayout | None:
         return None
 
 
+def _xor_mask(data: np.ndarray, mask: bytes) -> np.ndarray:
+    """RFC 6455 masking: byte i XOR mask[i % 4]."""
+    key = np.frombuffer(mask, dtype=np.uint8)
+    return data ^ np.tile(key, -(-len(data) // 4))[:len(data)]
+
+
 class _RawWebSocket:
     """Minimal RFC 6455 client for the service's websocket endpoint (binary messages)."""
 
@@ -181,9 +187,8 @@ class _RawWebSocket:
             head += bytes([0x80 | 127]) + struct.pack(">Q", n)
         mask = os.urandom(4)
         data = np.frombuffer(payload, dtype=np.uint8)
-        pad = np.resize(np.frombuffer(mask, dtype=np.uint8), n)
         try:
-            self.sock.sendall(head + mask + (data ^ pad).tobytes())
+            self.sock.sendall(head + mask + _xor_mask(data, mask).tobytes())
         except OSError as err:
             raise DeviceError(f"sending to {self.url} failed: {err}",
                               transport="service") from err
@@ -211,8 +216,7 @@ class _RawWebSocket:
             mask = self._read_exact(4) if b1 & 0x80 else None
             payload = self._read_exact(n)
             if mask:
-                payload = (np.frombuffer(payload, np.uint8)
-                           ^ np.resize(np.frombuffer(mask, np.uint8), n)).tobytes()
+                payload = _xor_mask(np.frombuffer(payload, np.uint8), mask).tobytes()
             if opcode == 0x8:
                 raise DeviceError(f"{self.url} closed the websocket", transport="service")
             if opcode == 0x9:
