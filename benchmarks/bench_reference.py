@@ -5,9 +5,10 @@ dices4k parameters (0.4 µm, 640/532/473 nm, ASM, zero_pad, apod, z = 1.7 mm, ψ
 perspective views). Each implementation runs in its own subprocess so that its peak
 memory (ru_maxrss) is its own:
 
-* ``reference``: :class:`hol2lfd_qt.optics.reference.ReferenceEngine` — scipy.fft with
-  workers, complex64, in place, cached transfer functions, pruned passes, no fftshifts;
-  view 1 (cold: builds the transfer functions) and view 2 (warm) are timed;
+* ``reference``: :class:`hol2lfd_qt.optics.reference.ReferenceEngine` — in-place FFT
+  passes (ducc0, and again with scipy.fft: ``reference-scipy``) with all threads,
+  complex64, cached quarter transfer functions, pruned passes, no fftshifts; view 1
+  (cold: builds the transfer functions) and view 2 (warm) are timed;
 * ``numpy``: the plain way — numpy.fft, complex128, np.pad, meshgrid frequencies,
   fftshift/ifftshift around every transform, transfer function built per view; 1 view.
 
@@ -62,7 +63,7 @@ def make_hologram(size: int, path: Path) -> float:
     return time.perf_counter() - t0
 
 
-def child_reference(field_path: str, z: float, out: str) -> dict:
+def child_reference(field_path: str, z: float, out: str, *, extra: bool = True) -> dict:
     from hol2lfd_qt.hologram import Hologram
     from hol2lfd_qt.io.nrsh_config import load_config
     from hol2lfd_qt.optics import propagation
@@ -80,6 +81,10 @@ def child_reference(field_path: str, z: float, out: str) -> dict:
     b = eng.view_amplitude(h_angle_deg=VIEW_B[0], v_angle_deg=VIEW_B[1], aperture_deg=APERTURE)
     t_warm = time.perf_counter() - t0
     peak = _peak_mib()
+    info = {"cold_s": t_cold, "warm_s": t_warm, "rss_field_mib": base, "peak_mib": peak,
+            "workers": propagation.workers(), "fft": propagation.fft_backend()}
+    if not extra:
+        return info
     np.save(out + ".ref.npy", b)
     del eng
     propagation.clear_cache()
@@ -88,8 +93,8 @@ def child_reference(field_path: str, z: float, out: str) -> dict:
     b64 = eng.view_amplitude(h_angle_deg=VIEW_B[0], v_angle_deg=VIEW_B[1], aperture_deg=APERTURE)
     t_cold64 = time.perf_counter() - t0
     np.save(out + ".ref64.npy", b64)
-    return {"cold_s": t_cold, "warm_s": t_warm, "cold_float64_phase_s": t_cold64,
-            "rss_field_mib": base, "peak_mib": peak, "workers": propagation.workers()}
+    info["cold_float64_phase_s"] = t_cold64
+    return info
 
 
 def naive_view(field: np.ndarray, *, z: float, h_deg: float, v_deg: float, a_deg: float,
@@ -143,14 +148,19 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=4096)
     ap.add_argument("--json", type=Path)
-    ap.add_argument("--child", choices=["reference", "numpy"], help=argparse.SUPPRESS)
+    ap.add_argument("--child", choices=["reference", "reference-scipy", "numpy"],
+                    help=argparse.SUPPRESS)
     ap.add_argument("--field", help=argparse.SUPPRESS)
     ap.add_argument("--z", type=float, help=argparse.SUPPRESS)
     ap.add_argument("--out", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
-        fn = child_reference if args.child == "reference" else child_numpy
-        print(json.dumps(fn(args.field, args.z, args.out)))
+        if args.child == "numpy":
+            res = child_numpy(args.field, args.z, args.out)
+        else:
+            res = child_reference(args.field, args.z, args.out,
+                                  extra=args.child == "reference")
+        print(json.dumps(res))
         return 0
 
     from hol2lfd_qt.synth.points import scaled_distance
@@ -162,10 +172,13 @@ def main(argv=None) -> int:
         print(f"hologram {args.size}² x 3 colours synthesised in {t_syn:.1f} s; z = {z:g} m, "
               f"ψ = {APERTURE}°, zero_pad + apod (dices4k config)", flush=True)
         res = {}
-        for name in ("reference", "numpy"):
+        for name in ("reference", "reference-scipy", "numpy"):
             cmd = [sys.executable, __file__, "--child", name, "--field", str(fpath), "--z",
                    repr(z), "--out", str(Path(tmp) / "view")]
-            p = subprocess.run(cmd, capture_output=True, text=True, env=os.environ.copy())
+            env = os.environ.copy()
+            if name == "reference-scipy":
+                env["HOL2LFD_FFT"] = "scipy"
+            p = subprocess.run(cmd, capture_output=True, text=True, env=env)
             if p.returncode:
                 print(p.stderr, file=sys.stderr)
                 return p.returncode
@@ -174,10 +187,14 @@ def main(argv=None) -> int:
         ref = np.load(Path(tmp) / "view.ref.npy").astype(np.float64)
         ref64 = np.load(Path(tmp) / "view.ref64.npy").astype(np.float64)
         nai = np.load(Path(tmp) / "view.numpy.npy").astype(np.float64)
-    r, n = res["reference"], res["numpy"]
+    r, n, rs = res["reference"], res["numpy"], res["reference-scipy"]
     summary = {
         "size": args.size, "distance_m": z, "aperture_deg": APERTURE,
         "reference_view_cold_s": r["cold_s"], "reference_view_warm_s": r["warm_s"],
+        "reference_fft": r["fft"],
+        "reference_scipy_fft_view_cold_s": rs["cold_s"],
+        "reference_scipy_fft_view_warm_s": rs["warm_s"],
+        "reference_scipy_fft_peak_mib": rs["peak_mib"],
         "numpy_view_s": n["view_s"],
         "speedup_per_view": n["view_s"] / r["warm_s"],
         "sweep48_reference_s": r["cold_s"] + 47 * r["warm_s"],
