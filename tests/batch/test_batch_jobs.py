@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import pytest
 
@@ -122,7 +123,7 @@ def test_bad_job_names():
 def test_default_workers_respects_cores_jobs_and_memory(holo_dir, make_job):
     jobs = [make_job(holo_dir, n) for n in ("alpha", "beta", "gamma")]
     n = default_workers(jobs)
-    assert 1 <= n <= min(3, __import__("os").cpu_count())
+    assert 1 <= n <= min(3, os.cpu_count())
     assert default_workers(jobs[:1]) == 1
     # a machine with memory for one job's estimated peak only gets one worker
     from hol2lfd_qt.batch.local import job_memory_bytes
