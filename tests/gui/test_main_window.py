@@ -152,6 +152,16 @@ def test_preview_renders_and_changes_with_angle(qtbot, window, pair128):
     # different apertures see different parts of the scene
     assert np.abs(a.astype(np.float64) - b).mean() > 0.01
     assert "θ = 15.0°" in prev.status.text()
+    assert a.shape[2] == 3
+    # one colour: the red channel alone, rendered at 640 nm only
+    params = window.pages["params"]
+    params.colour.setCurrentIndex(params.colour.findData("R"))
+    wait_valid(qtbot, window, True)
+    with qtbot.waitSignal(prev.rendered, timeout=WAIT_MS) as red:
+        prev.slider.setValue(prev.slider.minimum())
+    assert red.args[0].shape[2] == 1
+    holo_r, cfg_r = window.model.colour_inputs()
+    assert holo_r.wavelengths == (640e-9,) and cfg_r.wlen == (640e-9,)
     zoom = prev.view.zoom
     from PySide6.QtCore import QPoint, QPointF
     from PySide6.QtGui import QWheelEvent

@@ -89,6 +89,9 @@ class MainWindow(QMainWindow):
         self.statusBar().addPermanentWidget(self._status)
         self._make_actions()
         self._restore_geometry()
+        page = self.settings.get("window/page")
+        if page in self.pages:
+            self.show_page(page)
         params.validate()
         self.log("hol2lfd_qt started")
 
@@ -184,6 +187,8 @@ class MainWindow(QMainWindow):
         for page in self.pages.values():
             page.save_settings()
         self.settings.save_geometry(self.saveGeometry())
+        current = [k for k, p in self.pages.items() if p is self.tabs.currentWidget()]
+        self.settings.set("window/page", current[0] if current else "input")
         self.settings.sync()
         self.pages["display"].shutdown()
         self.log_page.detach()

@@ -138,10 +138,15 @@ class SessionModel:
         holo, cfg = self.hologram, self.config
         if holo is None or self.colour == "rgb" or holo.channels != 3:
             return holo, cfg
+        cached = getattr(self, "_colour_cache", None)
+        if cached is not None and cached[0] is holo and cached[1] is cfg and \
+                cached[2] == self.colour:
+            return cached[3]  # the same objects, so engines cached by identity are reused
         c = "RGB".index(self.colour)
         holo = holo.with_field(holo.field[:, :, c:c + 1], wavelengths=(holo.wavelengths[c],))
         if cfg is not None:
             cfg = cfg.with_overrides(wlen=(cfg.wlen[c],))
+        self._colour_cache = (self.hologram, self.config, self.colour, (holo, cfg))
         return holo, cfg
 
 

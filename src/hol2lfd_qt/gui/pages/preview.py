@@ -108,6 +108,8 @@ class PreviewPage(Page):
         self.slider.setRange(lo_i, hi_i)
         self.slider.blockSignals(False)
         self._show_angle()
+        if self.isVisible() and self.model.hologram is not None:
+            self.request(coarse=False)  # distance, aperture, view or colour changed
 
     def angle_deg(self) -> tuple[float, float]:
         """(θ, φ) under the slider: φ follows the sweep's linear φ range."""
