@@ -164,3 +164,23 @@ quilt = {{ width = 64, height = 64 }}
     assert [j["state"] for j in doc["jobs"]] == ["skipped", "failed"]
     assert main(["batch", "dices4k", "--workers", "0"]) == 2
     assert main(["batch", str(tmp_path / "jobs.toml"), "--dry-run"]) == 0
+
+
+def test_args_tell_preset_files_from_job_files(tmp_path, holo_dir):
+    """A .toml with [[job]] tables is a job file; any other .toml is a preset."""
+    import shutil
+
+    from hol2lfd_qt.paths import presets_dir
+
+    preset = tmp_path / "presets" / "dices8k.toml"
+    preset.parent.mkdir()
+    shutil.copy(presets_dir() / "dices8k.toml", preset)
+    text = preset.read_text().replace('file = "../configs/bcom/dices8k.txt"',
+                                      f'file = "{presets_dir().parent}/configs/bcom/dices8k.txt"')
+    preset.write_text(text)
+    jobfile = tmp_path / "jobs.toml"
+    jobfile.write_text(f'[[job]]\nname = "x"\npreset = "{preset}"\n')
+    a, b = jobs_from_args([preset, jobfile], data_dir=holo_dir)
+    assert (a.name, b.name) == ("dices8k", "x")
+    assert a.real == holo_dir / "dices8k_real.exr"
+    assert a.sweep == b.sweep == load_preset("dices8k").sweep
