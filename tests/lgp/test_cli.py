@@ -10,6 +10,7 @@ import sys
 import threading
 
 import numpy as np
+import pytest
 from PIL import Image
 
 from hol2lfd_qt.cli import main
@@ -67,7 +68,8 @@ def test_devices_json_lists_drive_and_service(tmp_path, capsys):
     assert not bridge["ok"] and "not running" in bridge["message"]
 
 
-def test_mock_device_command_serves_until_interrupted(tmp_path):
+@pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM])
+def test_mock_device_command_serves_until_interrupted(tmp_path, stop_signal):
     env = dict(os.environ)
     proc = subprocess.Popen([sys.executable, "-m", "hol2lfd_qt.cli", "mock-device"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -85,7 +87,9 @@ def test_mock_device_command_serves_until_interrupted(tmp_path):
             seen.append(proc.stdout.readline())
         watchdog.cancel()
     finally:
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(stop_signal)
         out, err = proc.communicate(timeout=30)
     assert proc.returncode == 0, err
     assert any("show → error 0" in ln for ln in seen), seen
+    assert "stopped after 2 requests" in err
+    assert not os.path.exists(address[len("ipc://"):])       # socket file cleaned up

@@ -110,9 +110,19 @@ def cmd_send(args) -> int:
     return 0
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def cmd_mock_device(args) -> int:
+    import signal
+
     from hol2lfd_qt.lgp.mock import MockBridge, MockService, make_fake_calibration_drive
 
+    # stop cleanly on Ctrl-C even when started in the background (where shells ignore
+    # SIGINT), and on SIGTERM
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, _interrupt)
     service = MockService(args.address, no_device=args.no_device).start()
     bridge = None if args.no_bridge else MockBridge(no_device=args.no_device).start()
     try:
