@@ -96,22 +96,21 @@ def _mstart(lmax: int) -> np.ndarray:
     return m * (2 * lmax + 1 - m) // 2
 
 
+@lru_cache(maxsize=8)
 def _lm_index(lmax: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(l, m, index) of every healpy-ordered a_lm (m >= 0)."""
-    ls, ms = [], []
-    for m in range(lmax + 1):
-        ls.append(np.arange(m, lmax + 1))
-        ms.append(np.full(lmax + 1 - m, m))
-    ll = np.concatenate(ls)
-    mm = np.concatenate(ms)
-    return ll, mm, np.arange(ll.size)
+    """(l, m, sign (-1)^m) of every healpy-ordered a_lm (m >= 0)."""
+    mm = np.repeat(np.arange(lmax + 1), np.arange(lmax + 1, 0, -1))
+    ll = np.arange(mm.size) - _mstart(lmax)[mm]
+    sign = np.where(mm % 2 == 1, -1.0, 1.0)
+    for a in (ll, mm, sign):
+        a.setflags(write=False)
+    return ll, mm, sign
 
 
 def cilm_to_pair(cilm: np.ndarray) -> np.ndarray:
     """pyshtools complex ``cilm`` -> ``(2, nalm)`` healpy a_lm of the real and imaginary maps."""
     lmax = cilm.shape[1] - 1
-    ll, mm, _ = _lm_index(lmax)
-    sign = np.where(mm % 2 == 1, -1.0, 1.0)
+    ll, mm, sign = _lm_index(lmax)
     p = sign * cilm[0, ll, mm]           # a^r + i a^i
     q = cilm[1, ll, mm]                  # conj(a^r) + i conj(a^i)   (m > 0)
     q = np.where(mm == 0, p, q)                # m = 0: a^r, a^i real
@@ -124,8 +123,7 @@ def cilm_to_pair(cilm: np.ndarray) -> np.ndarray:
 
 def pair_to_cilm(pair: np.ndarray, lmax: int) -> np.ndarray:
     """Inverse of :func:`cilm_to_pair`."""
-    ll, mm, _ = _lm_index(lmax)
-    sign = np.where(mm % 2 == 1, -1.0, 1.0)
+    ll, mm, sign = _lm_index(lmax)
     cilm = np.zeros((2, lmax + 1, lmax + 1), np.complex128)
     cilm[0, ll, mm] = sign * (pair[0] + 1j * pair[1])
     neg = mm > 0
@@ -145,12 +143,10 @@ def analysis(grid: np.ndarray, *, backend: str = DEFAULT_BACKEND) -> np.ndarray:
     if backend == "ducc0":
         import ducc0
 
-        maps = np.stack([grid.real, grid.imag])[:, None]          # (2, 1, nθ, nφ)
         pair = np.empty((2, (lmax + 1) * (lmax + 2) // 2), np.complex128)
-        for i in range(2):
-            pair[i] = ducc0.sht.analysis_2d(map=np.ascontiguousarray(maps[i]), spin=0,
-                                            lmax=lmax, geometry="GL",
-                                            nthreads=_nthreads())[0]
+        for i, part in enumerate((grid.real, grid.imag)):
+            ducc0.sht.analysis_2d(map=np.ascontiguousarray(part)[None], spin=0, lmax=lmax,
+                                  geometry="GL", nthreads=_nthreads(), alm=pair[i:i + 1])
         return pair_to_cilm(pair, lmax)
     mod = _psh_module(backend)
     _, _, zero, w = _glq(lmax)
