@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 
 from PySide6.QtCore import Signal
+from PySide6.QtGui import QFontDatabase
 from PySide6.QtWidgets import (
     QComboBox,
     QFormLayout,
@@ -137,6 +138,7 @@ class DisplayPage(Page):
         self.calibration_text = QPlainTextEdit()
         self.calibration_text.setObjectName("calibration")
         self.calibration_text.setReadOnly(True)
+        self.calibration_text.setFont(QFontDatabase.systemFont(QFontDatabase.SystemFont.FixedFont))
         self.calibration_text.setPlaceholderText("connect to a display to see its calibration")
         cv.addWidget(self.calibration_text)
         lay.addWidget(cal_box, 1)

@@ -57,6 +57,10 @@ class InputPage(Page):
         self.preset_combo.setObjectName("preset")
         self.preset_combo.setToolTip("A preset fills every field: files, config and sweep")
         form.addRow("Preset:", self.preset_combo)
+        self.preset_info = card_label("")
+        self.preset_info.setObjectName("preset_info")
+        self.preset_info.setVisible(False)
+        form.addRow("", self.preset_info)
         self.real_field = PathField("Real part (EXR)", EXR_FILTER, settings=settings,
                                     settings_key="exr")
         self.imag_field = PathField("Imaginary part (EXR)", EXR_FILTER, settings=settings,
@@ -156,6 +160,7 @@ class InputPage(Page):
             self.load_preset(path)
         else:
             self.model.set_preset(None)
+            self.preset_info.setVisible(False)
 
     def select_preset(self, name: str) -> None:
         """Choose the preset called ``name`` in the drop-down (as a user would)."""
@@ -192,6 +197,8 @@ class InputPage(Page):
     def _preset_loaded(self, out) -> None:
         preset, real, imag = out
         self.model.set_preset(preset)
+        self.preset_info.setText(preset.description or "")
+        self.preset_info.setVisible(bool(preset.description))
         self.real_field.set_text(str(real))
         self.imag_field.set_text(str(imag))
         cfg = preset.config.path
