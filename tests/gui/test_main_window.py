@@ -230,8 +230,26 @@ def test_full_sweep_makes_quilt_and_send_delivers_it_to_mock(qtbot, window, pair
     # save with the naming convention
     name = quilt_page.default_filename()
     assert name.endswith("_qs4x2a0.75.png")
-    saved = quilt_page.save_to(tmp_path / name)
-    assert saved.exists()
+    with qtbot.waitSignal(quilt_page.saved, timeout=WAIT_MS) as sv:
+        quilt_page.save_to(tmp_path / name)
+    from pathlib import Path
+
+    saved = Path(sv.args[0])
+    assert saved == tmp_path / name and saved.exists()
+    from hol2lfd_qt.quilt import load_quilt
+
+    back, back_layout, _ = load_quilt(saved)
+    np.testing.assert_array_equal(back, quilt)
+    assert back_layout == lay
+
+    # the views as NRSH-named PNGs + views.json
+    with qtbot.waitSignal(run.views_written, timeout=WAIT_MS) as vw:
+        run.write_views(tmp_path / "views")
+    import json
+
+    doc = json.loads(Path(vw.args[0]).read_text())
+    assert [v["index"] for v in doc["views"]] == list(range(8))
+    assert all((tmp_path / "views" / v["file"]).exists() for v in doc["views"])
 
     # the mock device, started in-process, receives exactly this quilt
     window.tabs.setCurrentWidget(disp)

@@ -229,7 +229,8 @@ class QuiltPage(Page):
         if path:
             self.save_to(path)
 
-    def save_to(self, path) -> Path | None:
+    def save_to(self, path) -> None:
+        """Save the quilt (and its JSON sidecar) to ``path`` in a worker; emits ``saved``."""
         from hol2lfd_qt.quilt import save_quilt
 
         path = Path(path)
@@ -241,18 +242,25 @@ class QuiltPage(Page):
             meta["skipped"] = [int(i) for i in (getattr(res, "skipped", []) or [])]
         if self.model.hologram is not None:
             meta["hologram"] = self.model.hologram.summary()
-        try:
-            out = save_quilt(path, self.model.quilt, self.model.layout, meta)
-        except Exception as err:
-            set_status(self.status, f"could not save: {err}", "error")
-            self.ctx.report_error("save quilt", err)
-            return None
-        self.ctx.settings.set("dirs/quilt", str(path.parent))
-        self.model.quilt_path = out
+        quilt = self.model.quilt
+
+        def job(cancel=None):
+            return save_quilt(path, quilt, self.model.layout, meta)
+
+        set_status(self.status, f"saving {path.name}…", "plain")
+        self.save_button.setEnabled(False)
+        w = Worker(job, name="save quilt")
+        w.result.connect(lambda out, q=quilt: self._saved(out, q))
+        w.error.connect(lambda err: (set_status(self.status, f"could not save: {err}", "error"),
+                                     self.ctx.report_error("save quilt", err)))
+        w.done.connect(lambda: self.save_button.setEnabled(self.model.quilt is not None))
+        self.ctx.pool.start(w)
+
+    def _saved(self, out, quilt) -> None:
+        self.ctx.settings.set("dirs/quilt", str(Path(out).parent))
+        if self.model.quilt is quilt:  # still the quilt on show: sends use the file's bytes
+            self.model.quilt_path = Path(out)
         set_status(self.status, f"saved {out}", "info")
         self.ctx.log(f"quilt saved to {out}")
+        self.save_button.setEnabled(True)
         self.saved.emit(str(out))
-        return out
-
-
-

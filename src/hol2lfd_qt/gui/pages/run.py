@@ -35,6 +35,7 @@ class RunPage(Page):
     view_done = Signal(object)  # a ViewResult, as it arrives
     finished = Signal(str)  # "result" | "cancelled" | "error"
     quilt_ready = Signal(object)
+    views_written = Signal(str)
 
     def __init__(self, ctx, parent=None):
         super().__init__(ctx, parent)
@@ -238,15 +239,27 @@ class RunPage(Page):
             self.write_views(folder)
 
     def write_views(self, folder) -> None:
+        """Write the NRSH-named PNGs and views.json into ``folder`` (in a worker)."""
         from hol2lfd_qt.optics.sweep import write_sweep
 
         self.ctx.settings.set("dirs/views", str(folder))
         holo, cfg = self.model.colour_inputs()
-        try:
-            path = write_sweep(self.model.result, holo, cfg, folder)
-        except Exception as err:
-            set_status(self.status, f"could not write the views: {err}", "error")
-            self.ctx.report_error("write views", err)
-            return
+        result = self.model.result
+
+        def job(cancel=None):
+            return write_sweep(result, holo, cfg, folder)
+
+        set_status(self.status, f"writing {len(result.views)} views to {folder}…", "plain")
+        self.save_views_button.setEnabled(False)
+        w = Worker(job, name="write views")
+        w.result.connect(self._views_written)
+        w.error.connect(lambda err: (set_status(self.status, f"could not write the views: "
+                                                f"{err}", "error"),
+                                     self.ctx.report_error("write views", err)))
+        w.done.connect(lambda: self.save_views_button.setEnabled(self.model.result is not None))
+        self.ctx.pool.start(w)
+
+    def _views_written(self, path) -> None:
         set_status(self.status, f"views written to {path}", "info")
         self.ctx.log(f"views written to {path}")
+        self.views_written.emit(str(path))
