@@ -75,3 +75,12 @@ def test_radius_inside_and_huge_lmax_refused(points_csv, tmp_path, capsys):
     assert main(base + ["--radius", "8e-6", "--lmax", "500000"]) == 2
     assert "GiB allowed" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_near_radius_warns_on_one_line(points_csv, tmp_path, capsys):
+    out = tmp_path / "f.npz"
+    rc = main(["sht", "field", str(points_csv), "--wavelength", "0.5e-6", "--radius",
+               "2.6e-6", "-o", str(out)])
+    assert rc == 0 and out.exists()
+    err = capsys.readouterr().err
+    assert err.count("warning: predicted relative error") == 1

@@ -190,3 +190,14 @@ def test_progress_events_and_cancel(rng):
     with pytest.raises(Cancelled):
         for _ in gen:
             pass
+
+
+def test_large_dense_voxel_shell_matches_direct_summation_on_a_subset(rng):
+    # k·a = 150, ~28k voxels: the regime where the method pays (docs/sht.md)
+    a = 150 * LAMBDA / (2 * np.pi)
+    vo = random_voxel_ball(radius_m=a, pitch_m=LAMBDA / 2, rng=rng, shell=True)
+    sph = compute_spherical_field(vo, wavelength_m=LAMBDA, radius_m=2 * radius(vo))
+    pts = sph.points().reshape(-1, 3)
+    idx = rng.choice(pts.shape[0], 400, replace=False)
+    ref = direct_field(vo, pts[idx], wavelength_m=LAMBDA)
+    assert rel_l2(sph.field.reshape(-1)[idx], ref) <= 1e-6

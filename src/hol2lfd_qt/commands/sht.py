@@ -63,9 +63,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _compute(args):
+    import warnings
+
     from hol2lfd_qt.errors import SHTError
     from hol2lfd_qt.progress import TerminalBar, drive
-    from hol2lfd_qt.sht import DEFAULT_BACKEND, load_points_csv, plan, spherical_field
+    from hol2lfd_qt.sht import (
+        DEFAULT_BACKEND,
+        SHTAccuracyWarning,
+        load_points_csv,
+        plan,
+        spherical_field,
+    )
 
     if not args.wavelength > 0:
         raise SHTError(f"--wavelength: must be > 0 m, got {args.wavelength}")
@@ -75,9 +83,16 @@ def _compute(args):
     backend = args.backend or DEFAULT_BACKEND
     kw = dict(wavelength_m=args.wavelength, radius_m=args.radius, lmax=args.lmax,
               kernel=args.kernel, backend=backend)
-    pl = plan(pc, **kw)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", SHTAccuracyWarning)
+        pl = plan(pc, **kw)
     print(f"{args.points.name}: {pc.n} points; {pl.describe()}", file=sys.stderr)
-    sph = drive(spherical_field(pc, **kw), TerminalBar("sht field"))
+    for w in caught:
+        print(f"hol2lfd sht: warning: {w.message}", file=sys.stderr)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SHTAccuracyWarning)       # reported above
+        gen = spherical_field(pc, **kw)
+    sph = drive(gen, TerminalBar("sht field"))
     return pc, pl, sph
 
 
