@@ -431,64 +431,66 @@ class FastEngine:
         return min(h, max(nyo, 2)), min(w, max(nxo, 2))
 
     def _axis_plan(self, *, n: int, i0: int, i1: int, pitch: float, lam: float,
-                   other: tuple[float, float], n_out: int):
-        """Per-axis plan of the split transform (sizes, placement, mask, positions).
+                   other: tuple[float, float], n_out: int, cell_px: float):
+        """Per-axis plan of the split transform along one axis (index units).
 
-        ``other`` is the (t_lo, t_hi) tangent range of the other axis. Returns None when
-        the Fresnel period is too short for this geometry.
+        ``n`` image samples, window ``i0..i1``, ``other`` the (t_lo, t_hi) tangent range
+        of the other axis, ``n_out`` output cells, ``cell_px`` the Fresnel output spacing
+        wanted for this colour (fine pixels).
         """
         z = self.distance_m
         az = abs(z)
+        width = i1 - i0 + 1
         mg = max(8.0, 0.01 * n)  # landing margin (pixels) beyond the image
         taper_px = mg
         # landing X = x' − z·t (NRSH sign); keep t with X within the image ± margin
-        xs = (np.array([i0, i1]) * pitch)
+        xs = np.array([i0, i1]) * pitch
         xo = np.array([-0.5 - mg - taper_px, n - 0.5 + mg + taper_px]) * pitch
         t_ends = [(xs[0] - xo[1]) / z, (xs[1] - xo[0]) / z]
         t_lo, t_hi = min(t_ends), max(t_ends)
         t_in = [(xs[0] - (n - 0.5 + mg) * pitch) / z, (xs[1] - (-0.5 - mg) * pitch) / z]
         ti_lo, ti_hi = min(t_in), max(t_in)
-        s_lo, s_hi = _sin_of_tan(t_lo), _sin_of_tan(t_hi)
-        si_lo, si_hi = _sin_of_tan(ti_lo), _sin_of_tan(ti_hi)
         nyq = lam / (2 * pitch)
-        s_lo, s_hi = max(s_lo, -nyq), min(s_hi, nyq)
-        # residual displacement d = −z(t − s) (pixels) over the kept directions; the other
-        # axis' obliquity makes |t| larger: use its largest tangent
+        s_lo, s_hi = max(_sin_of_tan(t_lo), -nyq), min(_sin_of_tan(t_hi), nyq)
+        si_lo, si_hi = max(_sin_of_tan(ti_lo), s_lo), min(_sin_of_tan(ti_hi), s_hi)
+        # the other axis' obliquity makes |t| larger for the same s (t = s/s_z)
         to2 = max(other[0] ** 2, other[1] ** 2)
-        d = []
-        for s in (s_lo, s_hi):
-            c2 = 1 - s * s - to2 * (1 - s * s) / (1 + to2)
-            c2 = max(c2, 1e-6)
-            t = s / math.sqrt(c2) if abs(s) < 1 else s
-            d.append(-z * (t - s) / pitch)
-        ring = 24 + 0.02 * (i1 - i0 + 1)
+
+        def t_of(s, oblique):
+            c2 = (1 - s * s) / (1 + to2) if oblique else 1 - s * s
+            return s / math.sqrt(max(c2, 1e-6))
+
+        # residual displacement −z(t − s) of the kept directions → support of g'
+        d = [-z * (t_of(s, True) - s) / pitch for s in (s_lo, s_hi)]
+        ring = 24 + 0.02 * width
         lo = i0 + min(d + [0.0]) - ring
         hi = i1 + max(d + [0.0]) + ring
         support = hi - lo + 1
-        n_sample = lam * az * n_out / (pitch * pitch * n)  # λ|z|/(p·q_out)
-        big_n = _fast_len(max(support, n_sample, i1 - i0 + 1 + 2 * ring))
-        base = int(math.floor(lo))
-        if support < big_n:
-            base = int(math.floor(lo - (big_n - support) / 2))
-        centre = 0.5 * (i0 + i1)
-        fr = np.fft.fftfreq(big_n, pitch) * lam
-        mask = _soft_band(fr, si_lo, si_hi, si_lo - s_lo, s_hi - si_hi)
-        # The Fresnel output is periodic with λ|z|/p2 (p2 the input pitch): it must hold
-        # the image plus all light landing beside it (up to the margins plus the aperture
-        # width), else light leaving one edge would come back in at the other. When λ|z|/p
-        # is too short, g' is Fourier-interpolated to a finer pitch p2 = p·N/N2.
-        span = (n + mg + taper_px + (i1 - i0 + 1) + 2) * pitch
-        n2 = big_n
-        if lam * az / pitch < span:
-            n2 = _fast_len(big_n * span * pitch / (lam * az))
-        p2 = pitch * big_n / n2
-        xrel = (base + np.arange(n2) * (big_n / n2) - centre) * pitch
-        chirp = np.exp(-1j * np.pi * xrel * xrel / (lam * z)).astype(np.complex64)
-        q_out = n / n_out  # output cell in pixels
-        x_out = -0.5 + (np.arange(n_out) + 0.5) * q_out
-        k = (x_out - centre) * pitch * n2 * p2 / (lam * z)
-        return {"N": big_n, "N2": n2, "p2": p2, "base": base, "mask": mask, "chirp": chirp,
-                "interp": _lin_weights(k, n2), "t": (t_lo, t_hi), "cell": q_out}
+        # G period: holds g' and gives output bins of ≤ cell_px
+        n_g = max(support, lam * az / (cell_px * pitch * pitch), width + 2 * ring)
+        n_g = _fast_len(_round_up(int(math.ceil(n_g)), 256))
+        base = int(math.floor(lo - (n_g - support) / 2))
+        p_g = n_g * pitch
+        k_lo = int(math.ceil(s_lo * p_g / lam))
+        k_hi = int(math.floor(s_hi * p_g / lam))
+        nb = min(k_hi - k_lo + 1, n_g)
+        sk = (k_lo + np.arange(nb)) * lam / p_g
+        weights = _soft_band(sk, si_lo, si_hi, si_lo - s_lo, s_hi - si_hi)
+        # Light lies within the image ± e (margins, the aperture width, obliquity); the
+        # Fresnel output period λ|z|/p_b must exceed n + e so nothing wraps into the image.
+        e = mg + taper_px + width + max(abs(z * (t_of(s, True) - t_of(s, False)) / pitch)
+                                        for s in (s_lo, s_hi)) + 2
+        n_b = _fast_len(max(nb, (n + e) * pitch * p_g / (lam * az)))
+        p_b = p_g / n_b
+        lo_u = (lo - base) * pitch
+        u = np.arange(n_b) * p_b
+        u_true = lo_u + np.mod(u - lo_u, p_g)
+        c_u = (0.5 * (i0 + i1) - base) * pitch
+        chirp = np.exp(-1j * np.pi * (u_true - c_u) ** 2 / (lam * z)).astype(np.complex64)
+        x_out = -0.5 + (np.arange(n_out) + 0.5) * (n / n_out)
+        k = (x_out - 0.5 * (i0 + i1)) * pitch * p_g / (lam * z) + k_lo
+        return {"N": n_g, "base": base, "k_lo": k_lo, "nb": nb, "weights": weights,
+                "Nb": n_b, "p_b": p_b, "chirp": chirp, "interp": _lin_weights(k, n_b)}
 
     def _tres_for(self, c: int, shape: tuple[int, int]) -> np.ndarray:
         key = (c, shape)
@@ -498,7 +500,7 @@ class FastEngine:
                                   wavelength_m=self.hologram.wavelengths[c],
                                   distance_m=self.distance_m)
             t.setflags(write=False)
-            if len(self._tres) >= 12:
+            if len(self._tres) >= 9:
                 self._tres.pop(next(iter(self._tres)))
             self._tres[key] = t
         return t
@@ -508,49 +510,61 @@ class FastEngine:
         h, w = holo.shape
         px, py = holo.pitch
         n_out_y, n_out_x = self.perspective_grid(a_deg)
+        z = self.distance_m
+        if z == 0:
+            return (yield from self._perspective_full(win, n_out_y, n_out_x, check))
         sfft = prop._sfft()
         nw = prop.workers()
         total = 3 * holo.channels
         step = 0
         rs, cs = win.slices
         hann = ap.hann2d(win.rows, win.cols) if cfg.apod else None
-        z = self.distance_m
+        lam_min = min(holo.wavelengths)
+        ty0 = (win.first_row * py - (h - 0.5) * py) / z
+        ty1 = (win.last_row * py + 0.5 * py) / z
+        tx0 = (win.first_col * px - (w - 0.5) * px) / z
+        tx1 = (win.last_col * px + 0.5 * px) / z
         out = []
         for c, lam in enumerate(holo.wavelengths):
-            ty0 = (win.first_row * py - (h - 0.5) * py) / z
-            ty1 = (win.last_row * py + 0.5 * py) / z
-            tx0 = (win.first_col * px - (w - 0.5) * px) / z
-            tx1 = (win.last_col * px + 0.5 * px) / z
-            plan_x = self._axis_plan(n=w, i0=win.first_col, i1=win.last_col, pitch=px, lam=lam,
-                                     other=(ty0, ty1), n_out=n_out_x)
-            plan_y = self._axis_plan(n=h, i0=win.first_row, i1=win.last_row, pitch=py, lam=lam,
-                                     other=(tx0, tx1), n_out=n_out_y)
-            if z == 0:
-                return (yield from self._perspective_full(win, n_out_y, n_out_x, check))
             if check:
                 check()
-            big = (plan_y["N"], plan_x["N"])
-            work = np.zeros(big, dtype=np.complex64)
-            r0 = win.first_row - plan_y["base"]
-            c0 = win.first_col - plan_x["base"]
+            # each colour's Fresnel bins at its own Nyquist (λ/λ_min × the common cell)
+            plan_x = self._axis_plan(n=w, i0=win.first_col, i1=win.last_col, pitch=px,
+                                     lam=lam, other=(ty0, ty1), n_out=n_out_x,
+                                     cell_px=(w / n_out_x) * lam / lam_min)
+            plan_y = self._axis_plan(n=h, i0=win.first_row, i1=win.last_row, pitch=py,
+                                     lam=lam, other=(tx0, tx1), n_out=n_out_y,
+                                     cell_px=(h / n_out_y) * lam / lam_min)
+            ngy, ngx = plan_y["N"], plan_x["N"]
+            # forward FFT of the window in the G array, pruned to the band
             g = holo.field[rs, cs, c]
             if hann is not None:
                 g = g * hann
-            work[r0:r0 + win.rows, c0:c0 + win.cols] = g
-            work[r0:r0 + win.rows] = sfft.fft(work[r0:r0 + win.rows], axis=1,
-                                              overwrite_x=True, workers=nw)
-            work = sfft.fft(work, axis=0, overwrite_x=True, workers=nw)
+            row = np.zeros((win.rows, ngx), dtype=np.complex64)
+            c0 = win.first_col - plan_x["base"]
+            row[:, c0:c0 + win.cols] = g
+            row = sfft.fft(row, axis=1, overwrite_x=True, workers=nw)
+            row = _take_mod(row, plan_x["k_lo"], plan_x["nb"], axis=1)
+            col = np.zeros((ngy, plan_x["nb"]), dtype=np.complex64)
+            r0 = win.first_row - plan_y["base"]
+            col[r0:r0 + win.rows] = row
+            del row
+            col = sfft.fft(col, axis=0, overwrite_x=True, workers=nw)
+            band = _take_mod(col, plan_y["k_lo"], plan_y["nb"], axis=0)
+            del col
             step += 1
             yield Progress("fft", step, total, f"{lam * 1e9:g} nm aperture spectrum")
             if check:
                 check()
-            work *= self._tres_for(c, big)
-            work *= plan_y["mask"][:, None]
-            work *= plan_x["mask"][None, :]
-            big2 = (plan_y["N2"], plan_x["N2"])
-            if big2 != big:
-                work = _zero_pad_spectrum(work, big2)
-                work *= np.float32(big2[0] * big2[1] / (big[0] * big[1]))
+            tres = self._tres_for(c, (ngy, ngx))
+            band *= _take_mod(_take_mod(tres, plan_y["k_lo"], plan_y["nb"], axis=0),
+                              plan_x["k_lo"], plan_x["nb"], axis=1)
+            band *= plan_y["weights"][:, None]
+            band *= plan_x["weights"][None, :]
+            nby, nbx = plan_y["Nb"], plan_x["Nb"]
+            work = np.zeros((nby, nbx), dtype=np.complex64)
+            work[:plan_y["nb"], :plan_x["nb"]] = band
+            del band
             work = sfft.ifft2(work, overwrite_x=True, workers=nw)
             step += 1
             yield Progress("fft", step, total, f"{lam * 1e9:g} nm non-paraxial residual")
@@ -559,18 +573,21 @@ class FastEngine:
             work *= plan_y["chirp"][:, None]
             work *= plan_x["chirp"][None, :]
             work = sfft.ifft2(work, overwrite_x=True, workers=nw)
-            scale = np.float32((plan_x["p2"] * plan_y["p2"] / (lam * abs(z))) * big2[0] * big2[1])
+            # g'_d = (Nb/N)·ifft; Fresnel sum = Nb·ifft; × p_b/sqrt(λ|z|) per axis
+            scale = np.float32((nby * nby / ngy) * (nbx * nbx / ngx)
+                               * plan_x["p_b"] * plan_y["p_b"] / (lam * abs(z)))
             ky0, ky1, wy = plan_y["interp"]
             kx0, kx1, wx = plan_x["interp"]
             rows0 = work[ky0]
             rows1 = work[ky1]
+            del work
             i_r = (np.abs(rows0) ** 2) * (1 - wy)[:, None] + (np.abs(rows1) ** 2) * wy[:, None]
             inten = i_r[:, kx0] * (1 - wx)[None, :] + i_r[:, kx1] * wx[None, :]
             inten *= scale * scale
-            del work, rows0, rows1, i_r
+            del rows0, rows1, i_r
             out.append(self._amp_from_intensity(inten))
             step += 1
-            yield Progress("fft", step, total, f"{lam * 1e9:g} nm Fresnel {big2[0]}x{big2[1]}")
+            yield Progress("fft", step, total, f"{lam * 1e9:g} nm Fresnel {nby}x{nbx}")
         self._pitch = (px * w / n_out_x, py * h / n_out_y)
         self.last_method = "perspective-split"
         return self._finish(out)
@@ -591,6 +608,23 @@ class FastEngine:
         self._pitch = (holo.pitch[0] * w / n_out_x, holo.pitch[1] * h / n_out_y)
         self.last_method = "perspective-full"
         return self._finish(out)
+
+
+def _take_mod(a: np.ndarray, start: int, count: int, axis: int) -> np.ndarray:
+    """``count`` consecutive entries from signed index ``start`` (mod size) along
+    ``axis``, as a new array (slices, no fancy indexing when it does not wrap)."""
+    n = a.shape[axis]
+    s0 = start % n
+    if s0 + count <= n:
+        sl = [slice(None)] * a.ndim
+        sl[axis] = slice(s0, s0 + count)
+        return np.array(a[tuple(sl)], copy=True)
+    first = n - s0
+    sl1 = [slice(None)] * a.ndim
+    sl2 = [slice(None)] * a.ndim
+    sl1[axis] = slice(s0, n)
+    sl2[axis] = slice(0, count - first)
+    return np.concatenate([a[tuple(sl1)], a[tuple(sl2)]], axis=axis)
 
 
 def _zero_pad_spectrum(spec: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
