@@ -164,6 +164,9 @@ class ReferenceEngine:
                 f"{aperture_deg}) does not fit in the hologram: {win.reason}",
                 views=[(0, win.reason)])
         channels = []
+        out = None
+        if self.method == "asm":  # amplitudes straight into the (H, W, C) result
+            out = np.empty((*holo.shape, nch), dtype=np.float32)
         done = 0
         for c in range(nch):
             if view == "nrsh-orthographic":
@@ -179,9 +182,15 @@ class ReferenceEngine:
                 done += 1
                 yield Progress("fft", min(done, total), total,
                                f"{holo.wavelengths[c] * 1e9:g} nm {step}")
+            if out is not None:
+                dst = out[:, :, c]
+                np.abs(u, out=dst)
+                if self.config.save_intensity:
+                    np.multiply(dst, dst, out=dst)
+                continue
             channels.append(self._to_common_grid(c, amplitude(
                 u, intensity=self.config.save_intensity)))
-        return np.stack(channels, axis=2)
+        return out if out is not None else np.stack(channels, axis=2)
 
     def _wrap(self, gen, total):
         done = 0
