@@ -262,7 +262,12 @@ def direct_field(obj: PointCloud | VoxelObject, points: np.ndarray, *, wavelengt
         d = np.sqrt(np.maximum(d2, 0.0))
         if np.any(d == 0):
             raise SHTError("points: an observation point coincides with a source")
-        out[s:s + chunk] = ((np.cos(k * d) + 1j * np.sin(k * d)) / d) @ pc.amplitudes
+        kd = k * d
+        e = np.empty(d.shape, np.complex128)
+        np.cos(kd, out=e.real)
+        np.sin(kd, out=e.imag)
+        e /= d
+        out[s:s + chunk] = e @ pc.amplitudes
     return out.reshape(shape)
 
 

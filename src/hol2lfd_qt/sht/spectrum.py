@@ -41,8 +41,10 @@ def _direct_sum(pc: PointCloud, b: np.ndarray, k: float, cancel: CancelToken | N
     pos = pc.positions * k
     for s in range(0, pc.n, chunk):
         check(cancel)
-        ph = b @ pos[s:s + chunk].T                        # (M, c)
-        e = np.cos(ph) - 1j * np.sin(ph)
+        ph = -(b @ pos[s:s + chunk].T)                     # (M, c)
+        e = np.empty(ph.shape, np.complex128)
+        np.cos(ph, out=e.real)
+        np.sin(ph, out=e.imag)
         out += e @ pc.amplitudes[s:s + chunk]
         yield Progress(stage, min(s + chunk, pc.n), pc.n, "spectrum (direct sums)")
     return out
@@ -115,11 +117,52 @@ def spectrum_at(obj: PointCloud | VoxelObject, b: np.ndarray, *, wavelength_m: f
     return (yield from _direct_sum(obj, b, k, cancel, stage))
 
 
+def _direct_sum_rings(pc: PointCloud, theta: np.ndarray, phi: np.ndarray, k: float,
+                      cancel: CancelToken | None) -> ProgressGen[np.ndarray]:
+    """Direct sums on a grid symmetric about the equator (GLQ), half the exponentials.
+
+    Rings θ and π − θ share ``sinθ``: ``exp(-ik b·p) = exp(-ik sinθ (x cosφ + y sinφ))
+    exp(∓ik cosθ z)``, so each ring pair needs one (points × nφ) exponential.
+    """
+    nt, nphi = theta.size, phi.size
+    out = np.zeros((nt, nphi), np.complex128)
+    chunk = max(1, int(2_000_000 // nphi))
+    cphi, sphi = np.cos(phi), np.sin(phi)
+    n_pairs = (nt + 1) // 2
+    total = pc.n * n_pairs
+    done = 0
+    for s in range(0, pc.n, chunk):
+        pos = pc.positions[s:s + chunk]
+        amp = pc.amplitudes[s:s + chunk]
+        rho_c = k * (pos[:, 0:1] * cphi[None, :] + pos[:, 1:2] * sphi[None, :])   # (c, nφ)
+        kz = k * pos[:, 2]
+        ph = np.empty_like(rho_c)
+        e = np.empty(rho_c.shape, np.complex128)
+        for i in range(n_pairs):
+            check(cancel)
+            j = nt - 1 - i
+            np.multiply(rho_c, -np.sin(theta[i]), out=ph)
+            np.cos(ph, out=e.real)
+            np.sin(ph, out=e.imag)
+            ct = np.cos(theta[i])
+            out[i] += (amp * np.exp(-1j * kz * ct)) @ e
+            if j != i:
+                out[j] += (amp * np.exp(1j * kz * ct)) @ e
+            done += pos.shape[0]
+            if i % 16 == 15 or i == n_pairs - 1:
+                yield Progress("spectrum", done, total, "spectrum (direct sums)")
+    return out
+
+
 def object_spectrum(obj: PointCloud | VoxelObject, *, wavelength_m: float, lmax: int,
                     method: str = "auto", cancel: CancelToken | None = None
                     ) -> ProgressGen[np.ndarray]:
     """``O_s`` on the GLQ grid of degree ``lmax``: complex (lmax+1, 2 lmax+1)."""
     theta, phi = glq_grid(lmax)
+    if isinstance(obj, PointCloud) and method in ("auto", "direct") and wavelength_m > 0:
+        k = 2 * np.pi / wavelength_m
+        if not (method == "auto" and _nufft_pays(obj, theta.size * phi.size, k)):
+            return (yield from _direct_sum_rings(obj, theta, phi, k, cancel))
     b = directions(theta, phi).reshape(-1, 3)
     vals = yield from spectrum_at(obj, b, wavelength_m=wavelength_m, method=method,
                                   cancel=cancel)
