@@ -214,6 +214,19 @@ def test_full_sweep_makes_quilt_and_send_delivers_it_to_mock(qtbot, window, pair
     with qtbot.waitSignal(run.quilt_ready, timeout=WAIT_MS):
         qtbot.keyClick(window, Qt.Key.Key_R, Qt.KeyboardModifier.ControlModifier)
     assert run.thumbs.count() == 8
+    # double-clicking a thumbnail opens that view in the preview
+    prev = window.pages["preview"]
+    qtbot.waitUntil(lambda: run.thumbs.visualItemRect(run.thumbs.item(7)).isValid(),
+                    timeout=WAIT_MS)  # the icon view lays its items out lazily
+    rect = run.thumbs.visualItemRect(run.thumbs.item(7))
+    with qtbot.waitSignal(prev.rendered, timeout=WAIT_MS):
+        # a real double click: press/release, then the double-click press/release
+        qtbot.mouseClick(run.thumbs.viewport(), Qt.MouseButton.LeftButton, pos=rect.center())
+        qtbot.mouseDClick(run.thumbs.viewport(), Qt.MouseButton.LeftButton,
+                          pos=rect.center())
+    assert window.tabs.currentWidget() is prev
+    assert prev.angle_deg()[0] == pytest.approx(15.0)
+    window.tabs.setCurrentWidget(run)
     quilt = window.model.quilt
     lay = window.model.layout
     assert (lay.cols, lay.rows) == (4, 2)

@@ -82,6 +82,8 @@ class MainWindow(QMainWindow):
         self.pages["preview"].focused.connect(
             lambda z: params.distance.setValue(z * 1e3))
         self.pages["quilt"].calibration_source = self.pages["display"].calibration
+        run.view_chosen.connect(lambda t, p: (self.show_page("preview"),
+                                              self.pages["preview"].show_angle(t, p)))
         run.quilt_ready.connect(lambda _q: self.statusBar().showMessage(
             "quilt ready: see the Quilt page", 5000))
 

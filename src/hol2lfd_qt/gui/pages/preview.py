@@ -121,6 +121,11 @@ class PreviewPage(Page):
         frac = 0.0 if t1 == t0 else (theta - t0) / (t1 - t0)
         return theta, p0 + frac * (p1 - p0)
 
+    def show_angle(self, theta_deg: float, _phi_deg: float = 0.0) -> None:
+        """Move the slider to ``theta_deg`` (φ follows the sweep) and render that view."""
+        self.slider.setValue(int(round(theta_deg * STEPS_PER_DEG)))
+        self.request(coarse=False)
+
     def _show_angle(self) -> None:
         t, ph = self.angle_deg()
         self.angle_label.setText(f"{t:.1f}°" + (f", φ {ph:.1f}°" if ph else ""))

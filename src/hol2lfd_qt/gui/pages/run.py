@@ -36,6 +36,7 @@ class RunPage(Page):
     finished = Signal(str)  # "result" | "cancelled" | "error"
     quilt_ready = Signal(object)
     views_written = Signal(str)
+    view_chosen = Signal(float, float)  # (θ, φ) of a double-clicked thumbnail
 
     def __init__(self, ctx, parent=None):
         super().__init__(ctx, parent)
@@ -75,6 +76,9 @@ class RunPage(Page):
         self.thumbs.setResizeMode(QListView.ResizeMode.Adjust)
         self.thumbs.setMovement(QListView.Movement.Static)
         self.thumbs.setSpacing(4)
+        self.thumbs.setToolTip("double-click a view to open it in the preview")
+        self.thumbs.itemDoubleClicked.connect(
+            lambda item: self.view_chosen.emit(*item.data(Qt.ItemDataRole.UserRole + 1)))
         lay.addWidget(self.thumbs, 1)
 
         self.run_button.clicked.connect(self.run)
@@ -170,6 +174,7 @@ class RunPage(Page):
             Qt.TransformationMode.SmoothTransformation)
         item = QListWidgetItem(QIcon(pm), f"{v.index}: {v.h_angle_deg:+.1f}°")
         item.setData(Qt.ItemDataRole.UserRole, v.index)
+        item.setData(Qt.ItemDataRole.UserRole + 1, (float(v.h_angle_deg), float(v.v_angle_deg)))
         self.thumbs.addItem(item)
 
     def _result(self, result) -> None:
