@@ -153,6 +153,19 @@ def test_preview_renders_and_changes_with_angle(qtbot, window, pair128):
     assert np.abs(a.astype(np.float64) - b).mean() > 0.01
     assert "θ = 15.0°" in prev.status.text()
     assert a.shape[2] == 3
+    # while the slider is held down the preview is coarse (fewer output samples)
+    from hol2lfd_qt.gui.models import backend_missing
+
+    if backend_missing("hol2lfd_qt.optics.fast", "FastEngine") is None:
+        prev.slider.setSliderDown(True)
+        with qtbot.waitSignal(prev.rendered, timeout=WAIT_MS) as coarse:
+            prev.slider.setValue(0)
+        assert coarse.args[0].shape[0] < a.shape[0]
+        assert "coarse" in prev.status.text()
+        with qtbot.waitSignal(prev.rendered, timeout=WAIT_MS) as fine:
+            prev.slider.setSliderDown(False)  # released: the full-resolution view
+        assert fine.args[0].shape == a.shape
+        qtbot.waitUntil(lambda: prev._worker is None, timeout=WAIT_MS)
     # one colour: the red channel alone, rendered at 640 nm only
     params = window.pages["params"]
     params.colour.setCurrentIndex(params.colour.findData("R"))
