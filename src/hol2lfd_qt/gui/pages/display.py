@@ -149,6 +149,7 @@ class DisplayPage(Page):
         self.display = None
         self.info = None
         self.mock = None
+        self._discovered_cal = None
         self._busy: Worker | None = None
         self.transport.currentIndexChanged.connect(self._transport_changed)
         self.connect_button.clicked.connect(self.connect_display)
@@ -264,12 +265,19 @@ class DisplayPage(Page):
         if self._missing():
             return
         self.disconnect_display()
-        kind, _ = self.transport.currentData()
+        data = self.transport.currentData()
+        if not data:
+            set_status(self.status, "choose a transport", "error")
+            return
+        kind = data[0]
         address = self.address.text().strip()
         set_status(self.status, f"connecting ({kind} {address})…", "plain")
         if kind == "window":  # a Qt window: must be made in the GUI thread
+            # calibration: a discovered device's, else the mock Portrait's when it runs,
+            # else the window transport looks for the calibration drive / USB itself
+            cal = self._discovered_cal or (self.mock.calibration if self.mock else None)
             try:
-                self._connected(_open(kind, address or None))
+                self._connected(_open(kind, None, cal))
             except Exception as err:
                 self._failed("connect", err)
             return
@@ -331,6 +339,7 @@ class DisplayPage(Page):
         for i in range(self.devices.columnCount()):
             self.devices.resizeColumnToContents(i)
         cals = [d for d in devices or [] if d.calibration is not None]
+        self._discovered_cal = cals[0].calibration if cals else None
         if cals and self.display is None:
             self.calibration_text.setPlainText(
                 f"from {cals[0].kind} {cals[0].name}:\n" + calibration_text(cals[0].calibration))
@@ -363,8 +372,8 @@ class DisplayPage(Page):
         self._run(_call, self.display.show, quilt, layout, on_result=self._sent, what="send")
 
     def _sent(self, reply) -> None:
-        set_status(self.status, f"quilt sent to {self.info.transport} {self.info.address}",
-                   "info")
+        where = self.info.address or self.info.name
+        set_status(self.status, f"quilt sent to {self.info.transport} {where}".rstrip(), "info")
         self.ctx.log(f"quilt sent ({self.model.layout.cols} × {self.model.layout.rows}): "
                      f"reply {reply!r}"[:300])
         self.sent.emit(reply)
