@@ -81,6 +81,8 @@ def test_png_16bit_rgb_round_trip_and_determinism(tmp_path):
     assert encode_png(img) == p.read_bytes()
     raw = p.read_bytes()
     assert raw[24] == 16 and raw[25] == 2  # IHDR: bit depth 16, colour type RGB
+    q = write_png(tmp_path / "fast.png", img, fast=True)
+    assert np.array_equal(read_png(q), img) and q.read_bytes() == encode_png(img, fast=True)
 
 
 def test_png_8bit_readable_by_pillow(tmp_path):
@@ -93,6 +95,8 @@ def test_png_8bit_readable_by_pillow(tmp_path):
     g = np.arange(12, dtype=np.uint8).reshape(3, 4)
     with Image.open(write_png(tmp_path / "g.png", g)) as im:
         assert np.array_equal(np.asarray(im), g)
+    with Image.open(write_png(tmp_path / "f.png", img, fast=True)) as im:
+        assert np.array_equal(np.asarray(im), img)
 
 
 def test_nrsh_names():

@@ -328,7 +328,7 @@ def write_sweep(result: SweepResult, hologram: Hologram, config: NRSHConfig,
     stems = view_stems(result, config)
     files, npys = [], []
     for v, stem in zip(result.views, stems, strict=True):
-        write_png(out / f"{stem}.png", _png_array(v.image, config.bit_depth))
+        write_png(out / f"{stem}.png", _png_array(v.image, config.bit_depth), fast=True)
         files.append(f"{stem}.png")
         if npy:
             with atomic_path(out / f"{stem}.npy") as tmp, open(tmp, "wb") as fh:
@@ -347,7 +347,7 @@ def write_view(view: ViewResult, config: NRSHConfig, path: str | Path, *,
     from hol2lfd_qt.optics.pngio import write_png
 
     path = Path(path)
-    write_png(path, _png_array(view.image, config.bit_depth))
+    write_png(path, _png_array(view.image, config.bit_depth), fast=True)
     if npy:
         with atomic_path(path.with_suffix(".npy")) as tmp, open(tmp, "wb") as fh:
             np.save(fh, view.image)
