@@ -77,25 +77,39 @@ def voxel_shell(ka, rng):
     return random_voxel_ball(radius_m=a, pitch_m=LAMBDA / 2, rng=rng, shell=True)
 
 
+def _ratio(r: float) -> str:
+    return f"{r:.1f}x" if r < 10 else f"{r:,.0f}x"
+
+
 def bench_field(obj, label, rng, r_over_a=2.0, n_sub=1500, method="auto"):
     a = radius(obj)
     r_m = r_over_a * a
-    with PeakRSS() as mem:
-        t0 = time.perf_counter()
-        sph = drive(spherical_field(obj, wavelength_m=LAMBDA, radius_m=r_m,
-                                    spectrum_method=method))
-        t_sht = time.perf_counter() - t0
+    t_sht = t_spec = t_tr = np.inf
+    for _ in range(2):                 # best of two when cheap (the machine is shared)
+        with PeakRSS() as mem:
+            t0 = time.perf_counter()
+            sph = drive(spherical_field(obj, wavelength_m=LAMBDA, radius_m=r_m,
+                                        spectrum_method=method))
+            t = time.perf_counter() - t0
+        if t < t_sht:
+            t_sht, t_spec, t_tr = t, sph.timings["spectrum"], sph.timings["sht"]
+        if t > 5:
+            break
     pts = sph.points().reshape(-1, 3)
     idx = rng.choice(pts.shape[0], size=min(n_sub, pts.shape[0]), replace=False)
-    t0 = time.perf_counter()
-    ref = direct_field(obj, pts[idx], wavelength_m=LAMBDA)
-    t_sub = time.perf_counter() - t0
+    t_sub = np.inf
+    for _ in range(2):
+        t0 = time.perf_counter()
+        ref = direct_field(obj, pts[idx], wavelength_m=LAMBDA)
+        t_sub = min(t_sub, time.perf_counter() - t0)
+        if t_sub > 5:
+            break
     t_direct = t_sub * pts.shape[0] / idx.size
     err = np.linalg.norm(sph.field.reshape(-1)[idx] - ref) / np.linalg.norm(ref)
     n = obj.n
     print(f"| {label} | {n:,} | {2 * np.pi / LAMBDA * a:.0f} | {sph.lmax} | "
-          f"{sph.timings['spectrum']:.3f} | {sph.timings['sht']:.3f} | {t_sht:.3f} | "
-          f"{t_direct:.1f}{'*' if idx.size < pts.shape[0] else ''} | {t_direct / t_sht:,.0f}x | "
+          f"{t_spec:.3f} | {t_tr:.3f} | {t_sht:.3f} | "
+          f"{t_direct:.1f}{'*' if idx.size < pts.shape[0] else ''} | {_ratio(t_direct / t_sht)} | "
           f"{err:.1e} | {mem.delta / 2**20:.0f} |", flush=True)
 
 

@@ -12,6 +12,7 @@ References for the tests: :func:`direct_field` (direct summation of spherical wa
 from __future__ import annotations
 
 import math
+import numbers
 import time
 import warnings
 from collections.abc import Callable
@@ -133,10 +134,10 @@ def plan(obj: PointCloud | VoxelObject, *, wavelength_m: float, radius_m: float,
     """
     if not isinstance(obj, PointCloud | VoxelObject):
         raise SHTError(f"object: expected a PointCloud or VoxelObject, got {type(obj).__name__}")
-    if not (isinstance(wavelength_m, int | float) and wavelength_m > 0
+    if not (isinstance(wavelength_m, numbers.Real) and wavelength_m > 0
             and math.isfinite(wavelength_m)):
         raise SHTError(f"wavelength_m: must be a positive number of metres, got {wavelength_m}")
-    if not (isinstance(radius_m, int | float) and radius_m > 0 and math.isfinite(radius_m)):
+    if not (isinstance(radius_m, numbers.Real) and radius_m > 0 and math.isfinite(radius_m)):
         raise SHTError(f"radius_m: must be a positive number of metres, got {radius_m}")
     if kernel not in KERNELS:
         raise SHTError(f"kernel: expected 'exact' or 'sando', got {kernel!r}")
