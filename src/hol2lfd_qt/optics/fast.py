@@ -313,8 +313,8 @@ class FastEngine:
             yield Progress("fft", 2 * c + 1, 2 * self.hologram.channels, "spectrum")
             if check:
                 check()
-            work = sfft.ifft(spec[:, ox:ox + w], axis=0, workers=nw)
-            u = sfft.ifft(work[oy:oy + h], axis=1, workers=nw, overwrite_x=True)
+            work = sfft.ifft(spec, axis=0, workers=nw)
+            u = sfft.ifft(work[oy:oy + h], axis=1, workers=nw, overwrite_x=True)[:, ox:ox + w]
             del work
             a = np.abs(u).astype(np.float32)
             if self.config.save_intensity:
