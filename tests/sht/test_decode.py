@@ -15,10 +15,12 @@ from hol2lfd_qt.sht import (
     euler_matrix,
     h_angle_bases,
     load_field_npz,
+    points_from_layers,
     radius,
     rotate_field,
     save_field_maps,
     save_field_npz,
+    surface_points,
     view_basis,
     view_pixel_coords,
 )
@@ -160,3 +162,38 @@ def test_maps_and_npz_round_trip(three_points, tmp_path):
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
     with pytest.raises(SHTError, match="bad.npz"):
         load_field_npz(tmp_path / "bad.npz")
+
+
+def test_textured_surface_decodes_to_its_texture():
+    # a coherent plane, 6 µm wide, with a bright square in its upper-right quadrant
+    tex = np.full((24, 24), 0.2)
+    tex[4:10, 14:20] = 1.0              # texel (r, c) at x = (c - 11.5) p, y = (11.5 - r) p
+    pc = surface_points(tex, width_m=6e-6)
+    sph = compute_spherical_field(pc, wavelength_m=LAMBDA, radius_m=2 * radius(pc))
+    (img,) = decode_views(sph, h_angles_deg=[0.0], aperture_deg=20.0, fov_m=FOV,
+                          n_pixels=NPIX)
+    x, y = view_pixel_coords(NPIX, FOV)
+    xx, yy = np.meshgrid(x, y)
+    p = 6e-6 / 24
+
+    def mean_at(cx, cy):
+        return img[(np.abs(xx - cx * p) <= 2 * p) & (np.abs(yy - cy * p) <= 2 * p)].mean()
+
+    bright = mean_at(5, 5)
+    # intensity ∝ amplitude² (25x, blurred by the aperture): the square is where the
+    # texture puts it, not mirrored in x or y
+    for dim in (mean_at(-5, 5), mean_at(5, -5), mean_at(-5, -5)):
+        assert 10 < bright / dim < 60
+    assert img[np.hypot(xx, yy) > 6e-6].mean() < 0.02 * bright
+
+
+def test_points_from_synth_layers():
+    from hol2lfd_qt.synth.layered import demo_layers
+
+    layers = demo_layers(128, focus_m=1e-3)
+    pc = points_from_layers(layers, width_m=8e-6, samples=32)
+    z = np.unique(np.round(pc.positions[:, 2], 12))
+    assert z.size == 3                                 # three layers, three depths
+    # the nearest layer (smallest NRSH depth) has the largest z (towards the viewer)
+    assert np.isclose(z.max() - z.min(), (1.25 - 0.8) * 1e-3 * 8e-6 / (128 * 0.4e-6))
+    assert np.abs(pc.positions[:, :2]).max() <= 4e-6

@@ -39,8 +39,10 @@ from hol2lfd_qt.sht.objects import (
     lmax_rule,
     load_points_csv,
     near_field_error,
+    points_from_layers,
     radius,
     random_voxel_ball,
+    surface_points,
 )
 from hol2lfd_qt.sht.transform import BACKENDS, DEFAULT_BACKEND, euler_matrix, glq_grid
 
@@ -49,8 +51,8 @@ __all__ = [
     "SphericalField", "VoxelObject", "compute_spherical_field", "decode_views",
     "direct_field", "equirect_maps", "euler_matrix", "exact_multiplier", "glq_grid",
     "h_angle_bases", "iter_views", "lmax_for", "lmax_rule", "load_field_npz",
-    "load_points_csv", "near_field_error", "plan", "radius", "random_voxel_ball",
+    "load_points_csv", "near_field_error", "plan", "points_from_layers", "radius", "random_voxel_ball",
     "rotate_field", "sando_direct", "sando_eigenvalues", "sando_multiplier",
-    "save_field_maps", "save_field_npz", "sphere_points", "spherical_field", "view_basis",
+    "save_field_maps", "save_field_npz", "sphere_points", "spherical_field", "surface_points", "view_basis",
     "view_pixel_coords",
 ]

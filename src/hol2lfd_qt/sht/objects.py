@@ -25,6 +25,8 @@ __all__ = [
     "lmax_rule",
     "near_field_error",
     "random_voxel_ball",
+    "surface_points",
+    "points_from_layers",
     "SHTAccuracyWarning",
 ]
 
@@ -170,6 +172,74 @@ def random_voxel_ball(*, radius_m: float, pitch_m: float, rng: np.random.Generat
     m = int(mask.sum())
     vals[mask] = (0.5 + rng.random(m)) * np.exp(2j * np.pi * rng.random(m))
     return VoxelObject(vals, float(pitch_m), name="random voxel ball")
+
+
+def surface_points(texture: np.ndarray, *, width_m: float, depth_m: float = 0.0,
+                   center_m: tuple[float, float] = (0.0, 0.0),
+                   rng: np.random.Generator | None = None, mask: np.ndarray | None = None,
+                   name: str = "surface") -> PointCloud:
+    """A textured plane as point sources: one point per non-zero texel.
+
+    ``texture`` (H, W) amplitudes (row 0 at the top, +y up) spans ``width_m`` in x, centred
+    on ``center_m`` at ``z = depth_m``. With ``rng`` each point gets a random phase (a
+    diffuse surface); otherwise the phases are zero. ``mask`` (H, W) bool limits the points.
+    """
+    tex = np.asarray(texture, np.float64)
+    if tex.ndim != 2 or min(tex.shape) < 1:
+        raise SHTError(f"{name}: texture must be a 2D array, got shape {tex.shape}")
+    if not (width_m > 0 and math.isfinite(width_m)):
+        raise SHTError(f"width_m: must be > 0, got {width_m}")
+    h, w = tex.shape
+    pitch = width_m / w
+    keep = tex != 0
+    if mask is not None:
+        keep &= np.asarray(mask, bool)
+    rows, cols = np.nonzero(keep)
+    if rows.size == 0:
+        raise SHTError(f"{name}: the texture has no non-zero texel")
+    x = center_m[0] + (cols - (w - 1) / 2) * pitch
+    y = center_m[1] + ((h - 1) / 2 - rows) * pitch
+    z = np.full(rows.size, float(depth_m))
+    amp = tex[rows, cols].astype(np.complex128)
+    if rng is not None:
+        amp = amp * np.exp(2j * np.pi * rng.random(rows.size))
+    return PointCloud(np.stack([x, y, z], axis=1), amp, name)
+
+
+def points_from_layers(layers, *, width_m: float, samples: int = 64,
+                       source_pitch_m: float = 0.4e-6, channel: int = 0,
+                       rng: np.random.Generator | None = None) -> PointCloud:
+    """The textured layers of a ``hol2lfd_qt.synth.layered`` scene as one point cloud.
+
+    Each layer's amplitude (``channel``) is averaged down to about ``samples`` texels across
+    and kept where the layer is opaque; the scene is scaled so that its width is ``width_m``
+    (depth separations scaled by the same factor, centred on their mean). Occlusion
+    between layers is not modelled: every point radiates freely.
+    """
+    layers = list(layers)
+    if not layers:
+        raise SHTError("layers: no layers")
+    n = layers[0].mask.shape[1]
+    step = max(1, n // int(samples))
+    scale = width_m / (n * source_pitch_m)
+    mean_depth = float(np.mean([ly.depth_m for ly in layers]))
+    clouds = []
+    for ly in layers:
+        amp = np.asarray(ly.amplitude, np.float64)
+        amp = amp[..., channel] if amp.ndim == 3 else amp
+        hh, ww = (amp.shape[0] // step) * step, (amp.shape[1] // step) * step
+        a = amp[:hh, :ww].reshape(hh // step, step, ww // step, step).mean(axis=(1, 3))
+        m = np.asarray(ly.mask, bool)[:hh, :ww].reshape(hh // step, step, ww // step,
+                                                       step).mean(axis=(1, 3)) > 0.5
+        if not (m & (a != 0)).any():
+            continue
+        clouds.append(surface_points(a, width_m=width_m * ww / n,
+                                     depth_m=-(ly.depth_m - mean_depth) * scale,
+                                     rng=rng, mask=m, name=ly.name))
+    if not clouds:
+        raise SHTError("layers: no opaque, non-zero texel in any layer")
+    return PointCloud(np.concatenate([c.positions for c in clouds]),
+                      np.concatenate([c.amplitudes for c in clouds]), "layers")
 
 
 def load_points_csv(path: str | Path) -> PointCloud:
