@@ -186,6 +186,28 @@ def test_preview_renders_and_changes_with_angle(qtbot, window, pair128):
     assert prev.view.zoom > zoom
 
 
+def test_autofocus_finds_a_plane_of_the_scene(qtbot, window, pair128):
+    pytest.importorskip("hol2lfd_qt.optics.focus")
+    from hol2lfd_qt.synth.demo import demo_geometry
+
+    load_ok(qtbot, window, pair128)
+    z = demo_geometry(128)["distance_m"]  # the scene: planes at 0.8 z, 1.0 z, 1.25 z
+    params = window.pages["params"]
+    params.distance.setValue(1.3 * z * 1e3)  # start out of focus, behind the table
+    set_sweep(qtbot, window, cols=2, rows=1, theta=5)
+    wait_valid(qtbot, window, True)
+    prev = window.pages["preview"]
+    window.tabs.setCurrentWidget(prev)
+    assert prev.focus_button.isEnabled()
+    with qtbot.waitSignal(prev.focused, timeout=WAIT_MS) as found:
+        qtbot.mouseClick(prev.focus_button, Qt.MouseButton.LeftButton)
+    best = found.args[0]
+    # searched 0.65 z … 1.95 z; the sharpest distance lies within the scene's depth range
+    assert 0.75 * z < best < 1.3 * z
+    assert params.distance.value() == pytest.approx(best * 1e3, abs=1e-5)
+    assert "sharpest at z" in prev.status.text()
+
+
 # -- run: event loop alive, cancel leaves no quilt -----------------------------------------
 
 def test_sweep_keeps_event_loop_running_and_cancel_stops_it(qtbot, window, pair256):

@@ -379,17 +379,25 @@ class PreviewSession:
         return getattr(out, "image", out)
 
 
-def run_autofocus(hologram, config, params, *, cancel=None) -> float:
-    """The sharpest reconstruction distance near ``params.distance_m`` (fast path), metres."""
+#: autofocus searches z within these factors of the current distance
+FOCUS_RANGE = (0.5, 1.5)
+
+
+def autofocus_range(distance_m: float) -> tuple[float, float]:
+    """The z range autofocus searches around ``distance_m`` (metres, min < max)."""
+    a, b = (distance_m * f for f in FOCUS_RANGE)
+    return (min(a, b), max(a, b))
+
+
+def run_autofocus(hologram, config, params, *, cancel=None):
+    """Autofocus (a Progress generator returning a FocusResult) around ``params.distance_m``.
+
+    The metric uses the hologram's whole band (ψ = 0): the sweep's small synthetic
+    aperture has too little resolution to rank distances on small holograms."""
     from hol2lfd_qt.optics.focus import autofocus
 
-    out = autofocus(hologram, config, distance_m=params.distance_m,
-                    aperture_deg=params.aperture_deg, cancel=cancel)
-    if hasattr(out, "__next__"):
-        from hol2lfd_qt.progress import drive
-
-        out = drive(out)
-    return float(getattr(out, "distance_m", out))
+    return autofocus(hologram, config, z_range_m=autofocus_range(params.distance_m),
+                     aperture_deg=0.0, cancel=cancel)
 
 
 # -- batch adapters (the batch runner's jobs, events and report, as the batch page shows them)

@@ -69,6 +69,7 @@ class PreviewPage(Page):
         self._pending: tuple[float, float, bool] | None = None
         self._focus_worker: Worker | None = None
         self.last_latency_s: float | None = None
+        self.last_focus = None
         self.renders = 0
 
         self.slider.valueChanged.connect(self._slider_moved)
@@ -199,12 +200,16 @@ class PreviewPage(Page):
     def autofocus(self) -> None:
         if self.model.hologram is None or self._focus_worker is not None:
             return
-        from hol2lfd_qt.gui.models import run_autofocus
+        from hol2lfd_qt.gui.models import autofocus_range, run_autofocus
 
         holo, cfg = self.model.colour_inputs()
-        set_status(self.status, "autofocus: searching the sharpest distance…", "plain")
+        lo, hi = autofocus_range(self.model.params.distance_m)
+        set_status(self.status, f"autofocus: searching z in {lo * 1e3:.4g}…{hi * 1e3:.4g} mm…",
+                   "plain")
         self.focus_button.setEnabled(False)
         w = Worker(run_autofocus, holo, cfg, self.model.params, name="autofocus")
+        w.progress.connect(lambda ev: set_status(
+            self.status, f"autofocus {ev.done}/{ev.total}: {ev.message}", "plain"))
         w.result.connect(self._focused)
         w.error.connect(self._failed)
         w.done.connect(self._focus_done)
@@ -215,8 +220,14 @@ class PreviewPage(Page):
         self._focus_worker = None
         self._update_availability()
 
-    def _focused(self, distance_m: float) -> None:
-        set_status(self.status, f"autofocus: sharpest at z = {distance_m * 1e3:.5f} mm "
-                   "(set on the Parameters page)", "info")
-        self.ctx.log(f"autofocus: z = {distance_m:.6g} m")
-        self.focused.emit(float(distance_m))
+    def _focused(self, result) -> None:
+        z = float(result.best_m)
+        others = [m for m in result.local_maxima_m if abs(m - z) > result.depth_of_focus_m]
+        extra = (", other sharp planes near " + ", ".join(f"{m * 1e3:.4g}" for m in others[:3])
+                 + " mm") if others else ""
+        set_status(self.status, f"autofocus: sharpest at z = {z * 1e3:.5f} mm ({result.metric}, "
+                   f"{len(result.distances_m)} distances{extra}); set on the Parameters page",
+                   "info")
+        self.ctx.log(f"autofocus: z = {z:.6g} m; local maxima {list(result.local_maxima_m)}")
+        self.last_focus = result
+        self.focused.emit(z)
