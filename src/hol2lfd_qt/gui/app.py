@@ -77,7 +77,11 @@ def run_gui(*, demo: bool = False, demo_size: int = 2048, screenshot: str | None
                                "'make demo' (or 'hol2lfd demo -o out') to render the demo "
                                "quilt without one")
     app = ensure_app()
+    import logging
+
     from PySide6.QtCore import QTimer
+
+    logging.captureWarnings(True)  # warnings go to the Log page too
 
     from hol2lfd_qt.gui.main_window import MainWindow
 

@@ -70,6 +70,9 @@ class LogPage(Page):
         self._logger.addHandler(self.handler)
         if self._logger.level == logging.NOTSET or self._logger.level > logging.INFO:
             self._logger.setLevel(logging.INFO)
+        # warnings (e.g. an unknown NRSH config key) reach the log when the application
+        # routes them to logging (hol2lfd gui does; tests leave pytest's handling alone)
+        logging.getLogger("py.warnings").addHandler(self.handler)
 
     def append(self, line: str) -> None:
         self.text.appendPlainText(line)
@@ -91,3 +94,4 @@ class LogPage(Page):
 
     def detach(self) -> None:
         self._logger.removeHandler(self.handler)
+        logging.getLogger("py.warnings").removeHandler(self.handler)
