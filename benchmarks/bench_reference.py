@@ -3,7 +3,7 @@
 A 4096² 3-colour synthetic hologram (point sources, exact spherical waves) with the
 dices4k parameters (0.4 µm, 640/532/473 nm, ASM, zero_pad, apod, z = 1.7 mm, ψ = 6°,
 perspective views). Each implementation runs in its own subprocess so that its peak
-memory (ru_maxrss) is its own:
+memory (VmHWM) is its own:
 
 * ``reference``: :class:`hol2lfd_qt.optics.reference.ReferenceEngine` — in-place FFT
   passes (ducc0, and again with scipy.fft: ``reference-scipy``) with all threads,
@@ -47,6 +47,14 @@ def _rss_mib() -> float:
 
 
 def _peak_mib() -> float:
+    """Peak RSS of this process image (VmHWM). ru_maxrss would not do: Linux carries it
+    over fork + exec, so a child would report its parent's peak."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:  # pragma: no cover - not Linux
+        pass
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
