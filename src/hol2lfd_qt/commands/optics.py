@@ -36,7 +36,8 @@ def _common(p: argparse.ArgumentParser) -> None:
     g.add_argument("--data-dir", type=Path, help="folder holding the preset's EXR pair")
     p.add_argument("--distance", type=float, metavar="M", help="reconstruction distance z (m)")
     p.add_argument("--aperture", type=_aperture, metavar="DEG",
-                   help="aperture half-angle in degrees (0 = whole hologram) or HxW pixels")
+                   help="aperture half-angle in degrees (0 = whole hologram) or HxW pixels "
+                   "(default: the preset's, else 0 for render and 6 for sweep)")
     p.add_argument("--engine", choices=["reference", "fast"], help="default: reference")
     p.add_argument("--view", choices=["perspective", "orthographic", "nrsh-orthographic"],
                    help="view model (default perspective)")
@@ -117,8 +118,8 @@ def _sweep_params(args, base, *, single: bool):
         raise ParameterError("missing --distance (metres)", field="distance")
     if args.aperture is not None:
         d["aperture_deg"] = args.aperture
-    elif base is None:
-        d["aperture_deg"] = 0.0
+    elif base is None and single:
+        d["aperture_deg"] = 0.0  # render: the whole hologram; sweep: SweepParams' 6°
     for flag, key in (("engine", "engine"), ("view", "view")):
         if getattr(args, flag) is not None:
             d[key] = getattr(args, flag)
