@@ -182,7 +182,12 @@ class MainWindow(QMainWindow):
     def _restore_geometry(self) -> None:
         geo = self.settings.geometry()
         if geo is None or not self.restoreGeometry(geo):
-            self.resize(*DEFAULT_SIZE)
+            w, h = DEFAULT_SIZE
+            screen = self.screen() if hasattr(self, "screen") else None
+            if screen is not None:  # small laptop screens: 90 % of the available area
+                avail = screen.availableGeometry()
+                w, h = min(w, int(avail.width() * 0.9)), min(h, int(avail.height() * 0.9))
+            self.resize(w, h)
 
     def closeEvent(self, event):  # noqa: N802
         self.pool.shutdown()
