@@ -1,0 +1,299 @@
+"""Autofocus: the reconstruction distance that maximises a sharpness metric (beyond NRSH).
+
+The hologram's padded spectrum of one colour is computed once; every trial distance is
+then a handful of small inverse FFTs (the orthographic sub-band method of
+:mod:`hol2lfd_qt.optics.fast`, exact for each band). The metric image is the
+*incoherent* sum of the intensities of a 3 × 3 set of direction sub-bands that tile the
+band of the view (centre θ, φ = 0, half-width ψ; with ψ = 0 the hologram's whole band).
+Out of focus, the sub-band images of a point are displaced from each other by the
+parallax (z_o − z)·tan α, so the sum spreads; in focus they coincide. Summing
+independent directions also averages the speckle of diffuse scenes, so the metric sees
+the texture rather than the speckle. The search is coarse to fine: a uniform scan of the
+range, then repeated finer scans around the best sample until the step is below
+``tolerance_m`` (default: a tenth of the depth of focus λ/NA² of the band).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.hologram import Hologram
+from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.optics import propagation as prop
+from hol2lfd_qt.progress import Progress, check
+
+METRICS = ("tenengrad", "variance", "concentration")
+
+
+@dataclass(frozen=True)
+class FocusResult:
+    """The outcome of :func:`autofocus`.
+
+    ``best_m`` the distance of the highest metric value; ``distances_m``/``values`` every
+    sampled distance (sorted) and its metric; ``local_maxima_m`` the distances of the
+    local maxima of the first (uniform) scan, strongest first; ``depth_of_focus_m`` λ/NA²
+    of the band used.
+    """
+
+    best_m: float
+    distances_m: tuple[float, ...]
+    values: tuple[float, ...]
+    metric: str
+    depth_of_focus_m: float
+    local_maxima_m: tuple[float, ...] = field(default=())
+
+    def to_dict(self) -> dict:
+        return {"best_m": self.best_m, "metric": self.metric,
+                "depth_of_focus_m": self.depth_of_focus_m,
+                "local_maxima_m": list(self.local_maxima_m),
+                "distances_m": list(self.distances_m), "values": list(self.values)}
+
+
+class _FocusStack:
+    """One colour's padded spectrum and the sub-band geometry of the metric."""
+
+    def __init__(self, hologram: Hologram, config: NRSHConfig, *, channel: int,
+                 h_angle_deg: float, aperture_deg: float, sub: int = 3):
+        self.h, self.w = hologram.shape
+        self.zero_pad = config.zero_pad
+        self.pitch = hologram.pitch
+        self.lam = hologram.wavelengths[channel]
+        ny, nx = prop.asm_padded_shape((self.h, self.w), config.zero_pad)
+        self.shape = (ny, nx)
+        oy, ox = prop.asm_offset((self.h, self.w), config.zero_pad)
+        self.offset = (oy, ox)
+        sfft = prop._sfft()
+        nw = prop.workers()
+        spec = np.zeros((ny, nx), dtype=np.complex64)
+        spec[oy:oy + self.h, ox:ox + self.w] = hologram.channel(channel)
+        spec[oy:oy + self.h] = sfft.fft(spec[oy:oy + self.h], axis=1, overwrite_x=True,
+                                        workers=nw)
+        self.spec = sfft.fft(spec, axis=0, overwrite_x=True, workers=nw)
+        nyq = self.lam / (2 * max(self.pitch))
+        if aperture_deg > 0:
+            half = math.sin(math.radians(aperture_deg))
+        else:
+            # the band the hologram holds: its content (energy) up to 95 %
+            half = self._content_halfwidth(nyq)
+        s0 = math.sin(math.radians(h_angle_deg))
+        if abs(s0) + half > nyq:
+            raise ParameterError(f"direction band {h_angle_deg:g}° ± {aperture_deg:g}° exceeds "
+                                 f"the sampled spectrum at {self.lam * 1e9:g} nm",
+                                 field="h_angle_deg")
+        self.half = half
+        self.centre = s0
+        step = 2 * half / sub
+        self.bands = [(s0 - half + (i + 0.5) * step, (j - (sub - 1) / 2) * step, step / 2)
+                      for i in range(sub) for j in range(sub)]
+        px, py = self.pitch
+        bx = int(math.ceil(2 * (step / 2) / self.lam * nx * px)) + 2
+        by = int(math.ceil(2 * (step / 2) / self.lam * ny * py)) + 2
+        self.m = (min(ny, _even(2 * by)), min(nx, _even(2 * bx)))
+        self.fx = np.fft.fftfreq(nx, px)
+        self.fy = np.fft.fftfreq(ny, py)
+        self.depth_of_focus_m = self.lam / (half * half)
+
+    def _content_halfwidth(self, nyq: float) -> float:
+        a = np.abs(self.spec) ** 2
+        ny, nx = a.shape
+        fx = np.abs(np.fft.fftfreq(nx, self.pitch[0])) * self.lam
+        fy = np.abs(np.fft.fftfreq(ny, self.pitch[1])) * self.lam
+        r = np.maximum(fx[None, :], fy[:, None]).ravel()
+        order = np.argsort(r)
+        cum = np.cumsum(a.ravel()[order])
+        k = int(np.searchsorted(cum, 0.95 * cum[-1]))
+        return float(min(max(r[order][min(k, r.size - 1)], 0.02), nyq * 0.98))
+
+    def image(self, z: float, cancel) -> np.ndarray:
+        """The incoherent sum of the sub-band intensities at distance ``z`` (region)."""
+        sfft = prop._sfft()
+        nw = prop.workers()
+        ny, nx = self.shape
+        my, mx = self.m
+        inv = 1.0 / (self.lam * self.lam)
+        acc = None
+        for sx, sy, hw in self.bands:
+            check(cancel)
+            cols = np.nonzero(np.abs(self.fx * self.lam - sx) <= hw)[0]
+            rows = np.nonzero(np.abs(-self.fy * self.lam - sy) <= hw)[0]
+            cols = cols[np.argsort(self.fx[cols])]
+            rows = rows[np.argsort(self.fy[rows])]
+            f2 = self.fx[cols][None, :] ** 2 + self.fy[rows][:, None] ** 2
+            arg = inv - f2
+            t = np.where(arg > 0, np.exp(-2j * np.pi * z * np.sqrt(np.maximum(arg, 0))), 0)
+            wgt = np.outer(np.hanning(rows.size + 2)[1:-1], np.hanning(cols.size + 2)[1:-1])
+            work = np.zeros((my, mx), dtype=np.complex64)
+            work[:rows.size, :cols.size] = self.spec[np.ix_(rows, cols)] * (t * wgt)
+            u = sfft.ifft2(work, overwrite_x=True, workers=nw)
+            i = (u.real ** 2 + u.imag ** 2)
+            acc = i if acc is None else acc + i
+        fy_, fx_ = (2, 2) if self.zero_pad else (1, 1)
+        # the hologram region of the padded period (sample l at padded position l·N/M)
+        oy, ox = self.offset
+        r0 = int(round(oy * my / ny))
+        c0 = int(round(ox * mx / nx))
+        return acc[r0:r0 + my // fy_, c0:c0 + mx // fx_]
+
+
+def _even(n: int) -> int:
+    return int(n + (n % 2))
+
+
+def sharpness(img: np.ndarray, metric: str = "tenengrad", *, bin_px: int = 2) -> float:
+    """A scale-free sharpness of a non-negative image (higher is sharper).
+
+    ``tenengrad``: mean squared gradient of the 2 × 2-binned image over its squared mean;
+    ``variance``: variance over squared mean; ``concentration``: Σ I² / (Σ I)² × size.
+    """
+    a = np.asarray(img, dtype=np.float64)
+    b = max(int(bin_px), 1)
+    h, w = (a.shape[0] // b) * b, (a.shape[1] // b) * b
+    a = a[:h, :w].reshape(h // b, b, w // b, b).mean(axis=(1, 3))
+    m = a.mean()
+    if m <= 0:
+        return 0.0
+    if metric == "tenengrad":
+        gy, gx = np.gradient(a)
+        return float((gx * gx + gy * gy).mean() / (m * m))
+    if metric == "variance":
+        return float(a.var() / (m * m))
+    if metric == "concentration":
+        return float((a * a).sum() / (a.sum() ** 2) * a.size)
+    raise ParameterError(f"expected one of {', '.join(METRICS)}, got {metric!r}", field="metric")
+
+
+def autofocus(hologram: Hologram, config: NRSHConfig, *, z_range_m: tuple[float, float],
+              h_angle_deg: float = 0.0, aperture_deg: float = 0.0,
+              metric: str = "tenengrad", channel: int | None = None, samples: int = 25,
+              tolerance_m: float | None = None, roi: tuple[float, float, float, float] | None = None,
+              cancel=None):
+    """Find the distance of best focus in ``z_range_m`` (a generator; ``drive`` it).
+
+    Parameters
+    ----------
+    hologram, config
+        The hologram and its NRSH config (zero padding is honoured; ASM).
+    z_range_m : (float, float)
+        Search range (metres, NRSH sign convention); min < max.
+    h_angle_deg, aperture_deg : float
+        The direction band whose images are compared (ψ = 0: the whole band).
+    metric : str
+        One of :data:`METRICS` (see :func:`sharpness`).
+    channel : int, optional
+        Colour channel used (default: the middle one, green for BCOM).
+    samples : int
+        Distances of the first, uniform scan (≥ 5); each refinement uses 9.
+    tolerance_m : float, optional
+        Stop when the sampling step is below this (default: depth of focus / 10).
+    roi : (x0, y0, x1, y1), optional
+        Region of the image the metric looks at, in fractions of its width and height
+        (x to the right, y down from the top row); default the whole image.
+
+    Yields
+    ------
+    Progress
+        stage "focus", one event per sampled distance.
+
+    Returns
+    -------
+    FocusResult
+    """
+    if metric not in METRICS:
+        raise ParameterError(f"expected one of {', '.join(METRICS)}, got {metric!r}",
+                             field="metric")
+    z0, z1 = (float(v) for v in z_range_m)
+    if not (math.isfinite(z0) and math.isfinite(z1)) or not z0 < z1:
+        raise ParameterError(f"expected MIN < MAX (metres), got {z0:g} {z1:g}",
+                             field="z_range_m")
+    if config.method != "asm":
+        raise ParameterError("autofocus needs method asm", field="method")
+    if not 0 <= aperture_deg < 89:
+        raise ParameterError(f"expected 0 <= aperture < 89 degrees, got {aperture_deg}",
+                             field="aperture_deg")
+    samples = max(int(samples), 5)
+    if roi is not None:
+        x0r, y0r, x1r, y1r = (float(v) for v in roi)
+        if not (0 <= x0r < x1r <= 1 and 0 <= y0r < y1r <= 1):
+            raise ParameterError(f"expected 0 <= x0 < x1 <= 1 and 0 <= y0 < y1 <= 1, got {roi}",
+                                 field="roi")
+
+    def crop(img):
+        if roi is None:
+            return img
+        hh, ww = img.shape
+        return img[int(y0r * hh):max(int(y1r * hh), int(y0r * hh) + 4),
+                   int(x0r * ww):max(int(x1r * ww), int(x0r * ww) + 4)]
+
+    c = hologram.channels // 2 if channel is None else int(channel)
+    if not 0 <= c < hologram.channels:
+        raise ParameterError(f"channel {c} not in 0..{hologram.channels - 1}", field="channel")
+    check(cancel)
+    stack = _FocusStack(hologram, config, channel=c, h_angle_deg=h_angle_deg,
+                        aperture_deg=aperture_deg)
+    tol = tolerance_m if tolerance_m is not None else stack.depth_of_focus_m / 10
+    seen: dict[float, float] = {}
+    # planned evaluations: first scan + refinements (estimate for the progress total)
+    step = (z1 - z0) / (samples - 1)
+    n_ref = max(0, math.ceil(math.log(max(step / max(tol, 1e-15), 1.0), 4)))
+    total = samples + 9 * n_ref
+    done = 0
+
+    def evaluate(zs):
+        nonlocal done
+        for z in zs:
+            z = float(z)
+            if z in seen:
+                continue
+            seen[z] = sharpness(crop(stack.image(z, cancel)), metric)
+            done += 1
+            yield Progress("focus", min(done, total), total, f"z = {z * 1e3:.5g} mm",
+                           payload=(z, seen[z]))
+
+    first = np.linspace(z0, z1, samples)
+    yield from evaluate(first)
+    vals = np.array([seen[float(z)] for z in first])
+    peaks = [i for i in range(samples)
+             if (i == 0 or vals[i] > vals[i - 1]) and (i == samples - 1 or vals[i] >= vals[i + 1])]
+    peaks.sort(key=lambda i: -vals[i])
+    lo, hi = z0, z1
+    while step > tol:
+        best = max(seen, key=seen.get)
+        lo, hi = max(z0, best - step), min(z1, best + step)
+        zs = np.linspace(lo, hi, 9)
+        step = (hi - lo) / 8
+        yield from evaluate(zs)
+    zs = sorted(seen)
+    best = max(seen, key=seen.get)
+    return FocusResult(best_m=float(best), distances_m=tuple(zs),
+                       values=tuple(seen[z] for z in zs), metric=metric,
+                       depth_of_focus_m=float(stack.depth_of_focus_m),
+                       local_maxima_m=tuple(float(first[i]) for i in peaks))
+
+
+def plot_focus(result: FocusResult, path, *, title: str = "") -> None:
+    """Write the metric against distance as a PNG (matplotlib Agg), atomically."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+
+    from hol2lfd_qt.io.atomic import atomic_path
+
+    fig = Figure(figsize=(6, 3.6), dpi=100)
+    ax = fig.add_subplot(1, 1, 1)
+    z = np.array(result.distances_m) * 1e3
+    ax.plot(z, result.values, ".-", lw=1)
+    ax.axvline(result.best_m * 1e3, color="r", lw=1,
+               label=f"best {result.best_m * 1e3:.5g} mm")
+    ax.set_xlabel("distance z (mm)")
+    ax.set_ylabel(f"{result.metric} (a.u.)")
+    if title:
+        ax.set_title(title)
+    ax.legend(loc="best")
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
