@@ -71,6 +71,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="skip views whose aperture leaves the hologram instead of failing")
     p.add_argument("-o", "--out", type=Path, required=True, help="output folder")
     p.set_defaults(func=cmd_sweep)
+    register_focus(sub)
 
 
 def _load_inputs(args):
@@ -186,4 +187,49 @@ def cmd_sweep(args) -> int:
         print(f"skipped {len(result.skipped)} out-of-bounds view(s): "
               f"{', '.join(map(str, result.skipped))}", file=sys.stderr)
     print(path)
+    return 0
+
+
+# -- focus (fast-engine autofocus) --------------------------------------------------------
+
+def register_focus(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("focus", help="find the reconstruction distance of best focus "
+                       "(autofocus over a z range)")
+    p.add_argument("real", type=Path, help="real-part EXR")
+    p.add_argument("imag", type=Path, help="imaginary-part EXR")
+    p.add_argument("--config", type=Path, required=True, help="NRSH config (.txt)")
+    p.add_argument("--z-range", type=float, nargs=2, required=True, metavar=("MIN", "MAX"),
+                   help="search range in metres")
+    p.add_argument("--h-angle", type=float, default=0.0, metavar="DEG",
+                   help="direction of the band used (default 0)")
+    p.add_argument("--aperture", type=float, default=0.0, metavar="DEG",
+                   help="half-angle of the band (default 0: the whole hologram)")
+    p.add_argument("--metric", default="tenengrad",
+                   choices=["tenengrad", "variance", "concentration"])
+    p.add_argument("--roi", type=float, nargs=4, metavar=("X0", "Y0", "X1", "Y1"),
+                   help="region the metric looks at, fractions of width/height (y down)")
+    p.add_argument("-o", "--out", type=Path, help="write a plot of the metric (PNG)")
+    p.set_defaults(func=cmd_focus)
+
+
+def cmd_focus(args) -> int:
+    from hol2lfd_qt.errors import ParameterError
+    from hol2lfd_qt.io.exr import read_pair
+    from hol2lfd_qt.io.nrsh_config import load_config
+    from hol2lfd_qt.optics.focus import autofocus, plot_focus
+    from hol2lfd_qt.progress import TerminalBar, drive
+
+    if args.out is not None and args.out.suffix.lower() != ".png":
+        raise ParameterError(f"the plot is a PNG file, got {args.out}", field="out")
+    config = load_config(args.config)
+    holo = read_pair(args.real, args.imag, pitch=config.pixel_pitch, wavelengths=config.wlen,
+                     name=config.name)
+    res = drive(autofocus(holo, config, z_range_m=tuple(args.z_range),
+                          h_angle_deg=args.h_angle, aperture_deg=args.aperture,
+                          metric=args.metric, roi=tuple(args.roi) if args.roi else None),
+                TerminalBar("focus"))
+    if args.out is not None:
+        plot_focus(res, args.out, title=f"{holo.name}: {args.metric}")
+    print(f"best distance: {res.best_m:.6g} m (depth of focus {res.depth_of_focus_m:.3g} m, "
+          f"{len(res.distances_m)} distances)")
     return 0
