@@ -46,7 +46,10 @@ def demo_preset(size: int = 2048):
         return preset
     geo = demo_geometry(size)
     name = demo_name(size)
+    z = geo["distance_m"]
     return replace(preset,
+                   description=f"Synthetic dice scene, {size}x{size} RGB, dices4k parameters, "
+                               f"geometry scaled to {size} (z = {z * 1e3:.4g} mm)",
                    dataset=replace(preset.dataset, size=size, width=size, height=size,
                                    name=name),
                    sweep=preset.sweep.replace(distance_m=geo["distance_m"]),

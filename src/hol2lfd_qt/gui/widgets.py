@@ -77,6 +77,8 @@ class ImageView(QGraphicsView):
             self.fit()
 
     def fit(self) -> None:
+        """Fit the image in the view; it stays fitted on resizes until the user zooms."""
+        self._auto_fit = True
         if self.has_image:
             self.fitInView(self._pixmap_item, Qt.AspectRatioMode.KeepAspectRatio)
 
@@ -86,6 +88,7 @@ class ImageView(QGraphicsView):
 
     def wheelEvent(self, event):  # noqa: N802 (Qt name)
         factor = 1.25 if event.angleDelta().y() > 0 else 0.8
+        self._auto_fit = False
         self.scale(factor, factor)
 
     def mouseDoubleClickEvent(self, event):  # noqa: N802
@@ -93,15 +96,8 @@ class ImageView(QGraphicsView):
 
     def resizeEvent(self, event):  # noqa: N802
         super().resizeEvent(event)
-        if self.has_image and self.zoom <= self._fit_zoom() * 1.01:
+        if self.has_image and getattr(self, "_auto_fit", True):
             self.fit()
-
-    def _fit_zoom(self) -> float:
-        if not self.has_image:
-            return 1.0
-        r = self._pixmap_item.boundingRect()
-        vw, vh = self.viewport().width(), self.viewport().height()
-        return min(vw / max(r.width(), 1), vh / max(r.height(), 1))
 
     # -- overlays -----------------------------------------------------------------------
     def clear_overlays(self) -> None:

@@ -57,10 +57,6 @@ class InputPage(Page):
         self.preset_combo.setObjectName("preset")
         self.preset_combo.setToolTip("A preset fills every field: files, config and sweep")
         form.addRow("Preset:", self.preset_combo)
-        self.preset_info = card_label("")
-        self.preset_info.setObjectName("preset_info")
-        self.preset_info.setVisible(False)
-        form.addRow("", self.preset_info)
         self.real_field = PathField("Real part (EXR)", EXR_FILTER, settings=settings,
                                     settings_key="exr")
         self.imag_field = PathField("Imaginary part (EXR)", EXR_FILTER, settings=settings,
@@ -91,8 +87,8 @@ class InputPage(Page):
         self.card_form = QFormLayout(card_box)
         self.card_form.setLabelAlignment(Qt.AlignmentFlag.AlignRight)
         self.card_labels: dict[str, QLabel] = {}
-        for key in ("Name", "Size", "Pitch", "Physical size", "Wavelengths", "Memory",
-                    "Config", "Files"):
+        for key in ("Preset", "Name", "Size", "Pitch", "Physical size", "Wavelengths",
+                    "Memory", "Config", "Files"):
             lab = card_label("—")
             lab.setObjectName("card_" + key.lower().replace(" ", "_"))
             self.card_labels[key] = lab
@@ -160,7 +156,7 @@ class InputPage(Page):
             self.load_preset(path)
         else:
             self.model.set_preset(None)
-            self.preset_info.setVisible(False)
+            self.card_labels["Preset"].setText("—")
 
     def select_preset(self, name: str) -> None:
         """Choose the preset called ``name`` in the drop-down (as a user would)."""
@@ -197,8 +193,8 @@ class InputPage(Page):
     def _preset_loaded(self, out) -> None:
         preset, real, imag = out
         self.model.set_preset(preset)
-        self.preset_info.setText(preset.description or "")
-        self.preset_info.setVisible(bool(preset.description))
+        self.card_labels["Preset"].setText(f"{preset.name}: {preset.description}"
+                                           if preset.description else preset.name)
         self.real_field.set_text(str(real))
         self.imag_field.set_text(str(imag))
         cfg = preset.config.path
@@ -280,7 +276,7 @@ class InputPage(Page):
         for key, lab in self.card_labels.items():
             if key in rows:
                 lab.setText(rows[key])
-            elif key != "Config":
+            elif key not in ("Config", "Preset"):
                 lab.setText("—")
 
     def open_files(self) -> None:
