@@ -42,7 +42,7 @@ def params(**kw):
 
 
 def test_views_follow_linspace_and_share_first_clip(holo, cfg):
-    res = drive(sw.run_sweep(holo, cfg, params()))
+    res = drive(sw.run_sweep(holo, cfg, params(), keep_amplitudes=True))
     assert [v.h_angle_deg for v in res.views] == [-15.0, 0.0, 15.0]
     assert [v.index for v in res.views] == [0, 1, 2]
     a0 = res.views[0].amplitude
@@ -170,3 +170,16 @@ def test_nrsh_run_order_distance_fastest():
     assert len(order) == 16
     assert order[:3] == [(1e-3, -5, 0, 6), (2e-3, -5, 0, 6), (1e-3, 5, 0, 6)]
     assert order[4] == (1e-3, -5, 1, 6) and order[8] == (1e-3, -5, 0, 3)
+
+
+def test_result_memory_options(holo, cfg):
+    payloads = []
+    res = drive(sw.run_sweep(holo, cfg, params()),
+                lambda ev: payloads.append(ev.payload) if ev.stage == "view" else None)
+    assert all(v.amplitude is None for v in res.views)  # result: images only
+    assert all(p.amplitude is not None for p in payloads)  # the events carry amplitudes
+    spilled = drive(sw.run_sweep(holo, cfg, params(), spill_bytes=1))
+    for a, b in zip(res.views, spilled.views, strict=True):
+        assert isinstance(b.image, np.memmap) and not b.image.flags.writeable
+        assert np.array_equal(a.image, b.image)
+        assert isinstance(a.image, np.ndarray) and not isinstance(a.image, np.memmap)

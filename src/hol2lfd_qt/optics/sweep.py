@@ -11,7 +11,8 @@ finished :class:`ViewResult` as payload. ``write_sweep`` writes the NRSH-named P
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+import os
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -30,15 +31,17 @@ from hol2lfd_qt.progress import CancelToken, Progress, check, drive
 class ViewResult:
     """One rendered view.
 
-    ``amplitude``: float32 (H, W, C) before clipping; ``image``: float32 after clip and
-    stretch, in [0, 1]; ``window``: the NRSH aperture window (``None``: whole hologram or
-    the physical orthographic view).
+    ``amplitude``: float32 (H, W, C) before clipping (in a :class:`SweepResult` only with
+    ``keep_amplitudes``; always in the "view" event's payload and from ``render_view``);
+    ``image``: float32 after clip and stretch, in [0, 1] (possibly a read-only np.memmap
+    for big sweeps); ``window``: the NRSH aperture window (``None``: whole hologram or the
+    physical orthographic view).
     """
 
     index: int
     h_angle_deg: float
     v_angle_deg: float
-    amplitude: np.ndarray
+    amplitude: np.ndarray | None
     image: np.ndarray
     window: ap.Window | None = None
     output_pitch_m: tuple[float, float] | None = None
@@ -165,14 +168,44 @@ def _engine_iter(engine, *, h, v, a, view, cancel):
     return one()
 
 
+#: Above this many bytes of view images, a sweep keeps them in unlinked temporary files
+#: (memory maps the OS can page out) instead of RAM: a dices4k reference sweep holds
+#: 48 × 192 MiB = 9 GiB of float32 images.
+SPILL_BYTES = int(os.environ.get("HOL2LFD_SPILL_BYTES", 2 * 1024**3))
+
+
+def _spill(image: np.ndarray) -> np.ndarray:
+    """A copy of ``image`` in an unlinked temporary file (np.memmap, read-only)."""
+    import tempfile
+
+    with tempfile.TemporaryFile(prefix="hol2lfd-view-") as fh:
+        mm = np.memmap(fh, dtype=image.dtype, mode="w+", shape=image.shape)
+        mm[...] = image
+        mm.flush()
+    mm.flags.writeable = False
+    return mm
+
+
 def run_sweep(hologram: Hologram, config: NRSHConfig, params: SweepParams, *,
-              cancel: CancelToken | None = None):
+              cancel: CancelToken | None = None, keep_amplitudes: bool = False,
+              spill_bytes: int | None = None):
     """Render every view of ``params`` (a generator; ``drive`` it).
+
+    Parameters
+    ----------
+    keep_amplitudes : bool
+        Keep each view's amplitude (before clipping) in the returned result too. By
+        default only the "view" event's payload carries it and the result keeps the
+        clipped images (half the memory).
+    spill_bytes : int or None
+        When the views' images exceed this many bytes (default :data:`SPILL_BYTES`,
+        2 GiB), they are kept in unlinked temporary files (np.memmap) instead of RAM.
 
     Yields
     ------
     Progress
-        "prepare" once, "fft" between FFT steps, "view" (payload: ViewResult) per view.
+        "prepare" once, "fft" between FFT steps, "view" (payload: ViewResult with the
+        amplitude) per view.
 
     Returns
     -------
@@ -197,6 +230,7 @@ def run_sweep(hologram: Hologram, config: NRSHConfig, params: SweepParams, *,
                                        float64_phase=params.float64_phase)
     views: list[ViewResult] = []
     levels = None
+    spill = None
     for n, vc in enumerate(todo):
         check(cancel)
         gen = _engine_iter(engine, h=vc.h_angle_deg, v=vc.v_angle_deg, a=params.aperture_deg,
@@ -215,8 +249,14 @@ def run_sweep(hologram: Hologram, config: NRSHConfig, params: SweepParams, *,
         img = apply_clip(amp, levels, config)
         vr = ViewResult(vc.index, vc.h_angle_deg, vc.v_angle_deg, amp, img, vc.window,
                         tuple(engine.output_pitch_m))
-        views.append(vr)
+        if spill is None:
+            limit = SPILL_BYTES if spill_bytes is None else spill_bytes
+            spill = img.nbytes * len(todo) > limit
+        kept = img if not spill else _spill(img)
+        views.append(replace(vr, image=kept, amplitude=amp if keep_amplitudes else None))
+        del amp, img
         yield Progress("view", n + 1, len(todo), f"view {vc.index} done", payload=vr)
+        del vr
     return SweepResult(params, views, levels if levels is not None else (0.0, 0.0), skipped)
 
 
