@@ -240,3 +240,17 @@ def test_nrsh_orthographic_literal_even_and_odd(n):
     m[rs, cs] = s[rs, cs] * np.outer(np.hanning(w.rows), np.hanning(w.cols))
     ref = np.abs(np.fft.ifftshift(np.fft.ifft2(np.fft.fftshift(m))))
     assert np.linalg.norm(got - ref) / np.linalg.norm(ref) < 1e-5
+
+
+def test_non_square_window_warns_like_nrsh():
+    # pitch 0.4 µm across, 0.8 µm down: the window has about half as many rows as
+    # columns; NRSH only warns and reconstructs anyway
+    from hol2lfd_qt.hologram import Hologram
+
+    f = np.ones((64, 64, 1), np.complex64)
+    h = Hologram(field=f, pitch=(0.4e-6, 0.8e-6), wavelengths=(GREEN,))
+    cfg = NRSHConfig(wlen=(GREEN,), pixel_pitch=(0.4e-6, 0.8e-6))
+    eng = ReferenceEngine(h, cfg, distance_m=40e-6)
+    with pytest.warns(UserWarning, match="not square"):
+        a = eng.view_amplitude(aperture_deg=10)
+    assert a.shape == (64, 64, 1)

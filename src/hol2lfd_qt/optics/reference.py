@@ -16,6 +16,7 @@ The results equal the straightforward full-size computation to float rounding (t
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
@@ -163,6 +164,9 @@ class ReferenceEngine:
                 f"view at h={h_angle_deg:g}°, v={v_angle_deg:g}° (aperture "
                 f"{aperture_deg}) does not fit in the hologram: {win.reason}",
                 views=[(0, win.reason)])
+        if win is not None and win.warning:
+            warnings.warn(f"view at h={h_angle_deg:g}°, v={v_angle_deg:g}°: {win.warning} "
+                          "(NRSH warns and goes on)", UserWarning, stacklevel=2)
         channels = []
         out = None
         if self.method == "asm":  # amplitudes straight into the (H, W, C) result
