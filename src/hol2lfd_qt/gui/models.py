@@ -309,6 +309,7 @@ class PreviewSession:
     def __init__(self):
         self._key = None
         self._previewer = None
+        self._look = None
         self._engines: dict = {}
         self.engine_name = ""
 
@@ -366,17 +367,34 @@ class PreviewSession:
 
     def _render_previewer(self, hologram, config, params, h_angle_deg, v_angle_deg, *,
                           coarse, cancel):
+        """Through ``optics.preview.Previewer``: one for final views, one with
+        ``oversample=1`` for coarse ones; both use the clip levels of the first final
+        preview (so brightness does not jump), reset when the aperture or view model
+        changes."""
         from hol2lfd_qt.optics.preview import Previewer
 
         key = (id(hologram), id(config), params.distance_m)
         if self._key != key or self._previewer is None:
-            self._previewer = Previewer(hologram, config, distance_m=params.distance_m)
+            self._previewer = {}
             self._key = key
+            self._look = None
+        look = (params.aperture_deg, params.view)
+        if self._look != look:
+            for pv in self._previewer.values():
+                pv.reset_levels()
+            self._look = look
+        kind = "coarse" if coarse else "fine"
+        if kind not in self._previewer:
+            self._previewer[kind] = Previewer(hologram, config, distance_m=params.distance_m,
+                                              oversample=1.0 if coarse else 2.0)
+        pv = self._previewer[kind]
+        fine = self._previewer.get("fine")
+        if coarse and fine is not None and fine.levels is not None:
+            pv.levels = fine.levels
         self.engine_name = "fast preview"
-        out = self._previewer.render(h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg,
-                                     aperture_deg=params.aperture_deg, view=params.view,
-                                     coarse=coarse, cancel=cancel)
-        return getattr(out, "image", out)
+        out = pv.render(h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg,
+                        aperture_deg=params.aperture_deg, view=params.view, cancel=cancel)
+        return out.image
 
 
 #: autofocus searches z within these factors of the current distance
