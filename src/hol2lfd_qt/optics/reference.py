@@ -360,27 +360,28 @@ class ReferenceEngine:
                 self._ortho_spec[c] = spec
                 if check:
                     check()
-            work = np.zeros(shape, dtype=np.complex64)
             if a_deg > 0:
                 (x0, x1), (y0, y1) = ap.band_limits(wavelength_m=lam, h_angle_deg=h_deg,
                                                     v_angle_deg=v_deg, aperture_deg=a_deg)
                 cols, wc = self._band_weights(fx, x0, x1)
                 rows, wr = self._band_weights(fy_rows, -y1, -y0)
-                rows_sorted = np.sort(rows)
-                wr = wr[np.argsort(rows)]
-                cols_sorted = np.sort(cols)
-                wc = wc[np.argsort(cols)]
-                work[np.ix_(rows_sorted, cols_sorted)] = (
-                    spec[np.ix_(rows_sorted, cols_sorted)] * np.outer(wr, wc))
-                row_runs = _blocks(rows_sorted)
+                ro, co = np.argsort(rows), np.argsort(cols)
+                rows, wr, cols, wc = rows[ro], wr[ro], cols[co], wc[co]
+                # row pass on the band rows only (the others are zero), at full width
+                sub = np.zeros((rows.size, shape[1]), dtype=np.complex64)
+                sub[:, cols] = spec[np.ix_(rows, cols)] * np.outer(wr, wc)
+                prop.fft_inplace(sub, (1,), inverse=True)
+                # column pass on the crop columns, the band rows placed at their bins
+                work = np.zeros((shape[0], w), dtype=np.complex64)
+                work[rows] = sub[:, ox:ox + w]
+                del sub
             else:
-                work[...] = spec
-                row_runs = [(0, shape[0])]
-            for a, b in row_runs:
-                prop.fft_inplace(work[a:b], (1,), inverse=True)
-            band = work[:, ox:ox + w]
-            prop.fft_inplace(band, (0,), inverse=True)
-            u = band[oy:oy + h]
+                full = np.array(spec, copy=True)
+                prop.fft_inplace(full, (1,), inverse=True)
+                work = np.array(full[:, ox:ox + w], copy=True)
+                del full
+            prop.fft_inplace(work, (0,), inverse=True)
+            u = work[oy:oy + h]
             out.append(amplitude(u, intensity=cfg.save_intensity))
             del work
             yield f"{lam * 1e9:g} nm orthographic"
