@@ -93,14 +93,20 @@ def residual_transfer(shape: tuple[int, int], pitch: tuple[float, float], *,
     ny, nx = shape
     px, py = pitch
     lam, z = float(wavelength_m), float(distance_m)
-    fx = np.fft.fftfreq(nx, px)
-    fy = np.fft.fftfreq(ny, py)
-    u = (lam * lam) * (fx[None, :] ** 2 + fy[:, None] ** 2)
-    prop_ = u < 1
-    r = np.sqrt(np.where(prop_, 1 - u, 0.0))
-    phase = (2 * np.pi * z / lam) * u * u / (2 * (1 + r) ** 2)
-    out = np.exp(1j * phase).astype(np.complex64)
-    out[~prop_] = 0
+    fx2 = (lam * np.fft.fftfreq(nx, px)) ** 2
+    fy2 = (lam * np.fft.fftfreq(ny, py)) ** 2
+    out = np.empty((ny, nx), dtype=np.complex64)
+    k = 2 * np.pi * z / lam
+    for r0 in range(0, ny, 256):  # row blocks keep the float64 temporaries small
+        u = fx2[None, :] + fy2[r0:r0 + 256, None]
+        ok = u < 1
+        r = np.sqrt(np.where(ok, 1 - u, 0.0))
+        phase = np.mod(k * u * u / (2 * (1 + r) ** 2), 2 * np.pi).astype(np.float32)
+        blk = np.empty(phase.shape, dtype=np.complex64)
+        np.cos(phase, out=blk.real)
+        np.sin(phase, out=blk.imag)
+        blk[~ok] = 0
+        out[r0:r0 + 256] = blk
     return out
 
 
@@ -439,7 +445,6 @@ class FastEngine:
         wanted for this colour (fine pixels).
         """
         z = self.distance_m
-        az = abs(z)
         width = i1 - i0 + 1
         mg = max(8.0, 0.01 * n)  # landing margin (pixels) beyond the image
         taper_px = mg
@@ -460,37 +465,51 @@ class FastEngine:
             c2 = (1 - s * s) / (1 + to2) if oblique else 1 - s * s
             return s / math.sqrt(max(c2, 1e-6))
 
-        # residual displacement −z(t − s) of the kept directions → support of g'
-        d = [-z * (t_of(s, True) - s) / pitch for s in (s_lo, s_hi)]
+        # The Fresnel part uses its own distance z_e (per axis), the slope of the best
+        # straight-line fit of the landing z·t(s) over the kept directions: the residual
+        # T / T_quad(z_e) then displaces each direction by d(s) = z_e·s − z·t(s), the
+        # smallest spread (support of g') a single Fresnel transform allows.
+        ss = np.linspace(s_lo, s_hi, 65)
+        tt = np.concatenate([np.array([t_of(v, False) for v in ss]),
+                             np.array([t_of(v, True) for v in ss])])
+        s2 = np.concatenate([ss, ss])
+        factors = np.linspace(0.8, 1.8, 101)
+        spans = [(np.ptp(f * z * s2 - z * tt)) for f in factors]
+        z_e = float(factors[int(np.argmin(spans))] * z)
+        d = (z_e * s2 - z * tt) / pitch
         ring = 24 + 0.02 * width
-        lo = i0 + min(d + [0.0]) - ring
-        hi = i1 + max(d + [0.0]) + ring
+        lo = i0 + min(float(d.min()), 0.0) - ring
+        hi = i1 + max(float(d.max()), 0.0) + ring
         support = hi - lo + 1
+        az_e = abs(z_e)
         # G period: holds g' and gives output bins of ≤ cell_px
-        n_g = max(support, lam * az / (cell_px * pitch * pitch), width + 2 * ring)
-        n_g = _fast_len(_round_up(int(math.ceil(n_g)), 256))
+        n_g = max(support, lam * az_e / (cell_px * pitch * pitch), width + 2 * ring)
+        n_g = _fast_len(_round_up(int(math.ceil(n_g)), 512))
         base = int(math.floor(lo - (n_g - support) / 2))
         p_g = n_g * pitch
         k_lo = int(math.ceil(s_lo * p_g / lam))
         k_hi = int(math.floor(s_hi * p_g / lam))
         nb = min(k_hi - k_lo + 1, n_g)
-        sk = (k_lo + np.arange(nb)) * lam / p_g
-        weights = _soft_band(sk, si_lo, si_hi, si_lo - s_lo, s_hi - si_hi)
+        fk = (k_lo + np.arange(nb)) / p_g
+        sk = fk * lam
+        weights = _soft_band(sk, si_lo, si_hi, si_lo - s_lo, s_hi - si_hi) * np.exp(
+            1j * np.pi * lam * (z - z_e) * fk * fk).astype(np.complex64)
         # Light lies within the image ± e (margins, the aperture width, obliquity); the
         # Fresnel output period λ|z|/p_b must exceed n + e so nothing wraps into the image.
         e = mg + taper_px + width + max(abs(z * (t_of(s, True) - t_of(s, False)) / pitch)
                                         for s in (s_lo, s_hi)) + 2
-        n_b = _fast_len(max(nb, (n + e) * pitch * p_g / (lam * az)))
+        n_b = _fast_len(max(nb, (n + e) * pitch * p_g / (lam * az_e)))
         p_b = p_g / n_b
         lo_u = (lo - base) * pitch
         u = np.arange(n_b) * p_b
         u_true = lo_u + np.mod(u - lo_u, p_g)
         c_u = (0.5 * (i0 + i1) - base) * pitch
-        chirp = np.exp(-1j * np.pi * (u_true - c_u) ** 2 / (lam * z)).astype(np.complex64)
+        chirp = np.exp(-1j * np.pi * (u_true - c_u) ** 2 / (lam * z_e)).astype(np.complex64)
         x_out = -0.5 + (np.arange(n_out) + 0.5) * (n / n_out)
-        k = (x_out - 0.5 * (i0 + i1)) * pitch * p_g / (lam * z) + k_lo
+        k = (x_out - 0.5 * (i0 + i1)) * pitch * p_g / (lam * z_e) + k_lo
         return {"N": n_g, "base": base, "k_lo": k_lo, "nb": nb, "weights": weights,
-                "Nb": n_b, "p_b": p_b, "chirp": chirp, "interp": _lin_weights(k, n_b)}
+                "Nb": n_b, "p_b": p_b, "chirp": chirp, "interp": _lin_weights(k, n_b),
+                "z_e": z_e}
 
     def _tres_for(self, c: int, shape: tuple[int, int]) -> np.ndarray:
         key = (c, shape)
@@ -500,7 +519,7 @@ class FastEngine:
                                   wavelength_m=self.hologram.wavelengths[c],
                                   distance_m=self.distance_m)
             t.setflags(write=False)
-            if len(self._tres) >= 9:
+            if len(self._tres) >= 12:
                 self._tres.pop(next(iter(self._tres)))
             self._tres[key] = t
         return t
@@ -575,7 +594,8 @@ class FastEngine:
             work = sfft.ifft2(work, overwrite_x=True, workers=nw)
             # g'_d = (Nb/N)·ifft; Fresnel sum = Nb·ifft; × p_b/sqrt(λ|z|) per axis
             scale = np.float32((nby * nby / ngy) * (nbx * nbx / ngx)
-                               * plan_x["p_b"] * plan_y["p_b"] / (lam * abs(z)))
+                               * plan_x["p_b"] * plan_y["p_b"]
+                               / (lam * math.sqrt(abs(plan_x["z_e"] * plan_y["z_e"]))))
             ky0, ky1, wy = plan_y["interp"]
             kx0, kx1, wx = plan_x["interp"]
             rows0 = work[ky0]
