@@ -180,7 +180,7 @@ def main(argv=None) -> int:
             t0 = time.perf_counter()
             ref_prep = 0.0
             times = []
-            for k, th in enumerate(check_angles):
+            for th in check_angles:
                 t = time.perf_counter()
                 a = ref.view_amplitude(h_angle_deg=th, v_angle_deg=0, aperture_deg=psi, view=view)
                 times.append(time.perf_counter() - t)
