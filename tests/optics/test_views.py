@@ -254,3 +254,32 @@ def test_non_square_window_warns_like_nrsh():
     with pytest.warns(UserWarning, match="not square"):
         a = eng.view_amplitude(aperture_deg=10)
     assert a.shape == (64, 64, 1)
+
+
+@pytest.mark.slow
+def test_dices4k_config_at_1024_matches_textbook():
+    """Scaled dices4k geometry at 1024² (z = 0.425 mm), 3 colours: the engine's view
+    equals the plain complex128 computation (float64 phase) per colour."""
+    from hol2lfd_qt.io.nrsh_config import load_config
+    from hol2lfd_qt.optics.aperture import apply_window
+
+    n = 1024
+    z = scaled_distance(n)
+    s = n * P / 2
+    pts = [PointSource(0, 0, z), PointSource(0.3 * s, 0.2 * s, 1.2 * z, 0.7)]
+    h = point_cloud_hologram(pts, shape=(n, n))
+    cfg = load_config(__import__("pathlib").Path(__file__).resolve().parents[2]
+                      / "configs/bcom/dices4k_000.txt")
+    eng = ReferenceEngine(h, cfg, distance_m=z, float64_phase=True)
+    a = eng.view_amplitude(h_angle_deg=-12.5, aperture_deg=6)
+    win = aperture_window((n, n), h.pitch, distance_m=z, h_angle_deg=-12.5, v_angle_deg=0,
+                          aperture_deg=6)
+    for c, lam in enumerate(h.wavelengths):
+        f = apply_window(h.channel(c), win, apod=True).astype(np.complex128)
+        big = np.pad(f, n // 2)
+        ff = np.fft.fftfreq(2 * n, P)
+        fx, fy = np.meshgrid(ff, ff)
+        arg = 1 / lam**2 - fx**2 - fy**2
+        t = np.where(arg > 0, np.exp(-2j * np.pi * z * np.sqrt(np.maximum(arg, 0))), 0)
+        ref = np.abs(np.fft.ifft2(np.fft.fft2(big) * t))[n // 2:n // 2 + n, n // 2:n // 2 + n]
+        assert np.linalg.norm(a[:, :, c] - ref) / np.linalg.norm(ref) < 1e-5, lam
