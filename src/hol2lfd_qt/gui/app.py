@@ -13,7 +13,19 @@ _T_START = time.perf_counter()
 
 
 def seconds_since_process_start() -> float:
-    """Wall time since this process was created (psutil), else since this module loaded."""
+    """Wall time since this process was created.
+
+    Linux: the process start time in /proc/self/stat (clock ticks since boot) against
+    CLOCK_BOOTTIME, good to 10 ms (psutil's create_time rounds the boot time to whole
+    seconds). Elsewhere psutil, else the time since this module was imported.
+    """
+    try:
+        with open("/proc/self/stat", encoding="ascii") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        start_ticks = int(fields[19])  # field 22 of stat(5); fields[0] is field 3
+        return time.clock_gettime(time.CLOCK_BOOTTIME) - start_ticks / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError, AttributeError):
+        pass
     try:
         import psutil
 
