@@ -85,9 +85,11 @@ def default_workers(jobs, *, available_bytes: int | None = None) -> int:
     return max(1, min(cpu_count(), len(jobs), by_mem))
 
 
-def _pool_init(q, ev) -> None:
+def _pool_init(q, ev, fft_workers: int) -> None:
     global _queue, _event
     _queue, _event = q, ev
+    # Divide the cores between the pool's processes instead of each FFT using all of them.
+    os.environ.setdefault("HOL2LFD_FFT_WORKERS", str(fft_workers))
 
 
 def _pool_run(job, out_dir: str):
@@ -95,6 +97,14 @@ def _pool_run(job, out_dir: str):
 
     _queue.put(("started", job.name, worker_label()))
     return execute_job(job, Path(out_dir), on_event=_queue.put, cancel=EventCancel(_event))
+
+
+def _fft_share(workers: int) -> int:
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    return max(1, cores // max(1, workers))
 
 
 def run_local(jobs, out_dir, *, workers: int | None = None, cancel=None, poll_s: float = 0.1):
@@ -110,7 +120,7 @@ def run_local(jobs, out_dir, *, workers: int | None = None, cancel=None, poll_s:
     ev = ctx.Event()
     cancelled = False
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_pool_init,
-                             initargs=(q, ev)) as pool:
+                             initargs=(q, ev, _fft_share(workers))) as pool:
         futures = {pool.submit(_pool_run, job, str(out_dir)): job for job in jobs}
         pending = set(futures)
         try:

@@ -33,8 +33,15 @@ _CHUNK_ROWS = 512
 
 
 def workers() -> int:
-    """Threads used by scipy.fft (all cores)."""
-    return os.cpu_count() or 1
+    """FFT threads: ``$HOL2LFD_FFT_WORKERS`` if set (the batch pool divides the cores
+    between its worker processes this way), else the cores this process may run on."""
+    env = os.environ.get("HOL2LFD_FFT_WORKERS", "")
+    if env.strip().isdigit() and int(env) > 0:
+        return int(env)
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
 
 
 def _sfft():
