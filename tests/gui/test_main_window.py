@@ -215,6 +215,7 @@ def test_sweep_keeps_event_loop_running_and_cancel_stops_it(qtbot, window, pair2
     set_sweep(qtbot, window, cols=8, rows=6, theta=20)
     wait_valid(qtbot, window, True)
     run = window.pages["run"]
+    window.tabs.setCurrentWidget(run)
     ticks = []
     timer = QTimer()
     timer.setInterval(5)
@@ -437,6 +438,7 @@ def test_sweep_error_is_shown_and_leaves_no_quilt(qtbot, window, pair128, monkey
 
     monkeypatch.setattr(sweep_mod, "run_sweep", failing)
     run = window.pages["run"]
+    window.tabs.setCurrentWidget(run)
     with qtbot.waitSignal(run.finished, timeout=WAIT_MS) as fin:
         qtbot.mouseClick(run.run_button, Qt.MouseButton.LeftButton)
     assert fin.args[0] == "error"
@@ -458,3 +460,35 @@ def test_connecting_to_a_missing_service_reports_it(qtbot, window):
     assert disp.display is None
     assert not disp.send_button.isEnabled()
     assert disp.connect_button.isEnabled()
+
+
+def test_skipping_out_of_bounds_views_leaves_black_tiles(qtbot, window, pair128):
+    load_ok(qtbot, window, pair128)
+    params, run = window.pages["params"], window.pages["run"]
+    window.tabs.setCurrentWidget(params)
+    set_sweep(qtbot, window, cols=4, rows=1, theta=20)
+    params.theta_max.setValue(70)  # the last views cannot fit
+    wait_valid(qtbot, window, False)
+    qtbot.mouseClick(params.skip, Qt.MouseButton.LeftButton)
+    wait_valid(qtbot, window, True)
+    bad = [v.index for v in window.model.check.views if not v.valid]
+    assert bad and len(bad) < 4
+    window.tabs.setCurrentWidget(run)
+    with qtbot.waitSignal(run.quilt_ready, timeout=WAIT_MS):
+        qtbot.mouseClick(run.run_button, Qt.MouseButton.LeftButton)
+    assert window.model.result.skipped == bad
+    from hol2lfd_qt.quilt import split
+
+    tiles = split(window.model.quilt, window.model.layout)
+    for i, tile in enumerate(tiles):
+        assert (tile.max() == 0) == (i in bad), i
+
+    # re-assembling at another size keeps the views in their tiles
+    quilt_page = window.pages["quilt"]
+    window.tabs.setCurrentWidget(quilt_page)
+    quilt_page.width_spin.setValue(4 * 105)
+    quilt_page.height_spin.setValue(140)
+    with qtbot.waitSignal(run.quilt_ready, timeout=WAIT_MS):
+        qtbot.mouseClick(quilt_page.reassemble_button, Qt.MouseButton.LeftButton)
+    assert window.model.quilt.shape == (140, 420, 3)
+    assert quilt_page.default_filename().endswith("_qs4x1a0.75.png")
