@@ -102,29 +102,46 @@ class Worker(QThread):
             self.done.emit()
 
 
+#: every started worker until its thread has finished, independent of the window that
+#: started it (a QThread destroyed while running aborts the process)
+_ALIVE: set[Worker] = set()
+
+
 class WorkerPool(QObject):
-    """Keeps running workers referenced until they finish; cancels them on shutdown."""
+    """Starts workers and keeps them referenced until they finish; cancels them on shutdown.
+
+    After :meth:`shutdown` the pool starts nothing (a page finishing its last job while the
+    window closes must not start another one).
+    """
 
     def __init__(self, parent=None):
         super().__init__(parent)
         self._workers: set[Worker] = set()
+        self.closed = False
 
     def start(self, worker: Worker) -> Worker:
+        if self.closed:
+            log.info("not starting %s: the window is closing", worker.name)
+            return worker
         self._workers.add(worker)
+        _ALIVE.add(worker)
         worker.finished.connect(lambda w=worker: self._forget(w))
         worker.start()
         return worker
 
     def _forget(self, worker: Worker) -> None:
         self._workers.discard(worker)
-        worker.deleteLater()
+        _ALIVE.discard(worker)
 
     @property
     def running(self) -> list[Worker]:
         return [w for w in self._workers if w.isRunning()]
 
-    def shutdown(self, timeout_ms: int = 5000) -> None:
+    def shutdown(self, timeout_ms: int = 10000) -> None:
+        """Cancel every worker and wait for them (each stops at its next FFT step)."""
+        self.closed = True
         for w in list(self._workers):
             w.cancel()
         for w in list(self._workers):
-            w.wait(timeout_ms)
+            if not w.wait(timeout_ms):
+                log.warning("worker %s still running after %d ms", w.name, timeout_ms)
