@@ -180,12 +180,12 @@ def dataset_card(*, width: int, height: int, channels: int, pitch_m=None, wavele
     return rows
 
 
-def hologram_thumbnail(hologram, max_size: int = 256) -> np.ndarray:
-    """A grey uint8 picture of the hologram's amplitude for the parameter page.
+def hologram_thumbnail(hologram, max_size: int = 256) -> tuple[np.ndarray, int]:
+    """A grey uint8 picture of the hologram's amplitude, and its ``step``.
 
-    Every ``step``-th sample of the first channel's magnitude, scaled to its 99th
-    percentile. The thumbnail covers the whole hologram, so aperture footprints given in
-    hologram rows/columns are drawn at ``index / step``.
+    Every ``step``-th sample of the first channel's magnitude (a display, not a
+    resampling), scaled to its 99th percentile. The thumbnail covers the whole hologram,
+    so aperture footprints given in hologram rows/columns are drawn at ``index / step``.
     """
     h, w = hologram.shape
     step = max(1, int(np.ceil(max(h, w) / max_size)))
