@@ -492,3 +492,24 @@ def test_skipping_out_of_bounds_views_leaves_black_tiles(qtbot, window, pair128)
         qtbot.mouseClick(quilt_page.reassemble_button, Qt.MouseButton.LeftButton)
     assert window.model.quilt.shape == (140, 420, 3)
     assert quilt_page.default_filename().endswith("_qs4x1a0.75.png")
+
+
+def test_discover_lists_a_calibration_drive_and_the_lens_uses_it(qtbot, window, tmp_path,
+                                                                 monkeypatch):
+    import hol2lfd_qt.lgp.discovery as discovery
+    from hol2lfd_qt.lgp.calibration import Calibration
+    from hol2lfd_qt.lgp.mock import make_fake_calibration_drive
+
+    cal = Calibration.portrait_mock().replace(center=0.25, serial="LKG-PORT-TEST")
+    make_fake_calibration_drive(tmp_path / "media", cal, label="LKG-TEST")
+    monkeypatch.setattr(discovery, "default_drive_roots", lambda: [tmp_path / "media"])
+    disp = window.pages["display"]
+    window.tabs.setCurrentWidget(disp)
+    qtbot.mouseClick(disp.discover_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(lambda: disp.devices.topLevelItemCount() == 1, timeout=WAIT_MS)
+    item = disp.devices.topLevelItem(0)
+    assert item.text(0) == "LKG-TEST" and item.text(1) == "ok" and item.text(3) == "drive"
+    assert "center: 0.25" in disp.calibration_text.toPlainText()
+    assert "1 Looking Glass device(s) found" in disp.status.text()
+    used = window.pages["quilt"].calibration()
+    assert (used.center, used.serial) == (0.25, "LKG-PORT-TEST")

@@ -197,8 +197,11 @@ class DisplayPage(Page):
             self.address.setEnabled(data[0] != "window")
 
     def calibration(self):
-        """The connected display's calibration (for the quilt page's virtual lens)."""
-        return self.info.calibration if self.info is not None else None
+        """The calibration the quilt page's virtual lens uses: the connected display's,
+        else a discovered device's, else ``None`` (the page then uses the Portrait's)."""
+        if self.info is not None and self.info.calibration is not None:
+            return self.info.calibration
+        return self._discovered_cal
 
     def _run(self, func, *args, on_result, what: str) -> None:
         """Run ``func`` in a worker; ``on_result`` is called once the page is idle again
