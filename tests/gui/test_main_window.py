@@ -207,6 +207,16 @@ def test_autofocus_finds_a_plane_of_the_scene(qtbot, window, pair128):
     assert params.distance.value() == pytest.approx(best * 1e3, abs=1e-5)
     assert "sharpest at z" in prev.status.text()
 
+    # zoomed on the red die (the front plane, 0.8 z: columns 0.22–0.44, rows 0.53–0.75 of
+    # the picture) autofocus finds that plane
+    qtbot.waitUntil(lambda: prev._worker is None and prev.view.has_image, timeout=WAIT_MS)
+    prev.view.zoom_to(0.24, 0.56, 0.42, 0.73)
+    roi = prev.view.visible_fraction()
+    assert roi is not None and roi[0] < 0.3 and roi[2] > 0.36
+    with qtbot.waitSignal(prev.focused, timeout=WAIT_MS) as front:
+        qtbot.mouseClick(prev.focus_button, Qt.MouseButton.LeftButton)
+    assert front.args[0] == pytest.approx(0.8 * z, rel=0.06)
+
 
 # -- run: event loop alive, cancel leaves no quilt -----------------------------------------
 

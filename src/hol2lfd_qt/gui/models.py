@@ -407,15 +407,18 @@ def autofocus_range(distance_m: float) -> tuple[float, float]:
     return (min(a, b), max(a, b))
 
 
-def run_autofocus(hologram, config, params, *, cancel=None):
+def run_autofocus(hologram, config, params, roi=None, *, cancel=None):
     """Autofocus (a Progress generator returning a FocusResult) around ``params.distance_m``.
 
     The metric uses the hologram's whole band (ψ = 0): the sweep's small synthetic
-    aperture has too little resolution to rank distances on small holograms."""
+    aperture has too little resolution to rank distances on small holograms. ``roi``
+    (x0, y0, x1, y1 fractions, y down) restricts it to a part of the picture — the part the
+    preview is zoomed on."""
     from hol2lfd_qt.optics.focus import autofocus
 
+    kwargs = {"roi": tuple(roi)} if roi is not None else {}
     return autofocus(hologram, config, z_range_m=autofocus_range(params.distance_m),
-                     aperture_deg=0.0, cancel=cancel)
+                     aperture_deg=0.0, cancel=cancel, **kwargs)
 
 
 # -- batch adapters (the batch runner's jobs, events and report, as the batch page shows them)

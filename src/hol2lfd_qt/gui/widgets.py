@@ -86,6 +86,32 @@ class ImageView(QGraphicsView):
     def zoom(self) -> float:
         return self.transform().m11()
 
+    def zoom_to(self, x0: float, y0: float, x1: float, y1: float) -> None:
+        """Show the region (fractions of the image width/height, y down) as large as fits."""
+        if not self.has_image:
+            return
+        r = self._pixmap_item.boundingRect()
+        self._auto_fit = False
+        self.fitInView(QRectF(r.width() * x0, r.height() * y0, r.width() * (x1 - x0),
+                              r.height() * (y1 - y0)), Qt.AspectRatioMode.KeepAspectRatio)
+
+    def visible_fraction(self) -> tuple[float, float, float, float] | None:
+        """The part of the image in view as (x0, y0, x1, y1) fractions (y down), or ``None``
+        when the whole image is visible."""
+        if not self.has_image:
+            return None
+        r = self._pixmap_item.boundingRect()
+        seen = self.mapToScene(self.viewport().rect()).boundingRect().intersected(r)
+        if seen.isEmpty():
+            return None
+        x0, x1 = seen.left() / r.width(), seen.right() / r.width()
+        y0, y1 = seen.top() / r.height(), seen.bottom() / r.height()
+        x0, y0 = max(0.0, x0), max(0.0, y0)
+        x1, y1 = min(1.0, x1), min(1.0, y1)
+        if x0 <= 0.005 and y0 <= 0.005 and x1 >= 0.995 and y1 >= 0.995:
+            return None
+        return (x0, y0, x1, y1)
+
     def wheelEvent(self, event):  # noqa: N802 (Qt name)
         factor = 1.25 if event.angleDelta().y() > 0 else 0.8
         self._auto_fit = False

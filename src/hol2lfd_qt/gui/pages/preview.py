@@ -88,7 +88,8 @@ class PreviewPage(Page):
         focus_missing = backend_missing("hol2lfd_qt.optics.focus", "autofocus")
         self.focus_button.setEnabled(self.model.hologram is not None and not focus_missing)
         self.focus_button.setToolTip(focus_missing or "Find the distance that maximises "
-                                     "sharpness (fast path)")
+                                     "sharpness (fast path); zoom in first to focus on a "
+                                     "part of the picture")
         return missing
 
     def _inputs_changed(self) -> None:
@@ -204,10 +205,12 @@ class PreviewPage(Page):
 
         holo, cfg = self.model.colour_inputs()
         lo, hi = autofocus_range(self.model.params.distance_m)
-        set_status(self.status, f"autofocus: searching z in {lo * 1e3:.4g}…{hi * 1e3:.4g} mm…",
-                   "plain")
+        roi = self.view.visible_fraction()  # zoomed in: focus on what is in view
+        where = (" in the region in view" if roi is not None else "")
+        set_status(self.status, f"autofocus{where}: searching z in {lo * 1e3:.4g}…"
+                   f"{hi * 1e3:.4g} mm…", "plain")
         self.focus_button.setEnabled(False)
-        w = Worker(run_autofocus, holo, cfg, self.model.params, name="autofocus")
+        w = Worker(run_autofocus, holo, cfg, self.model.params, roi, name="autofocus")
         w.progress.connect(lambda ev: set_status(
             self.status, f"autofocus {ev.done}/{ev.total}: {ev.message}", "plain"))
         w.result.connect(self._focused)
