@@ -202,7 +202,9 @@ def main(argv=None) -> int:
             eng = FastEngine(holo, cfg, distance_m=z)
             t = time.perf_counter()
             if view == "orthographic":
-                drive(eng.prepare())
+                drive(eng.prepare(aperture_deg=psi))
+            else:
+                drive(eng.prepare_perspective(aperture_deg=psi))
             r["fast_prepare_s"] = time.perf_counter() - t
             t = time.perf_counter()
             for th in angles:
@@ -248,19 +250,23 @@ def main(argv=None) -> int:
         t = time.perf_counter()
         pv = Previewer(holo, cfg, distance_m=z)
         pv.render(h_angle_deg=3.3, aperture_deg=psi, view="perspective")
-        pr["perspective_first_s"] = time.perf_counter() - t
+        pr["perspective_first_unprepared_s"] = time.perf_counter() - t
+        del pv
+        pv = Previewer(holo, cfg, distance_m=z)
         t = time.perf_counter()
-        pv.render(h_angle_deg=-7.1, aperture_deg=psi, view="perspective")
-        pr["perspective_next_s"] = time.perf_counter() - t
+        drive(pv.prepare(view="perspective", aperture_deg=psi))
+        pr["perspective_prepare_s"] = time.perf_counter() - t
+        for k, th in enumerate((3.3, -7.1, 15.2)):
+            t = time.perf_counter()
+            pv.render(h_angle_deg=th, aperture_deg=psi, view="perspective")
+            pr[f"perspective_after_prepare_{k}_s"] = time.perf_counter() - t
         t = time.perf_counter()
-        drive(pv.prepare(view="orthographic"))
+        drive(pv.prepare(view="orthographic", aperture_deg=psi))
         pr["orthographic_prepare_s"] = time.perf_counter() - t
-        t = time.perf_counter()
-        pv.render(h_angle_deg=3.3, aperture_deg=psi, view="orthographic")
-        pr["orthographic_first_after_prepare_s"] = time.perf_counter() - t
-        t = time.perf_counter()
-        pv.render(h_angle_deg=-7.1, aperture_deg=psi, view="orthographic")
-        pr["orthographic_next_s"] = time.perf_counter() - t
+        for k, th in enumerate((3.3, -7.1, 15.2)):
+            t = time.perf_counter()
+            pv.render(h_angle_deg=th, aperture_deg=psi, view="orthographic")
+            pr[f"orthographic_after_prepare_{k}_s"] = time.perf_counter() - t
         del pv
     pr["peak_rss_gib"] = m.gib
     print("  " + ", ".join(f"{k} {v:.3f}" for k, v in pr.items()), flush=True)

@@ -32,7 +32,7 @@ def setup():
 def test_preview_is_the_clipped_fast_view(setup, view):
     holo, config = setup
     pv = Previewer(holo, config, distance_m=Z)
-    drive(pv.prepare(view=view))
+    drive(pv.prepare(view=view, aperture_deg=6))
     first = pv.render(h_angle_deg=-12.3, aperture_deg=6, view=view)
     img = first.image
     assert img.dtype == np.float32 and img.ndim == 3 and img.shape[2] == 3

@@ -110,6 +110,34 @@ def residual_transfer(shape: tuple[int, int], pitch: tuple[float, float], *,
     return out
 
 
+_TBLOCK = 256
+
+
+def _multiply_transfer(spec: np.ndarray, pitch: tuple[float, float], *, wavelength_m: float,
+                       distance_m: float, rows: tuple[int, int] | None = None) -> None:
+    """``spec *= T`` in place, T the float64-phase ASM transfer function on NRSH's
+    frequency grid (as ``propagation.asm_transfer(..., float64_phase=True)``), built in
+    row blocks (no full-size T is held); the phase is reduced mod 2π in float64 before
+    cos/sin in float32."""
+    ny, nx = spec.shape
+    fx = prop.nrsh_frequencies(nx, pitch[0]).astype(np.float64)
+    fy = prop.nrsh_frequencies(ny, pitch[1]).astype(np.float64)
+    inv = 1.0 / (wavelength_m * wavelength_m)
+    k = -2.0 * np.pi * distance_m
+    fx2 = fx * fx
+    lo, hi = (0, ny) if rows is None else (max(rows[0], 0), min(rows[1], ny))
+    for r0 in range(lo, hi, _TBLOCK):
+        r1 = min(r0 + _TBLOCK, hi)
+        arg = inv - (fx2[None, :] + (fy[r0:r1, None] ** 2))
+        ok = arg > 0
+        phase = np.mod(k * np.sqrt(np.maximum(arg, 0.0)), 2 * np.pi).astype(np.float32)
+        blk = np.empty(phase.shape, dtype=np.complex64)
+        np.cos(phase, out=blk.real)
+        np.sin(phase, out=blk.imag)
+        blk[~ok] = 0
+        spec[r0:r1] *= blk
+
+
 def _soft_band(s: np.ndarray, lo: float, hi: float, taper_lo: float,
                taper_hi: float) -> np.ndarray:
     """1 inside [lo, hi], raised cosine to 0 over ``taper_lo`` below / ``taper_hi`` above."""
@@ -169,7 +197,9 @@ class FastEngine:
         self.float64_phase = True
         self.oversample = float(oversample)
         self._spec: dict[int, np.ndarray] = {}
+        self._tdone: dict[int, np.ndarray] = {}
         self._tres: dict[tuple, np.ndarray] = {}
+        self._ng: dict[tuple, int] = {}
         self._pitch = hologram.pitch
         self._reference = None
         self.last_method = ""
@@ -202,43 +232,65 @@ class FastEngine:
         return self._reference
 
     # -- one-time preparation -----------------------------------------------------------
-    def prepare(self, *, cancel=None):
-        """Generator: the padded spectrum × transfer function of every colour (kept).
+    def prepare(self, *, aperture_deg: float | None = None, v_angle_deg: float = 0.0,
+                cancel=None):
+        """Generator: the padded spectrum of every colour (one FFT each, kept) times the
+        transfer function — on the rows that orthographic views at ``v_angle_deg`` with
+        aperture ``aperture_deg`` use, or on all rows when ``aperture_deg`` is None.
 
-        Yields ``Progress("prepare", c, C)``; later orthographic views (and ψ = 0 views)
-        start from it. Perspective views with an aperture do not need it.
+        Yields ``Progress("prepare", c, C)``. Rows not prepared are done on first use.
+        Perspective views with an aperture do not need it (see
+        :meth:`prepare_perspective`).
         """
-        n = self.hologram.channels
+        holo = self.hologram
+        n = holo.channels
+        ny = self.padded_shape[0]
+        fy_rows = prop.nrsh_frequencies(ny, holo.pitch[1])
         for c in range(n):
             if cancel is not None:
                 cancel.check()
-            self._spectrum(c)
-            yield Progress("prepare", c + 1, n, f"{self.hologram.wavelengths[c] * 1e9:g} nm")
+            rows = None
+            if aperture_deg:
+                _, (y0, y1) = ap.band_limits(wavelength_m=holo.wavelengths[c], h_angle_deg=0.0,
+                                             v_angle_deg=v_angle_deg,
+                                             aperture_deg=float(aperture_deg))
+                rows = band_bins(fy_rows, -y1, -y0, apod=False)[0]
+            self._spectrum(c, rows)
+            yield Progress("prepare", c + 1, n, f"{holo.wavelengths[c] * 1e9:g} nm")
 
     @property
     def prepared(self) -> bool:
         return len(self._spec) == self.hologram.channels
 
-    def _spectrum(self, c: int) -> np.ndarray:
+    def _spectrum(self, c: int, rows: np.ndarray | None = None) -> np.ndarray:
+        """The padded spectrum of colour ``c`` times the transfer function, at least on
+        ``rows`` (FFT-order row indices; ``None``: all). The FFT is done once; the
+        transfer function is applied lazily per block of 256 rows, so a horizontal sweep
+        only pays for the rows its bands use."""
         spec = self._spec.get(c)
-        if spec is not None:
-            return spec
-        sfft = prop._sfft()
-        nw = prop.workers()
-        holo = self.hologram
-        h, w = holo.shape
-        shape = self.padded_shape
-        oy, ox = prop.asm_offset((h, w), self.config.zero_pad)
-        spec = np.zeros(shape, dtype=np.complex64)
-        spec[oy:oy + h, ox:ox + w] = holo.channel(c)
-        spec[oy:oy + h] = sfft.fft(spec[oy:oy + h], axis=1, overwrite_x=True, workers=nw)
-        spec = sfft.fft(spec, axis=0, overwrite_x=True, workers=nw)
-        if self.distance_m != 0:
-            spec *= prop.asm_transfer(shape, holo.pitch, wavelength_m=holo.wavelengths[c],
-                                      distance_m=self.distance_m, float64_phase=True,
-                                      cache=False)
-        spec.setflags(write=False)
-        self._spec[c] = spec
+        if spec is None:
+            sfft = prop._sfft()
+            nw = prop.workers()
+            holo = self.hologram
+            h, w = holo.shape
+            shape = self.padded_shape
+            oy, ox = prop.asm_offset((h, w), self.config.zero_pad)
+            spec = np.zeros(shape, dtype=np.complex64)
+            spec[oy:oy + h, ox:ox + w] = holo.channel(c)
+            spec[oy:oy + h] = sfft.fft(spec[oy:oy + h], axis=1, overwrite_x=True, workers=nw)
+            spec = sfft.fft(spec, axis=0, overwrite_x=True, workers=nw)
+            self._spec[c] = spec
+            self._tdone[c] = np.zeros(-(-shape[0] // _TBLOCK), dtype=bool)
+        done = self._tdone[c]
+        blocks = np.arange(done.size) if rows is None else np.unique(np.asarray(rows) // _TBLOCK)
+        todo = blocks[~done[blocks]]
+        if todo.size and self.distance_m != 0:
+            holo = self.hologram
+            for b in todo:
+                _multiply_transfer(spec, holo.pitch, wavelength_m=holo.wavelengths[c],
+                                   distance_m=self.distance_m, rows=(b * _TBLOCK,
+                                                                      (b + 1) * _TBLOCK))
+        done[todo] = True
         return spec
 
     # -- rendering --------------------------------------------------------------------
@@ -348,19 +400,20 @@ class FastEngine:
 
     def orthographic_samples(self, c: int, *, h_angle_deg: float, v_angle_deg: float,
                              aperture_deg: float, size: tuple[int, int],
-                             start: tuple[float, float]) -> np.ndarray:
+                             start: tuple[float, float],
+                             keep: tuple[int, int] | None = None) -> np.ndarray:
         """Complex field of the orthographic view of colour ``c`` at fine positions.
 
         Sample (l, m) is the full-size (padded) reconstruction evaluated at hologram row
         ``start[0] + l·Ny/size[0]``, column ``start[1] + m·Nx/size[1]`` (0-based hologram
         indices, Ny × Nx the padded grid), up to a phase; the whole padded period is
-        returned (``size`` samples).
+        returned (``size`` samples), or its first ``keep`` (rows, cols) only (the
+        column pass is then pruned to those columns).
         """
         holo, cfg = self.hologram, self.config
         sfft = prop._sfft()
         nw = prop.workers()
-        spec = self._spectrum(c)
-        ny, nx = spec.shape
+        ny, nx = self.padded_shape
         h, w = holo.shape
         oy, ox = prop.asm_offset((h, w), cfg.zero_pad)
         my, mx = size
@@ -372,6 +425,7 @@ class FastEngine:
         fy_rows = prop.nrsh_frequencies(ny, holo.pitch[1])
         cols, wc = band_bins(fx, x0, x1, apod=cfg.apod)
         rows, wr = band_bins(fy_rows, -y1, -y0, apod=cfg.apod)
+        spec = self._spectrum(c, rows)
         if cols.size > mx or rows.size > my:
             raise ParameterError(f"sub-band {rows.size}x{cols.size} larger than the grid "
                                  f"{my}x{mx}", field="oversample")
@@ -391,7 +445,10 @@ class FastEngine:
         work[:jr[-1] + 1, :jc[-1] + 1][np.ix_(jr, jc)] = sub
         nr = jr[-1] + 1
         work[:nr] = sfft.ifft(work[:nr], axis=1, overwrite_x=True, workers=nw)
-        work = sfft.ifft(work, axis=0, overwrite_x=True, workers=nw)
+        if keep is not None:
+            work = sfft.ifft(work[:, :keep[1]], axis=0, workers=nw)[:keep[0]]
+        else:
+            work = sfft.ifft(work, axis=0, overwrite_x=True, workers=nw)
         work *= np.float32(my * mx / (ny * nx))
         return work
 
@@ -411,8 +468,9 @@ class FastEngine:
             if check:
                 check()
             field = self.orthographic_samples(c, h_angle_deg=h_deg, v_angle_deg=v_deg,
-                                              aperture_deg=a_deg, size=(my, mx), start=start)
-            u = field[:n_out_y, :n_out_x]
+                                              aperture_deg=a_deg, size=(my, mx), start=start,
+                                              keep=(n_out_y, n_out_x))
+            u = field
             a = np.abs(u).astype(np.float32)
             if cfg.save_intensity:
                 a *= a
@@ -437,7 +495,7 @@ class FastEngine:
         return min(h, max(nyo, 2)), min(w, max(nxo, 2))
 
     def _axis_plan(self, *, n: int, i0: int, i1: int, pitch: float, lam: float,
-                   other: tuple[float, float], n_out: int, cell_px: float):
+                   other: tuple[float, float], n_out: int, cell_px: float, min_n: int = 0):
         """Per-axis plan of the split transform along one axis (index units).
 
         ``n`` image samples, window ``i0..i1``, ``other`` the (t_lo, t_hi) tangent range
@@ -484,7 +542,7 @@ class FastEngine:
         az_e = abs(z_e)
         # G period: holds g' and gives output bins of ≤ cell_px
         n_g = max(support, lam * az_e / (cell_px * pitch * pitch), width + 2 * ring)
-        n_g = _fast_len(_round_up(int(math.ceil(n_g)), 512))
+        n_g = max(_fast_len(_round_up(int(math.ceil(n_g)), 512)), int(min_n))
         base = int(math.floor(lo - (n_g - support) / 2))
         p_g = n_g * pitch
         k_lo = int(math.ceil(s_lo * p_g / lam))
@@ -510,6 +568,54 @@ class FastEngine:
         return {"N": n_g, "base": base, "k_lo": k_lo, "nb": nb, "weights": weights,
                 "Nb": n_b, "p_b": p_b, "chirp": chirp, "interp": _lin_weights(k, n_b),
                 "z_e": z_e}
+
+    def _plans(self, win: ap.Window, c: int, a_deg: float):
+        """(plan_y, plan_x) of a window for colour ``c``. The G array only grows within an
+        engine (per colour and aperture), so a sweep or a preview slider reuses one
+        residual transfer function per colour."""
+        holo = self.hologram
+        h, w = holo.shape
+        px, py = holo.pitch
+        z = self.distance_m
+        lam = holo.wavelengths[c]
+        lam_min = min(holo.wavelengths)
+        n_out_y, n_out_x = self.perspective_grid(a_deg)
+        ty = ((win.first_row * py - (h - 0.5) * py) / z, (win.last_row * py + 0.5 * py) / z)
+        tx = ((win.first_col * px - (w - 0.5) * px) / z, (win.last_col * px + 0.5 * px) / z)
+        ky, kx = (c, "y", float(a_deg)), (c, "x", float(a_deg))
+        # each colour's Fresnel bins at its own Nyquist (λ/λ_min × the common cell)
+        plan_x = self._axis_plan(n=w, i0=win.first_col, i1=win.last_col, pitch=px, lam=lam,
+                                 other=ty, n_out=n_out_x, cell_px=(w / n_out_x) * lam / lam_min,
+                                 min_n=self._ng.get(kx, 0))
+        plan_y = self._axis_plan(n=h, i0=win.first_row, i1=win.last_row, pitch=py, lam=lam,
+                                 other=tx, n_out=n_out_y, cell_px=(h / n_out_y) * lam / lam_min,
+                                 min_n=self._ng.get(ky, 0))
+        self._ng[kx], self._ng[ky] = plan_x["N"], plan_y["N"]
+        return plan_y, plan_x
+
+    def prepare_perspective(self, *, aperture_deg: float, h_angles_deg=None,
+                            v_angle_deg: float = 0.0, cancel=None):
+        """Generator: size the perspective work arrays for the views at ``h_angles_deg``
+        (default: the largest angles that fit, both ways) and build their residual
+        transfer functions, so that later perspective views only do per-view work."""
+        holo = self.hologram
+        if h_angles_deg is None:
+            mx = ap.max_valid_angle_deg(holo.shape, holo.pitch, distance_m=self.distance_m,
+                                        aperture_deg=aperture_deg, v_angle_deg=v_angle_deg)
+            h_angles_deg = (0.0,) if mx is None else (-mx, 0.0, mx)
+        wins = []
+        for th in h_angles_deg:
+            win = self.window(h_angle_deg=th, v_angle_deg=v_angle_deg, aperture_deg=aperture_deg)
+            if win is not None and win.valid:
+                wins.append(win)
+        n = holo.channels
+        for c in range(n):
+            if cancel is not None:
+                cancel.check()
+            plans = [self._plans(win, c, aperture_deg) for win in wins]
+            if plans:
+                self._tres_for(c, (plans[-1][0]["N"], plans[-1][1]["N"]))
+            yield Progress("prepare", c + 1, n, f"{holo.wavelengths[c] * 1e9:g} nm")
 
     def _tres_for(self, c: int, shape: tuple[int, int]) -> np.ndarray:
         key = (c, shape)
@@ -538,22 +644,11 @@ class FastEngine:
         step = 0
         rs, cs = win.slices
         hann = ap.hann2d(win.rows, win.cols) if cfg.apod else None
-        lam_min = min(holo.wavelengths)
-        ty0 = (win.first_row * py - (h - 0.5) * py) / z
-        ty1 = (win.last_row * py + 0.5 * py) / z
-        tx0 = (win.first_col * px - (w - 0.5) * px) / z
-        tx1 = (win.last_col * px + 0.5 * px) / z
         out = []
         for c, lam in enumerate(holo.wavelengths):
             if check:
                 check()
-            # each colour's Fresnel bins at its own Nyquist (λ/λ_min × the common cell)
-            plan_x = self._axis_plan(n=w, i0=win.first_col, i1=win.last_col, pitch=px,
-                                     lam=lam, other=(ty0, ty1), n_out=n_out_x,
-                                     cell_px=(w / n_out_x) * lam / lam_min)
-            plan_y = self._axis_plan(n=h, i0=win.first_row, i1=win.last_row, pitch=py,
-                                     lam=lam, other=(tx0, tx1), n_out=n_out_y,
-                                     cell_px=(h / n_out_y) * lam / lam_min)
+            plan_y, plan_x = self._plans(win, c, a_deg)
             ngy, ngx = plan_y["N"], plan_x["N"]
             # forward FFT of the window in the G array, pruned to the band
             g = holo.field[rs, cs, c]

@@ -63,12 +63,15 @@ class Previewer:
                                  oversample=oversample)
         self.levels: tuple[float, float] | None = None
 
-    def prepare(self, *, view: str = "perspective", cancel=None):
+    def prepare(self, *, view: str = "perspective", aperture_deg: float = 0.0, cancel=None):
         """Generator: the one-time work for ``view`` (the spectra for orthographic views
-        and ψ = 0; nothing for perspective views with an aperture)."""
-        if view == "orthographic":
-            return (yield from self.engine.prepare(cancel=cancel))
-        return None
+        and ψ = 0; for perspective views with an aperture, the work arrays sized for the
+        widest angles and their residual transfer functions)."""
+        if view == "orthographic" or float(aperture_deg) == 0:
+            return (yield from self.engine.prepare(aperture_deg=float(aperture_deg) or None,
+                                                   cancel=cancel))
+        return (yield from self.engine.prepare_perspective(aperture_deg=float(aperture_deg),
+                                                           cancel=cancel))
 
     def reset_levels(self) -> None:
         self.levels = None
