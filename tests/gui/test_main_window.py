@@ -523,3 +523,27 @@ def test_discover_lists_a_calibration_drive_and_the_lens_uses_it(qtbot, window, 
     assert "1 Looking Glass device(s) found" in disp.status.text()
     used = window.pages["quilt"].calibration()
     assert (used.center, used.serial) == (0.25, "LKG-PORT-TEST")
+
+
+def test_batch_cancel_stops_the_jobs(qtbot, pair256, presets_dir, tmp_path, preset_factory):
+    preset_factory(presets_dir, "long", pair256, size=256, cols=8, rows=8, theta=20)
+    from hol2lfd_qt.gui.main_window import MainWindow
+
+    win = MainWindow()
+    qtbot.addWidget(win)
+    win.show()
+    page = win.pages["batch"]
+    win.tabs.setCurrentWidget(page)
+    page.out_dir.setText(str(tmp_path / "out"))
+    page.preset_combo.setCurrentIndex(page.preset_combo.findText("long"))
+    qtbot.mouseClick(page.add_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(page.run_button.isEnabled, timeout=WAIT_MS)
+    qtbot.mouseClick(page.run_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(lambda: page.jobs[0]["state"] == "running", timeout=WAIT_MS)
+    with qtbot.waitSignal(page.finished, timeout=120_000):
+        qtbot.mouseClick(page.cancel_button, Qt.MouseButton.LeftButton)
+    assert page.jobs[0]["state"] == "cancelled"
+    assert page.table.item(0, 1).text() == "cancelled"
+    assert not list((tmp_path / "out").glob("**/*_qs*.png"))  # no quilt of a cancelled job
+    assert page.run_button.isEnabled()
+    win.close()
