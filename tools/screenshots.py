@@ -4,8 +4,9 @@
 Usage: ``python tools/screenshots.py docs/screenshots [--size 512]`` (``make screenshots``
 runs it under Xvfb; it also works with ``QT_QPA_PLATFORM=offscreen``).
 
-The demo hologram is made at ``--size``² (default 512 so the whole script takes well under
-a minute; the preset's geometry is scaled with the size). The run uses the fast engine when
+The demo hologram is made at ``--size``² (default 2048, the preset's own size: with the fast
+engine the whole script takes about 25 s here once the demo is cached; ``--size 512`` for a
+quicker run, the geometry is then scaled with the size). The run uses the fast engine when
 it is installed. Settings go to a temporary file, never the user's.
 """
 
@@ -72,7 +73,7 @@ def batch_presets(folder: Path, size: int) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out_dir", type=Path)
-    ap.add_argument("--size", type=int, default=512, help="demo hologram size (default 512)")
+    ap.add_argument("--size", type=int, default=2048, help="demo hologram size (default 2048)")
     args = ap.parse_args(argv)
     out = args.out_dir
     out.mkdir(parents=True, exist_ok=True)
