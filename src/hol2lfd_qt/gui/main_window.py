@@ -84,6 +84,8 @@ class MainWindow(QMainWindow):
         self.pages["quilt"].calibration_source = self.pages["display"].calibration
         run.view_chosen.connect(lambda t, p: (self.show_page("preview"),
                                               self.pages["preview"].show_angle(t, p)))
+        self.model.on("hologram", lambda h: self.setWindowTitle(
+            f"hol2lfd — {h.name}" if h is not None else "hol2lfd"))
         run.quilt_ready.connect(lambda _q: self.statusBar().showMessage(
             "quilt ready: see the Quilt page", 5000))
 
