@@ -547,3 +547,26 @@ def test_batch_cancel_stops_the_jobs(qtbot, pair256, presets_dir, tmp_path, pres
     assert not list((tmp_path / "out").glob("**/*_qs*.png"))  # no quilt of a cancelled job
     assert page.run_button.isEnabled()
     win.close()
+
+
+def test_pages_say_when_a_back_end_is_missing(qtbot, monkeypatch, pair128):
+    import sys
+
+    for mod in ("hol2lfd_qt.batch", "hol2lfd_qt.optics.sweep"):
+        monkeypatch.setitem(sys.modules, mod, None)  # as if not installed
+    from hol2lfd_qt.gui.main_window import MainWindow
+
+    win = MainWindow()
+    qtbot.addWidget(win)
+    win.show()
+    batch, run = win.pages["batch"], win.pages["run"]
+    win.tabs.setCurrentWidget(batch)
+    assert batch.banner.isVisible()
+    assert batch.banner.text() == "not available: hol2lfd_qt.batch missing"
+    assert not batch.run_button.isEnabled() and not batch.add_button.isEnabled()
+    load_ok(qtbot, win, pair128)  # loading still works
+    wait_valid(qtbot, win, False)
+    assert "hol2lfd_qt.optics.sweep missing" in win.pages["params"].status.text()
+    win.tabs.setCurrentWidget(run)
+    assert run.banner.isVisible() and not run.run_button.isEnabled()
+    win.close()

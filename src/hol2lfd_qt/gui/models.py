@@ -216,7 +216,7 @@ def backend_missing(module: str, *names: str) -> str | None:
     try:
         if importlib.util.find_spec(module) is None:
             return f"not available: {module} missing"
-    except ModuleNotFoundError:
+    except (ImportError, ValueError):  # a missing parent package, or a blocked module
         return f"not available: {module} missing"
     try:
         mod = importlib.import_module(module)

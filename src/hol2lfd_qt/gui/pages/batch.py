@@ -203,6 +203,8 @@ class BatchPage(Page):
                                    and not self._adding)
         self.cancel_button.setEnabled(running)
         self.remove_button.setEnabled(not running)
+        self.add_button.setEnabled(not missing)
+        self.add_file_button.setEnabled(not missing)
 
     # -- per-job display ----------------------------------------------------------------
     def set_job(self, index: int, *, state: str | None = None, fraction: float | None = None,
