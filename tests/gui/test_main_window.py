@@ -237,7 +237,7 @@ def test_sweep_keeps_event_loop_running_and_cancel_stops_it(qtbot, window, pair2
     assert len(ticks) > 0  # the GUI thread ran while the first view was computed
     worker = run.worker
     with qtbot.waitSignal(run.finished, timeout=WAIT_MS) as fin:
-        qtbot.mouseClick(run.cancel_button, Qt.MouseButton.LeftButton)
+        qtbot.keyClick(window, Qt.Key.Key_Escape)  # the Cancel shortcut
     timer.stop()
     assert fin.args[0] == "cancelled"
     # at most the view that was finishing when Cancel was clicked (generous bound)
@@ -320,7 +320,7 @@ def test_full_sweep_makes_quilt_and_send_delivers_it_to_mock(qtbot, window, pair
     assert "52.5818" in disp.calibration_text.toPlainText()  # the Portrait's pitch
     assert disp.send_button.isEnabled()
     with qtbot.waitSignal(disp.sent, timeout=WAIT_MS):
-        qtbot.mouseClick(disp.send_button, Qt.MouseButton.LeftButton)
+        qtbot.keyClick(window, Qt.Key.Key_E, Qt.KeyboardModifier.ControlModifier)  # Send
     shown = disp.mock.shown
     assert len(shown) == 1
     settings = shown[0].args["quilt"]["settings"]
