@@ -1,6 +1,6 @@
 """The main window: the researcher's workflow as pages, left to right.
 
-Input → Parameters → Preview → Run → Quilt → Display → Batch → Log. The window owns the
+Input → Parameters → Preview → Run → Quilt → Display → Batch → SHT → Log. The window owns the
 :class:`SessionModel`, the :class:`WorkerPool` (every computation runs in a worker thread,
 so the window never freezes), the :class:`Settings` and the log. Pages talk to each other
 through the model's events and a few signals wired here.
@@ -24,13 +24,15 @@ from hol2lfd_qt.gui.pages.params import ParamsPage
 from hol2lfd_qt.gui.pages.preview import PreviewPage
 from hol2lfd_qt.gui.pages.quilt import QuiltPage
 from hol2lfd_qt.gui.pages.run import RunPage
+from hol2lfd_qt.gui.pages.sht import ShtPage
 from hol2lfd_qt.gui.settings import Settings
 from hol2lfd_qt.gui.workers import WorkerPool
 
 log = logging.getLogger("hol2lfd_qt.gui")
 
 USER_GUIDE_URL = "https://github.com/hol2lfd/hol2lfd_qt/blob/main/docs/user_guide.md"
-PAGE_ORDER = ("input", "params", "preview", "run", "quilt", "display", "batch", "log")
+PAGE_ORDER = ("input", "params", "preview", "run", "quilt", "display", "batch", "sht",
+              "log")
 DEFAULT_SIZE = (1280, 820)
 
 
@@ -70,6 +72,7 @@ class MainWindow(QMainWindow):
         self.pages["quilt"] = QuiltPage(self)
         self.pages["display"] = DisplayPage(self)
         self.pages["batch"] = BatchPage(self)
+        self.pages["sht"] = ShtPage(self)
         for key in PAGE_ORDER:
             page = self.pages[key]
             self.tabs.addTab(page, f"{PAGE_ORDER.index(key) + 1}  {page.title}")
@@ -88,6 +91,8 @@ class MainWindow(QMainWindow):
             f"hol2lfd — {h.name}" if h is not None else "hol2lfd"))
         run.quilt_ready.connect(lambda _q: self.statusBar().showMessage(
             "quilt ready: see the Quilt page", 5000))
+        self.pages["sht"].quilt_ready.connect(lambda _q: self.statusBar().showMessage(
+            "SHT quilt ready: see the Quilt page", 5000))
 
         self._status = QLabel("")
         self.statusBar().addPermanentWidget(self._status)
@@ -163,6 +168,7 @@ class MainWindow(QMainWindow):
     def cancel(self) -> None:
         self.pages["run"].cancel()
         self.pages["batch"].cancel()
+        self.pages["sht"].cancel()
 
     def about(self) -> None:
         from hol2lfd_qt import __version__
