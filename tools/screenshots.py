@@ -160,6 +160,16 @@ def main(argv=None) -> int:
     batch.run_all()
     wait_until(app, lambda: batch.worker is None, timeout_s=900, what="the batch")
     shot("batch")
+
+    sht = pages["sht"]  # the built-in three-point example, its field, maps and views
+    win.show_page("sht")
+    wait_until(app, lambda: not sht._timer.isActive() and sht._obj_worker is None
+               and sht.current_plan is not None, what="the SHT plan")
+    sht.run()
+    wait_until(app, lambda: sht.worker is None and sht.sph is not None, what="the SHT field")
+    sht.make_views()
+    wait_until(app, lambda: sht.worker is None and sht.views is not None, what="SHT views")
+    shot("sht")
     shot("log")
     win.close()
     print(f"screenshots done in {time.perf_counter() - t_start:.1f} s")

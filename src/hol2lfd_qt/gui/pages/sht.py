@@ -66,8 +66,9 @@ def example_object(kind: str, *, size_m: float, wavelength_m: float, cancel=None
     ``"three"``: three unit points at depths -0.55 a, 0, +0.55 a (and different x, y, so
     each has its own place in a view); ``"ball"``: a solid :func:`random_voxel_ball` of
     radius ``size_m`` with pitch λ/2 (seeded); ``"layers"``: the demo dice scene
-    (:func:`hol2lfd_qt.synth.layered.demo_layers`, 128²) as points, 1.4 a wide, random
-    phases (a diffuse surface).
+    (:func:`hol2lfd_qt.synth.layered.demo_layers`, 128²) as points, 1.4 a wide, zero
+    phases (coherent surfaces: the dice stay recognisable in the views, where random
+    phases would give speckle at this sampling).
     """
     from hol2lfd_qt.sht import PointCloud, points_from_layers, random_voxel_ball
 
@@ -84,7 +85,7 @@ def example_object(kind: str, *, size_m: float, wavelength_m: float, cancel=None
         # depths 0.8, 1.0, 1.25 z: z = n·pitch / 0.9 makes the depth range half the width
         layers = demo_layers(n, focus_m=n * pitch / 0.9)
         return points_from_layers(layers, width_m=1.4 * size_m, samples=32,
-                                  source_pitch_m=pitch, rng=np.random.default_rng(0))
+                                  source_pitch_m=pitch, rng=None)
     raise ValueError(f"unknown example object {kind!r}")
 
 
