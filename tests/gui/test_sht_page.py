@@ -163,6 +163,7 @@ def test_small_run_shows_maps_equal_to_direct_summation(qtbot, window, sht, tmp_
     assert run_job(qtbot, page, page.rotate_button, "rotate") == "result"
     rot = page.amplitude
     shifted = np.roll(amp[::-1, ::-1], n_lon // 2 + 1, axis=1)   # φ → π − φ on the lon grid
+    assert np.abs(rot - amp).max() > 0.1             # the object is not symmetric
     np.testing.assert_allclose(rot, shifted, atol=1e-4)
     assert not window.errors
 
@@ -269,3 +270,23 @@ def test_cancel_stops_views_and_field(qtbot, window, sht):
     assert "cancelled" in page.status.text() and "no quilt" in page.status.text()
     assert page.views_button.isEnabled() and page.run_button.isEnabled()
     assert not window.errors
+
+
+def test_page_says_when_the_sht_package_is_missing(qtbot, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "hol2lfd_qt.sht", None)  # as if not installed
+    from hol2lfd_qt.gui.main_window import MainWindow
+
+    win = MainWindow()
+    qtbot.addWidget(win)
+    win.show()
+    page = win.pages["sht"]
+    win.show_page("sht")
+    qtbot.waitUntil(lambda: not page._timer.isActive(), timeout=WAIT_MS)
+    assert page.banner.isVisible()
+    assert page.banner.text() == "not available: hol2lfd_qt.sht missing"
+    assert not page.run_button.isEnabled() and not page.views_button.isEnabled()
+    win.show_page("quilt")                              # the other pages still work
+    assert win.pages["quilt"].info.text().startswith("no quilt yet")
+    win.close()
