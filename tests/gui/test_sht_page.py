@@ -290,3 +290,24 @@ def test_page_says_when_the_sht_package_is_missing(qtbot, monkeypatch):
     win.show_page("quilt")                              # the other pages still work
     assert win.pages["quilt"].info.text().startswith("no quilt yet")
     win.close()
+
+
+def test_fields_persist_between_sessions(qtbot):
+    from hol2lfd_qt.gui.main_window import MainWindow
+
+    win = MainWindow()
+    qtbot.addWidget(win)
+    page = win.pages["sht"]
+    page.radius.setValue(7.25)
+    page.kernel.setCurrentIndex(page.kernel.findData("sando"))
+    page.cols.setValue(5)
+    win.close()
+    again = MainWindow()
+    qtbot.addWidget(again)
+    page = again.pages["sht"]
+    assert page.radius.value() == 7.25 and page.cols.value() == 5
+    assert page.kernel.currentData() == "sando"
+    qtbot.waitUntil(lambda: not page._timer.isActive() and page._obj_worker is None
+                    and page.current_plan is not None, timeout=WAIT_MS)
+    assert "Sando" in page.plan_label.text() and "kernel sando" in page.plan_label.text()
+    again.close()
