@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-PAGES = ("input", "params", "preview", "run", "quilt", "display", "batch", "log")
+# Same order as gui.main_window.PAGE_ORDER (not imported here: --help must not load Qt).
+PAGES = ("input", "params", "preview", "run", "quilt", "display", "batch", "sht", "log")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
