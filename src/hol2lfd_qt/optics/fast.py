@@ -111,6 +111,8 @@ def residual_transfer(shape: tuple[int, int], pitch: tuple[float, float], *,
 
 
 _TBLOCK = 256
+#: Fresnel output bin spacing as a fraction of the output cell (at most)
+_BIN = 1.0
 
 
 def _multiply_transfer(spec: np.ndarray, pitch: tuple[float, float], *, wavelength_m: float,
@@ -532,16 +534,15 @@ class FastEngine:
                              np.array([t_of(v, True) for v in ss])])
         s2 = np.concatenate([ss, ss])
         factors = np.linspace(0.8, 1.8, 101)
-        spans = [(np.ptp(f * z * s2 - z * tt)) for f in factors]
+        ring = 32 + 0.1 * width
+        spans = [float(np.ptp(f * z * s2 - z * tt)) for f in factors]
         z_e = float(factors[int(np.argmin(spans))] * z)
         d = (z_e * s2 - z * tt) / pitch
-        ring = 24 + 0.02 * width
         lo = i0 + min(float(d.min()), 0.0) - ring
         hi = i1 + max(float(d.max()), 0.0) + ring
         support = hi - lo + 1
         az_e = abs(z_e)
-        # G period: holds g' and gives output bins of ≤ cell_px
-        n_g = max(support, lam * az_e / (cell_px * pitch * pitch), width + 2 * ring)
+        n_g = max(support, lam * az_e / (_BIN * cell_px * pitch * pitch), width + 2 * ring)
         n_g = max(_fast_len(_round_up(int(math.ceil(n_g)), 512)), int(min_n))
         base = int(math.floor(lo - (n_g - support) / 2))
         p_g = n_g * pitch
@@ -659,6 +660,7 @@ class FastEngine:
             row[:, c0:c0 + win.cols] = g
             row = sfft.fft(row, axis=1, overwrite_x=True, workers=nw)
             row = _take_mod(row, plan_x["k_lo"], plan_x["nb"], axis=1)
+            row *= plan_x["weights"][None, :]  # commutes with the column FFT
             col = np.zeros((ngy, plan_x["nb"]), dtype=np.complex64)
             r0 = win.first_row - plan_y["base"]
             col[r0:r0 + win.rows] = row
@@ -671,10 +673,9 @@ class FastEngine:
             if check:
                 check()
             tres = self._tres_for(c, (ngy, ngx))
-            band *= _take_mod(_take_mod(tres, plan_y["k_lo"], plan_y["nb"], axis=0),
-                              plan_x["k_lo"], plan_x["nb"], axis=1)
+            band *= _take_mod(_take_mod(tres, plan_y["k_lo"], plan_y["nb"], axis=0, view=True),
+                              plan_x["k_lo"], plan_x["nb"], axis=1, view=True)
             band *= plan_y["weights"][:, None]
-            band *= plan_x["weights"][None, :]
             nby, nbx = plan_y["Nb"], plan_x["Nb"]
             work = np.zeros((nby, nbx), dtype=np.complex64)
             work[:plan_y["nb"], :plan_x["nb"]] = band
@@ -725,15 +726,16 @@ class FastEngine:
         return self._finish(out)
 
 
-def _take_mod(a: np.ndarray, start: int, count: int, axis: int) -> np.ndarray:
+def _take_mod(a: np.ndarray, start: int, count: int, axis: int, *,
+              view: bool = False) -> np.ndarray:
     """``count`` consecutive entries from signed index ``start`` (mod size) along
-    ``axis``, as a new array (slices, no fancy indexing when it does not wrap)."""
+    ``axis``: a new array, or with ``view`` a view of ``a`` when it does not wrap."""
     n = a.shape[axis]
     s0 = start % n
     if s0 + count <= n:
         sl = [slice(None)] * a.ndim
         sl[axis] = slice(s0, s0 + count)
-        return np.array(a[tuple(sl)], copy=True)
+        return a[tuple(sl)] if view else np.array(a[tuple(sl)], copy=True)
     first = n - s0
     sl1 = [slice(None)] * a.ndim
     sl2 = [slice(None)] * a.ndim
