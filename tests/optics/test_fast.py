@@ -281,3 +281,12 @@ def test_intensity_and_non_asm_configs(holo):
     want = ReferenceEngine(holo, fr, distance_m=Z, float64_phase=True).view_amplitude(
         aperture_deg=PSI, h_angle_deg=5)
     np.testing.assert_allclose(got, want, rtol=1e-6)
+
+
+def test_threaded_colours_equal_sequential(holo):
+    eng = FastEngine(holo, cfg(), distance_m=Z)
+    eng.threads = 1
+    a = eng.view_amplitude(h_angle_deg=-7, v_angle_deg=3, aperture_deg=PSI, view="perspective")
+    eng.threads = 3
+    b = eng.view_amplitude(h_angle_deg=-7, v_angle_deg=3, aperture_deg=PSI, view="perspective")
+    np.testing.assert_array_equal(a, b)

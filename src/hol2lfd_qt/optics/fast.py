@@ -202,6 +202,8 @@ class FastEngine:
         self._tdone: dict[int, np.ndarray] = {}
         self._tres: dict[tuple, np.ndarray] = {}
         self._ng: dict[tuple, int] = {}
+        #: colours computed in parallel threads in perspective views (1: sequential)
+        self.threads = hologram.channels if prop.workers() > 1 else 1
         self._pitch = hologram.pitch
         self._reference = None
         self.last_method = ""
@@ -639,74 +641,106 @@ class FastEngine:
         z = self.distance_m
         if z == 0:
             return (yield from self._perspective_full(win, n_out_y, n_out_x, check))
-        sfft = prop._sfft()
-        nw = prop.workers()
-        total = 3 * holo.channels
-        step = 0
-        rs, cs = win.slices
         hann = ap.hann2d(win.rows, win.cols) if cfg.apod else None
-        out = []
-        for c, lam in enumerate(holo.wavelengths):
+        nch = holo.channels
+        # plans and residual transfer functions in this thread (they update the caches)
+        jobs = []
+        for c in range(nch):
             if check:
                 check()
-            plan_y, plan_x = self._plans(win, c, a_deg)
-            ngy, ngx = plan_y["N"], plan_x["N"]
-            # forward FFT of the window in the G array, pruned to the band
-            g = holo.field[rs, cs, c]
-            if hann is not None:
-                g = g * hann
-            row = np.zeros((win.rows, ngx), dtype=np.complex64)
-            c0 = win.first_col - plan_x["base"]
-            row[:, c0:c0 + win.cols] = g
-            row = sfft.fft(row, axis=1, overwrite_x=True, workers=nw)
-            row = _take_mod(row, plan_x["k_lo"], plan_x["nb"], axis=1)
-            row *= plan_x["weights"][None, :]  # commutes with the column FFT
-            col = np.zeros((ngy, plan_x["nb"]), dtype=np.complex64)
-            r0 = win.first_row - plan_y["base"]
-            col[r0:r0 + win.rows] = row
-            del row
-            col = sfft.fft(col, axis=0, overwrite_x=True, workers=nw)
-            band = _take_mod(col, plan_y["k_lo"], plan_y["nb"], axis=0)
-            del col
-            step += 1
-            yield Progress("fft", step, total, f"{lam * 1e9:g} nm aperture spectrum")
-            if check:
-                check()
-            tres = self._tres_for(c, (ngy, ngx))
-            band *= _take_mod(_take_mod(tres, plan_y["k_lo"], plan_y["nb"], axis=0, view=True),
-                              plan_x["k_lo"], plan_x["nb"], axis=1, view=True)
-            band *= plan_y["weights"][:, None]
-            nby, nbx = plan_y["Nb"], plan_x["Nb"]
-            work = np.zeros((nby, nbx), dtype=np.complex64)
-            work[:plan_y["nb"], :plan_x["nb"]] = band
-            del band
-            work = sfft.ifft2(work, overwrite_x=True, workers=nw)
-            step += 1
-            yield Progress("fft", step, total, f"{lam * 1e9:g} nm non-paraxial residual")
-            if check:
-                check()
-            work *= plan_y["chirp"][:, None]
-            work *= plan_x["chirp"][None, :]
-            work = sfft.ifft2(work, overwrite_x=True, workers=nw)
-            # g'_d = (Nb/N)·ifft; Fresnel sum = Nb·ifft; × p_b/sqrt(λ|z|) per axis
-            scale = np.float32((nby * nby / ngy) * (nbx * nbx / ngx)
-                               * plan_x["p_b"] * plan_y["p_b"]
-                               / (lam * math.sqrt(abs(plan_x["z_e"] * plan_y["z_e"]))))
-            ky0, ky1, wy = plan_y["interp"]
-            kx0, kx1, wx = plan_x["interp"]
-            rows0 = work[ky0]
-            rows1 = work[ky1]
-            del work
-            i_r = (np.abs(rows0) ** 2) * (1 - wy)[:, None] + (np.abs(rows1) ** 2) * wy[:, None]
-            inten = i_r[:, kx0] * (1 - wx)[None, :] + i_r[:, kx1] * wx[None, :]
-            inten *= scale * scale
-            del rows0, rows1, i_r
-            out.append(self._amp_from_intensity(inten))
-            step += 1
-            yield Progress("fft", step, total, f"{lam * 1e9:g} nm Fresnel {nby}x{nbx}")
+            plans = self._plans(win, c, a_deg)
+            jobs.append((c, plans, self._tres_for(c, (plans[0]["N"], plans[1]["N"]))))
+        threads = min(self.threads, nch)
+        if threads > 1:
+            # colours in parallel: the element-wise steps are single-threaded in numpy
+            from concurrent.futures import ThreadPoolExecutor
+
+            def run(job):
+                return _drive(self._perspective_colour(win, hann, *job, check=check, nw=1))
+
+            with ThreadPoolExecutor(max_workers=threads) as ex:
+                futures = [ex.submit(run, job) for job in jobs]
+                out = []
+                for k, fut in enumerate(futures):
+                    out.append(fut.result())
+                    yield Progress("fft", k + 1, nch,
+                                   f"{holo.wavelengths[k] * 1e9:g} nm perspective")
+        else:
+            out = []
+            step, total = 0, 3 * nch
+            for job in jobs:
+                gen = self._perspective_colour(win, hann, *job, check=check,
+                                               nw=prop.workers())
+                while True:
+                    try:
+                        label = next(gen)
+                    except StopIteration as stop:
+                        out.append(stop.value)
+                        break
+                    step += 1
+                    yield Progress("fft", step, total, label)
         self._pitch = (px * w / n_out_x, py * h / n_out_y)
         self.last_method = "perspective-split"
         return self._finish(out)
+
+    def _perspective_colour(self, win: ap.Window, hann, c: int, plans, tres, *, check, nw):
+        """Generator (yields step labels, checks ``check`` between FFT steps): the split
+        transform of one colour; returns its amplitude on the output grid."""
+        holo = self.hologram
+        sfft = prop._sfft()
+        lam = holo.wavelengths[c]
+        plan_y, plan_x = plans
+        rs, cs = win.slices
+        ngy, ngx = plan_y["N"], plan_x["N"]
+        # forward FFT of the window in the G array, pruned to the band
+        g = holo.field[rs, cs, c]
+        if hann is not None:
+            g = g * hann
+        row = np.zeros((win.rows, ngx), dtype=np.complex64)
+        c0 = win.first_col - plan_x["base"]
+        row[:, c0:c0 + win.cols] = g
+        row = sfft.fft(row, axis=1, overwrite_x=True, workers=nw)
+        row = _take_mod(row, plan_x["k_lo"], plan_x["nb"], axis=1)
+        row *= plan_x["weights"][None, :]  # commutes with the column FFT
+        col = np.zeros((ngy, plan_x["nb"]), dtype=np.complex64)
+        r0 = win.first_row - plan_y["base"]
+        col[r0:r0 + win.rows] = row
+        del row
+        col = sfft.fft(col, axis=0, overwrite_x=True, workers=nw)
+        band = _take_mod(col, plan_y["k_lo"], plan_y["nb"], axis=0)
+        del col
+        yield f"{lam * 1e9:g} nm aperture spectrum"
+        if check:
+            check()
+        band *= _take_mod(_take_mod(tres, plan_y["k_lo"], plan_y["nb"], axis=0, view=True),
+                          plan_x["k_lo"], plan_x["nb"], axis=1, view=True)
+        band *= plan_y["weights"][:, None]
+        nby, nbx = plan_y["Nb"], plan_x["Nb"]
+        work = np.zeros((nby, nbx), dtype=np.complex64)
+        work[:plan_y["nb"], :plan_x["nb"]] = band
+        del band
+        work = sfft.ifft2(work, overwrite_x=True, workers=nw)
+        yield f"{lam * 1e9:g} nm non-paraxial residual"
+        if check:
+            check()
+        work *= plan_y["chirp"][:, None]
+        work *= plan_x["chirp"][None, :]
+        work = sfft.ifft2(work, overwrite_x=True, workers=nw)
+        # g'_d = (Nb/N)·ifft; Fresnel sum = Nb·ifft; × p_b/sqrt(λ|z|) per axis
+        scale = np.float32((nby * nby / ngy) * (nbx * nbx / ngx)
+                           * plan_x["p_b"] * plan_y["p_b"]
+                           / (lam * math.sqrt(abs(plan_x["z_e"] * plan_y["z_e"]))))
+        ky0, ky1, wy = plan_y["interp"]
+        kx0, kx1, wx = plan_x["interp"]
+        rows0 = work[ky0]
+        rows1 = work[ky1]
+        del work
+        i_r = (np.abs(rows0) ** 2) * (1 - wy)[:, None] + (np.abs(rows1) ** 2) * wy[:, None]
+        inten = i_r[:, kx0] * (1 - wx)[None, :] + i_r[:, kx1] * wx[None, :]
+        inten *= scale * scale
+        del rows0, rows1, i_r
+        yield f"{lam * 1e9:g} nm Fresnel {nby}x{nbx}"
+        return self._amp_from_intensity(inten)
 
     def _perspective_full(self, win: ap.Window, n_out_y: int, n_out_x: int, check):
         """Fallback: the full ASM of the windowed hologram, intensity binned to the grid."""
