@@ -405,7 +405,8 @@ class FastEngine:
     def orthographic_samples(self, c: int, *, h_angle_deg: float, v_angle_deg: float,
                              aperture_deg: float, size: tuple[int, int],
                              start: tuple[float, float],
-                             keep: tuple[int, int] | None = None) -> np.ndarray:
+                             keep: tuple[int, int] | None = None,
+                             workers: int | None = None) -> np.ndarray:
         """Complex field of the orthographic view of colour ``c`` at fine positions.
 
         Sample (l, m) is the full-size (padded) reconstruction evaluated at hologram row
@@ -416,7 +417,7 @@ class FastEngine:
         """
         holo, cfg = self.hologram, self.config
         sfft = prop._sfft()
-        nw = prop.workers()
+        nw = workers or prop.workers()
         ny, nx = self.padded_shape
         h, w = holo.shape
         oy, ox = prop.asm_offset((h, w), cfg.zero_pad)
@@ -467,20 +468,33 @@ class FastEngine:
         cy, cx = h / n_out_y, w / n_out_x  # cell size in hologram pixels (= ny/my)
         start = (-0.5 + 0.5 * cy, -0.5 + 0.5 * cx)
         total = holo.channels
-        out = []
-        for c in range(holo.channels):
+
+        def one(c, nw=None):
             if check:
                 check()
-            field = self.orthographic_samples(c, h_angle_deg=h_deg, v_angle_deg=v_deg,
-                                              aperture_deg=a_deg, size=(my, mx), start=start,
-                                              keep=(n_out_y, n_out_x))
-            u = field
+            u = self.orthographic_samples(c, h_angle_deg=h_deg, v_angle_deg=v_deg,
+                                          aperture_deg=a_deg, size=(my, mx), start=start,
+                                          keep=(n_out_y, n_out_x), workers=nw)
             a = np.abs(u).astype(np.float32)
             if cfg.save_intensity:
                 a *= a
-            out.append(a)
-            yield Progress("fft", c + 1, total,
-                           f"{holo.wavelengths[c] * 1e9:g} nm orthographic {my}x{mx}")
+            return a
+
+        out = []
+        if min(self.threads, total) > 1:
+            from concurrent.futures import ThreadPoolExecutor
+
+            with ThreadPoolExecutor(max_workers=min(self.threads, total)) as ex:
+                futures = [ex.submit(one, c, 1) for c in range(total)]
+                for c, fut in enumerate(futures):
+                    out.append(fut.result())
+                    yield Progress("fft", c + 1, total,
+                                   f"{holo.wavelengths[c] * 1e9:g} nm orthographic {my}x{mx}")
+        else:
+            for c in range(total):
+                out.append(one(c))
+                yield Progress("fft", c + 1, total,
+                               f"{holo.wavelengths[c] * 1e9:g} nm orthographic {my}x{mx}")
         self._pitch = (holo.pitch[0] * cx, holo.pitch[1] * cy)
         self.last_method = "orthographic-subband"
         return self._finish(out)
