@@ -17,17 +17,16 @@ Orthographic (physical, DESIGN.md §5) — exact:
     band-limited field evaluated there), equal to it to float rounding.
 
 Perspective — exact factorisation, approximate only in sampling:
-    the ASM transfer function is split into the paraxial (Fresnel) part and a
-    non-paraxial residual, T = T_quad · T_res. Per view and colour the aperture window
-    (NRSH index rules, Hann with ``apod``) is placed in an array just large enough for
-    the light the residual displaces, T_res is applied there (one FFT pair of roughly
-    aperture size, restricted to the directions that can reach the image), and the
-    Fresnel part is one single-FFT transform whose output grid (pitch λz/(N p)) covers the
-    whole image at the resolution the aperture supports. The intensity is resampled
-    linearly onto the common output grid. Nothing of size "whole padded hologram" is
-    touched per view. If the geometry does not allow it (the Fresnel period λz/p shorter
-    than the image plus the aperture), the view is computed by the full ASM and binned
-    (no speed-up, same numbers as the reference).
+    the ASM transfer function is split into a paraxial (Fresnel) part at a best-fit
+    distance z_e per axis and a non-paraxial residual, T = T_quad(z_e) · T_res. Per view
+    and colour the aperture window (NRSH index rules, Hann with ``apod``) is placed in an
+    array just large enough for the light the residual displaces; a forward FFT pruned to
+    the directions that can reach the image, × T_res, an inverse FFT of that band on a
+    coarse grid, the Fresnel chirp and one more FFT whose bins (pitch λ z_e/(N p)) cover the
+    image plus everything landing beside it, so nothing wraps back in. The intensity is
+    resampled linearly onto the common output grid. Nothing of size "whole padded
+    hologram" is touched per view; the colours run in parallel threads. z = 0 views are
+    the full ASM, binned.
 
 Non-ASM methods (Fresnel, Fourier-Fresnel) are delegated to the reference engine.
 """
