@@ -256,11 +256,16 @@ def test_nrsh_orthographic_and_bad_input(engines):
                             view="orthographic")
 
 
-def test_cancel_between_fft_steps(engines):
-    _, fast = engines
+@pytest.mark.parametrize("threads", [1, 3])
+@pytest.mark.parametrize("view", ["perspective", "orthographic"])
+def test_cancel_between_fft_steps(holo, threads, view):
+    """Cancelled after the first step: the view never completes (whatever the threads
+    had finished by then)."""
+    fast = FastEngine(holo, cfg(), distance_m=Z)
+    fast.threads = threads
     tok = CancelToken()
     gen = fast.iter_view_amplitude(h_angle_deg=5, v_angle_deg=0, aperture_deg=PSI,
-                                   view="perspective", cancel=tok)
+                                   view=view, cancel=tok)
     ev = next(gen)
     assert ev.stage == "fft"
     tok.cancel()

@@ -489,6 +489,8 @@ class FastEngine:
                     out.append(fut.result())
                     yield Progress("fft", c + 1, total,
                                    f"{holo.wavelengths[c] * 1e9:g} nm orthographic {my}x{mx}")
+                    if check:
+                        check()
         else:
             for c in range(total):
                 out.append(one(c))
@@ -678,6 +680,8 @@ class FastEngine:
                     out.append(fut.result())
                     yield Progress("fft", k + 1, nch,
                                    f"{holo.wavelengths[k] * 1e9:g} nm perspective")
+                    if check:  # the other colours may be done already: no view after cancel
+                        check()
         else:
             out = []
             step, total = 0, 3 * nch
