@@ -169,9 +169,10 @@ def test_quilt_tiles_follow_the_views(holo_dir, make_job, tmp_path):
     doc = json.loads((out / "beta" / "views" / "views.json").read_text())
     views = {}
     for v in doc["views"]:
-        img = read_png(out / "beta" / "views" / v["file"]).astype(np.float64).sum(axis=2)
-        n = img.shape[0] // 32
-        views[v["index"]] = img.reshape(32, n, 32, n).mean(axis=(1, 3))
+        img = read_png(out / "beta" / "views" / v["file"]).astype(np.float32).sum(axis=2)
+        # any engine's view size: area-average to the 32 x 32 tile grid
+        small = Image.fromarray(img, mode="F").resize((32, 32), Image.Resampling.BOX)
+        views[v["index"]] = np.asarray(small, dtype=np.float64)
 
     def ncc(a, b):
         a, b = a - a.mean(), b - b.mean()

@@ -29,7 +29,7 @@ def files(tmp_path_factory):
 
 def test_render_writes_nrsh_named_png_and_npy(files, tmp_path, capsys):
     rc = main(["render", *files, "--distance", str(Z), "--h-angle", "10", "--aperture", "6",
-               "-o", str(tmp_path), "--npy"])
+               "--engine", "reference", "-o", str(tmp_path), "--npy"])
     assert rc == 0
     png = tmp_path / f"pts_000_10_0_6_{Z:g}.png"
     img = read_png(png)
@@ -43,8 +43,15 @@ def test_render_explicit_file_and_views(files, tmp_path):
     for view in ("orthographic", "nrsh-orthographic"):
         out = tmp_path / f"{view}.png"
         assert main(["render", *files, "--distance", str(Z), "--aperture", "6", "--view", view,
-                     "-o", str(out)]) == 0
+                     "--engine", "reference", "-o", str(out)]) == 0
         assert read_png(out).shape == (N, N, 3)
+    # the default engine is fast (fewer pixels, same region), except for nrsh-orthographic
+    assert main(["render", *files, "--distance", str(Z), "--aperture", "6", "-o",
+                 str(tmp_path / "fast.png")]) == 0
+    assert read_png(tmp_path / "fast.png").shape[0] < N
+    assert main(["render", *files, "--distance", str(Z), "--aperture", "6", "--view",
+                 "nrsh-orthographic", "-o", str(tmp_path / "nrsh.png")]) == 0
+    assert read_png(tmp_path / "nrsh.png").shape == (N, N, 3)
 
 
 def test_sweep_writes_views_json(files, tmp_path):

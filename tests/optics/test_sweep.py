@@ -36,7 +36,8 @@ def cfg(holo):
 
 
 def params(**kw):
-    base = dict(distance_m=Z, h_range_deg=(-15, 15), cols=3, rows=1, aperture_deg=6)
+    base = dict(distance_m=Z, h_range_deg=(-15, 15), cols=3, rows=1, aperture_deg=6,
+                engine="reference")
     base.update(kw)
     return SweepParams(**base)
 

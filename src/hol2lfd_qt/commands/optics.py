@@ -38,7 +38,9 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--aperture", type=_aperture, metavar="DEG",
                    help="aperture half-angle in degrees (0 = whole hologram) or HxW pixels "
                    "(default: the preset's, else 0 for render and 6 for sweep)")
-    p.add_argument("--engine", choices=["reference", "fast"], help="default: reference")
+    p.add_argument("--engine", choices=["auto", "reference", "fast"],
+                   help="default: the preset's, else auto = fast (reference for "
+                   "nrsh-orthographic and pixel-mode apertures)")
     p.add_argument("--view", choices=["perspective", "orthographic", "nrsh-orthographic"],
                    help="view model (default perspective)")
     p.add_argument("--float64-phase", action="store_true",
@@ -144,6 +146,7 @@ def _sweep_params(args, base, *, single: bool):
 
 def cmd_render(args) -> int:
     from hol2lfd_qt.optics.naming import nrsh_name
+    from hol2lfd_qt.optics.params import resolve_engine
     from hol2lfd_qt.optics.sweep import render_view, write_view
     from hol2lfd_qt.progress import TerminalBar
 
@@ -154,7 +157,7 @@ def cmd_render(args) -> int:
     a = d.get("aperture_deg", 0.0)
     view = render_view(holo, config, distance_m=d["distance_m"], h_angle_deg=h, v_angle_deg=v,
                        aperture_deg=a, view=d.get("view", "perspective"),
-                       engine=d.get("engine", "reference"),
+                       engine=resolve_engine(d.get("engine", "auto"), d.get("view", "perspective"), a),
                        float64_phase=d.get("float64_phase", False),
                        on_progress=TerminalBar("render"))
     out = args.out if args.out is not None else Path(".")

@@ -16,6 +16,16 @@ VIEW_MODELS = ("perspective", "orthographic", "nrsh-orthographic")
 ENGINES = ("reference", "fast")
 
 
+def resolve_engine(engine: str, view: str = "perspective", aperture=0.0) -> str:
+    """``auto`` → ``fast``, except where only the reference engine applies:
+    ``nrsh-orthographic`` (NRSH parity) and pixel-mode apertures ``(h_px, w_px)``."""
+    if engine != "auto":
+        return engine
+    if view == "nrsh-orthographic" or not isinstance(aperture, int | float):
+        return "reference"
+    return "fast"
+
+
 @dataclass(frozen=True)
 class SweepParams:
     """The Hol2LFD angle sweep.
@@ -33,7 +43,8 @@ class SweepParams:
     view : str
         ``perspective`` (NRSH default), ``orthographic`` (physical) or ``nrsh-orthographic``.
     engine : str
-        ``reference`` (NRSH-exact) or ``fast``.
+        ``reference`` (NRSH-exact), ``fast``, or ``auto`` (the default): ``fast`` unless the
+        view model is ``nrsh-orthographic``, which needs the reference engine.
     grid : bool
         False: one sweep θ_i = linspace(θmin, θmax, N), φ_i = linspace(φmin, φmax, N)
         (the Portrait has horizontal parallax only). True: θ over columns, φ over rows.
@@ -50,7 +61,7 @@ class SweepParams:
     rows: int = 6
     aperture_deg: float = 6.0
     view: str = "perspective"
-    engine: str = "reference"
+    engine: str = "auto"
     grid: bool = False
     skip_out_of_bounds: bool = False
     float64_phase: bool = False
@@ -76,6 +87,7 @@ class SweepParams:
         if self.view not in VIEW_MODELS:
             raise ParameterError(f"expected one of {', '.join(VIEW_MODELS)}, got {self.view!r}",
                                  field="view")
+        object.__setattr__(self, "engine", resolve_engine(self.engine, self.view))
         if self.engine not in ENGINES:
             raise ParameterError(f"expected one of {', '.join(ENGINES)}, got {self.engine!r}",
                                  field="engine")
