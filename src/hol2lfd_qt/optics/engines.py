@@ -45,6 +45,21 @@ class Engine(Protocol):
         ...
 
 
+class EngineBase:
+    """Shared by the engines: :meth:`view_amplitude` drives the generator form
+    ``iter_view_amplitude`` (which yields ``Progress("fft", ...)`` between FFT steps and
+    checks ``cancel`` there) and returns its amplitude."""
+
+    def view_amplitude(self, *, h_angle_deg: float = 0.0, v_angle_deg: float = 0.0,
+                       aperture_deg=0.0, view: str = "perspective", cancel=None) -> np.ndarray:
+        """float32 (h, w, C): |U| (|U|² with ``save_intensity``) before clipping."""
+        from hol2lfd_qt.progress import drive
+
+        return drive(self.iter_view_amplitude(h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg,
+                                              aperture_deg=aperture_deg, view=view,
+                                              cancel=cancel))
+
+
 def get_engine(name: str) -> type:
     """The engine class for ``name`` ("reference" or "fast"), imported lazily.
 

@@ -42,17 +42,11 @@ from hol2lfd_qt.hologram import Hologram
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
 from hol2lfd_qt.optics import aperture as ap
 from hol2lfd_qt.optics import propagation as prop
+from hol2lfd_qt.optics.engines import EngineBase
 from hol2lfd_qt.progress import Progress
+from hol2lfd_qt.progress import drive as _drive
 
 VIEWS = ("perspective", "orthographic")
-
-
-def _drive(gen):
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
 
 
 def _fast_len(n: int, *, even: bool = True) -> int:
@@ -162,7 +156,7 @@ def _lin_weights(pos: np.ndarray, n: int):
     return k0, (k0 + 1) % n, w
 
 
-class FastEngine:
+class FastEngine(EngineBase):
     """Fast views of one hologram at one distance (see the module docstring).
 
     Parameters
@@ -297,13 +291,6 @@ class FastEngine:
         return spec
 
     # -- rendering --------------------------------------------------------------------
-    def view_amplitude(self, *, h_angle_deg: float = 0.0, v_angle_deg: float = 0.0,
-                       aperture_deg=0.0, view: str = "perspective", cancel=None) -> np.ndarray:
-        """float32 (h, w, C): |U| (|U|² with ``save_intensity``) before clipping."""
-        return _drive(self.iter_view_amplitude(h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg,
-                                               aperture_deg=aperture_deg, view=view,
-                                               cancel=cancel))
-
     def iter_view_amplitude(self, *, h_angle_deg: float = 0.0, v_angle_deg: float = 0.0,
                             aperture_deg=0.0, view: str = "perspective", cancel=None):
         """Generator form of :meth:`view_amplitude`: yields ``Progress("fft", …)`` between

@@ -25,18 +25,11 @@ from hol2lfd_qt.hologram import Hologram
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
 from hol2lfd_qt.optics import aperture as ap
 from hol2lfd_qt.optics import propagation as prop
+from hol2lfd_qt.optics.engines import EngineBase
 from hol2lfd_qt.optics.postprocess import amplitude
 from hol2lfd_qt.progress import Progress
 
 VIEWS = ("perspective", "orthographic", "nrsh-orthographic")
-
-
-def _drive(gen):
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
 
 
 def _blocks(idx: np.ndarray) -> list[tuple[int, int]]:
@@ -52,7 +45,7 @@ def _blocks(idx: np.ndarray) -> list[tuple[int, int]]:
     return runs
 
 
-class ReferenceEngine:
+class ReferenceEngine(EngineBase):
     """NRSH-exact views of one hologram at one distance.
 
     Parameters
@@ -134,13 +127,6 @@ class ReferenceEngine:
         return per * self.hologram.channels
 
     # -- rendering --------------------------------------------------------------------
-    def view_amplitude(self, *, h_angle_deg: float = 0.0, v_angle_deg: float = 0.0,
-                       aperture_deg=0.0, view: str = "perspective", cancel=None) -> np.ndarray:
-        """float32 (h, w, C): |U| (|U|² with ``save_intensity``) before clipping."""
-        return _drive(self.iter_view_amplitude(h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg,
-                                               aperture_deg=aperture_deg, view=view,
-                                               cancel=cancel))
-
     def iter_view_amplitude(self, *, h_angle_deg: float = 0.0, v_angle_deg: float = 0.0,
                             aperture_deg=0.0, view: str = "perspective", cancel=None):
         """Generator form of :meth:`view_amplitude`: yields ``Progress("fft", …)`` after
