@@ -28,6 +28,26 @@ class Page(QWidget):
                           "border: 1px solid #e0c36c; padding: 8px; }")
         return lab
 
+    def page_layout(self) -> QVBoxLayout:
+        """The page's vertical layout, starting with a hidden "not available" banner
+        (``self.banner``) that the page shows when a back-end module is missing."""
+        lay = QVBoxLayout(self)
+        self.banner = self.missing_banner("")
+        self.banner.setVisible(False)
+        lay.addWidget(self.banner)
+        return lay
+
+    def start_worker(self, worker, *, progress=None, result=None, error=None, cancelled=None,
+                     done=None):
+        """Connect the worker's signals to the given slots and start it on the pool."""
+        for signal, slot in ((worker.progress, progress), (worker.result, result),
+                             (worker.error, error), (worker.cancelled, cancelled),
+                             (worker.done, done)):
+            if slot is not None:
+                signal.connect(slot)
+        self.ctx.pool.start(worker)
+        return worker
+
     def save_settings(self) -> None:
         """Write this page's fields to ``ctx.settings`` (called when the window closes)."""
 

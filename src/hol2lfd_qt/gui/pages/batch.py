@@ -19,7 +19,6 @@ from PySide6.QtWidgets import (
     QPushButton,
     QTableWidget,
     QTableWidgetItem,
-    QVBoxLayout,
 )
 
 from hol2lfd_qt.gui.models import backend_missing
@@ -37,10 +36,7 @@ class BatchPage(Page):
 
     def __init__(self, ctx, parent=None):
         super().__init__(ctx, parent)
-        lay = QVBoxLayout(self)
-        self.banner = self.missing_banner("")
-        self.banner.setVisible(False)
-        lay.addWidget(self.banner)
+        lay = self.page_layout()
         row = QHBoxLayout()
         self.preset_combo = QComboBox()
         self.preset_combo.setObjectName("batch_preset")
@@ -238,14 +234,9 @@ class BatchPage(Page):
         jobs = [j["job"] for j in self.jobs]
         set_status(self.status, f"running {len(jobs)} job(s) into {out_dir}…", "plain")
         self.ctx.log(f"batch started: {len(jobs)} job(s) → {out_dir}")
-        w = Worker(run_batch, jobs, out_dir=out_dir, name="batch")
-        w.progress.connect(self._progress)
-        w.result.connect(self._result)
-        w.error.connect(self._error)
-        w.cancelled.connect(self._cancelled)
-        w.done.connect(self._done)
-        self.worker = w
-        self.ctx.pool.start(w)
+        self.worker = self.start_worker(
+            Worker(run_batch, jobs, out_dir=out_dir, name="batch"), progress=self._progress,
+            result=self._result, error=self._error, cancelled=self._cancelled, done=self._done)
         self._update_enabled()
 
     def _row(self, name: str) -> int:

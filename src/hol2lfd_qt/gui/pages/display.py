@@ -81,10 +81,7 @@ class DisplayPage(Page):
 
     def __init__(self, ctx, parent=None):
         super().__init__(ctx, parent)
-        lay = QVBoxLayout(self)
-        self.banner = self.missing_banner("")
-        self.banner.setVisible(False)
-        lay.addWidget(self.banner)
+        lay = self.page_layout()
 
         top = QHBoxLayout()
         box = QGroupBox("Transport")

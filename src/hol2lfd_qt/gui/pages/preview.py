@@ -16,7 +16,6 @@ from PySide6.QtWidgets import (
     QLabel,
     QPushButton,
     QSlider,
-    QVBoxLayout,
 )
 
 from hol2lfd_qt.gui.models import PreviewSession, backend_missing
@@ -34,10 +33,7 @@ class PreviewPage(Page):
 
     def __init__(self, ctx, parent=None):
         super().__init__(ctx, parent)
-        lay = QVBoxLayout(self)
-        self.banner = self.missing_banner("")
-        self.banner.setVisible(False)
-        lay.addWidget(self.banner)
+        lay = self.page_layout()
         top = QHBoxLayout()
         top.addWidget(QLabel("θ:"))
         self.slider = QSlider(Qt.Orientation.Horizontal)

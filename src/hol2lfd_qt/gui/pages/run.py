@@ -19,7 +19,6 @@ from PySide6.QtWidgets import (
     QListWidgetItem,
     QProgressBar,
     QPushButton,
-    QVBoxLayout,
 )
 
 from hol2lfd_qt.gui.models import backend_missing, default_layout, quilt_from_result
@@ -40,10 +39,7 @@ class RunPage(Page):
 
     def __init__(self, ctx, parent=None):
         super().__init__(ctx, parent)
-        lay = QVBoxLayout(self)
-        self.banner = self.missing_banner("")
-        self.banner.setVisible(False)
-        lay.addWidget(self.banner)
+        lay = self.page_layout()
         row = QHBoxLayout()
         self.run_button = QPushButton("Run sweep")
         self.run_button.setObjectName("run")
@@ -136,14 +132,9 @@ class RunPage(Page):
         self.ctx.log(f"sweep started: {holo!r}, {params}")
         self._t0 = time.perf_counter()
         self._run_hologram = self.model.hologram
-        w = Worker(run_sweep, holo, cfg, params, name="sweep")
-        w.progress.connect(self._progress)
-        w.result.connect(self._result)
-        w.error.connect(self._error)
-        w.cancelled.connect(self._cancelled)
-        w.done.connect(self._done)
-        self.worker = w
-        self.ctx.pool.start(w)
+        self.worker = self.start_worker(
+            Worker(run_sweep, holo, cfg, params, name="sweep"), progress=self._progress,
+            result=self._result, error=self._error, cancelled=self._cancelled, done=self._done)
         self._update_enabled()
 
     def cancel(self) -> None:
