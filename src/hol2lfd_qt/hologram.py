@@ -112,14 +112,24 @@ class Hologram:
                 f" wavelengths=[{wl}] nm)")
 
 
-def memory_needed(shape: tuple[int, int], channels: int, *, zero_pad: bool = True) -> dict:
+def memory_needed(shape: tuple[int, int], channels: int, *, zero_pad: bool = True,
+                  n_views: int = 48, spill_bytes: int = 2 * 1024**3) -> dict:
     """Estimate the memory of loading and reconstructing a hologram, in bytes.
 
-    ``field``: the complex64 field; ``load_peak``: reading an EXR pair (about two copies);
-    ``reconstruct``: one padded FFT work array plus transfer function and output.
+    ``field``: the complex64 field. ``load_peak``: reading an EXR pair (the complex result
+    plus one file's float32 channels; 1.59 copies measured at 4096²). ``reconstruct``: one
+    reference-engine view: field, the padded work array, the cached transfer functions
+    (the non-redundant quarter, one per colour) and the output (amplitude and image).
+    ``sweep``: ``reconstruct`` plus the ``n_views`` images a sweep result holds, which go
+    to temporary files beyond ``spill_bytes`` (optics.sweep.SPILL_BYTES). Checked against
+    the reference benchmark: 1.50 GiB measured for one 4096² RGB view, 1.62 GiB estimated.
     """
     h, w = shape
-    field = h * w * channels * 8
+    n = h * w
+    field = n * channels * 8
     pad = 4 if zero_pad else 1
-    work = h * w * pad * 8 * 2 + h * w * 4 * channels
-    return {"field": field, "load_peak": 2 * field, "reconstruct": field + work}
+    work = n * pad * 8 + n * pad // 4 * 8 * channels + n * channels * 4 * 2
+    images = n * channels * 4 * n_views
+    return {"field": field, "load_peak": field + n * channels * 4,
+            "reconstruct": field + work,
+            "sweep": field + work + min(images, spill_bytes)}

@@ -54,8 +54,8 @@ def cpu_count() -> int:
 
 def job_memory_bytes(job) -> int:
     """Estimated peak memory of rendering ``job`` (from its EXR header; 0 if unreadable):
-    the reconstruction's work arrays plus the views the sweep result holds (for a 48-view
-    4096² RGB sweep those dominate: about 19 GB)."""
+    the reconstruction's work arrays plus the views the sweep result holds (images only;
+    beyond 2 GiB they go to temporary files, see optics.sweep)."""
     from hol2lfd_qt.hologram import memory_needed
     from hol2lfd_qt.io.exr import read_exr_info
 
@@ -64,10 +64,8 @@ def job_memory_bytes(job) -> int:
     except Exception:
         return 0
     m = memory_needed((info.height, info.width), len(info.channels),
-                      zero_pad=job.config.zero_pad)
-    # the sweep result keeps every view's amplitude and image (float32, H x W x C each)
-    views = job.n_views * info.height * info.width * len(info.channels) * 4 * 2
-    return int(max(m["load_peak"], m["reconstruct"] + views))
+                      zero_pad=job.config.zero_pad, n_views=job.n_views)
+    return int(max(m["load_peak"], m["sweep"]))
 
 
 def default_workers(jobs, *, available_bytes: int | None = None) -> int:

@@ -72,7 +72,8 @@ def print_report(d: dict, out=None) -> None:
               file=out)
     m = d["memory_bytes"]
     print(f"  memory       field {_fmt_bytes(m['field'])}, loading peak {_fmt_bytes(m['load_peak'])}, "
-          f"reconstruction {_fmt_bytes(m['reconstruct'])}", file=out)
+          f"one view {_fmt_bytes(m['reconstruct'])}, 48-view sweep {_fmt_bytes(m['sweep'])}",
+          file=out)
     for s in d.get("source", []):
         print(f"  file         {s}", file=out)
 

@@ -173,8 +173,9 @@ def dataset_card(*, width: int, height: int, channels: int, pitch_m=None, wavele
         rows.append(("Wavelengths", ", ".join(f"{w * 1e9:g}" for w in wavelengths_m) + " nm"))
     mem = memory_needed((height, width), channels, zero_pad=zero_pad)
     rows.append(("Memory", f"field {format_bytes(mem['field'])}, loading "
-                           f"{format_bytes(mem['load_peak'])}, run ≈ "
-                           f"{format_bytes(mem['reconstruct'])}"))
+                           f"{format_bytes(mem['load_peak'])}, one view ≈ "
+                           f"{format_bytes(mem['reconstruct'])}, 48-view sweep ≈ "
+                           f"{format_bytes(mem['sweep'])}"))
     if source:
         rows.append(("Files", source))
     return rows
