@@ -239,6 +239,16 @@ def test_views_of_three_points_give_a_quilt_whose_spots_follow_parallax(qtbot, w
                     timeout=WAIT_MS)
     assert not window.errors
 
+    # Re-assemble at another size re-assembles these SHT views (not a sweep result)
+    before = window.model.quilt
+    quilt_page.width_spin.setValue(800)
+    quilt_page.height_spin.setValue(400)
+    qtbot.mouseClick(quilt_page.reassemble_button, Qt.LeftButton)
+    qtbot.waitUntil(lambda: window.model.quilt is not before, timeout=WAIT_MS)
+    assert window.model.quilt.shape[:2] == (400, 800) and window.model.quilt_source == "sht"
+    assert (window.model.layout.cols, window.model.layout.rows) == (4, 2)
+    assert not window.errors
+
 
 def test_cancel_stops_views_and_field(qtbot, window, sht):
     page = sht

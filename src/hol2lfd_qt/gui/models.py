@@ -62,6 +62,7 @@ class SessionModel:
     layout: Any = None  # hol2lfd_qt.quilt.QuiltLayout of ``quilt``
     fit: str = "letterbox"
     quilt_path: Path | None = None
+    quilt_source: str = "run"  # the page that made the quilt (re-assembles it)
     events: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self):
@@ -103,10 +104,13 @@ class SessionModel:
         self.result = result
         self.events["result"].emit(result)
 
-    def set_quilt(self, quilt, layout, path: Path | None = None) -> None:
+    def set_quilt(self, quilt, layout, path: Path | None = None, *, source: str = "run") -> None:
+        """Show ``quilt``; ``source`` names the page that made it (and can re-assemble it
+        at another size: ``run`` for sweeps, ``sht`` for spherical-hologram views)."""
         self.quilt = quilt
         self.layout = layout
         self.quilt_path = path
+        self.quilt_source = source
         self.events["quilt"].emit(quilt)
 
     def clear_result(self) -> None:

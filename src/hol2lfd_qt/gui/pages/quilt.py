@@ -161,7 +161,7 @@ class QuiltPage(Page):
             set_status(self.status, str(err), "error")
             return
         self.model.fit = self.fit_combo.currentData()
-        self.ctx.pages["run"].assemble(new, self.model.fit)
+        self.ctx.pages[self.model.quilt_source].assemble(new, self.model.fit)
 
     # -- look around --------------------------------------------------------------------
     def alpha_deg(self) -> float:

@@ -705,13 +705,27 @@ class ShtPage(Page):
         elif ev.message:
             set_status(self.status, f"{self.job}: {ev.stage}: {ev.message}", "plain")
 
+    def assemble(self, layout, fit: str | None = None) -> None:
+        """Re-assemble the decoded views into a quilt of ``layout`` (the Quilt page's
+        Re-assemble), in a worker."""
+        from hol2lfd_qt.quilt import assemble
+
+        views = getattr(self, "views", None)
+        if not views:
+            return
+        fit = fit or self.model.fit
+        w = Worker(assemble, views, layout, fit=fit, pass_cancel=False, name="sht assemble")
+        w.result.connect(lambda q, lay=layout: self.model.set_quilt(q, lay, source="sht"))
+        w.error.connect(lambda err: self.ctx.report_error("SHT quilt", err))
+        self.ctx.pool.start(w)
+
     def _views_result(self, out, layout, kw) -> None:
         views, quilt = out
         dt = time.perf_counter() - self._t0
         self.views = views
         # the quilt on show is now this one: the sweep's result no longer describes it
         self.model.clear_result()
-        self.model.set_quilt(quilt, layout)
+        self.model.set_quilt(quilt, layout, source="sht")
         msg = (f"{len(views)} views in {dt:.2f} s; quilt {layout.width} × {layout.height} "
                f"({layout.cols} × {layout.rows}): see the Quilt page")
         set_status(self.status, msg, "info")
