@@ -8,6 +8,7 @@ import numpy as np
 from PySide6.QtCore import QRectF, Qt, Signal
 from PySide6.QtGui import QBrush, QColor, QImage, QPainter, QPen, QPixmap
 from PySide6.QtWidgets import (
+    QDoubleSpinBox,
     QFileDialog,
     QGraphicsPixmapItem,
     QGraphicsRectItem,
@@ -198,6 +199,21 @@ class PathField(QWidget):
         if len(paths) == 1:
             self.set_text(paths[0])
         self.dropped.emit(paths)
+
+
+def double_spin(name: str, lo: float, hi: float, value: float, *, decimals: int = 2,
+                step: float = 1.0, suffix: str = "") -> QDoubleSpinBox:
+    """A named QDoubleSpinBox that reports a value only when editing is done (no keyboard
+    tracking), so expensive validation does not run on every keystroke."""
+    s = QDoubleSpinBox()
+    s.setObjectName(name)
+    s.setRange(lo, hi)
+    s.setDecimals(decimals)
+    s.setSingleStep(step)
+    s.setValue(value)
+    s.setSuffix(suffix)
+    s.setKeyboardTracking(False)
+    return s
 
 
 def card_label(text: str = "") -> QLabel:

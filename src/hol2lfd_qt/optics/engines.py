@@ -50,6 +50,20 @@ class EngineBase:
     ``iter_view_amplitude`` (which yields ``Progress("fft", ...)`` between FFT steps and
     checks ``cancel`` there) and returns its amplitude."""
 
+    @staticmethod
+    def check_inputs(hologram, config, distance_m: float) -> None:
+        """The checks every engine makes before any work: a finite distance, and one
+        config wavelength per hologram channel."""
+        import math
+
+        if not math.isfinite(float(distance_m)):
+            raise ParameterError(f"must be a finite number of metres, got {distance_m}",
+                                 field="distance_m")
+        if len(config.wlen) != hologram.channels:
+            raise ParameterError(f"config {config.name!r} has {len(config.wlen)} wavelength(s) "
+                                 f"but the hologram has {hologram.channels} channel(s)",
+                                 field="wlen")
+
     def view_amplitude(self, *, h_angle_deg: float = 0.0, v_angle_deg: float = 0.0,
                        aperture_deg=0.0, view: str = "perspective", cancel=None) -> np.ndarray:
         """float32 (h, w, C): |U| (|U|² with ``save_intensity``) before clipping."""

@@ -177,13 +177,7 @@ class FastEngine(EngineBase):
 
     def __init__(self, hologram: Hologram, config: NRSHConfig, *, distance_m: float,
                  float64_phase: bool = False, oversample: float = 2.0):
-        if not math.isfinite(float(distance_m)):
-            raise ParameterError(f"must be a finite number of metres, got {distance_m}",
-                                 field="distance_m")
-        if len(config.wlen) != hologram.channels:
-            raise ParameterError(f"config {config.name!r} has {len(config.wlen)} wavelength(s) "
-                                 f"but the hologram has {hologram.channels} channel(s)",
-                                 field="wlen")
+        self.check_inputs(hologram, config, distance_m)
         if not (math.isfinite(oversample) and oversample >= 1):
             raise ParameterError(f"expected a number >= 1, got {oversample}", field="oversample")
         self.hologram = hologram

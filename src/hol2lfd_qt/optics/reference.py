@@ -15,7 +15,6 @@ The results equal the straightforward full-size computation to float rounding (t
 
 from __future__ import annotations
 
-import math
 import warnings
 
 import numpy as np
@@ -64,13 +63,7 @@ class ReferenceEngine(EngineBase):
 
     def __init__(self, hologram: Hologram, config: NRSHConfig, *, distance_m: float,
                  float64_phase: bool = False):
-        if not math.isfinite(float(distance_m)):
-            raise ParameterError(f"must be a finite number of metres, got {distance_m}",
-                                 field="distance_m")
-        if len(config.wlen) != hologram.channels:
-            raise ParameterError(f"config {config.name!r} has {len(config.wlen)} wavelength(s) "
-                                 f"but the hologram has {hologram.channels} channel(s)",
-                                 field="wlen")
+        self.check_inputs(hologram, config, distance_m)
         self.hologram = hologram
         self.config = config
         self.distance_m = float(distance_m)

@@ -8,7 +8,6 @@ from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
-    QDoubleSpinBox,
     QFormLayout,
     QGroupBox,
     QHBoxLayout,
@@ -20,7 +19,7 @@ from PySide6.QtWidgets import (
 
 from hol2lfd_qt.gui.models import backend_missing, hologram_thumbnail
 from hol2lfd_qt.gui.pages.base import Page
-from hol2lfd_qt.gui.widgets import ImageView, error_label, set_status
+from hol2lfd_qt.gui.widgets import ImageView, double_spin, error_label, set_status
 
 ENGINES = [("fast", "fast"), ("NRSH-exact (reference)", "reference")]
 VIEWS = [("perspective (NRSH default)", "perspective"), ("orthographic", "orthographic"),
@@ -69,15 +68,7 @@ class ParamsPage(Page):
         form = QFormLayout(box)
 
         def dspin(name, lo, hi, val, dec=2, step=1.0, suffix=" °"):
-            s = QDoubleSpinBox()
-            s.setObjectName(name)
-            s.setRange(lo, hi)
-            s.setDecimals(dec)
-            s.setSingleStep(step)
-            s.setValue(val)
-            s.setSuffix(suffix)
-            s.setKeyboardTracking(False)
-            return s
+            return double_spin(name, lo, hi, val, decimals=dec, step=step, suffix=suffix)
 
         self.theta_min = dspin("theta_min", -80, 80, -20)
         self.theta_max = dspin("theta_max", -80, 80, 20)

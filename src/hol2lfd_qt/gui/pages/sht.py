@@ -26,7 +26,6 @@ import numpy as np
 from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtWidgets import (
     QComboBox,
-    QDoubleSpinBox,
     QFileDialog,
     QFormLayout,
     QGroupBox,
@@ -43,7 +42,7 @@ from PySide6.QtWidgets import (
 
 from hol2lfd_qt.gui.models import backend_missing, default_layout
 from hol2lfd_qt.gui.pages.base import Page
-from hol2lfd_qt.gui.widgets import ImageView, PathField, error_label, set_status
+from hol2lfd_qt.gui.widgets import ImageView, PathField, double_spin, error_label, set_status
 from hol2lfd_qt.gui.workers import Worker
 from hol2lfd_qt.progress import Progress, check
 
@@ -192,15 +191,7 @@ class ShtPage(Page):
         left.addWidget(self.banner)
 
         def dspin(name, lo, hi, val, dec=3, step=1.0, suffix=""):
-            s = QDoubleSpinBox()
-            s.setObjectName(name)
-            s.setRange(lo, hi)
-            s.setDecimals(dec)
-            s.setSingleStep(step)
-            s.setValue(val)
-            s.setSuffix(suffix)
-            s.setKeyboardTracking(False)
-            return s
+            return double_spin(name, lo, hi, val, decimals=dec, step=step, suffix=suffix)
 
         # object
         obox = QGroupBox("Object")
