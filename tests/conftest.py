@@ -15,3 +15,5 @@ os.makedirs(os.environ["XDG_RUNTIME_DIR"], mode=0o700, exist_ok=True)
 for _key in ("HOL2LFD_CACHE_DIR", "XDG_CACHE_HOME", "XDG_CONFIG_HOME"):
     os.makedirs(os.environ[_key], exist_ok=True)
 os.environ.setdefault("MPLBACKEND", "Agg")
+# GUI settings (QSettings INI): never the user's real file
+os.environ["HOL2LFD_SETTINGS_FILE"] = os.path.join(_TMP, "settings.ini")
