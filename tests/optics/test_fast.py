@@ -294,4 +294,5 @@ def test_threaded_colours_equal_sequential(holo):
     a = eng.view_amplitude(h_angle_deg=-7, v_angle_deg=3, aperture_deg=PSI, view="perspective")
     eng.threads = 3
     b = eng.view_amplitude(h_angle_deg=-7, v_angle_deg=3, aperture_deg=PSI, view="perspective")
-    np.testing.assert_array_equal(a, b)
+    # the same numbers up to float32 rounding (FFT thread counts differ: 2 vs 1 per colour)
+    np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6 * float(a.max()))

@@ -104,33 +104,46 @@ def residual_transfer(shape: tuple[int, int], pitch: tuple[float, float], *,
 
 
 _TBLOCK = 256
+#: spectrum columns per chunk of the orthographic column pass
+_CCHUNK = 128
 #: Fresnel output bin spacing as a fraction of the output cell (at most)
 _BIN = 1.0
+
+
+def _transfer_block(fy: np.ndarray, fx: np.ndarray, *, wavelength_m: float,
+                    distance_m: float) -> np.ndarray:
+    """The float64-phase ASM transfer function on the grid ``fy`` × ``fx`` (float64
+    frequency vectors, NRSH's sign), complex64, evanescent entries 0. The phase is reduced
+    to [−π, π] in float64 before cos/sin in float32."""
+    inv = 1.0 / (wavelength_m * wavelength_m)
+    arg = inv - (fx[None, :] * fx[None, :] + fy[:, None] * fy[:, None])
+    ok = arg > 0
+    phase = np.sqrt(np.maximum(arg, 0.0, out=arg), out=arg)
+    phase *= -2.0 * np.pi * distance_m
+    turns = np.rint(phase * (0.5 / np.pi))
+    phase -= turns * (2.0 * np.pi)
+    ph32 = phase.astype(np.float32)
+    del phase, turns
+    blk = np.empty(ph32.shape, dtype=np.complex64)
+    np.cos(ph32, out=blk.real)
+    np.sin(ph32, out=blk.imag)
+    blk[~ok] = 0
+    return blk
 
 
 def _multiply_transfer(spec: np.ndarray, pitch: tuple[float, float], *, wavelength_m: float,
                        distance_m: float, rows: tuple[int, int] | None = None) -> None:
     """``spec *= T`` in place, T the float64-phase ASM transfer function on NRSH's
     frequency grid (as ``propagation.asm_transfer(..., float64_phase=True)``), built in
-    row blocks (no full-size T is held); the phase is reduced mod 2π in float64 before
-    cos/sin in float32."""
+    row blocks (no full-size T is held)."""
     ny, nx = spec.shape
     fx = prop.nrsh_frequencies(nx, pitch[0]).astype(np.float64)
     fy = prop.nrsh_frequencies(ny, pitch[1]).astype(np.float64)
-    inv = 1.0 / (wavelength_m * wavelength_m)
-    k = -2.0 * np.pi * distance_m
-    fx2 = fx * fx
     lo, hi = (0, ny) if rows is None else (max(rows[0], 0), min(rows[1], ny))
     for r0 in range(lo, hi, _TBLOCK):
         r1 = min(r0 + _TBLOCK, hi)
-        arg = inv - (fx2[None, :] + (fy[r0:r1, None] ** 2))
-        ok = arg > 0
-        phase = np.mod(k * np.sqrt(np.maximum(arg, 0.0)), 2 * np.pi).astype(np.float32)
-        blk = np.empty(phase.shape, dtype=np.complex64)
-        np.cos(phase, out=blk.real)
-        np.sin(phase, out=blk.imag)
-        blk[~ok] = 0
-        spec[r0:r1] *= blk
+        spec[r0:r1] *= _transfer_block(fy[r0:r1], fx, wavelength_m=wavelength_m,
+                                       distance_m=distance_m)
 
 
 def _soft_band(s: np.ndarray, lo: float, hi: float, taper_lo: float,
@@ -187,6 +200,8 @@ class FastEngine(EngineBase):
         self.oversample = float(oversample)
         self._spec: dict[int, np.ndarray] = {}
         self._tdone: dict[int, np.ndarray] = {}
+        self._xspec: dict[int, np.ndarray] = {}
+        self._cols: dict[tuple, _ColumnPass] = {}
         self._tres: dict[tuple, np.ndarray] = {}
         self._ng: dict[tuple, int] = {}
         #: colours computed in parallel threads in perspective views (1: sequential)
@@ -224,34 +239,49 @@ class FastEngine(EngineBase):
 
     # -- one-time preparation -----------------------------------------------------------
     def prepare(self, *, aperture_deg: float | None = None, v_angle_deg: float = 0.0,
-                cancel=None):
-        """Generator: the padded spectrum of every colour (one FFT each, kept) times the
-        transfer function — on the rows that orthographic views at ``v_angle_deg`` with
-        aperture ``aperture_deg`` use, or on all rows when ``aperture_deg`` is None.
+                h_angles_deg=None, cancel=None):
+        """Generator: the one-time work of orthographic views, per colour.
 
-        Yields ``Progress("prepare", c, C)``. Rows not prepared are done on first use.
-        Perspective views with an aperture do not need it (see
-        :meth:`prepare_perspective`).
+        With an aperture ψ: the padded rows' x-transform and the column pass of the views
+        at ``v_angle_deg`` (:meth:`orthographic_samples`) on the spectrum columns the
+        bands of ``h_angles_deg`` use (default: every angle, for previews). Without one
+        (``None`` or 0): the padded spectrum times the transfer function (ψ = 0 views).
+        Yields ``Progress("prepare", c, C)``; anything not prepared is done on first use.
+        Perspective views do not need it (see :meth:`prepare_perspective`).
         """
         holo = self.hologram
         n = holo.channels
-        ny = self.padded_shape[0]
-        fy_rows = prop.nrsh_frequencies(ny, holo.pitch[1])
+        nx = self.padded_shape[1]
+        nw = prop.workers()
+        fx = prop.nrsh_frequencies(nx, holo.pitch[0])
         for c in range(n):
             if cancel is not None:
                 cancel.check()
-            rows = None
             if aperture_deg:
-                _, (y0, y1) = ap.band_limits(wavelength_m=holo.wavelengths[c], h_angle_deg=0.0,
-                                             v_angle_deg=v_angle_deg,
-                                             aperture_deg=float(aperture_deg))
-                rows = band_bins(fy_rows, -y1, -y0, apod=False)[0]
-            self._spectrum(c, rows)
+                a = float(aperture_deg)
+                (my, _), (ky, _), start, _ = self._ortho_layout(a)
+                cp = self._column_pass(c, v_angle_deg=v_angle_deg, aperture_deg=a, my=my,
+                                       start_y=float(start[0]), keep_y=ky)
+                if h_angles_deg is None:
+                    cols = np.arange(nx)
+                else:
+                    parts = []
+                    for th in h_angles_deg:
+                        (x0, x1), _ = ap.band_limits(wavelength_m=holo.wavelengths[c],
+                                                     h_angle_deg=float(th),
+                                                     v_angle_deg=v_angle_deg, aperture_deg=a)
+                        parts.append(band_bins(fx, x0, x1, apod=False)[0])
+                    cols = np.unique(np.concatenate(parts)) if parts else np.arange(0)
+                if cols.size:
+                    self._ensure_columns(c, cp, cols, nw)
+            else:
+                self._spectrum(c)
             yield Progress("prepare", c + 1, n, f"{holo.wavelengths[c] * 1e9:g} nm")
 
     @property
     def prepared(self) -> bool:
-        return len(self._spec) == self.hologram.channels
+        return len(self._spec) == self.hologram.channels or len(self._xspec) == \
+            self.hologram.channels
 
     def _spectrum(self, c: int, rows: np.ndarray | None = None) -> np.ndarray:
         """The padded spectrum of colour ``c`` times the transfer function, at least on
@@ -382,6 +412,18 @@ class FastEngine(EngineBase):
         my = min(ny, _round_up(_fast_len(self.oversample * by), step))
         return my, mx
 
+    def _ortho_layout(self, a_deg: float):
+        """((My, Mx) grid, (rows, cols) output cells, first sample position, cell size in
+        hologram pixels) of orthographic views with aperture ψ: the hologram region split
+        into equal cells, one sample at the centre of each."""
+        h, w = self.hologram.shape
+        my, mx = self.orthographic_grid(a_deg)
+        f = 2 if self.config.zero_pad else 1
+        n_out_y, n_out_x = my // f, mx // f
+        cy, cx = h / n_out_y, w / n_out_x  # cell size in hologram pixels (= Ny/My)
+        start = (-0.5 + 0.5 * cy, -0.5 + 0.5 * cx)
+        return (my, mx), (n_out_y, n_out_x), start, (cy, cx)
+
     def orthographic_samples(self, c: int, *, h_angle_deg: float, v_angle_deg: float,
                              aperture_deg: float, size: tuple[int, int],
                              start: tuple[float, float],
@@ -392,61 +434,117 @@ class FastEngine(EngineBase):
         Sample (l, m) is the full-size (padded) reconstruction evaluated at hologram row
         ``start[0] + l·Ny/size[0]``, column ``start[1] + m·Nx/size[1]`` (0-based hologram
         indices, Ny × Nx the padded grid), up to a phase; the whole padded period is
-        returned (``size`` samples), or its first ``keep`` (rows, cols) only (the
-        column pass is then pruned to those columns).
+        returned (``size`` samples), or its first ``keep`` (rows, cols) only.
+
+        The inverse transform is separable and the band's rows (fy) do not depend on θ:
+        its column half (fy → y, with the transfer function and the fy weights) is done
+        once per spectrum column and kept (:class:`_ColumnPass`), shared by every view at
+        the same φ and ψ; a view only does the row half (fx → x) on its band's columns.
         """
         holo, cfg = self.hologram, self.config
-        sfft = prop._sfft()
         nw = workers or prop.workers()
         ny, nx = self.padded_shape
         h, w = holo.shape
         oy, ox = prop.asm_offset((h, w), cfg.zero_pad)
         my, mx = size
         lam = holo.wavelengths[c]
-        (x0, x1), (y0, y1) = ap.band_limits(wavelength_m=lam, h_angle_deg=h_angle_deg,
-                                            v_angle_deg=v_angle_deg,
-                                            aperture_deg=aperture_deg)
+        (x0, x1), _ = ap.band_limits(wavelength_m=lam, h_angle_deg=h_angle_deg,
+                                     v_angle_deg=v_angle_deg, aperture_deg=aperture_deg)
         fx = prop.nrsh_frequencies(nx, holo.pitch[0])
-        fy_rows = prop.nrsh_frequencies(ny, holo.pitch[1])
         cols, wc = band_bins(fx, x0, x1, apod=cfg.apod)
-        rows, wr = band_bins(fy_rows, -y1, -y0, apod=cfg.apod)
-        spec = self._spectrum(c, rows)
-        if cols.size > mx or rows.size > my:
-            raise ParameterError(f"sub-band {rows.size}x{cols.size} larger than the grid "
+        keep_y = my if keep is None else keep[0]
+        keep_x = mx if keep is None else keep[1]
+        cp = self._column_pass(c, v_angle_deg=v_angle_deg, aperture_deg=aperture_deg,
+                               my=my, start_y=float(start[0]), keep_y=keep_y)
+        if cols.size > mx or cp.rows.size > my:
+            raise ParameterError(f"sub-band {cp.rows.size}x{cols.size} larger than the grid "
                                  f"{my}x{mx}", field="oversample")
-        # signed bin numbers, relative to the first bin of the band
+        self._ensure_columns(c, cp, cols, nw)
         kc = np.where(cols >= (nx + 1) // 2, cols - nx, cols)
-        kr = np.where(rows >= (ny + 1) // 2, rows - ny, rows)
-        jc, jr = kc - kc[0], kr - kr[0]
-        # positions in padded coordinates: n = start + offset; shift theorem
+        jc = kc - kc[0]
         sx = start[1] + ox
-        sy = start[0] + oy
-        phx = np.exp(2j * np.pi * jc * (sx / nx)).astype(np.complex64) * wc
-        phy = np.exp(2j * np.pi * jr * (sy / ny)).astype(np.complex64) * wr
-        sub = spec[np.ix_(rows, cols)]
-        sub *= phy[:, None]
-        sub *= phx[None, :]
-        work = np.zeros((my, mx), dtype=np.complex64)
-        work[:jr[-1] + 1, :jc[-1] + 1][np.ix_(jr, jc)] = sub
-        nr = jr[-1] + 1
-        work[:nr] = sfft.ifft(work[:nr], axis=1, overwrite_x=True, workers=nw)
-        if keep is not None:
-            work = sfft.ifft(work[:, :keep[1]], axis=0, workers=nw)[:keep[0]]
-        else:
-            work = sfft.ifft(work, axis=0, overwrite_x=True, workers=nw)
-        work *= np.float32(my * mx / (ny * nx))
-        return work
+        phx = (np.exp(2j * np.pi * jc * (sx / nx)) * wc * (mx / nx)).astype(np.complex64)
+        work = np.zeros((keep_y, mx), dtype=np.complex64)
+        np.multiply(_take_mod(cp.g, int(kc[0]), cols.size, axis=1, view=True), phx[None, :],
+                    out=work[:, :cols.size])
+        _fft(work, 1, inverse=True, nw=nw)
+        return work[:, :keep_x]
+
+    def _xspectrum(self, c: int, nw: int) -> np.ndarray:
+        """(h, Nx): the padded rows of colour ``c`` Fourier-transformed along x (kept)."""
+        xs = self._xspec.get(c)
+        if xs is None:
+            holo = self.hologram
+            h, w = holo.shape
+            nx = self.padded_shape[1]
+            _, ox = prop.asm_offset((h, w), self.config.zero_pad)
+            xs = np.zeros((h, nx), dtype=np.complex64)
+            xs[:, ox:ox + w] = holo.field[:, :, c]
+            _fft(xs, 1, nw=nw)
+            self._xspec[c] = xs
+        return xs
+
+    def _column_pass(self, c: int, *, v_angle_deg: float, aperture_deg: float, my: int,
+                     start_y: float, keep_y: int) -> _ColumnPass:
+        key = (c, float(v_angle_deg), float(aperture_deg), my, start_y, keep_y)
+        cp = self._cols.get(key)
+        if cp is None:
+            holo, cfg = self.hologram, self.config
+            ny, nx = self.padded_shape
+            h, w = holo.shape
+            oy, _ = prop.asm_offset((h, w), cfg.zero_pad)
+            _, (y0, y1) = ap.band_limits(wavelength_m=holo.wavelengths[c], h_angle_deg=0.0,
+                                         v_angle_deg=v_angle_deg, aperture_deg=aperture_deg)
+            fy_rows = prop.nrsh_frequencies(ny, holo.pitch[1])
+            rows, wr = band_bins(fy_rows, -y1, -y0, apod=cfg.apod)
+            kr = np.where(rows >= (ny + 1) // 2, rows - ny, rows)
+            jr = kr - kr[0]
+            phy = (np.exp(2j * np.pi * jr * ((start_y + oy) / ny)) * wr * (my / ny))
+            if len(self._cols) >= 3 * holo.channels:  # a few (φ, ψ) per colour
+                self._cols.pop(next(iter(self._cols)))
+            cp = _ColumnPass(rows=rows, first=int(kr[0]), weights=phy.astype(np.complex64),
+                             fy=fy_rows[rows].astype(np.float64), my=my, keep_y=keep_y, nx=nx)
+            self._cols[key] = cp
+        return cp
+
+    def _ensure_columns(self, c: int, cp: _ColumnPass, cols: np.ndarray, nw: int) -> None:
+        """Compute the column pass of ``cp`` on the chunks holding ``cols``."""
+        chunks = np.unique(np.asarray(cols) // _CCHUNK)
+        todo = chunks[~cp.done[chunks]]
+        if not todo.size:
+            return
+        holo = self.hologram
+        ny, nx = self.padded_shape
+        h, w = holo.shape
+        oy, _ = prop.asm_offset((h, w), self.config.zero_pad)
+        xs = self._xspectrum(c, nw)
+        fx_all = prop.nrsh_frequencies(nx, holo.pitch[0]).astype(np.float64)
+        lam = holo.wavelengths[c]
+        nr = cp.rows.size
+        from hol2lfd_qt.optics.reference import _blocks
+
+        for q0, q1 in _blocks(todo):  # runs of consecutive chunks: larger FFT batches
+            for a0 in range(q0 * _CCHUNK, min(q1 * _CCHUNK, nx), 4 * _CCHUNK):
+                a1 = min(a0 + 4 * _CCHUNK, q1 * _CCHUNK, nx)
+                blk = np.zeros((ny, a1 - a0), dtype=np.complex64)
+                blk[oy:oy + h] = xs[:, a0:a1]
+                _fft(blk, 0, nw=nw)
+                sub = _take_mod(blk, cp.first, nr, axis=0)
+                del blk
+                if self.distance_m != 0:
+                    sub *= _transfer_block(cp.fy, fx_all[a0:a1], wavelength_m=lam,
+                                           distance_m=self.distance_m)
+                sub *= cp.weights[:, None]
+                work = np.zeros((cp.my, a1 - a0), dtype=np.complex64)
+                work[:nr] = sub
+                del sub
+                _fft(work, 0, inverse=True, nw=nw)
+                cp.g[:, a0:a1] = work[:cp.keep_y]
+        cp.done[todo] = True
 
     def _orthographic(self, h_deg: float, v_deg: float, a_deg: float, check):
-        holo, cfg = self.hologram, self.config
-        h, w = holo.shape
-        ny, nx = self.padded_shape
-        my, mx = self.orthographic_grid(a_deg)
-        # output cells: the hologram region split into (oy_n, ox_n) equal cells
-        fy_, fx_ = (2 if cfg.zero_pad else 1), (2 if cfg.zero_pad else 1)
-        n_out_y, n_out_x = my // fy_, mx // fx_
-        cy, cx = h / n_out_y, w / n_out_x  # cell size in hologram pixels (= ny/my)
-        start = (-0.5 + 0.5 * cy, -0.5 + 0.5 * cx)
+        holo = self.hologram
+        (my, mx), (n_out_y, n_out_x), start, (cy, cx) = self._ortho_layout(a_deg)
         total = holo.channels
 
         def one(c, nw=None):
@@ -456,7 +554,7 @@ class FastEngine(EngineBase):
                                           aperture_deg=a_deg, size=(my, mx), start=start,
                                           keep=(n_out_y, n_out_x), workers=nw)
             a = np.abs(u).astype(np.float32)
-            if cfg.save_intensity:
+            if self.config.save_intensity:
                 a *= a
             return a
 
@@ -620,9 +718,9 @@ class FastEngine(EngineBase):
         key = (c, shape)
         t = self._tres.get(key)
         if t is None:
-            t = residual_transfer(shape, self.hologram.pitch,
-                                  wavelength_m=self.hologram.wavelengths[c],
-                                  distance_m=self.distance_m)
+            t = np.fft.fftshift(residual_transfer(shape, self.hologram.pitch,
+                                                  wavelength_m=self.hologram.wavelengths[c],
+                                                  distance_m=self.distance_m))
             t.setflags(write=False)
             if len(self._tres) >= 12:
                 self._tres.pop(next(iter(self._tres)))
@@ -685,60 +783,79 @@ class FastEngine(EngineBase):
         """Generator (yields step labels, checks ``check`` between FFT steps): the split
         transform of one colour; returns its amplitude on the output grid."""
         holo = self.hologram
-        sfft = prop._sfft()
         lam = holo.wavelengths[c]
         plan_y, plan_x = plans
         rs, cs = win.slices
         ngy, ngx = plan_y["N"], plan_x["N"]
+        nbx_, nby_ = plan_x["nb"], plan_y["nb"]
         # forward FFT of the window in the G array, pruned to the band
-        g = holo.field[rs, cs, c]
-        if hann is not None:
-            g = g * hann
         row = np.zeros((win.rows, ngx), dtype=np.complex64)
         c0 = win.first_col - plan_x["base"]
-        row[:, c0:c0 + win.cols] = g
-        row = sfft.fft(row, axis=1, overwrite_x=True, workers=nw)
-        row = _take_mod(row, plan_x["k_lo"], plan_x["nb"], axis=1)
-        row *= plan_x["weights"][None, :]  # commutes with the column FFT
-        col = np.zeros((ngy, plan_x["nb"]), dtype=np.complex64)
+        dst = row[:, c0:c0 + win.cols]
+        dst[...] = holo.field[rs, cs, c]
+        if hann is not None:
+            dst *= hann
+        _fft(row, 1, nw=nw)
+        col = np.zeros((ngy, nbx_), dtype=np.complex64)
         r0 = win.first_row - plan_y["base"]
-        col[r0:r0 + win.rows] = row
+        # × the x weights (they commute with the column FFT), straight into place
+        wx_ = plan_x["weights"]
+        for s0, s1, d0, d1 in _mod_pieces(plan_x["k_lo"], nbx_, ngx):
+            np.multiply(row[:, s0:s1], wx_[d0:d1], out=col[r0:r0 + win.rows, d0:d1])
         del row
-        col = sfft.fft(col, axis=0, overwrite_x=True, workers=nw)
-        band = _take_mod(col, plan_y["k_lo"], plan_y["nb"], axis=0)
-        del col
+        _fft(col, 0, nw=nw)
         yield f"{lam * 1e9:g} nm aperture spectrum"
         if check:
             check()
-        band *= _take_mod(_take_mod(tres, plan_y["k_lo"], plan_y["nb"], axis=0, view=True),
-                          plan_x["k_lo"], plan_x["nb"], axis=1, view=True)
-        band *= plan_y["weights"][:, None]
         nby, nbx = plan_y["Nb"], plan_x["Nb"]
         work = np.zeros((nby, nbx), dtype=np.complex64)
-        work[:plan_y["nb"], :plan_x["nb"]] = band
-        del band
-        work = sfft.ifft2(work, overwrite_x=True, workers=nw)
+        band = work[:nby_, :nbx_]
+        # tres is stored centred (signed bin k at index k + N/2): the band is a view unless
+        # it reaches the Nyquist bin
+        ty0, tx0 = plan_y["k_lo"] + ngy // 2, plan_x["k_lo"] + ngx // 2
+        tband = _take_mod(_take_mod(tres, ty0, nby_, axis=0, view=True), tx0, nbx_, axis=1,
+                          view=True)
+        for s0, s1, d0, d1 in _mod_pieces(plan_y["k_lo"], nby_, ngy):
+            np.multiply(col[s0:s1], tband[d0:d1], out=band[d0:d1])
+        del col
+        band *= plan_y["weights"][:, None]
+        _fft(work, 1, inverse=True, nw=nw)
+        _fft(work, 0, inverse=True, nw=nw)
         yield f"{lam * 1e9:g} nm non-paraxial residual"
         if check:
             check()
         work *= plan_y["chirp"][:, None]
         work *= plan_x["chirp"][None, :]
-        work = sfft.ifft2(work, overwrite_x=True, workers=nw)
+        # the Fresnel FFT: rows in full, then only the columns the output grid reads
+        _fft(work, 1, inverse=True, nw=nw)
+        ky0, ky1, wy = plan_y["interp"]
+        kx0, kx1, wx = plan_x["interp"]
+        kx_lo, kx_n = _index_span(kx0, kx1, nbx)
+        ky_lo, ky_n = _index_span(ky0, ky1, nby)
+        xp = _mod_pieces(kx_lo, kx_n, nbx)
+        for s0, s1, _, _ in xp:
+            _fft(work[:, s0:s1], 0, inverse=True, nw=nw)
+        inten = np.empty((ky_n, kx_n), dtype=np.float32)
+        for s0, s1, d0, d1 in _mod_pieces(ky_lo, ky_n, nby):
+            for u0, u1, e0, e1 in xp:
+                v = work[s0:s1, u0:u1]
+                np.multiply(v.real, v.real, out=inten[d0:d1, e0:e1])
+                inten[d0:d1, e0:e1] += v.imag * v.imag
+        del work
         # g'_d = (Nb/N)·ifft; Fresnel sum = Nb·ifft; × p_b/sqrt(λ|z|) per axis
         scale = np.float32((nby * nby / ngy) * (nbx * nbx / ngx)
                            * plan_x["p_b"] * plan_y["p_b"]
                            / (lam * math.sqrt(abs(plan_x["z_e"] * plan_y["z_e"]))))
-        ky0, ky1, wy = plan_y["interp"]
-        kx0, kx1, wx = plan_x["interp"]
-        rows0 = work[ky0]
-        rows1 = work[ky1]
-        del work
-        i_r = (np.abs(rows0) ** 2) * (1 - wy)[:, None] + (np.abs(rows1) ** 2) * wy[:, None]
-        inten = i_r[:, kx0] * (1 - wx)[None, :] + i_r[:, kx1] * wx[None, :]
         inten *= scale * scale
-        del rows0, rows1, i_r
+        iy0, iy1 = (ky0 - ky_lo) % nby, (ky1 - ky_lo) % nby
+        ix0, ix1 = (kx0 - kx_lo) % nbx, (kx1 - kx_lo) % nbx
+        i_r = inten[iy0] * (1 - wy)[:, None]
+        i_r += inten[iy1] * wy[:, None]
+        del inten
+        out = i_r[:, ix0] * (1 - wx)[None, :]
+        out += i_r[:, ix1] * wx[None, :]
         yield f"{lam * 1e9:g} nm Fresnel {nby}x{nbx}"
-        return self._amp_from_intensity(inten)
+        return self._amp_from_intensity(out)
 
     def _perspective_full(self, win: ap.Window, n_out_y: int, n_out_x: int, check):
         """Fallback: the full ASM of the windowed hologram, intensity binned to the grid."""
@@ -756,6 +873,58 @@ class FastEngine(EngineBase):
         self._pitch = (holo.pitch[0] * w / n_out_x, holo.pitch[1] * h / n_out_y)
         self.last_method = "perspective-full"
         return self._finish(out)
+
+
+class _ColumnPass:
+    """The θ-independent half of orthographic views at one (colour, φ, ψ, grid): per
+    padded-spectrum column, the band's rows × transfer function × fy weights and phase,
+    inverse-transformed over y; ``g`` (keep_y, Nx), filled chunk by chunk (``done``)."""
+
+    def __init__(self, *, rows, first, weights, fy, my, keep_y, nx):
+        self.rows, self.first, self.weights, self.fy = rows, first, weights, fy
+        self.my, self.keep_y = my, keep_y
+        self.g = np.zeros((keep_y, nx), dtype=np.complex64)
+        self.done = np.zeros(-(-nx // _CCHUNK), dtype=bool)
+
+
+def _fft(a: np.ndarray, axis: int, *, inverse: bool = False, nw: int = 1) -> np.ndarray:
+    """In-place FFT of ``a`` along ``axis`` with ``nw`` threads (numpy's normalisation)."""
+    if prop.fft_backend() == "ducc0":
+        import ducc0
+
+        ducc0.fft.c2c(a, axes=(axis,), forward=not inverse, inorm=2 if inverse else 0, out=a,
+                      nthreads=nw)
+        return a
+    sfft = prop._sfft()
+    out = (sfft.ifft if inverse else sfft.fft)(a, axis=axis, overwrite_x=True, workers=nw)
+    if not np.shares_memory(out, a):
+        a[...] = out
+    return a
+
+
+def _mod_pieces(start: int, count: int, n: int) -> list[tuple[int, int, int, int]]:
+    """``count`` consecutive indices from signed ``start`` (mod ``n``) as at most two
+    (src_lo, src_hi, dst_lo, dst_hi) slices: src in the mod-n array, dst in 0…count."""
+    s0 = start % n
+    if s0 + count <= n:
+        return [(s0, s0 + count, 0, count)]
+    first = n - s0
+    return [(s0, n, 0, first), (0, count - first, first, count)]
+
+
+def _index_span(k0: np.ndarray, k1: np.ndarray, n: int) -> tuple[int, int]:
+    """(start, count): the shortest run of consecutive indices mod ``n`` holding every
+    entry of ``k0`` and ``k1`` (the bins a linear interpolation reads)."""
+    used = np.zeros(n, dtype=bool)
+    used[k0] = True
+    used[k1] = True
+    idx = np.nonzero(used)[0]
+    if idx.size == n:
+        return 0, n
+    gaps = np.diff(np.concatenate([idx, [idx[0] + n]]))
+    g = int(np.argmax(gaps))  # the largest gap of unused bins is left out
+    start = int(idx[(g + 1) % idx.size])
+    return start, int(n - gaps[g] + 1)
 
 
 def _take_mod(a: np.ndarray, start: int, count: int, axis: int, *,
