@@ -283,3 +283,20 @@ def test_dices4k_config_at_1024_matches_textbook():
         t = np.where(arg > 0, np.exp(-2j * np.pi * z * np.sqrt(np.maximum(arg, 0))), 0)
         ref = np.abs(np.fft.ifft2(np.fft.fft2(big) * t))[n // 2:n // 2 + n, n // 2:n // 2 + n]
         assert np.linalg.norm(a[:, :, c] - ref) / np.linalg.norm(ref) < 1e-5, lam
+
+
+@pytest.mark.parametrize("view", ["perspective", "orthographic", "nrsh-orthographic"])
+@pytest.mark.parametrize("float64_phase", [False, True])
+def test_literal_engine_equals_pruned_engine(scene, view, float64_phase):
+    """The benchmarks' baseline (every view from scratch, full 2-D FFT pairs, transfer
+    function rebuilt) computes the same numbers as the pruned, caching reference engine."""
+    kw = dict(h_angle_deg=THETA, v_angle_deg=1.0, aperture_deg=PSI, view=view)
+    fast = ReferenceEngine(scene, config(), distance_m=Z, float64_phase=float64_phase)
+    lit = ReferenceEngine(scene, config(), distance_m=Z, float64_phase=float64_phase,
+                          literal=True)
+    a, b = fast.view_amplitude(**kw), lit.view_amplitude(**kw)
+    assert a.shape == b.shape
+    assert np.abs(a - b).max() / a.max() < 2e-5
+    # and the literal engine's output differs from a different view (the check can fail)
+    other = lit.view_amplitude(**{**kw, "h_angle_deg": -THETA})
+    assert np.abs(other - a).max() / a.max() > 1e-2

@@ -104,8 +104,8 @@ def residual_transfer(shape: tuple[int, int], pitch: tuple[float, float], *,
 
 
 _TBLOCK = 256
-#: spectrum columns per chunk of the orthographic column pass
-_CCHUNK = 128
+#: spectrum columns per batch of the orthographic column pass's inverse FFT
+_CCHUNK = 1024
 #: Fresnel output bin spacing as a fraction of the output cell (at most)
 _BIN = 1.0
 
@@ -200,7 +200,8 @@ class FastEngine(EngineBase):
         self.oversample = float(oversample)
         self._spec: dict[int, np.ndarray] = {}
         self._tdone: dict[int, np.ndarray] = {}
-        self._xspec: dict[int, np.ndarray] = {}
+        self._yspec: dict[int, np.ndarray] = {}
+        self._trows: dict[int, tuple] = {}
         self._cols: dict[tuple, _ColumnPass] = {}
         self._tres: dict[tuple, np.ndarray] = {}
         self._ng: dict[tuple, int] = {}
@@ -239,48 +240,32 @@ class FastEngine(EngineBase):
 
     # -- one-time preparation -----------------------------------------------------------
     def prepare(self, *, aperture_deg: float | None = None, v_angle_deg: float = 0.0,
-                h_angles_deg=None, cancel=None):
+                cancel=None):
         """Generator: the one-time work of orthographic views, per colour.
 
-        With an aperture ψ: the padded rows' x-transform and the column pass of the views
-        at ``v_angle_deg`` (:meth:`orthographic_samples`) on the spectrum columns the
-        bands of ``h_angles_deg`` use (default: every angle, for previews). Without one
-        (``None`` or 0): the padded spectrum times the transfer function (ψ = 0 views).
-        Yields ``Progress("prepare", c, C)``; anything not prepared is done on first use.
+        With an aperture ψ: the padded columns' y-transform and the column pass shared by
+        the views at ``v_angle_deg`` (:class:`_ColumnPass`). Without one (``None`` or 0):
+        the padded spectrum times the transfer function (ψ = 0 views). Yields
+        ``Progress("prepare", c, C)``; anything not prepared is done on first use.
         Perspective views do not need it (see :meth:`prepare_perspective`).
         """
         holo = self.hologram
         n = holo.channels
-        nx = self.padded_shape[1]
-        nw = prop.workers()
-        fx = prop.nrsh_frequencies(nx, holo.pitch[0])
         for c in range(n):
             if cancel is not None:
                 cancel.check()
             if aperture_deg:
                 a = float(aperture_deg)
                 (my, _), (ky, _), start, _ = self._ortho_layout(a)
-                cp = self._column_pass(c, v_angle_deg=v_angle_deg, aperture_deg=a, my=my,
-                                       start_y=float(start[0]), keep_y=ky)
-                if h_angles_deg is None:
-                    cols = np.arange(nx)
-                else:
-                    parts = []
-                    for th in h_angles_deg:
-                        (x0, x1), _ = ap.band_limits(wavelength_m=holo.wavelengths[c],
-                                                     h_angle_deg=float(th),
-                                                     v_angle_deg=v_angle_deg, aperture_deg=a)
-                        parts.append(band_bins(fx, x0, x1, apod=False)[0])
-                    cols = np.unique(np.concatenate(parts)) if parts else np.arange(0)
-                if cols.size:
-                    self._ensure_columns(c, cp, cols, nw)
+                self._column_pass(c, v_angle_deg=v_angle_deg, aperture_deg=a, my=my,
+                                  start_y=float(start[0]), keep_y=ky, nw=prop.workers())
             else:
                 self._spectrum(c)
             yield Progress("prepare", c + 1, n, f"{holo.wavelengths[c] * 1e9:g} nm")
 
     @property
     def prepared(self) -> bool:
-        return len(self._spec) == self.hologram.channels or len(self._xspec) == \
+        return len(self._spec) == self.hologram.channels or len(self._yspec) == \
             self.hologram.channels
 
     def _spectrum(self, c: int, rows: np.ndarray | None = None) -> np.ndarray:
@@ -438,146 +423,180 @@ class FastEngine(EngineBase):
 
         The inverse transform is separable and the band's rows (fy) do not depend on θ:
         its column half (fy → y, with the transfer function and the fy weights) is done
-        once per spectrum column and kept (:class:`_ColumnPass`), shared by every view at
-        the same φ and ψ; a view only does the row half (fx → x) on its band's columns.
+        once for every spectrum column and kept (:class:`_ColumnPass`), shared by every
+        view at the same φ and ψ; a view only does the row half (fx → x) on its band's
+        columns, row by row (so rows can be split between threads).
         """
-        holo, cfg = self.hologram, self.config
         nw = workers or prop.workers()
+        band = self._ortho_band(c, h_angle_deg, v_angle_deg, aperture_deg, size, start, keep,
+                                nw)
+        return self._ortho_rows(band, 0, band[0].keep_y, nw)
+
+    def _ortho_band(self, c, h_deg, v_deg, a_deg, size, start, keep, nw):
+        """(column pass, first signed bin, bin count, x weights·phases, Mx, kept cols)."""
+        holo, cfg = self.hologram, self.config
         ny, nx = self.padded_shape
         h, w = holo.shape
-        oy, ox = prop.asm_offset((h, w), cfg.zero_pad)
+        _, ox = prop.asm_offset((h, w), cfg.zero_pad)
         my, mx = size
-        lam = holo.wavelengths[c]
-        (x0, x1), _ = ap.band_limits(wavelength_m=lam, h_angle_deg=h_angle_deg,
-                                     v_angle_deg=v_angle_deg, aperture_deg=aperture_deg)
+        (x0, x1), _ = ap.band_limits(wavelength_m=holo.wavelengths[c], h_angle_deg=h_deg,
+                                     v_angle_deg=v_deg, aperture_deg=a_deg)
         fx = prop.nrsh_frequencies(nx, holo.pitch[0])
         cols, wc = band_bins(fx, x0, x1, apod=cfg.apod)
         keep_y = my if keep is None else keep[0]
         keep_x = mx if keep is None else keep[1]
-        cp = self._column_pass(c, v_angle_deg=v_angle_deg, aperture_deg=aperture_deg,
-                               my=my, start_y=float(start[0]), keep_y=keep_y)
+        cp = self._column_pass(c, v_angle_deg=v_deg, aperture_deg=a_deg, my=my,
+                               start_y=float(start[0]), keep_y=keep_y, nw=nw)
         if cols.size > mx or cp.rows.size > my:
             raise ParameterError(f"sub-band {cp.rows.size}x{cols.size} larger than the grid "
                                  f"{my}x{mx}", field="oversample")
-        self._ensure_columns(c, cp, cols, nw)
         kc = np.where(cols >= (nx + 1) // 2, cols - nx, cols)
         jc = kc - kc[0]
         sx = start[1] + ox
         phx = (np.exp(2j * np.pi * jc * (sx / nx)) * wc * (mx / nx)).astype(np.complex64)
-        work = np.zeros((keep_y, mx), dtype=np.complex64)
-        np.multiply(_take_mod(cp.g, int(kc[0]), cols.size, axis=1, view=True), phx[None, :],
-                    out=work[:, :cols.size])
+        return cp, int(kc[0]), cols.size, phx, mx, keep_x
+
+    def _ortho_rows(self, band, r0: int, r1: int, nw: int) -> np.ndarray:
+        """Rows ``r0:r1`` of an orthographic view: the band's columns of the column pass ×
+        their weights, one inverse FFT along x; the first ``keep_x`` samples."""
+        cp, k0, ncols, phx, mx, keep_x = band
+        nx = cp.g.shape[1]
+        work = np.empty((r1 - r0, mx), dtype=np.complex64)
+        work[:, ncols:] = 0
+        for s0, s1, d0, d1 in _mod_pieces(k0, ncols, nx):
+            np.multiply(cp.g[r0:r1, s0:s1], phx[d0:d1], out=work[:, d0:d1])
         _fft(work, 1, inverse=True, nw=nw)
         return work[:, :keep_x]
 
-    def _xspectrum(self, c: int, nw: int) -> np.ndarray:
-        """(h, Nx): the padded rows of colour ``c`` Fourier-transformed along x (kept)."""
-        xs = self._xspec.get(c)
-        if xs is None:
+    def _yspectrum(self, c: int, nw: int) -> np.ndarray:
+        """(Ny, w): the padded columns of colour ``c`` Fourier-transformed along y (kept)."""
+        ys = self._yspec.get(c)
+        if ys is None:
             holo = self.hologram
             h, w = holo.shape
-            nx = self.padded_shape[1]
-            _, ox = prop.asm_offset((h, w), self.config.zero_pad)
-            xs = np.zeros((h, nx), dtype=np.complex64)
-            xs[:, ox:ox + w] = holo.field[:, :, c]
-            _fft(xs, 1, nw=nw)
-            self._xspec[c] = xs
-        return xs
+            ny = self.padded_shape[0]
+            oy, _ = prop.asm_offset((h, w), self.config.zero_pad)
+            ys = np.zeros((ny, w), dtype=np.complex64)
+            ys[oy:oy + h] = holo.field[:, :, c]
+            _fft(ys, 0, nw=nw)
+            self._yspec[c] = ys
+        return ys
 
     def _column_pass(self, c: int, *, v_angle_deg: float, aperture_deg: float, my: int,
-                     start_y: float, keep_y: int) -> _ColumnPass:
+                     start_y: float, keep_y: int, nw: int) -> _ColumnPass:
+        """The column pass of colour ``c`` for views at (φ, ψ) on an ``my``-row grid
+        (cached): the band rows of the y-spectrum, transformed along x (the padded
+        spectrum on those rows), × the transfer function × the fy weights and phases,
+        inverse-transformed along y; its first ``keep_y`` rows."""
         key = (c, float(v_angle_deg), float(aperture_deg), my, start_y, keep_y)
         cp = self._cols.get(key)
-        if cp is None:
-            holo, cfg = self.hologram, self.config
-            ny, nx = self.padded_shape
-            h, w = holo.shape
-            oy, _ = prop.asm_offset((h, w), cfg.zero_pad)
-            _, (y0, y1) = ap.band_limits(wavelength_m=holo.wavelengths[c], h_angle_deg=0.0,
-                                         v_angle_deg=v_angle_deg, aperture_deg=aperture_deg)
-            fy_rows = prop.nrsh_frequencies(ny, holo.pitch[1])
-            rows, wr = band_bins(fy_rows, -y1, -y0, apod=cfg.apod)
-            kr = np.where(rows >= (ny + 1) // 2, rows - ny, rows)
-            jr = kr - kr[0]
-            phy = (np.exp(2j * np.pi * jr * ((start_y + oy) / ny)) * wr * (my / ny))
-            if len(self._cols) >= 3 * holo.channels:  # a few (φ, ψ) per colour
-                self._cols.pop(next(iter(self._cols)))
-            cp = _ColumnPass(rows=rows, first=int(kr[0]), weights=phy.astype(np.complex64),
-                             fy=fy_rows[rows].astype(np.float64), my=my, keep_y=keep_y, nx=nx)
-            self._cols[key] = cp
-        return cp
-
-    def _ensure_columns(self, c: int, cp: _ColumnPass, cols: np.ndarray, nw: int) -> None:
-        """Compute the column pass of ``cp`` on the chunks holding ``cols``."""
-        chunks = np.unique(np.asarray(cols) // _CCHUNK)
-        todo = chunks[~cp.done[chunks]]
-        if not todo.size:
-            return
-        holo = self.hologram
+        if cp is not None:
+            return cp
+        holo, cfg = self.hologram, self.config
         ny, nx = self.padded_shape
         h, w = holo.shape
-        oy, _ = prop.asm_offset((h, w), self.config.zero_pad)
-        xs = self._xspectrum(c, nw)
-        fx_all = prop.nrsh_frequencies(nx, holo.pitch[0]).astype(np.float64)
+        oy, ox = prop.asm_offset((h, w), cfg.zero_pad)
         lam = holo.wavelengths[c]
-        nr = cp.rows.size
-        from hol2lfd_qt.optics.reference import _blocks
+        _, (y0, y1) = ap.band_limits(wavelength_m=lam, h_angle_deg=0.0,
+                                     v_angle_deg=v_angle_deg, aperture_deg=aperture_deg)
+        fy_rows = prop.nrsh_frequencies(ny, holo.pitch[1])
+        rows, wr = band_bins(fy_rows, -y1, -y0, apod=cfg.apod)
+        kr = np.where(rows >= (ny + 1) // 2, rows - ny, rows)
+        jr = kr - kr[0]
+        phy = (np.exp(2j * np.pi * jr * ((start_y + oy) / ny)) * wr * (my / ny)).astype(
+            np.complex64)
+        nr = rows.size
+        ys = self._yspectrum(c, nw)
+        sb = np.zeros((nr, nx), dtype=np.complex64)
+        for s0, s1, d0, d1 in _mod_pieces(int(kr[0]), nr, ny):
+            sb[d0:d1, ox:ox + w] = ys[s0:s1]
+        _fft(sb, 1, nw=nw)
+        fy = fy_rows[rows].astype(np.float64)
+        fx = prop.nrsh_frequencies(nx, holo.pitch[0]).astype(np.float64)
+        # T depends on fx² and NRSH's grid has f[N−k] = −f[k] exactly (even N): build
+        # the columns 0…N/2 and mirror them
+        half = nx // 2 + 1 if nx % 2 == 0 else nx
+        z = self.distance_m
 
-        for q0, q1 in _blocks(todo):  # runs of consecutive chunks: larger FFT batches
-            for a0 in range(q0 * _CCHUNK, min(q1 * _CCHUNK, nx), 4 * _CCHUNK):
-                a1 = min(a0 + 4 * _CCHUNK, q1 * _CCHUNK, nx)
-                blk = np.zeros((ny, a1 - a0), dtype=np.complex64)
-                blk[oy:oy + h] = xs[:, a0:a1]
-                _fft(blk, 0, nw=nw)
-                sub = _take_mod(blk, cp.first, nr, axis=0)
-                del blk
-                if self.distance_m != 0:
-                    sub *= _transfer_block(cp.fy, fx_all[a0:a1], wavelength_m=lam,
-                                           distance_m=self.distance_m)
-                sub *= cp.weights[:, None]
-                work = np.zeros((cp.my, a1 - a0), dtype=np.complex64)
-                work[:nr] = sub
-                del sub
-                _fft(work, 0, inverse=True, nw=nw)
-                cp.g[:, a0:a1] = work[:cp.keep_y]
-        cp.done[todo] = True
+        def rows_block(b0):
+            b1 = min(b0 + _TBLOCK // 2, nr)
+            if z != 0:
+                t = _transfer_block(fy[b0:b1], fx[:half], wavelength_m=lam, distance_m=z)
+                sb[b0:b1, :half] *= t
+                if half < nx:
+                    sb[b0:b1, half:] *= t[:, nx - half:0:-1]
+            sb[b0:b1] *= phy[b0:b1, None]
+
+        blocks = range(0, nr, _TBLOCK // 2)
+        if nw > 1:  # element-wise numpy work: split between threads
+            from concurrent.futures import ThreadPoolExecutor
+
+            with ThreadPoolExecutor(max_workers=nw) as ex:
+                list(ex.map(rows_block, blocks))
+        else:
+            for b0 in blocks:
+                rows_block(b0)
+        g = np.empty((keep_y, nx), dtype=np.complex64)
+        for a0 in range(0, nx, _CCHUNK):
+            a1 = min(a0 + _CCHUNK, nx)
+            work = np.zeros((my, a1 - a0), dtype=np.complex64)
+            work[:nr] = sb[:, a0:a1]
+            _fft(work, 0, inverse=True, nw=nw)
+            g[:, a0:a1] = work[:keep_y]
+        if len(self._cols) >= 3 * holo.channels:  # a few (φ, ψ) per colour
+            self._cols.pop(next(iter(self._cols)))
+        cp = _ColumnPass(rows=rows, g=g, keep_y=keep_y)
+        self._cols[key] = cp
+        return cp
 
     def _orthographic(self, h_deg: float, v_deg: float, a_deg: float, check):
         holo = self.hologram
         (my, mx), (n_out_y, n_out_x), start, (cy, cx) = self._ortho_layout(a_deg)
         total = holo.channels
+        res = np.empty((n_out_y, n_out_x, total), dtype=np.float32)
+        threads = max(1, min(self.threads, prop.workers()))
+        intensity = self.config.save_intensity
 
-        def one(c, nw=None):
-            if check:
-                check()
-            u = self.orthographic_samples(c, h_angle_deg=h_deg, v_angle_deg=v_deg,
-                                          aperture_deg=a_deg, size=(my, mx), start=start,
-                                          keep=(n_out_y, n_out_x), workers=nw)
-            a = np.abs(u).astype(np.float32)
-            if self.config.save_intensity:
-                a *= a
-            return a
+        def band_of(c, nw):
+            return self._ortho_band(c, h_deg, v_deg, a_deg, (my, mx), start,
+                                    (n_out_y, n_out_x), nw)
 
-        out = []
-        if min(self.threads, total) > 1:
+        def rows_of(band, c, r0, r1, nw):
+            dst = res[r0:r1, :, c]
+            np.abs(self._ortho_rows(band, r0, r1, nw), out=dst)
+            if intensity:
+                np.multiply(dst, dst, out=dst)
+
+        label = f"orthographic {my}x{mx}"
+        if threads == 1:
+            for c in range(total):
+                if check:
+                    check()
+                rows_of(band_of(c, prop.workers()), c, 0, n_out_y, prop.workers())
+                yield Progress("fft", c + 1, total, f"{holo.wavelengths[c] * 1e9:g} nm {label}")
+        else:
             from concurrent.futures import ThreadPoolExecutor
 
-            with ThreadPoolExecutor(max_workers=min(self.threads, total)) as ex:
-                futures = [ex.submit(one, c, 1) for c in range(total)]
-                for c, fut in enumerate(futures):
-                    out.append(fut.result())
-                    yield Progress("fft", c + 1, total,
-                                   f"{holo.wavelengths[c] * 1e9:g} nm orthographic {my}x{mx}")
+            with ThreadPoolExecutor(max_workers=threads) as ex:
+                bands = []
+                for c in range(total):  # column passes: built once, FFTs threaded
+                    bands.append(band_of(c, prop.workers()))
                     if check:
                         check()
-        else:
-            for c in range(total):
-                out.append(one(c))
-                yield Progress("fft", c + 1, total,
-                               f"{holo.wavelengths[c] * 1e9:g} nm orthographic {my}x{mx}")
+                # each colour's rows split between the threads (balanced, all parallel)
+                cuts = np.linspace(0, n_out_y, threads + 1).astype(int)
+                for c in range(total):
+                    futs = [ex.submit(rows_of, bands[c], c, int(r0), int(r1), 1)
+                            for r0, r1 in zip(cuts[:-1], cuts[1:], strict=True)]
+                    for f in futs:
+                        f.result()
+                    yield Progress("fft", c + 1, total,
+                                   f"{holo.wavelengths[c] * 1e9:g} nm {label}")
+                    if check:
+                        check()
         self._pitch = (holo.pitch[0] * cx, holo.pitch[1] * cy)
         self.last_method = "orthographic-subband"
-        return self._finish(out)
+        return res
 
     # -- perspective ----------------------------------------------------------------------
     def perspective_grid(self, aperture_deg: float) -> tuple[int, int]:
@@ -727,6 +746,19 @@ class FastEngine(EngineBase):
             self._tres[key] = t
         return t
 
+    def _tres_rows(self, c: int, tres: np.ndarray, plan_y: dict) -> np.ndarray:
+        """The band rows of a (centred) residual transfer function × the y weights, kept
+        while the y plan stays the same (a horizontal sweep: every view)."""
+        ngy = tres.shape[0]
+        key = (c, id(tres), plan_y["k_lo"], plan_y["nb"], plan_y["weights"].tobytes())
+        hit = self._trows.get(c)
+        if hit is not None and hit[0] == key:
+            return hit[1]
+        rows = _take_mod(tres, plan_y["k_lo"] + ngy // 2, plan_y["nb"], axis=0) * \
+            plan_y["weights"][:, None]
+        self._trows[c] = (key, rows)
+        return rows
+
     def _perspective(self, win: ap.Window, a_deg: float, check):
         holo, cfg = self.hologram, self.config
         h, w = holo.shape
@@ -810,15 +842,13 @@ class FastEngine(EngineBase):
         nby, nbx = plan_y["Nb"], plan_x["Nb"]
         work = np.zeros((nby, nbx), dtype=np.complex64)
         band = work[:nby_, :nbx_]
-        # tres is stored centred (signed bin k at index k + N/2): the band is a view unless
-        # it reaches the Nyquist bin
-        ty0, tx0 = plan_y["k_lo"] + ngy // 2, plan_x["k_lo"] + ngx // 2
-        tband = _take_mod(_take_mod(tres, ty0, nby_, axis=0, view=True), tx0, nbx_, axis=1,
-                          view=True)
+        # tres is stored centred (signed bin k at index k + N/2), its band rows already
+        # × the y weights: the band is a view unless it reaches the Nyquist bin
+        tx0 = plan_x["k_lo"] + ngx // 2
+        tband = _take_mod(self._tres_rows(c, tres, plan_y), tx0, nbx_, axis=1, view=True)
         for s0, s1, d0, d1 in _mod_pieces(plan_y["k_lo"], nby_, ngy):
             np.multiply(col[s0:s1], tband[d0:d1], out=band[d0:d1])
         del col
-        band *= plan_y["weights"][:, None]
         _fft(work, 1, inverse=True, nw=nw)
         _fft(work, 0, inverse=True, nw=nw)
         yield f"{lam * 1e9:g} nm non-paraxial residual"
@@ -838,22 +868,19 @@ class FastEngine(EngineBase):
         inten = np.empty((ky_n, kx_n), dtype=np.float32)
         for s0, s1, d0, d1 in _mod_pieces(ky_lo, ky_n, nby):
             for u0, u1, e0, e1 in xp:
-                v = work[s0:s1, u0:u1]
-                np.multiply(v.real, v.real, out=inten[d0:d1, e0:e1])
-                inten[d0:d1, e0:e1] += v.imag * v.imag
+                np.abs(work[s0:s1, u0:u1], out=inten[d0:d1, e0:e1])
         del work
+        np.multiply(inten, inten, out=inten)
         # g'_d = (Nb/N)·ifft; Fresnel sum = Nb·ifft; × p_b/sqrt(λ|z|) per axis
         scale = np.float32((nby * nby / ngy) * (nbx * nbx / ngx)
                            * plan_x["p_b"] * plan_y["p_b"]
                            / (lam * math.sqrt(abs(plan_x["z_e"] * plan_y["z_e"]))))
         inten *= scale * scale
-        iy0, iy1 = (ky0 - ky_lo) % nby, (ky1 - ky_lo) % nby
-        ix0, ix1 = (kx0 - kx_lo) % nbx, (kx1 - kx_lo) % nbx
-        i_r = inten[iy0] * (1 - wy)[:, None]
-        i_r += inten[iy1] * wy[:, None]
+        # linear interpolation onto the output grid: two sparse (2 entries a row) products
+        my_ = _interp_matrix((ky0 - ky_lo) % nby, (ky1 - ky_lo) % nby, wy, ky_n)
+        mx_ = _interp_matrix((kx0 - kx_lo) % nbx, (kx1 - kx_lo) % nbx, wx, kx_n)
+        out = np.ascontiguousarray((mx_ @ (my_ @ inten).T).T, dtype=np.float32)
         del inten
-        out = i_r[:, ix0] * (1 - wx)[None, :]
-        out += i_r[:, ix1] * wx[None, :]
         yield f"{lam * 1e9:g} nm Fresnel {nby}x{nbx}"
         return self._amp_from_intensity(out)
 
@@ -876,15 +903,12 @@ class FastEngine(EngineBase):
 
 
 class _ColumnPass:
-    """The θ-independent half of orthographic views at one (colour, φ, ψ, grid): per
-    padded-spectrum column, the band's rows × transfer function × fy weights and phase,
-    inverse-transformed over y; ``g`` (keep_y, Nx), filled chunk by chunk (``done``)."""
+    """The θ-independent half of orthographic views at one (colour, φ, ψ, grid): for
+    every padded-spectrum column, the band's rows × transfer function × fy weights and
+    phases, inverse-transformed over y; ``g`` (keep_y, Nx)."""
 
-    def __init__(self, *, rows, first, weights, fy, my, keep_y, nx):
-        self.rows, self.first, self.weights, self.fy = rows, first, weights, fy
-        self.my, self.keep_y = my, keep_y
-        self.g = np.zeros((keep_y, nx), dtype=np.complex64)
-        self.done = np.zeros(-(-nx // _CCHUNK), dtype=bool)
+    def __init__(self, *, rows: np.ndarray, g: np.ndarray, keep_y: int):
+        self.rows, self.g, self.keep_y = rows, g, keep_y
 
 
 def _fft(a: np.ndarray, axis: int, *, inverse: bool = False, nw: int = 1) -> np.ndarray:
@@ -900,6 +924,17 @@ def _fft(a: np.ndarray, axis: int, *, inverse: bool = False, nw: int = 1) -> np.
     if not np.shares_memory(out, a):
         a[...] = out
     return a
+
+
+def _interp_matrix(k0: np.ndarray, k1: np.ndarray, w: np.ndarray, n_in: int):
+    """Sparse (len(k0), n_in) float32 matrix of linear interpolation: row i holds
+    1 − w[i] at k0[i] and w[i] at k1[i]."""
+    import scipy.sparse as sp
+
+    n = k0.size
+    rows = np.concatenate([np.arange(n), np.arange(n)])
+    vals = np.concatenate([1 - w, w]).astype(np.float32)
+    return sp.csr_matrix((vals, (rows, np.concatenate([k0, k1]))), shape=(n, n_in))
 
 
 def _mod_pieces(start: int, count: int, n: int) -> list[tuple[int, int, int, int]]:

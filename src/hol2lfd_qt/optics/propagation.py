@@ -380,6 +380,64 @@ def asm_steps(
     return out
 
 
+def asm_literal_steps(
+    field: np.ndarray,
+    *,
+    pitch: tuple[float, float],
+    wavelength_m: float,
+    distance_m: float,
+    zero_pad: bool = False,
+    float64_phase: bool = False,
+    window=None,
+    apod: bool = False,
+    band: tuple[np.ndarray, np.ndarray] | None = None,
+    check: Callable[[], None] | None = None,
+):
+    """ASM exactly as NRSH runs it, with nothing saved between calls (a generator like
+    :func:`asm_steps`): the masked field in a fresh zero-padded array, a full 2-D FFT,
+    the transfer function built afresh (no cache), optionally × a separable spectrum mask
+    ``band`` = (row weights, column weights) in FFT order (the physical orthographic view
+    done the naive way), a full 2-D inverse FFT, the crop. No pruned passes. The numbers
+    equal :func:`asm_steps` to float rounding; this is the cost baseline of the benchmarks.
+    """
+    h, w = field.shape
+    if distance_m == 0 and band is None:
+        return field.astype(np.complex64, copy=True)
+    ph, pw = asm_padded_shape((h, w), zero_pad)
+    oy, ox = asm_offset((h, w), zero_pad)
+    work = np.zeros((ph, pw), dtype=np.complex64)
+    if window is None:
+        work[oy:oy + h, ox:ox + w] = field
+    else:
+        r0, r1 = window.first_row, window.last_row + 1
+        c0, c1 = window.first_col, window.last_col + 1
+        dst = work[oy + r0:oy + r1, ox + c0:ox + c1]
+        dst[...] = field[r0:r1, c0:c1]
+        if apod:
+            from hol2lfd_qt.optics.aperture import hann2d
+
+            dst *= hann2d(r1 - r0, c1 - c0)
+    if check:
+        check()
+    fft_inplace(work, (0, 1))
+    yield "fft"
+    if check:
+        check()
+    if distance_m != 0:
+        work *= asm_transfer((ph, pw), pitch, wavelength_m=wavelength_m,
+                             distance_m=distance_m, float64_phase=float64_phase, cache=False)
+    if band is not None:
+        work *= band[0][:, None]
+        work *= band[1][None, :]
+    yield "multiply"
+    if check:
+        check()
+    fft_inplace(work, (0, 1), inverse=True)
+    out = np.array(work[oy:oy + h, ox:ox + w], copy=True)
+    yield "ifft"
+    return out
+
+
 def asm(field: np.ndarray, **kw) -> np.ndarray:
     """ASM propagation of one channel (see :func:`asm_steps` for the parameters)."""
     gen = asm_steps(field, **kw)
@@ -561,7 +619,7 @@ def nyquist(pitch_m: float) -> float:
 
 
 __all__ = [
-    "asm", "asm_steps", "asm_transfer", "asm_inverse", "clear_cache", "cache_info",
+    "asm", "asm_steps", "asm_literal_steps", "asm_transfer", "asm_inverse", "clear_cache", "cache_info",
     "fresnel", "fourier_fresnel", "fresnel_output_pitch", "nrsh_frequencies",
     "resample_amplitude", "spectrum_bins",
 ]

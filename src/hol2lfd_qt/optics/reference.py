@@ -57,13 +57,20 @@ class ReferenceEngine(EngineBase):
         Reconstruction distance z (NRSH sign convention).
     float64_phase : bool
         ASM phase in float64 instead of NRSH's float32.
+    literal : bool
+        Compute every ASM view (perspective and orthographic) the way NRSH does, with
+        nothing kept or pruned: per view and colour a fresh zero-padded array, a full 2-D
+        FFT pair and a newly built transfer function
+        (:func:`~hol2lfd_qt.optics.propagation.asm_literal_steps`). The same numbers to
+        float rounding, several times slower; the benchmarks' cost baseline.
     """
 
     name = "reference"
 
     def __init__(self, hologram: Hologram, config: NRSHConfig, *, distance_m: float,
-                 float64_phase: bool = False):
+                 float64_phase: bool = False, literal: bool = False):
         self.check_inputs(hologram, config, distance_m)
+        self.literal = bool(literal)
         self.hologram = hologram
         self.config = config
         self.distance_m = float(distance_m)
@@ -115,7 +122,7 @@ class ReferenceEngine(EngineBase):
         per = {"asm": 3, "fresnel": 1, "fourier-fresnel": 1}[self.method]
         if view == "nrsh-orthographic":
             per += 1
-        if view == "orthographic":
+        if view == "orthographic" and not (self.literal and self.method == "asm"):
             per = 1
         return per * self.hologram.channels
 
@@ -201,6 +208,10 @@ class ReferenceEngine(EngineBase):
         f = holo.channel(c)
         lam = holo.wavelengths[c]
         z = self.distance_m
+        if cfg.method == "asm" and self.literal:
+            return (yield from prop.asm_literal_steps(
+                f, pitch=holo.pitch, wavelength_m=lam, distance_m=z, zero_pad=cfg.zero_pad,
+                float64_phase=self.float64_phase, window=win, apod=cfg.apod, check=check))
         if cfg.method == "asm":
             shape = prop.asm_padded_shape(holo.shape, cfg.zero_pad)
             if self._work is None or self._work.shape != shape:
@@ -297,6 +308,13 @@ class ReferenceEngine(EngineBase):
             wgt = np.ones(idx.size)
         return idx, wgt.astype(np.float32)
 
+    def _band_mask(self, freqs: np.ndarray, lo: float, hi: float) -> np.ndarray:
+        """The band's (Hann) weights as a full FFT-order vector (0 outside the band)."""
+        idx, wgt = self._band_weights(freqs, lo, hi)
+        m = np.zeros(freqs.size, dtype=np.float32)
+        m[idx] = wgt
+        return m
+
     def _orthographic(self, h_deg: float, v_deg: float, a_deg: float, check):
         """Physical orthographic view: the directions within ψ of (θ, φ).
 
@@ -325,6 +343,18 @@ class ReferenceEngine(EngineBase):
         for c, lam in enumerate(holo.wavelengths):
             if check:
                 check()
+            if self.literal:
+                band = None
+                if a_deg > 0:
+                    (x0, x1), (y0, y1) = ap.band_limits(wavelength_m=lam, h_angle_deg=h_deg,
+                                                        v_angle_deg=v_deg, aperture_deg=a_deg)
+                    band = (self._band_mask(fy_rows, -y1, -y0), self._band_mask(fx, x0, x1))
+                u = yield from prop.asm_literal_steps(
+                    holo.channel(c), pitch=holo.pitch, wavelength_m=lam,
+                    distance_m=self.distance_m, zero_pad=cfg.zero_pad,
+                    float64_phase=self.float64_phase, band=band, check=check)
+                out.append(amplitude(u, intensity=cfg.save_intensity))
+                continue
             spec = self._ortho_spec.get(c)
             if spec is None:
                 spec = np.zeros(shape, dtype=np.complex64)
