@@ -8,9 +8,11 @@ padding, Hann apodisation), z = 1.7 mm × size/4096, ψ = 6°, θ = −20…20°
 The scene is a cloud of point sources (in focus at the centre, mid-field and near the
 edges and a corner, plus points in front of and behind the focus).
 
-For each view model it prints: the reference engine's time (its one-time preparation,
-its first view and its second view; the 48-view figure is extrapolated as prep + first +
-47 × second), the fast engine's preparation and 48-view sweep times and the ratio, the time
+For each view model it prints: the time of NRSH's own method (``ReferenceEngine(...,
+literal=True)``: every view from scratch, a full zero-padded FFT pair per colour and the
+transfer function rebuilt; 48 × the mean of two views), the reference engine's time (pruned
+passes and kept spectra; its first view and its second view, the 48-view figure
+extrapolated as first + 47 × second), the fast engine's preparation and 48-view sweep times and the ratio, the time
 to the first preview, peak memory (RSS sampled every 20 ms) of each phase, and the
 agreement (NCC of intensity area-averaged to the 420 × 560 tile grid, over the whole image,
 its central half and the outer frame; positions and rms widths of the in-focus spots) for
@@ -187,6 +189,24 @@ def main(argv=None) -> int:
                 ref_imgs[th] = a.astype(np.float32) ** 2
                 del a
             del ref
+        # NRSH's own way (literal): every view from scratch, full padded FFT pair, the
+        # transfer function rebuilt (float32 phase, as NRSH), timed on two views
+        gc.collect()
+        prop.clear_cache()
+        with PeakRSS() as ml:
+            lit = ReferenceEngine(holo, cfg, distance_m=z, literal=True)
+            lt = []
+            for th in check_angles[:2]:
+                t = time.perf_counter()
+                lit.view_amplitude(h_angle_deg=th, v_angle_deg=0, aperture_deg=psi, view=view)
+                lt.append(time.perf_counter() - t)
+            del lit
+        r["literal_view_s"] = lt
+        r["literal_48_estimate_s"] = args.views * float(np.mean(lt))
+        r["literal_peak_rss_gib"] = ml.gib
+        print(f"NRSH-literal reference: views {', '.join(f'{x:.2f}' for x in lt)} s → "
+              f"{args.views} views ≈ {r['literal_48_estimate_s']:.1f} s, peak RSS "
+              f"{ml.gib:.2f} GiB", flush=True)
         r["reference_view_s"] = times
         r["reference_total_s"] = time.perf_counter() - t0
         first, second = times[0], times[1]
@@ -225,12 +245,18 @@ def main(argv=None) -> int:
         total_fast = r["fast_prepare_s"] + r["fast_sweep_s"]
         r["fast_total_s"] = total_fast
         r["ratio"] = r["reference_48_estimate_s"] / total_fast
+        r["ratio_literal"] = r["literal_48_estimate_s"] / total_fast
+        r["ratio_views_only"] = r["reference_48_estimate_s"] / r["fast_sweep_s"]
+        r["ratio_literal_views_only"] = r["literal_48_estimate_s"] / r["fast_sweep_s"]
         r["agreement"] = {str(k): v for k, v in agree.items()}
         print(f"fast: prepare {r['fast_prepare_s']:.2f} s + {args.views} views "
               f"{r['fast_sweep_s']:.2f} s = {total_fast:.2f} s ({r['fast_sweep_s'] / args.views:.3f}"
               f" s/view); output {shape[1]}×{shape[0]} at "
               f"{eng_pitch_um(r['fast_output_pitch_m'])} µm; peak RSS {m.gib:.2f} GiB", flush=True)
-        print(f"ratio reference/fast: {r['ratio']:.1f}×", flush=True)
+        print(f"ratio NRSH-literal/fast: {r['ratio_literal']:.1f}× "
+              f"({r['ratio_literal_views_only']:.1f}× without the fast preparation); "
+              f"pruned reference/fast: {r['ratio']:.1f}× ({r['ratio_views_only']:.1f}×)",
+              flush=True)
         for th, a in agree.items():
             pos = max((e for _, e in a["spot_position_error_tile_px"]), default=float("nan"))
             wid = [w for _, w in a["spot_width_ratio"]]

@@ -820,42 +820,67 @@ class FastEngine(EngineBase):
         rs, cs = win.slices
         ngy, ngx = plan_y["N"], plan_x["N"]
         nbx_, nby_ = plan_x["nb"], plan_y["nb"]
-        # forward FFT of the window in the G array, pruned to the band
+        # forward FFT of the window in the G array, pruned to the band; the element-wise
+        # steps are split by rows between ``nw`` threads (numpy releases the GIL)
         row = np.zeros((win.rows, ngx), dtype=np.complex64)
         c0 = win.first_col - plan_x["base"]
-        dst = row[:, c0:c0 + win.cols]
-        dst[...] = holo.field[rs, cs, c]
-        if hann is not None:
-            dst *= hann
+        src = holo.field[rs, cs, c]
+
+        def place(r0_, r1_):
+            dst = row[r0_:r1_, c0:c0 + win.cols]
+            dst[...] = src[r0_:r1_]
+            if hann is not None:
+                dst *= hann[r0_:r1_]
+
+        _par(place, win.rows, nw)
         _fft(row, 1, nw=nw)
         col = np.zeros((ngy, nbx_), dtype=np.complex64)
         r0 = win.first_row - plan_y["base"]
         # × the x weights (they commute with the column FFT), straight into place
         wx_ = plan_x["weights"]
-        for s0, s1, d0, d1 in _mod_pieces(plan_x["k_lo"], nbx_, ngx):
-            np.multiply(row[:, s0:s1], wx_[d0:d1], out=col[r0:r0 + win.rows, d0:d1])
-        del row
+        xpieces = _mod_pieces(plan_x["k_lo"], nbx_, ngx)
+
+        def weigh(r0_, r1_):
+            for s0, s1, d0, d1 in xpieces:
+                np.multiply(row[r0_:r1_, s0:s1], wx_[d0:d1],
+                            out=col[r0 + r0_:r0 + r1_, d0:d1])
+
+        _par(weigh, win.rows, nw)
+        row = None
         _fft(col, 0, nw=nw)
         yield f"{lam * 1e9:g} nm aperture spectrum"
         if check:
             check()
         nby, nbx = plan_y["Nb"], plan_x["Nb"]
         work = np.zeros((nby, nbx), dtype=np.complex64)
-        band = work[:nby_, :nbx_]
         # tres is stored centred (signed bin k at index k + N/2), its band rows already
         # × the y weights: the band is a view unless it reaches the Nyquist bin
         tx0 = plan_x["k_lo"] + ngx // 2
         tband = _take_mod(self._tres_rows(c, tres, plan_y), tx0, nbx_, axis=1, view=True)
-        for s0, s1, d0, d1 in _mod_pieces(plan_y["k_lo"], nby_, ngy):
-            np.multiply(col[s0:s1], tband[d0:d1], out=band[d0:d1])
-        del col
+        ypieces = _mod_pieces(plan_y["k_lo"], nby_, ngy)
+
+        def residual(d_lo, d_hi):  # band rows d_lo:d_hi
+            for s0, _s1, d0, d1 in ypieces:
+                lo, hi = max(d0, d_lo), min(d1, d_hi)
+                if lo < hi:
+                    np.multiply(col[s0 + lo - d0:s0 + hi - d0], tband[lo:hi],
+                                out=work[lo:hi, :nbx_])
+
+        _par(residual, nby_, nw)
+        col = None
         _fft(work, 1, inverse=True, nw=nw)
         _fft(work, 0, inverse=True, nw=nw)
         yield f"{lam * 1e9:g} nm non-paraxial residual"
         if check:
             check()
-        work *= plan_y["chirp"][:, None]
-        work *= plan_x["chirp"][None, :]
+        chy, chx = plan_y["chirp"], plan_x["chirp"]
+
+        def chirp(r0_, r1_):
+            blk = work[r0_:r1_]
+            blk *= chy[r0_:r1_, None]
+            blk *= chx[None, :]
+
+        _par(chirp, nby, nw)
         # the Fresnel FFT: rows in full, then only the columns the output grid reads
         _fft(work, 1, inverse=True, nw=nw)
         ky0, ky1, wy = plan_y["interp"]
@@ -866,11 +891,20 @@ class FastEngine(EngineBase):
         for s0, s1, _, _ in xp:
             _fft(work[:, s0:s1], 0, inverse=True, nw=nw)
         inten = np.empty((ky_n, kx_n), dtype=np.float32)
-        for s0, s1, d0, d1 in _mod_pieces(ky_lo, ky_n, nby):
-            for u0, u1, e0, e1 in xp:
-                np.abs(work[s0:s1, u0:u1], out=inten[d0:d1, e0:e1])
-        del work
-        np.multiply(inten, inten, out=inten)
+        ip = _mod_pieces(ky_lo, ky_n, nby)
+
+        def intensity(d_lo, d_hi):
+            for s0, _s1, d0, d1 in ip:
+                lo, hi = max(d0, d_lo), min(d1, d_hi)
+                if lo >= hi:
+                    continue
+                for u0, u1, e0, e1 in xp:
+                    dst = inten[lo:hi, e0:e1]
+                    np.abs(work[s0 + lo - d0:s0 + hi - d0, u0:u1], out=dst)
+                    np.multiply(dst, dst, out=dst)
+
+        _par(intensity, ky_n, nw)
+        work = None
         # g'_d = (Nb/N)·ifft; Fresnel sum = Nb·ifft; × p_b/sqrt(λ|z|) per axis
         scale = np.float32((nby * nby / ngy) * (nbx * nbx / ngx)
                            * plan_x["p_b"] * plan_y["p_b"]
@@ -880,7 +914,7 @@ class FastEngine(EngineBase):
         my_ = _interp_matrix((ky0 - ky_lo) % nby, (ky1 - ky_lo) % nby, wy, ky_n)
         mx_ = _interp_matrix((kx0 - kx_lo) % nbx, (kx1 - kx_lo) % nbx, wx, kx_n)
         out = np.ascontiguousarray((mx_ @ (my_ @ inten).T).T, dtype=np.float32)
-        del inten
+        inten = None
         yield f"{lam * 1e9:g} nm Fresnel {nby}x{nbx}"
         return self._amp_from_intensity(out)
 
@@ -924,6 +958,27 @@ def _fft(a: np.ndarray, axis: int, *, inverse: bool = False, nw: int = 1) -> np.
     if not np.shares_memory(out, a):
         a[...] = out
     return a
+
+
+_POOL = None
+
+
+def _par(fn, n: int, nw: int) -> None:
+    """``fn(r0, r1)`` over ``nw`` contiguous parts of ``range(n)`` in a shared thread pool
+    (element-wise numpy work releases the GIL); inline when ``nw`` ≤ 1 or ``n`` is small.
+    Never call it from a task of the same pool."""
+    global _POOL
+    if nw <= 1 or n < 128:
+        fn(0, n)
+        return
+    from concurrent.futures import ThreadPoolExecutor
+
+    if _POOL is None or _POOL._max_workers < nw:
+        _POOL = ThreadPoolExecutor(max_workers=nw, thread_name_prefix="hol2lfd-rows")
+    cuts = np.linspace(0, n, nw + 1).astype(int)
+    futs = [_POOL.submit(fn, int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+    for f in futs:
+        f.result()
 
 
 def _interp_matrix(k0: np.ndarray, k1: np.ndarray, w: np.ndarray, n_in: int):
