@@ -201,7 +201,8 @@ class FastEngine(EngineBase):
         self._spec: dict[int, np.ndarray] = {}
         self._tdone: dict[int, np.ndarray] = {}
         self._yspec: dict[int, np.ndarray] = {}
-        self._trows: dict[int, tuple] = {}
+        self._obuf: dict[tuple, list] = {}
+        self._bufs: dict[tuple, np.ndarray] = {}
         self._cols: dict[tuple, _ColumnPass] = {}
         self._tres: dict[tuple, np.ndarray] = {}
         self._ng: dict[tuple, int] = {}
@@ -430,7 +431,7 @@ class FastEngine(EngineBase):
         nw = workers or prop.workers()
         band = self._ortho_band(c, h_angle_deg, v_angle_deg, aperture_deg, size, start, keep,
                                 nw)
-        return self._ortho_rows(band, 0, band[0].keep_y, nw)
+        return np.array(self._ortho_rows(c, band, 0, band[0].keep_y, nw), copy=True)
 
     def _ortho_band(self, c, h_deg, v_deg, a_deg, size, start, keep, nw):
         """(column pass, first signed bin, bin count, x weights·phases, Mx, kept cols)."""
@@ -456,17 +457,26 @@ class FastEngine(EngineBase):
         phx = (np.exp(2j * np.pi * jc * (sx / nx)) * wc * (mx / nx)).astype(np.complex64)
         return cp, int(kc[0]), cols.size, phx, mx, keep_x
 
-    def _ortho_rows(self, band, r0: int, r1: int, nw: int) -> np.ndarray:
-        """Rows ``r0:r1`` of an orthographic view: the band's columns of the column pass ×
-        their weights, one inverse FFT along x; the first ``keep_x`` samples."""
+    def _ortho_rows(self, c: int, band, r0: int, r1: int, nw: int) -> np.ndarray:
+        """Rows ``r0:r1`` of an orthographic view of colour ``c``: the band's columns of
+        the column pass × their weights, one inverse FFT along x; the first ``keep_x``
+        samples, as a view into a buffer kept for (c, r0, r1) and reused by the next
+        view (its input's zero tail is kept, so it is not cleared per view)."""
         cp, k0, ncols, phx, mx, keep_x = band
         nx = cp.g.shape[1]
-        work = np.empty((r1 - r0, mx), dtype=np.complex64)
-        work[:, ncols:] = 0
+        key = (c, r0, r1, mx)
+        buf = self._obuf.get(key)
+        if buf is None:
+            buf = self._obuf[key] = [np.zeros((r1 - r0, mx), dtype=np.complex64),
+                                     np.empty((r1 - r0, mx), dtype=np.complex64), 0]
+        src, dst, used = buf
+        if used > ncols:
+            src[:, ncols:used] = 0
+        buf[2] = ncols
         for s0, s1, d0, d1 in _mod_pieces(k0, ncols, nx):
-            np.multiply(cp.g[r0:r1, s0:s1], phx[d0:d1], out=work[:, d0:d1])
-        _fft(work, 1, inverse=True, nw=nw)
-        return work[:, :keep_x]
+            np.multiply(cp.g[r0:r1, s0:s1], phx[d0:d1], out=src[:, d0:d1])
+        _fft(src, 1, inverse=True, nw=nw, out=dst)
+        return dst[:, :keep_x]
 
     def _yspectrum(self, c: int, nw: int) -> np.ndarray:
         """(Ny, w): the padded columns of colour ``c`` Fourier-transformed along y (kept)."""
@@ -563,7 +573,7 @@ class FastEngine(EngineBase):
 
         def rows_of(band, c, r0, r1, nw):
             dst = res[r0:r1, :, c]
-            np.abs(self._ortho_rows(band, r0, r1, nw), out=dst)
+            np.abs(self._ortho_rows(c, band, r0, r1, nw), out=dst)
             if intensity:
                 np.multiply(dst, dst, out=dst)
 
@@ -746,19 +756,6 @@ class FastEngine(EngineBase):
             self._tres[key] = t
         return t
 
-    def _tres_rows(self, c: int, tres: np.ndarray, plan_y: dict) -> np.ndarray:
-        """The band rows of a (centred) residual transfer function × the y weights, kept
-        while the y plan stays the same (a horizontal sweep: every view)."""
-        ngy = tres.shape[0]
-        key = (c, id(tres), plan_y["k_lo"], plan_y["nb"], plan_y["weights"].tobytes())
-        hit = self._trows.get(c)
-        if hit is not None and hit[0] == key:
-            return hit[1]
-        rows = _take_mod(tres, plan_y["k_lo"] + ngy // 2, plan_y["nb"], axis=0) * \
-            plan_y["weights"][:, None]
-        self._trows[c] = (key, rows)
-        return rows
-
     def _perspective(self, win: ap.Window, a_deg: float, check):
         holo, cfg = self.hologram, self.config
         h, w = holo.shape
@@ -822,11 +819,15 @@ class FastEngine(EngineBase):
         nbx_, nby_ = plan_x["nb"], plan_y["nb"]
         # forward FFT of the window in the G array, pruned to the band; the element-wise
         # steps are split by rows between ``nw`` threads (numpy releases the GIL)
-        row = np.zeros((win.rows, ngx), dtype=np.complex64)
+        # scratch arrays are kept per colour and reused (fresh zeroed pages cost more
+        # than clearing the parts that must be zero)
+        row = self._scratch(c, "row", (win.rows, ngx))
         c0 = win.first_col - plan_x["base"]
         src = holo.field[rs, cs, c]
 
         def place(r0_, r1_):
+            row[r0_:r1_, :c0] = 0
+            row[r0_:r1_, c0 + win.cols:] = 0
             dst = row[r0_:r1_, c0:c0 + win.cols]
             dst[...] = src[r0_:r1_]
             if hann is not None:
@@ -834,8 +835,10 @@ class FastEngine(EngineBase):
 
         _par(place, win.rows, nw)
         _fft(row, 1, nw=nw)
-        col = np.zeros((ngy, nbx_), dtype=np.complex64)
+        col = self._scratch(c, "col", (ngy, nbx_))
         r0 = win.first_row - plan_y["base"]
+        col[:r0] = 0
+        col[r0 + win.rows:] = 0
         # × the x weights (they commute with the column FFT), straight into place
         wx_ = plan_x["weights"]
         xpieces = _mod_pieces(plan_x["k_lo"], nbx_, ngx)
@@ -852,59 +855,59 @@ class FastEngine(EngineBase):
         if check:
             check()
         nby, nbx = plan_y["Nb"], plan_x["Nb"]
-        work = np.zeros((nby, nbx), dtype=np.complex64)
-        # tres is stored centred (signed bin k at index k + N/2), its band rows already
-        # × the y weights: the band is a view unless it reaches the Nyquist bin
-        tx0 = plan_x["k_lo"] + ngx // 2
-        tband = _take_mod(self._tres_rows(c, tres, plan_y), tx0, nbx_, axis=1, view=True)
+        ky0, ky1, wy = plan_y["interp"]
+        kx0, kx1, wx = plan_x["interp"]
+        kx_lo, kx_n = _index_span(kx0, kx1, nbx)
+        ky_lo, ky_n = _index_span(ky0, ky1, nby)
+        # The rest is separable: along y (T_res inverse, chirp, Fresnel inverse) and
+        # along x the same; the two commute, so y goes first on the band's columns only
+        # and x then only on the output rows the grid reads.
+        work = self._scratch(c, "work", (nby, nbx_))
+        work[nby_:] = 0
+        # tres is stored centred (signed bin k at index k + N/2): the band is a view
+        # unless it reaches the Nyquist bin
+        tband = _take_mod(_take_mod(tres, plan_y["k_lo"] + ngy // 2, nby_, axis=0, view=True),
+                          plan_x["k_lo"] + ngx // 2, nbx_, axis=1, view=True)
+        wy_ = plan_y["weights"]
         ypieces = _mod_pieces(plan_y["k_lo"], nby_, ngy)
 
-        def residual(d_lo, d_hi):  # band rows d_lo:d_hi
+        def residual(d_lo, d_hi):  # band rows d_lo:d_hi: × T_res × the y weights
             for s0, _s1, d0, d1 in ypieces:
                 lo, hi = max(d0, d_lo), min(d1, d_hi)
                 if lo < hi:
-                    np.multiply(col[s0 + lo - d0:s0 + hi - d0], tband[lo:hi],
-                                out=work[lo:hi, :nbx_])
+                    dst = work[lo:hi]
+                    np.multiply(col[s0 + lo - d0:s0 + hi - d0], tband[lo:hi], out=dst)
+                    dst *= wy_[lo:hi, None]
 
         _par(residual, nby_, nw)
         col = None
-        _fft(work, 1, inverse=True, nw=nw)
         _fft(work, 0, inverse=True, nw=nw)
         yield f"{lam * 1e9:g} nm non-paraxial residual"
         if check:
             check()
         chy, chx = plan_y["chirp"], plan_x["chirp"]
-
-        def chirp(r0_, r1_):
-            blk = work[r0_:r1_]
-            blk *= chy[r0_:r1_, None]
-            blk *= chx[None, :]
-
-        _par(chirp, nby, nw)
-        # the Fresnel FFT: rows in full, then only the columns the output grid reads
-        _fft(work, 1, inverse=True, nw=nw)
-        ky0, ky1, wy = plan_y["interp"]
-        kx0, kx1, wx = plan_x["interp"]
-        kx_lo, kx_n = _index_span(kx0, kx1, nbx)
-        ky_lo, ky_n = _index_span(ky0, ky1, nby)
-        xp = _mod_pieces(kx_lo, kx_n, nbx)
-        for s0, s1, _, _ in xp:
-            _fft(work[:, s0:s1], 0, inverse=True, nw=nw)
+        _par(lambda r0_, r1_: work[r0_:r1_].__imul__(chy[r0_:r1_, None]), nby, nw)
+        _fft(work, 0, inverse=True, nw=nw)
+        # x: the output rows in the span, band columns at 0…nbx_−1 of an Nb_x row
+        rows = self._scratch(c, "rows", (ky_n, nbx))
+        rows[:, nbx_:] = 0
+        for s0, s1, d0, d1 in _mod_pieces(ky_lo, ky_n, nby):
+            rows[d0:d1, :nbx_] = work[s0:s1]
+        work = None
+        _fft(rows, 1, inverse=True, nw=nw)
+        _par(lambda r0_, r1_: rows[r0_:r1_].__imul__(chx[None, :]), ky_n, nw)
+        _fft(rows, 1, inverse=True, nw=nw)
         inten = np.empty((ky_n, kx_n), dtype=np.float32)
-        ip = _mod_pieces(ky_lo, ky_n, nby)
+        xp = _mod_pieces(kx_lo, kx_n, nbx)
 
-        def intensity(d_lo, d_hi):
-            for s0, _s1, d0, d1 in ip:
-                lo, hi = max(d0, d_lo), min(d1, d_hi)
-                if lo >= hi:
-                    continue
-                for u0, u1, e0, e1 in xp:
-                    dst = inten[lo:hi, e0:e1]
-                    np.abs(work[s0 + lo - d0:s0 + hi - d0, u0:u1], out=dst)
-                    np.multiply(dst, dst, out=dst)
+        def intensity(r0_, r1_):
+            for u0, u1, e0, e1 in xp:
+                dst = inten[r0_:r1_, e0:e1]
+                np.abs(rows[r0_:r1_, u0:u1], out=dst)
+                np.multiply(dst, dst, out=dst)
 
         _par(intensity, ky_n, nw)
-        work = None
+        rows = None
         # g'_d = (Nb/N)·ifft; Fresnel sum = Nb·ifft; × p_b/sqrt(λ|z|) per axis
         scale = np.float32((nby * nby / ngy) * (nbx * nbx / ngx)
                            * plan_x["p_b"] * plan_y["p_b"]
@@ -917,6 +920,15 @@ class FastEngine(EngineBase):
         inten = None
         yield f"{lam * 1e9:g} nm Fresnel {nby}x{nbx}"
         return self._amp_from_intensity(out)
+
+    def _scratch(self, c: int, name: str, shape: tuple[int, int]) -> np.ndarray:
+        """A complex64 work array of ``shape`` kept for (colour, name) and reused by later
+        views (contents undefined: the caller clears what must be zero)."""
+        n = int(shape[0]) * int(shape[1])
+        buf = self._bufs.get((c, name))
+        if buf is None or buf.size < n:
+            buf = self._bufs[(c, name)] = np.empty(n, dtype=np.complex64)
+        return buf[:n].reshape(shape)
 
     def _perspective_full(self, win: ap.Window, n_out_y: int, n_out_x: int, check):
         """Fallback: the full ASM of the windowed hologram, intensity binned to the grid."""
@@ -945,19 +957,23 @@ class _ColumnPass:
         self.rows, self.g, self.keep_y = rows, g, keep_y
 
 
-def _fft(a: np.ndarray, axis: int, *, inverse: bool = False, nw: int = 1) -> np.ndarray:
-    """In-place FFT of ``a`` along ``axis`` with ``nw`` threads (numpy's normalisation)."""
+def _fft(a: np.ndarray, axis: int, *, inverse: bool = False, nw: int = 1,
+         out: np.ndarray | None = None) -> np.ndarray:
+    """FFT of ``a`` along ``axis`` with ``nw`` threads (numpy's normalisation), in place
+    or into ``out``; returns the result."""
+    dst = a if out is None else out
     if prop.fft_backend() == "ducc0":
         import ducc0
 
-        ducc0.fft.c2c(a, axes=(axis,), forward=not inverse, inorm=2 if inverse else 0, out=a,
+        ducc0.fft.c2c(a, axes=(axis,), forward=not inverse, inorm=2 if inverse else 0, out=dst,
                       nthreads=nw)
-        return a
+        return dst
     sfft = prop._sfft()
-    out = (sfft.ifft if inverse else sfft.fft)(a, axis=axis, overwrite_x=True, workers=nw)
-    if not np.shares_memory(out, a):
-        a[...] = out
-    return a
+    res = (sfft.ifft if inverse else sfft.fft)(a, axis=axis, overwrite_x=out is None,
+                                               workers=nw)
+    if not np.shares_memory(res, dst):
+        dst[...] = res
+    return dst
 
 
 _POOL = None

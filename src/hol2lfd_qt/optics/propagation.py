@@ -397,7 +397,8 @@ def asm_literal_steps(
     :func:`asm_steps`): the masked field in a fresh zero-padded array, a full 2-D FFT,
     the transfer function built afresh (no cache), optionally × a separable spectrum mask
     ``band`` = (row weights, column weights) in FFT order (the physical orthographic view
-    done the naive way), a full 2-D inverse FFT, the crop. No pruned passes. The numbers
+    done the naive way), a full 2-D inverse FFT, the crop. No pruned passes, no cache, no
+    use of the transfer function's symmetry (NRSH evaluates it on the whole grid). The numbers
     equal :func:`asm_steps` to float rounding; this is the cost baseline of the benchmarks.
     """
     h, w = field.shape
@@ -423,9 +424,11 @@ def asm_literal_steps(
     yield "fft"
     if check:
         check()
-    if distance_m != 0:
-        work *= asm_transfer((ph, pw), pitch, wavelength_m=wavelength_m,
-                             distance_m=distance_m, float64_phase=float64_phase, cache=False)
+    if distance_m != 0:  # on the whole grid, as NRSH builds it on every call
+        dt = np.float64 if float64_phase else np.float32
+        work *= _build_asm(nrsh_frequencies(pw, pitch[0], dtype=dt),
+                           nrsh_frequencies(ph, pitch[1], dtype=dt), float(wavelength_m),
+                           float(distance_m), bool(float64_phase))
     if band is not None:
         work *= band[0][:, None]
         work *= band[1][None, :]
