@@ -203,6 +203,7 @@ class FastEngine(EngineBase):
         self._yspec: dict[int, np.ndarray] = {}
         self._obuf: dict[tuple, list] = {}
         self._bufs: dict[tuple, np.ndarray] = {}
+        self._hann: np.ndarray | None = None
         self._cols: dict[tuple, _ColumnPass] = {}
         self._tres: dict[tuple, np.ndarray] = {}
         self._ng: dict[tuple, int] = {}
@@ -655,12 +656,13 @@ class FastEngine(EngineBase):
         # T / T_quad(z_e) then displaces each direction by d(s) = z_e·s − z·t(s), the
         # smallest spread (support of g') a single Fresnel transform allows.
         ss = np.linspace(s_lo, s_hi, 65)
-        tt = np.concatenate([np.array([t_of(v, False) for v in ss]),
-                             np.array([t_of(v, True) for v in ss])])
+        c_flat = np.maximum(1 - ss * ss, 1e-6)
+        c_obl = np.maximum((1 - ss * ss) / (1 + to2), 1e-6)
+        tt = np.concatenate([ss / np.sqrt(c_flat), ss / np.sqrt(c_obl)])
         s2 = np.concatenate([ss, ss])
         factors = np.linspace(0.8, 1.8, 101)
         ring = 32 + 0.1 * width
-        spans = [float(np.ptp(f * z * s2 - z * tt)) for f in factors]
+        spans = np.ptp(factors[:, None] * z * s2[None, :] - z * tt[None, :], axis=1)
         z_e = float(factors[int(np.argmin(spans))] * z)
         d = (z_e * s2 - z * tt) / pitch
         lo = i0 + min(float(d.min()), 0.0) - ring
@@ -668,7 +670,7 @@ class FastEngine(EngineBase):
         support = hi - lo + 1
         az_e = abs(z_e)
         n_g = max(support, lam * az_e / (_BIN * cell_px * pitch * pitch), width + 2 * ring)
-        n_g = max(_fast_len(_round_up(int(math.ceil(n_g)), 512)), int(min_n))
+        n_g = max(_fast_len(_round_up(int(math.ceil(n_g)), 128)), int(min_n))
         base = int(math.floor(lo - (n_g - support) / 2))
         p_g = n_g * pitch
         k_lo = int(math.ceil(s_lo * p_g / lam))
@@ -764,7 +766,11 @@ class FastEngine(EngineBase):
         z = self.distance_m
         if z == 0:
             return (yield from self._perspective_full(win, n_out_y, n_out_x, check))
-        hann = ap.hann2d(win.rows, win.cols) if cfg.apod else None
+        hann = None
+        if cfg.apod:
+            if self._hann is None or self._hann.shape != (win.rows, win.cols):
+                self._hann = ap.hann2d(win.rows, win.cols)
+            hann = self._hann
         nch = holo.channels
         # plans and residual transfer functions in this thread (they update the caches)
         jobs = []
