@@ -921,8 +921,9 @@ class FastEngine(EngineBase):
         inten *= scale * scale
         # linear interpolation onto the output grid: two sparse (2 entries a row) products
         my_ = _interp_matrix((ky0 - ky_lo) % nby, (ky1 - ky_lo) % nby, wy, ky_n)
-        mx_ = _interp_matrix((kx0 - kx_lo) % nbx, (kx1 - kx_lo) % nbx, wx, kx_n)
-        out = np.ascontiguousarray((mx_ @ (my_ @ inten).T).T, dtype=np.float32)
+        mxt = _interp_matrix((kx0 - kx_lo) % nbx, (kx1 - kx_lo) % nbx, wx, kx_n,
+                             transpose=True)
+        out = np.ascontiguousarray((my_ @ inten) @ mxt, dtype=np.float32)
         inten = None
         yield f"{lam * 1e9:g} nm Fresnel {nby}x{nbx}"
         return self._amp_from_intensity(out)
@@ -1003,15 +1004,20 @@ def _par(fn, n: int, nw: int) -> None:
         f.result()
 
 
-def _interp_matrix(k0: np.ndarray, k1: np.ndarray, w: np.ndarray, n_in: int):
-    """Sparse (len(k0), n_in) float32 matrix of linear interpolation: row i holds
-    1 − w[i] at k0[i] and w[i] at k1[i]."""
+def _interp_matrix(k0: np.ndarray, k1: np.ndarray, w: np.ndarray, n_in: int, *,
+                   transpose: bool = False):
+    """Sparse (len(k0), n_in) float32 CSR matrix of linear interpolation: row i holds
+    1 − w[i] at k0[i] and w[i] at k1[i] (``transpose``: its transpose, built as CSR,
+    for ``dense @ matrix``)."""
     import scipy.sparse as sp
 
     n = k0.size
     rows = np.concatenate([np.arange(n), np.arange(n)])
+    cols = np.concatenate([k0, k1])
     vals = np.concatenate([1 - w, w]).astype(np.float32)
-    return sp.csr_matrix((vals, (rows, np.concatenate([k0, k1]))), shape=(n, n_in))
+    if transpose:
+        return sp.csr_matrix((vals, (cols, rows)), shape=(n_in, n))
+    return sp.csr_matrix((vals, (rows, cols)), shape=(n, n_in))
 
 
 def _mod_pieces(start: int, count: int, n: int) -> list[tuple[int, int, int, int]]:
