@@ -296,3 +296,25 @@ def test_threaded_colours_equal_sequential(holo):
     b = eng.view_amplitude(h_angle_deg=-7, v_angle_deg=3, aperture_deg=PSI, view="perspective")
     # the same numbers up to float32 rounding (FFT thread counts differ: 2 vs 1 per colour)
     np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6 * float(a.max()))
+
+
+@pytest.mark.parametrize("apod", [True, False])
+@pytest.mark.parametrize("view", ["orthographic", "perspective"])
+def test_kept_work_arrays_do_not_leak_between_views(holo, view, apod):
+    """The engine keeps spectra, column passes and scratch buffers between views: a view
+    rendered after others (other angles, another φ, another ψ) equals the same view from a
+    fresh engine (without apodisation the band edges carry full weight, so a stale bin
+    would show)."""
+    kw = dict(h_angle_deg=8.0, v_angle_deg=0.0, aperture_deg=PSI, view=view)
+    fresh = FastEngine(holo, cfg(apod=apod), distance_m=Z).view_amplitude(**kw)
+    eng = FastEngine(holo, cfg(apod=apod), distance_m=Z)
+    first = eng.view_amplitude(**kw)
+    for other in ({"h_angle_deg": -15.0}, {"h_angle_deg": 19.0}, {"h_angle_deg": 8.3},
+                  {"v_angle_deg": 3.0}, {"aperture_deg": 4.0}):
+        o = eng.view_amplitude(**{**kw, **other})
+        # a different picture (ψ also changes the output grid)
+        assert o.shape != first.shape or np.abs(o - first).max() > 1e-3 * first.max()
+    again = eng.view_amplitude(**kw)
+    assert again.shape == fresh.shape
+    np.testing.assert_allclose(first, fresh, rtol=1e-5, atol=1e-6 * float(fresh.max()))
+    np.testing.assert_allclose(again, fresh, rtol=1e-5, atol=1e-6 * float(fresh.max()))
