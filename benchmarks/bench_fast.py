@@ -141,6 +141,11 @@ def main(argv=None) -> int:
     ap.add_argument("--size", type=int, default=4096)
     ap.add_argument("--views", type=int, default=48)
     ap.add_argument("--json", type=Path)
+    ap.add_argument("--oversample", type=float, default=None,
+                    help="fast engine output samples per band width (2: alias-free; "
+                         "default: the engine's, 2 orthographic and 1.5 perspective)")
+    ap.add_argument("--only", choices=("orthographic", "perspective"),
+                    help="one view model only (and no previews)")
     args = ap.parse_args(argv)
     n = args.size
     cfg = load_config(ROOT / "configs" / "bcom" / "dices4k_000.txt")
@@ -152,7 +157,7 @@ def main(argv=None) -> int:
                          aperture_deg=psi, view="perspective", engine="fast")
     angles = [a for a, _ in params.angles_deg()]
     res: dict = {"size": n, "views": args.views, "distance_m": z, "aperture_deg": psi,
-                 "cpu_count": prop.workers()}
+                 "cpu_count": prop.workers(), "oversample": args.oversample}
     print(f"hologram {n}² × 3 colours, z = {z * 1e3:.4g} mm, ψ = {psi}°, "
           f"{args.views} views θ −20…20°, {prop.workers()} FFT workers", flush=True)
 
@@ -170,7 +175,7 @@ def main(argv=None) -> int:
         return [(f"({x:+.2f},{y:+.2f})", x * L, y * L) for x, y in IN_FOCUS]
 
     check_angles = (-20.0, 0.0, 20.0)
-    for view in ("orthographic", "perspective"):
+    for view in ((args.only,) if args.only else ("orthographic", "perspective")):
         r = res[view] = {}
         print(f"\n== {view} ==", flush=True)
         # reference: preparation, first and second view (+ the agreement views)
@@ -219,7 +224,7 @@ def main(argv=None) -> int:
         prop.clear_cache()
         # fast: preparation + the whole sweep
         with PeakRSS() as m:
-            eng = FastEngine(holo, cfg, distance_m=z)
+            eng = FastEngine(holo, cfg, distance_m=z, oversample=args.oversample)
             t = time.perf_counter()
             if view == "orthographic":
                 drive(eng.prepare(aperture_deg=psi))
@@ -269,6 +274,10 @@ def main(argv=None) -> int:
         del ref_imgs
         gc.collect()
 
+    if args.only:
+        if args.json:
+            args.json.write_text(json.dumps(res, indent=1))
+        return 0
     # previews
     print("\n== previews ==", flush=True)
     pr = res["preview"] = {}

@@ -391,7 +391,7 @@ class PreviewSession:
         kind = "coarse" if coarse else "fine"
         if kind not in self._previewer:
             self._previewer[kind] = Previewer(hologram, config, distance_m=params.distance_m,
-                                              oversample=1.0 if coarse else 2.0)
+                                              oversample=1.0 if coarse else None)
         pv = self._previewer[kind]
         fine = self._previewer.get("fine")
         if coarse and fine is not None and fine.levels is not None:

@@ -47,6 +47,11 @@ from hol2lfd_qt.progress import Progress
 from hol2lfd_qt.progress import drive as _drive
 
 VIEWS = ("perspective", "orthographic")
+#: Output samples per band width when none is given. Orthographic views are exact and
+#: alias-free at 2. Perspective views use 1.5: on the dices4k-size benchmark the tile-grid
+#: NCC against the reference is 0.998 (0.9993 at 2), spot positions and widths unchanged,
+#: at 0.6× the time (docs/fast_engine.md); ``oversample=2`` gives the alias-free grid.
+DEFAULT_OVERSAMPLE = {"orthographic": 2.0, "perspective": 1.5}
 
 
 def _fast_len(n: int, *, even: bool = True) -> int:
@@ -182,22 +187,24 @@ class FastEngine(EngineBase):
         Reconstruction distance z (NRSH sign convention).
     float64_phase : bool
         Accepted for the engine protocol; the fast engine always uses a float64 phase.
-    oversample : float
-        Output samples per band width (≥ 2 gives alias-free intensity).
+    oversample : float or None
+        Output samples per band width for both view models (≥ 2 gives alias-free
+        intensity). ``None``: :data:`DEFAULT_OVERSAMPLE` per view model — 2 for
+        orthographic views (exact, alias-free), 1.5 for perspective views.
     """
 
     name = "fast"
 
     def __init__(self, hologram: Hologram, config: NRSHConfig, *, distance_m: float,
-                 float64_phase: bool = False, oversample: float = 2.0):
+                 float64_phase: bool = False, oversample: float | None = None):
         self.check_inputs(hologram, config, distance_m)
-        if not (math.isfinite(oversample) and oversample >= 1):
+        if oversample is not None and not (math.isfinite(oversample) and oversample >= 1):
             raise ParameterError(f"expected a number >= 1, got {oversample}", field="oversample")
         self.hologram = hologram
         self.config = config
         self.distance_m = float(distance_m)
         self.float64_phase = True
-        self.oversample = float(oversample)
+        self.oversample = None if oversample is None else float(oversample)
         self._spec: dict[int, np.ndarray] = {}
         self._tdone: dict[int, np.ndarray] = {}
         self._yspec: dict[int, np.ndarray] = {}
@@ -214,6 +221,9 @@ class FastEngine(EngineBase):
         self.last_method = ""
 
     # -- geometry ---------------------------------------------------------------------
+    def _oversample(self, view: str) -> float:
+        return self.oversample if self.oversample is not None else DEFAULT_OVERSAMPLE[view]
+
     @property
     def output_pitch_m(self) -> tuple[float, float]:
         """(px, py) of the image returned by the most recent :meth:`view_amplitude` call
@@ -395,8 +405,9 @@ class FastEngine(EngineBase):
         bx = 2 * s * nx * px + 2
         by = 2 * s * ny * py + 2
         step = 4 if self.config.zero_pad else 2
-        mx = min(nx, _round_up(_fast_len(self.oversample * bx), step))
-        my = min(ny, _round_up(_fast_len(self.oversample * by), step))
+        o = self._oversample("orthographic")
+        mx = min(nx, _round_up(_fast_len(o * bx), step))
+        my = min(ny, _round_up(_fast_len(o * by), step))
         return my, mx
 
     def _ortho_layout(self, a_deg: float):
@@ -611,15 +622,17 @@ class FastEngine(EngineBase):
 
     # -- perspective ----------------------------------------------------------------------
     def perspective_grid(self, aperture_deg: float) -> tuple[int, int]:
-        """(rows, cols) of the perspective output grid for aperture ψ: ``oversample``
-        samples per local band width 2 tan ψ/λ_min, at most the hologram's size."""
+        """(rows, cols) of the perspective output grid for aperture ψ: the perspective
+        oversample (samples per local band width 2 tan ψ/λ_min), at most the hologram's
+        size."""
         holo = self.hologram
         h, w = holo.shape
         px, py = holo.pitch
         lam = min(holo.wavelengths)
         t = math.tan(math.radians(aperture_deg))
-        nxo = _round_up(int(math.ceil(self.oversample * 2 * t * w * px / lam)), 2)
-        nyo = _round_up(int(math.ceil(self.oversample * 2 * t * h * py / lam)), 2)
+        o = self._oversample("perspective")
+        nxo = _round_up(int(math.ceil(o * 2 * t * w * px / lam)), 2)
+        nyo = _round_up(int(math.ceil(o * 2 * t * h * py / lam)), 2)
         return min(h, max(nyo, 2)), min(w, max(nxo, 2))
 
     def _axis_plan(self, *, n: int, i0: int, i1: int, pitch: float, lam: float,

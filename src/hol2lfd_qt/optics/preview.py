@@ -50,12 +50,13 @@ class Previewer:
         Its NRSH config (post-processing switches are honoured).
     distance_m : float
         Reconstruction distance z.
-    oversample : float
-        Passed to the fast engine (samples per band width; 2 = alias-free intensity).
+    oversample : float or None
+        Passed to the fast engine (samples per band width; 2 = alias-free intensity;
+        ``None``: its defaults per view model).
     """
 
     def __init__(self, hologram: Hologram, config: NRSHConfig, *, distance_m: float,
-                 oversample: float = 2.0):
+                 oversample: float | None = None):
         self.hologram = hologram
         self.config = config
         self.distance_m = float(distance_m)
