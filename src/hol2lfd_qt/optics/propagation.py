@@ -295,6 +295,27 @@ def asm_offset(shape: tuple[int, int], zero_pad: bool) -> tuple[int, int]:
     return (h // 2, w // 2) if zero_pad else (0, 0)
 
 
+def _place_masked(work: np.ndarray, field: np.ndarray, offset: tuple[int, int], window,
+                  apod: bool) -> tuple[int, int]:
+    """Copy ``field`` (only its aperture window, Hann-weighted with ``apod``) into the
+    zeroed ``work`` at ``offset``; returns the field's [first, last + 1) columns holding
+    data."""
+    h, w = field.shape
+    oy, ox = offset
+    if window is None:
+        work[oy:oy + h, ox:ox + w] = field
+        return 0, w
+    r0, r1 = window.first_row, window.last_row + 1
+    c0, c1 = window.first_col, window.last_col + 1
+    dst = work[oy + r0:oy + r1, ox + c0:ox + c1]
+    dst[...] = field[r0:r1, c0:c1]
+    if apod:
+        from hol2lfd_qt.optics.aperture import hann2d
+
+        dst *= hann2d(r1 - r0, c1 - c0)
+    return c0, c1
+
+
 def asm_steps(
     field: np.ndarray,
     *,
@@ -338,18 +359,7 @@ def asm_steps(
         work = np.zeros((ph, pw), dtype=np.complex64)
     else:
         work.fill(0)
-    if window is None:
-        c0, c1 = 0, w
-        work[oy:oy + h, ox:ox + w] = field
-    else:
-        r0, r1 = window.first_row, window.last_row + 1
-        c0, c1 = window.first_col, window.last_col + 1
-        dst = work[oy + r0:oy + r1, ox + c0:ox + c1]
-        dst[...] = field[r0:r1, c0:c1]
-        if apod:
-            from hol2lfd_qt.optics.aperture import hann2d
-
-            dst *= hann2d(r1 - r0, c1 - c0)
+    c0, c1 = _place_masked(work, field, (oy, ox), window, apod)
     # build (or fetch) the transfer function before the FFTs, so a cold build is a step
     (asm_transfer_quarter if _even(ph, pw) else asm_transfer)(
         (ph, pw), pitch, wavelength_m=wavelength_m, distance_m=distance_m,
@@ -407,17 +417,7 @@ def asm_literal_steps(
     ph, pw = asm_padded_shape((h, w), zero_pad)
     oy, ox = asm_offset((h, w), zero_pad)
     work = np.zeros((ph, pw), dtype=np.complex64)
-    if window is None:
-        work[oy:oy + h, ox:ox + w] = field
-    else:
-        r0, r1 = window.first_row, window.last_row + 1
-        c0, c1 = window.first_col, window.last_col + 1
-        dst = work[oy + r0:oy + r1, ox + c0:ox + c1]
-        dst[...] = field[r0:r1, c0:c1]
-        if apod:
-            from hol2lfd_qt.optics.aperture import hann2d
-
-            dst *= hann2d(r1 - r0, c1 - c0)
+    _place_masked(work, field, (oy, ox), window, apod)
     if check:
         check()
     fft_inplace(work, (0, 1))
