@@ -10,10 +10,12 @@ function is always evaluated in float64. docs/fast_engine.md gives the method an
 measured error.
 
 Orthographic (physical, DESIGN.md §5) — exact:
-    once per colour, the zero-padded spectrum of the hologram times the ASM transfer
-    function (kept); per view, the reference's band (same bins, same Hann weights) placed
-    in a small array of ``oversample`` × the band width, one inverse FFT of that size.
-    The samples are the full-size reconstruction at the coarse grid's cell centres (the
+    the reference's band (same bins, same Hann weights) of the zero-padded spectrum times
+    the ASM transfer function, evaluated on a grid of ``oversample`` (2) × the band width
+    over the padded period. The inverse transform is separable and the band's rows do not
+    depend on θ: once per colour (and φ, ψ) the column half is done for every spectrum
+    column and kept; a view is one row FFT per output row of its band's columns. The
+    samples are the full-size reconstruction at the coarse grid's cell centres (the
     band-limited field evaluated there), equal to it to float rounding.
 
 Perspective — exact factorisation, approximate only in sampling:
@@ -24,7 +26,8 @@ Perspective — exact factorisation, approximate only in sampling:
     the directions that can reach the image, × T_res, an inverse FFT of that band on a
     coarse grid, the Fresnel chirp and one more FFT whose bins (pitch λ z_e/(N p)) cover the
     image plus everything landing beside it, so nothing wraps back in. The intensity is
-    resampled linearly onto the common output grid. Nothing of size "whole padded
+    resampled linearly onto the common output grid (1.5 samples per local band width by
+    default, :data:`DEFAULT_OVERSAMPLE`). Nothing of size "whole padded
     hologram" is touched per view; the colours run in parallel threads. z = 0 views are
     the full ASM, binned.
 
@@ -1074,21 +1077,6 @@ def _take_mod(a: np.ndarray, start: int, count: int, axis: int, *,
     sl1[axis] = slice(s0, n)
     sl2[axis] = slice(0, count - first)
     return np.concatenate([a[tuple(sl1)], a[tuple(sl2)]], axis=axis)
-
-
-def _zero_pad_spectrum(spec: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    """An FFT-order spectrum placed in a larger FFT-order array (band-limited
-    interpolation of the field it represents)."""
-    ny, nx = spec.shape
-    my, mx = shape
-    out = np.zeros(shape, dtype=spec.dtype)
-    hy, hx = (ny + 1) // 2, (nx + 1) // 2
-    ry, rx = ny - hy, nx - hx
-    out[:hy, :hx] = spec[:hy, :hx]
-    out[:hy, mx - rx:] = spec[:hy, hx:]
-    out[my - ry:, :hx] = spec[hy:, :hx]
-    out[my - ry:, mx - rx:] = spec[hy:, hx:]
-    return out
 
 
 def _fft_progress(gen):
