@@ -273,7 +273,7 @@ class FastEngine(EngineBase):
                 a = float(aperture_deg)
                 (my, _), (ky, _), start, _ = self._ortho_layout(a)
                 self._column_pass(c, v_angle_deg=v_angle_deg, aperture_deg=a, my=my,
-                                  start_y=float(start[0]), keep_y=ky, nw=prop.workers())
+                                  start=start, keep_y=ky, nw=prop.workers())
             else:
                 self._spectrum(c)
             yield Progress("prepare", c + 1, n, f"{holo.wavelengths[c] * 1e9:g} nm")
@@ -462,22 +462,22 @@ class FastEngine(EngineBase):
         keep_y = my if keep is None else keep[0]
         keep_x = mx if keep is None else keep[1]
         cp = self._column_pass(c, v_angle_deg=v_deg, aperture_deg=a_deg, my=my,
-                               start_y=float(start[0]), keep_y=keep_y, nw=nw)
+                               start=start, keep_y=keep_y, nw=nw)
         if cols.size > mx or cp.rows.size > my:
             raise ParameterError(f"sub-band {cp.rows.size}x{cols.size} larger than the grid "
                                  f"{my}x{mx}", field="oversample")
         kc = np.where(cols >= (nx + 1) // 2, cols - nx, cols)
-        jc = kc - kc[0]
-        sx = start[1] + ox
-        phx = (np.exp(2j * np.pi * jc * (sx / nx)) * wc * (mx / nx)).astype(np.complex64)
-        return cp, int(kc[0]), cols.size, phx, mx, keep_x
+        # the shift-theorem phase of each column is in the column pass already (up to
+        # a constant phase per view): real weights, applied to (re, im) pairs
+        w2 = np.repeat((wc * np.float32(mx / nx)).astype(np.float32), 2)
+        return cp, int(kc[0]), cols.size, w2, mx, keep_x
 
     def _ortho_rows(self, c: int, band, r0: int, r1: int, nw: int) -> np.ndarray:
         """Rows ``r0:r1`` of an orthographic view of colour ``c``: the band's columns of
         the column pass × their weights, one inverse FFT along x; the first ``keep_x``
         samples, as a view into a buffer kept for (c, r0, r1) and reused by the next
         view (its input's zero tail is kept, so it is not cleared per view)."""
-        cp, k0, ncols, phx, mx, keep_x = band
+        cp, k0, ncols, w2, mx, keep_x = band
         nx = cp.g.shape[1]
         key = (c, r0, r1, mx)
         buf = self._obuf.get(key)
@@ -488,8 +488,9 @@ class FastEngine(EngineBase):
         if used > ncols:
             src[:, ncols:used] = 0
         buf[2] = ncols
+        gf, sf = cp.g.view(np.float32), src.view(np.float32)
         for s0, s1, d0, d1 in _mod_pieces(k0, ncols, nx):
-            np.multiply(cp.g[r0:r1, s0:s1], phx[d0:d1], out=src[:, d0:d1])
+            np.multiply(gf[r0:r1, 2 * s0:2 * s1], w2[2 * d0:2 * d1], out=sf[:, 2 * d0:2 * d1])
         _fft(src, 1, inverse=True, nw=nw, out=dst)
         return dst[:, :keep_x]
 
@@ -508,12 +509,14 @@ class FastEngine(EngineBase):
         return ys
 
     def _column_pass(self, c: int, *, v_angle_deg: float, aperture_deg: float, my: int,
-                     start_y: float, keep_y: int, nw: int) -> _ColumnPass:
+                     start: tuple[float, float], keep_y: int, nw: int) -> _ColumnPass:
         """The column pass of colour ``c`` for views at (φ, ψ) on an ``my``-row grid
-        (cached): the band rows of the y-spectrum, transformed along x (the padded
-        spectrum on those rows), × the transfer function × the fy weights and phases,
+        whose first sample is at ``start`` (cached): the band rows of the y-spectrum,
+        transformed along x (the padded spectrum on those rows), × the transfer function
+        × the fy weights and phases × each column's shift-theorem phase for ``start[1]``,
         inverse-transformed along y; its first ``keep_y`` rows."""
-        key = (c, float(v_angle_deg), float(aperture_deg), my, start_y, keep_y)
+        start_y, start_x = float(start[0]), float(start[1])
+        key = (c, float(v_angle_deg), float(aperture_deg), my, start_y, start_x, keep_y)
         cp = self._cols.get(key)
         if cp is not None:
             return cp
@@ -536,6 +539,10 @@ class FastEngine(EngineBase):
         for s0, s1, d0, d1 in _mod_pieces(int(kr[0]), nr, ny):
             sb[d0:d1, ox:ox + w] = ys[s0:s1]
         _fft(sb, 1, nw=nw)
+        # shift theorem along x: signed column k × exp(2πi k (start_x + ox)/Nx)
+        kx = np.arange(nx)
+        kx = np.where(kx >= (nx + 1) // 2, kx - nx, kx)
+        phx = np.exp(2j * np.pi * kx * ((start_x + ox) / nx)).astype(np.complex64)
         fy = fy_rows[rows].astype(np.float64)
         fx = prop.nrsh_frequencies(nx, holo.pitch[0]).astype(np.float64)
         # T depends on fx² and NRSH's grid has f[N−k] = −f[k] exactly (even N): build
@@ -551,6 +558,7 @@ class FastEngine(EngineBase):
                 if half < nx:
                     sb[b0:b1, half:] *= t[:, nx - half:0:-1]
             sb[b0:b1] *= phy[b0:b1, None]
+            sb[b0:b1] *= phx[None, :]
 
         blocks = range(0, nr, _TBLOCK // 2)
         if nw > 1:  # element-wise numpy work: split between threads
