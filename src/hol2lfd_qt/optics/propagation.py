@@ -329,6 +329,8 @@ def asm_steps(
     check: Callable[[], None] | None = None,
     work: np.ndarray | None = None,
     copy: bool = True,
+    literal: bool = False,
+    band: tuple[np.ndarray, np.ndarray] | None = None,
 ):
     """ASM propagation as a generator of step names, returning the propagated field.
 
@@ -349,7 +351,18 @@ def asm_steps(
         Scratch array to reuse (overwritten).
     copy : bool
         ``False`` returns a view into ``work`` (valid until ``work`` is reused).
+    literal : bool
+        Run it as NRSH does, nothing pruned or kept (:func:`_asm_literal`; ``work`` and
+        ``copy`` are ignored), optionally × a separable spectrum mask ``band`` = (row
+        weights, column weights) in FFT order.
     """
+    if literal:
+        return (yield from _asm_literal(
+            field, pitch=pitch, wavelength_m=wavelength_m, distance_m=distance_m,
+            zero_pad=zero_pad, float64_phase=float64_phase, window=window, apod=apod,
+            band=band, check=check))
+    if band is not None:
+        raise ValueError("a spectrum mask (band) needs literal=True")
     h, w = field.shape
     if distance_m == 0:
         return field.astype(np.complex64, copy=True)
@@ -390,26 +403,15 @@ def asm_steps(
     return out
 
 
-def asm_literal_steps(
-    field: np.ndarray,
-    *,
-    pitch: tuple[float, float],
-    wavelength_m: float,
-    distance_m: float,
-    zero_pad: bool = False,
-    float64_phase: bool = False,
-    window=None,
-    apod: bool = False,
-    band: tuple[np.ndarray, np.ndarray] | None = None,
-    check: Callable[[], None] | None = None,
-):
-    """ASM exactly as NRSH runs it, with nothing saved between calls (a generator like
-    :func:`asm_steps`): the masked field in a fresh zero-padded array, a full 2-D FFT,
+def _asm_literal(field, *, pitch, wavelength_m, distance_m, zero_pad, float64_phase, window,
+                 apod, band, check):
+    """ASM exactly as NRSH runs it, with nothing saved between calls (the generator
+    behind ``asm_steps(..., literal=True)``): the masked field in a fresh zero-padded array, a full 2-D FFT,
     the transfer function built afresh (no cache), optionally × a separable spectrum mask
     ``band`` = (row weights, column weights) in FFT order (the physical orthographic view
     done the naive way), a full 2-D inverse FFT, the crop. No pruned passes, no cache, no
-    use of the transfer function's symmetry (NRSH evaluates it on the whole grid). The numbers
-    equal :func:`asm_steps` to float rounding; this is the cost baseline of the benchmarks.
+    use of the transfer function's symmetry (NRSH evaluates it on the whole grid). The
+    numbers equal the pruned path to float rounding; this is the benchmarks' cost baseline.
     """
     h, w = field.shape
     if distance_m == 0 and band is None:
@@ -622,7 +624,7 @@ def nyquist(pitch_m: float) -> float:
 
 
 __all__ = [
-    "asm", "asm_steps", "asm_literal_steps", "asm_transfer", "asm_inverse", "clear_cache", "cache_info",
+    "asm", "asm_steps", "asm_transfer", "asm_inverse", "clear_cache", "cache_info",
     "fresnel", "fourier_fresnel", "fresnel_output_pitch", "nrsh_frequencies",
     "resample_amplitude", "spectrum_bins",
 ]

@@ -61,7 +61,7 @@ class ReferenceEngine(EngineBase):
         Compute every ASM view (perspective and orthographic) the way NRSH does, with
         nothing kept or pruned: per view and colour a fresh zero-padded array, a full 2-D
         FFT pair and a newly built transfer function
-        (:func:`~hol2lfd_qt.optics.propagation.asm_literal_steps`). The same numbers to
+        (``propagation.asm_steps(..., literal=True)``). The same numbers to
         float rounding, several times slower; the benchmarks' cost baseline.
     """
 
@@ -209,9 +209,10 @@ class ReferenceEngine(EngineBase):
         lam = holo.wavelengths[c]
         z = self.distance_m
         if cfg.method == "asm" and self.literal:
-            return (yield from prop.asm_literal_steps(
+            return (yield from prop.asm_steps(
                 f, pitch=holo.pitch, wavelength_m=lam, distance_m=z, zero_pad=cfg.zero_pad,
-                float64_phase=self.float64_phase, window=win, apod=cfg.apod, check=check))
+                float64_phase=self.float64_phase, window=win, apod=cfg.apod, check=check,
+                literal=True))
         if cfg.method == "asm":
             shape = prop.asm_padded_shape(holo.shape, cfg.zero_pad)
             if self._work is None or self._work.shape != shape:
@@ -349,10 +350,10 @@ class ReferenceEngine(EngineBase):
                     (x0, x1), (y0, y1) = ap.band_limits(wavelength_m=lam, h_angle_deg=h_deg,
                                                         v_angle_deg=v_deg, aperture_deg=a_deg)
                     band = (self._band_mask(fy_rows, -y1, -y0), self._band_mask(fx, x0, x1))
-                u = yield from prop.asm_literal_steps(
+                u = yield from prop.asm_steps(
                     holo.channel(c), pitch=holo.pitch, wavelength_m=lam,
                     distance_m=self.distance_m, zero_pad=cfg.zero_pad,
-                    float64_phase=self.float64_phase, band=band, check=check)
+                    float64_phase=self.float64_phase, band=band, check=check, literal=True)
                 out.append(amplitude(u, intensity=cfg.save_intensity))
                 continue
             spec = self._ortho_spec.get(c)
