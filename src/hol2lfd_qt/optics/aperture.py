@@ -297,6 +297,20 @@ def band_limits(*, wavelength_m: float, h_angle_deg: float, v_angle_deg: float,
     return (fx - s, fx + s), (fy - s, fy + s)
 
 
+def band_bins(freqs: np.ndarray, lo: float, hi: float, *, apod: bool):
+    """FFT-order bins of ``freqs`` within [lo, hi], sorted by frequency, and their weights
+    (float32): the band of a physical orthographic view, Hann-weighted with ``apod``,
+    w = ½(1 + cos(π (f − centre)/half)), else 1."""
+    idx = np.nonzero((freqs >= lo) & (freqs <= hi))[0]
+    idx = idx[np.argsort(freqs[idx], kind="stable")]
+    if apod:
+        centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        wgt = 0.5 * (1 + np.cos(np.pi * (freqs[idx].astype(np.float64) - centre) / half))
+    else:
+        wgt = np.ones(idx.size)
+    return idx, wgt.astype(np.float32)
+
+
 def orthographic_reason(pitch: tuple[float, float], wavelengths_m: Sequence[float], *,
                         h_angle_deg: float, v_angle_deg: float, aperture_deg: float) -> str:
     """Empty when the band fits inside ±1/(2p) for every wavelength, else why not."""

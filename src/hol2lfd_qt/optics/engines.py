@@ -64,6 +64,19 @@ class EngineBase:
                                  f"but the hologram has {hologram.channels} channel(s)",
                                  field="wlen")
 
+    @staticmethod
+    def begin_view(view: str, views, cancel):
+        """Start of every ``iter_view_amplitude``: ``view`` must be one of ``views``
+        (ParameterError, field "view"), and ``cancel`` is checked once. Returns the
+        cancel check to call between FFT steps (or None)."""
+        if view not in views:
+            raise ParameterError(f"expected one of {', '.join(views)}, got {view!r}",
+                                 field="view")
+        check = cancel.check if cancel is not None else None
+        if check:
+            check()
+        return check
+
     def view_amplitude(self, *, h_angle_deg: float = 0.0, v_angle_deg: float = 0.0,
                        aperture_deg=0.0, view: str = "perspective", cancel=None) -> np.ndarray:
         """float32 (h, w, C): |U| (|U|² with ``save_intensity``) before clipping."""

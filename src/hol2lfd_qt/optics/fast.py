@@ -67,22 +67,6 @@ def _fast_len(n: int, *, even: bool = True) -> int:
     return m
 
 
-def band_bins(freqs: np.ndarray, lo: float, hi: float, *, apod: bool):
-    """FFT-order bins of ``freqs`` within [lo, hi], sorted by frequency, and their weights.
-
-    The same selection and Hann weights as the reference engine's physical orthographic
-    view: w = ½(1 + cos(π (f − centre)/half)) with ``apod``, else 1.
-    """
-    idx = np.nonzero((freqs >= lo) & (freqs <= hi))[0]
-    idx = idx[np.argsort(freqs[idx], kind="stable")]
-    if apod:
-        centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-        wgt = 0.5 * (1 + np.cos(np.pi * (freqs[idx].astype(np.float64) - centre) / half))
-    else:
-        wgt = np.ones(idx.size)
-    return idx, wgt.astype(np.float32)
-
-
 def residual_transfer(shape: tuple[int, int], pitch: tuple[float, float], *,
                       wavelength_m: float, distance_m: float) -> np.ndarray:
     """T_res = T / T_quad in FFT order (complex64): the non-paraxial part of the ASM.
@@ -111,7 +95,8 @@ def residual_transfer(shape: tuple[int, int], pitch: tuple[float, float], *,
     return out
 
 
-_TBLOCK = 256
+#: rows per block when the transfer function is built (bounds the float64 temporaries)
+_TBLOCK = 128
 #: spectrum columns per batch of the orthographic column pass's inverse FFT
 _CCHUNK = 1024
 #: Fresnel output bin spacing as a fraction of the output cell (at most)
@@ -137,21 +122,6 @@ def _transfer_block(fy: np.ndarray, fx: np.ndarray, *, wavelength_m: float,
     np.sin(ph32, out=blk.imag)
     blk[~ok] = 0
     return blk
-
-
-def _multiply_transfer(spec: np.ndarray, pitch: tuple[float, float], *, wavelength_m: float,
-                       distance_m: float, rows: tuple[int, int] | None = None) -> None:
-    """``spec *= T`` in place, T the float64-phase ASM transfer function on NRSH's
-    frequency grid (as ``propagation.asm_transfer(..., float64_phase=True)``), built in
-    row blocks (no full-size T is held)."""
-    ny, nx = spec.shape
-    fx = prop.nrsh_frequencies(nx, pitch[0]).astype(np.float64)
-    fy = prop.nrsh_frequencies(ny, pitch[1]).astype(np.float64)
-    lo, hi = (0, ny) if rows is None else (max(rows[0], 0), min(rows[1], ny))
-    for r0 in range(lo, hi, _TBLOCK):
-        r1 = min(r0 + _TBLOCK, hi)
-        spec[r0:r1] *= _transfer_block(fy[r0:r1], fx, wavelength_m=wavelength_m,
-                                       distance_m=distance_m)
 
 
 def _soft_band(s: np.ndarray, lo: float, hi: float, taper_lo: float,
@@ -209,7 +179,6 @@ class FastEngine(EngineBase):
         self.float64_phase = True
         self.oversample = None if oversample is None else float(oversample)
         self._spec: dict[int, np.ndarray] = {}
-        self._tdone: dict[int, np.ndarray] = {}
         self._yspec: dict[int, np.ndarray] = {}
         self._obuf: dict[tuple, list] = {}
         self._bufs: dict[tuple, np.ndarray] = {}
@@ -283,35 +252,22 @@ class FastEngine(EngineBase):
         return len(self._spec) == self.hologram.channels or len(self._yspec) == \
             self.hologram.channels
 
-    def _spectrum(self, c: int, rows: np.ndarray | None = None) -> np.ndarray:
-        """The padded spectrum of colour ``c`` times the transfer function, at least on
-        ``rows`` (FFT-order row indices; ``None``: all). The FFT is done once; the
-        transfer function is applied lazily per block of 256 rows, so a horizontal sweep
-        only pays for the rows its bands use."""
+    def _spectrum(self, c: int) -> np.ndarray:
+        """The padded spectrum of colour ``c`` times the float64-phase transfer function
+        (kept; ψ = 0 views): the reference's pruned forward passes and cached T."""
         spec = self._spec.get(c)
         if spec is None:
-            sfft = prop._sfft()
-            nw = prop.workers()
             holo = self.hologram
             h, w = holo.shape
-            shape = self.padded_shape
             oy, ox = prop.asm_offset((h, w), self.config.zero_pad)
-            spec = np.zeros(shape, dtype=np.complex64)
+            spec = np.zeros(self.padded_shape, dtype=np.complex64)
             spec[oy:oy + h, ox:ox + w] = holo.channel(c)
-            spec[oy:oy + h] = sfft.fft(spec[oy:oy + h], axis=1, overwrite_x=True, workers=nw)
-            spec = sfft.fft(spec, axis=0, overwrite_x=True, workers=nw)
+            prop.fft_inplace(spec[:, ox:ox + w], (0,))
+            prop.fft_inplace(spec, (1,))
+            if self.distance_m != 0:
+                prop.multiply_transfer(spec, holo.pitch, wavelength_m=holo.wavelengths[c],
+                                       distance_m=self.distance_m, float64_phase=True)
             self._spec[c] = spec
-            self._tdone[c] = np.zeros(-(-shape[0] // _TBLOCK), dtype=bool)
-        done = self._tdone[c]
-        blocks = np.arange(done.size) if rows is None else np.unique(np.asarray(rows) // _TBLOCK)
-        todo = blocks[~done[blocks]]
-        if todo.size and self.distance_m != 0:
-            holo = self.hologram
-            for b in todo:
-                _multiply_transfer(spec, holo.pitch, wavelength_m=holo.wavelengths[c],
-                                   distance_m=self.distance_m, rows=(b * _TBLOCK,
-                                                                      (b + 1) * _TBLOCK))
-        done[todo] = True
         return spec
 
     # -- rendering --------------------------------------------------------------------
@@ -322,12 +278,7 @@ class FastEngine(EngineBase):
         if view == "nrsh-orthographic":
             raise ParameterError("nrsh-orthographic exists for parity with NRSH and needs the "
                                  "reference engine (--engine reference)", field="view")
-        if view not in VIEWS:
-            raise ParameterError(f"expected one of {', '.join(VIEWS)}, got {view!r}",
-                                 field="view")
-        check = cancel.check if cancel is not None else None
-        if check:
-            check()
+        check = self.begin_view(view, VIEWS, cancel)
         if self.config.method != "asm":
             ref = self._reference_engine()
             out = yield from ref.iter_view_amplitude(
@@ -446,7 +397,8 @@ class FastEngine(EngineBase):
         nw = workers or prop.workers()
         band = self._ortho_band(c, h_angle_deg, v_angle_deg, aperture_deg, size, start, keep,
                                 nw)
-        return np.array(self._ortho_rows(c, band, 0, band[0].keep_y, nw), copy=True)
+        return np.array(self._ortho_rows(c, band, 0, band[0].keep_y, nw, slot="all"),
+                        copy=True)
 
     def _ortho_band(self, c, h_deg, v_deg, a_deg, size, start, keep, nw):
         """(column pass, first signed bin, bin count, x weights·phases, Mx, kept cols)."""
@@ -458,7 +410,7 @@ class FastEngine(EngineBase):
         (x0, x1), _ = ap.band_limits(wavelength_m=holo.wavelengths[c], h_angle_deg=h_deg,
                                      v_angle_deg=v_deg, aperture_deg=a_deg)
         fx = prop.nrsh_frequencies(nx, holo.pitch[0])
-        cols, wc = band_bins(fx, x0, x1, apod=cfg.apod)
+        cols, wc = ap.band_bins(fx, x0, x1, apod=cfg.apod)
         keep_y = my if keep is None else keep[0]
         keep_x = mx if keep is None else keep[1]
         cp = self._column_pass(c, v_angle_deg=v_deg, aperture_deg=a_deg, my=my,
@@ -472,16 +424,17 @@ class FastEngine(EngineBase):
         w2 = np.repeat((wc * np.float32(mx / nx)).astype(np.float32), 2)
         return cp, int(kc[0]), cols.size, w2, mx, keep_x
 
-    def _ortho_rows(self, c: int, band, r0: int, r1: int, nw: int) -> np.ndarray:
+    def _ortho_rows(self, c: int, band, r0: int, r1: int, nw: int, slot=0) -> np.ndarray:
         """Rows ``r0:r1`` of an orthographic view of colour ``c``: the band's columns of
         the column pass × their weights, one inverse FFT along x; the first ``keep_x``
-        samples, as a view into a buffer kept for (c, r0, r1) and reused by the next
-        view (its input's zero tail is kept, so it is not cleared per view)."""
+        samples, as a view into a buffer kept for (c, slot) — one per thread's share of
+        the rows — and reused by the next view of the same size (its input's zero tail is
+        kept, so it is not cleared per view)."""
         cp, k0, ncols, w2, mx, keep_x = band
         nx = cp.g.shape[1]
-        key = (c, r0, r1, mx)
+        key = (c, slot)
         buf = self._obuf.get(key)
-        if buf is None:
+        if buf is None or buf[0].shape != (r1 - r0, mx):
             buf = self._obuf[key] = [np.zeros((r1 - r0, mx), dtype=np.complex64),
                                      np.empty((r1 - r0, mx), dtype=np.complex64), 0]
         src, dst, used = buf
@@ -528,7 +481,7 @@ class FastEngine(EngineBase):
         _, (y0, y1) = ap.band_limits(wavelength_m=lam, h_angle_deg=0.0,
                                      v_angle_deg=v_angle_deg, aperture_deg=aperture_deg)
         fy_rows = prop.nrsh_frequencies(ny, holo.pitch[1])
-        rows, wr = band_bins(fy_rows, -y1, -y0, apod=cfg.apod)
+        rows, wr = ap.band_bins(fy_rows, -y1, -y0, apod=cfg.apod)
         kr = np.where(rows >= (ny + 1) // 2, rows - ny, rows)
         jr = kr - kr[0]
         phy = (np.exp(2j * np.pi * jr * ((start_y + oy) / ny)) * wr * (my / ny)).astype(
@@ -551,7 +504,7 @@ class FastEngine(EngineBase):
         z = self.distance_m
 
         def rows_block(b0):
-            b1 = min(b0 + _TBLOCK // 2, nr)
+            b1 = min(b0 + _TBLOCK, nr)
             if z != 0:
                 t = _transfer_block(fy[b0:b1], fx[:half], wavelength_m=lam, distance_m=z)
                 sb[b0:b1, :half] *= t
@@ -560,7 +513,7 @@ class FastEngine(EngineBase):
             sb[b0:b1] *= phy[b0:b1, None]
             sb[b0:b1] *= phx[None, :]
 
-        blocks = range(0, nr, _TBLOCK // 2)
+        blocks = range(0, nr, _TBLOCK)
         if nw > 1:  # element-wise numpy work: split between threads
             from concurrent.futures import ThreadPoolExecutor
 
@@ -590,43 +543,28 @@ class FastEngine(EngineBase):
         threads = max(1, min(self.threads, prop.workers()))
         intensity = self.config.save_intensity
 
-        def band_of(c, nw):
-            return self._ortho_band(c, h_deg, v_deg, a_deg, (my, mx), start,
-                                    (n_out_y, n_out_x), nw)
-
-        def rows_of(band, c, r0, r1, nw):
-            dst = res[r0:r1, :, c]
-            np.abs(self._ortho_rows(c, band, r0, r1, nw), out=dst)
-            if intensity:
-                np.multiply(dst, dst, out=dst)
-
+        # each colour's rows are split between the threads (balanced, all parallel);
+        # FFTs then run single-threaded, or with every worker when there is one thread
+        nw_fft = 1 if threads > 1 else prop.workers()
         label = f"orthographic {my}x{mx}"
-        if threads == 1:
-            for c in range(total):
-                if check:
-                    check()
-                rows_of(band_of(c, prop.workers()), c, 0, n_out_y, prop.workers())
-                yield Progress("fft", c + 1, total, f"{holo.wavelengths[c] * 1e9:g} nm {label}")
-        else:
-            from concurrent.futures import ThreadPoolExecutor
+        for c in range(total):
+            if check:
+                check()
+            # the column pass is built once per colour, with threaded FFTs
+            band = self._ortho_band(c, h_deg, v_deg, a_deg, (my, mx), start,
+                                    (n_out_y, n_out_x), prop.workers())
 
-            with ThreadPoolExecutor(max_workers=threads) as ex:
-                bands = []
-                for c in range(total):  # column passes: built once, FFTs threaded
-                    bands.append(band_of(c, prop.workers()))
-                    if check:
-                        check()
-                # each colour's rows split between the threads (balanced, all parallel)
-                cuts = np.linspace(0, n_out_y, threads + 1).astype(int)
-                for c in range(total):
-                    futs = [ex.submit(rows_of, bands[c], c, int(r0), int(r1), 1)
-                            for r0, r1 in zip(cuts[:-1], cuts[1:], strict=True)]
-                    for f in futs:
-                        f.result()
-                    yield Progress("fft", c + 1, total,
-                                   f"{holo.wavelengths[c] * 1e9:g} nm {label}")
-                    if check:
-                        check()
+            def rows_of(r0, r1, band=band, c=c):
+                dst = res[r0:r1, :, c]
+                np.abs(self._ortho_rows(c, band, r0, r1, nw_fft,
+                                        slot=r0 * threads // n_out_y), out=dst)
+                if intensity:
+                    np.multiply(dst, dst, out=dst)
+
+            _par(rows_of, n_out_y, threads)
+            yield Progress("fft", c + 1, total, f"{holo.wavelengths[c] * 1e9:g} nm {label}")
+            if check:
+                check()
         self._pitch = (holo.pitch[0] * cx, holo.pitch[1] * cy)
         self.last_method = "orthographic-subband"
         return res
@@ -1008,20 +946,22 @@ def _fft(a: np.ndarray, axis: int, *, inverse: bool = False, nw: int = 1,
 
 
 _POOL = None
+_POOL_SIZE = 0
 
 
 def _par(fn, n: int, nw: int) -> None:
     """``fn(r0, r1)`` over ``nw`` contiguous parts of ``range(n)`` in a shared thread pool
-    (element-wise numpy work releases the GIL); inline when ``nw`` ≤ 1 or ``n`` is small.
-    Never call it from a task of the same pool."""
-    global _POOL
+    (element-wise numpy work and FFTs release the GIL); inline when ``nw`` ≤ 1 or ``n`` is
+    small. Never call it from a task of the same pool."""
+    global _POOL, _POOL_SIZE
     if nw <= 1 or n < 128:
         fn(0, n)
         return
     from concurrent.futures import ThreadPoolExecutor
 
-    if _POOL is None or _POOL._max_workers < nw:
+    if _POOL is None or _POOL_SIZE < nw:
         _POOL = ThreadPoolExecutor(max_workers=nw, thread_name_prefix="hol2lfd-rows")
+        _POOL_SIZE = nw
     cuts = np.linspace(0, n, nw + 1).astype(int)
     futs = [_POOL.submit(fn, int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
     for f in futs:

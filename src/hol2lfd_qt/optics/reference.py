@@ -131,12 +131,7 @@ class ReferenceEngine(EngineBase):
                             aperture_deg=0.0, view: str = "perspective", cancel=None):
         """Generator form of :meth:`view_amplitude`: yields ``Progress("fft", …)`` after
         each FFT step (cancel is checked between steps) and returns the amplitude."""
-        if view not in VIEWS:
-            raise ParameterError(f"expected one of {', '.join(VIEWS)}, got {view!r}",
-                                 field="view")
-        check = cancel.check if cancel is not None else None
-        if check:
-            check()
+        check = self.begin_view(view, VIEWS, cancel)
         holo = self.hologram
         nch = holo.channels
         total = self.steps_per_view(view)
@@ -296,22 +291,9 @@ class ReferenceEngine(EngineBase):
                                       h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg,
                                       aperture_deg=aperture_deg)
 
-    def _band_weights(self, freqs: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray,
-                                                                                np.ndarray]:
-        """FFT-order bins of ``freqs`` within [lo, hi] and their (Hann) weights."""
-        idx = np.nonzero((freqs >= lo) & (freqs <= hi))[0]
-        order = np.argsort(freqs[idx], kind="stable")
-        idx = idx[order]
-        if self.config.apod:
-            centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-            wgt = 0.5 * (1 + np.cos(np.pi * (freqs[idx].astype(np.float64) - centre) / half))
-        else:
-            wgt = np.ones(idx.size)
-        return idx, wgt.astype(np.float32)
-
     def _band_mask(self, freqs: np.ndarray, lo: float, hi: float) -> np.ndarray:
         """The band's (Hann) weights as a full FFT-order vector (0 outside the band)."""
-        idx, wgt = self._band_weights(freqs, lo, hi)
+        idx, wgt = ap.band_bins(freqs, lo, hi, apod=self.config.apod)
         m = np.zeros(freqs.size, dtype=np.float32)
         m[idx] = wgt
         return m
@@ -373,9 +355,9 @@ class ReferenceEngine(EngineBase):
             if a_deg > 0:
                 (x0, x1), (y0, y1) = ap.band_limits(wavelength_m=lam, h_angle_deg=h_deg,
                                                     v_angle_deg=v_deg, aperture_deg=a_deg)
-                cols, wc = self._band_weights(fx, x0, x1)
-                rows, wr = self._band_weights(fy_rows, -y1, -y0)
-                ro, co = np.argsort(rows), np.argsort(cols)
+                cols, wc = ap.band_bins(fx, x0, x1, apod=cfg.apod)
+                rows, wr = ap.band_bins(fy_rows, -y1, -y0, apod=cfg.apod)
+                ro, co = np.argsort(rows), np.argsort(cols)  # index order for the passes
                 rows, wr, cols, wc = rows[ro], wr[ro], cols[co], wc[co]
                 # row pass on the band rows only (the others are zero), at full width
                 sub = np.zeros((rows.size, shape[1]), dtype=np.complex64)
