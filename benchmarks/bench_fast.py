@@ -288,20 +288,14 @@ def main(argv=None) -> int:
         pr["perspective_first_unprepared_s"] = time.perf_counter() - t
         del pv
         pv = Previewer(holo, cfg, distance_m=z)
-        t = time.perf_counter()
-        drive(pv.prepare(view="perspective", aperture_deg=psi))
-        pr["perspective_prepare_s"] = time.perf_counter() - t
-        for k, th in enumerate((3.3, -7.1, 15.2)):
+        for view in ("perspective", "orthographic"):
             t = time.perf_counter()
-            pv.render(h_angle_deg=th, aperture_deg=psi, view="perspective")
-            pr[f"perspective_after_prepare_{k}_s"] = time.perf_counter() - t
-        t = time.perf_counter()
-        drive(pv.prepare(view="orthographic", aperture_deg=psi))
-        pr["orthographic_prepare_s"] = time.perf_counter() - t
-        for k, th in enumerate((3.3, -7.1, 15.2)):
-            t = time.perf_counter()
-            pv.render(h_angle_deg=th, aperture_deg=psi, view="orthographic")
-            pr[f"orthographic_after_prepare_{k}_s"] = time.perf_counter() - t
+            drive(pv.prepare(view=view, aperture_deg=psi))
+            pr[f"{view}_prepare_s"] = time.perf_counter() - t
+            for k, th in enumerate((3.3, -7.1, 15.2)):
+                t = time.perf_counter()
+                pv.render(h_angle_deg=th, aperture_deg=psi, view=view)
+                pr[f"{view}_after_prepare_{k}_s"] = time.perf_counter() - t
         del pv
     pr["peak_rss_gib"] = m.gib
     print("  " + ", ".join(f"{k} {v:.3f}" for k, v in pr.items()), flush=True)
