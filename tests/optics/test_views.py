@@ -101,14 +101,18 @@ def test_nrsh_orthographic_equals_explicit_shifts(scene):
     # NRSH written out: propagate, fftshift(fft2(ifftshift(U))), window, back
     u = np.fft.ifft2(np.fft.fft2(np.pad(scene.channel(0), N // 2)) *
                      eng_tf(2 * N, Z))[N // 2:N // 2 + N, N // 2:N // 2 + N]
+    ref = nrsh_orthographic_by_hand(u, aperture_window(
+        (N, N), (P, P), distance_m=Z, h_angle_deg=8, v_angle_deg=-3, aperture_deg=PSI))
+    assert np.linalg.norm(got - ref) / np.linalg.norm(ref) < 1e-5
+
+
+def nrsh_orthographic_by_hand(u, w):
+    """NRSH's orthographic step written out: centred spectrum, the window (Hann), back."""
     s = np.fft.fftshift(np.fft.fft2(np.fft.ifftshift(u)))
-    w = aperture_window((N, N), (P, P), distance_m=Z, h_angle_deg=8, v_angle_deg=-3,
-                        aperture_deg=PSI)
     m = np.zeros_like(s)
     rs, cs = w.slices
     m[rs, cs] = s[rs, cs] * np.outer(np.hanning(w.rows), np.hanning(w.cols))
-    ref = np.abs(np.fft.ifftshift(np.fft.ifft2(np.fft.fftshift(m))))
-    assert np.linalg.norm(got - ref) / np.linalg.norm(ref) < 1e-5
+    return np.abs(np.fft.ifftshift(np.fft.ifft2(np.fft.fftshift(m))))
 
 
 def eng_tf(n, z):
@@ -232,13 +236,8 @@ def test_nrsh_orthographic_literal_even_and_odd(n):
             next(u)
     except StopIteration as stop:
         u = np.array(stop.value)
-    s = np.fft.fftshift(np.fft.fft2(np.fft.ifftshift(u)))
-    w = aperture_window((n, n), (P, P), distance_m=Z / 4, h_angle_deg=6, v_angle_deg=2,
-                        aperture_deg=PSI)
-    m = np.zeros_like(s)
-    rs, cs = w.slices
-    m[rs, cs] = s[rs, cs] * np.outer(np.hanning(w.rows), np.hanning(w.cols))
-    ref = np.abs(np.fft.ifftshift(np.fft.ifft2(np.fft.fftshift(m))))
+    ref = nrsh_orthographic_by_hand(u, aperture_window(
+        (n, n), (P, P), distance_m=Z / 4, h_angle_deg=6, v_angle_deg=2, aperture_deg=PSI))
     assert np.linalg.norm(got - ref) / np.linalg.norm(ref) < 1e-5
 
 
