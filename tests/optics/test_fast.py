@@ -254,6 +254,10 @@ def test_nrsh_orthographic_and_bad_input(engines):
     with pytest.raises(ApertureOutOfBounds):
         fast.view_amplitude(h_angle_deg=60, v_angle_deg=0, aperture_deg=PSI,
                             view="orthographic")
+    for bad in (0.5, float("nan")):
+        with pytest.raises(ParameterError) as err:
+            FastEngine(fast.hologram, cfg(), distance_m=Z, oversample=bad)
+        assert err.value.field == "oversample"
 
 
 @pytest.mark.parametrize("threads", [1, 3])
