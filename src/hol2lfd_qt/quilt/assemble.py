@@ -4,7 +4,9 @@ Views are images with row 0 at the top: float arrays in [0, 1], or uint8 / uint1
 shaped (H, W) or (H, W, C) with C = 1 or 3. All views of one quilt are tone-mapped with
 *one* mapping (:class:`ToneMap`), so a 16-bit value gives the same 8-bit value in every tile.
 Tiles keep the view's aspect: letterboxed (black bars) or centre-cropped, and resampled with
-Pillow's antialiased Lanczos filter in float precision.
+Pillow's antialiased Lanczos filter in float precision. :func:`assemble` is
+:func:`fit_tile` per view then :func:`place_tiles`; the sweep -> quilt path calls the two
+steps itself so that each view becomes its tile as soon as it is computed.
 """
 
 from __future__ import annotations
@@ -196,6 +198,109 @@ def fit_view(
     return out
 
 
+def fit_tile(
+    view: np.ndarray,
+    layout: QuiltLayout,
+    *,
+    fit: str = "letterbox",
+    tone: ToneMap | None = None,
+    index: int = 0,
+) -> np.ndarray:
+    """The per-view step of :func:`assemble`: one view -> its float tile.
+
+    Tone map, :func:`fit_view` into the layout's tile, clip to [0, 1] -- the same float32
+    operations in the same order as :func:`assemble`, so :func:`place_tiles` of these
+    tiles gives the bytes :func:`assemble` gives for the views. A caller can fit each view
+    as soon as it exists and drop the full-size image.
+
+    Parameters
+    ----------
+    view : ndarray
+        (H, W) or (H, W, C) with C = 1 or 3, float in [0, 1] or uint8 / uint16.
+    layout : QuiltLayout
+        Its tile size and pixel aspect.
+    fit : {"letterbox", "crop"}
+        As in :func:`assemble`.
+    tone : ToneMap, optional
+        The quilt's one mapping; None: the full range of the view's type (what
+        :func:`assemble` uses for float and uint8 views; uint16 views are mapped with
+        the range of *all* views there, which needs every view first).
+    index : int
+        The view's index, named in errors.
+
+    Returns
+    -------
+    ndarray
+        float32 (layout.tile_height, layout.tile_width, C), values in [0, 1].
+
+    Raises
+    ------
+    ParameterError
+        A bad shape or type, NaN or infinite values, an unknown ``fit``.
+    """
+    if fit not in FITS:
+        raise ParameterError(f"expected one of {FITS}, got {fit!r}", field="fit")
+    view = _as_hwc(view, index)
+    mapping = tone if tone is not None else ToneMap.for_views([view], "full")
+    return _fit_tile(view, layout, fit, mapping)
+
+
+def _fit_tile(view: np.ndarray, layout: QuiltLayout, fit: str, mapping: ToneMap) -> np.ndarray:
+    """Tone map, fit, clip one checked (H, W, C) view (no validation)."""
+    tw, th = layout.tile_width, layout.tile_height
+    tile = fit_view(mapping.apply(view), tw, th, fit=fit, pixel_aspect=layout.pixel_aspect)
+    np.clip(tile, 0.0, 1.0, out=tile)
+    return tile
+
+
+def _put(quilt: np.ndarray, tile: np.ndarray, index: int, layout: QuiltLayout) -> None:
+    """Round a float tile (or take a uint8 one) into tile ``index`` of ``quilt``."""
+    if tile.dtype != np.uint8:
+        tile = np.rint(tile * np.float32(255.0)).astype(np.uint8)
+    x, y = tile_origin(index, layout)
+    th, tw = layout.tile_height, layout.tile_width
+    quilt[y : y + th, x : x + tw] = tile  # broadcasts a grey tile onto R, G, B
+
+
+def place_tiles(tiles: Sequence[np.ndarray], layout: QuiltLayout) -> np.ndarray:
+    """The placing step of :func:`assemble`: fitted tiles (view 0 first) -> the quilt.
+
+    Parameters
+    ----------
+    tiles : sequence of ndarray
+        ``layout.n_views`` tiles of (tile_height, tile_width[, C]), C = 1 or 3: float32
+        in [0, 1] from :func:`fit_tile` (stored as ``rint(255 * v)``) or uint8 (as they
+        are). Grey tiles are repeated on R, G, B; a black tile stands for a skipped view.
+
+    Returns
+    -------
+    numpy.ndarray
+        uint8 (layout.height, layout.width, 3); view 0 in the bottom-left tile.
+
+    Raises
+    ------
+    ParameterError
+        Not ``layout.n_views`` tiles, or a tile of another size.
+    """
+    if len(tiles) != layout.n_views:
+        raise ParameterError(
+            f"got {len(tiles)} tiles for a {layout.cols}×{layout.rows} "
+            f"quilt ({layout.n_views} views)",
+            field="views",
+        )
+    quilt = np.zeros((layout.height, layout.width, 3), dtype=np.uint8)
+    want = (layout.tile_height, layout.tile_width)
+    for i, tile in enumerate(tiles):
+        tile = np.asarray(tile)
+        if tile.shape[:2] != want or (tile.ndim == 3 and tile.shape[2] not in (1, 3)):
+            raise ParameterError(
+                f"tile {i} has shape {tile.shape}; expected {want[0]}×{want[1]}[×C]",
+                field="views",
+            )
+        _put(quilt, tile if tile.ndim == 3 else tile[:, :, None], i, layout)
+    return quilt
+
+
 def assemble(
     views: Sequence[np.ndarray],
     layout: QuiltLayout | None = None,
@@ -204,6 +309,9 @@ def assemble(
     tone: ToneMap | str | None = None,
 ) -> np.ndarray:
     """Pack ``views`` (view 0 first) into a quilt image.
+
+    Each view goes through :func:`fit_tile` and the tiles through :func:`place_tiles`'s
+    rounding, so a caller that fits views one by one gets the same bytes.
 
     Parameters
     ----------
@@ -221,6 +329,11 @@ def assemble(
     -------
     numpy.ndarray
         uint8 (layout.height, layout.width, 3); view 0 in the bottom-left tile.
+
+    Raises
+    ------
+    ParameterError
+        A bad view, a count that differs from the layout's, an unknown ``fit`` or ``tone``.
 
     Examples
     --------
@@ -240,13 +353,8 @@ def assemble(
         )
     mapping = tone if isinstance(tone, ToneMap) else ToneMap.for_views(views, tone)
     quilt = np.zeros((layout.height, layout.width, 3), dtype=np.uint8)
-    tw, th = layout.tile_width, layout.tile_height
     for i, view in enumerate(views):
-        tile = fit_view(mapping.apply(view), tw, th, fit=fit, pixel_aspect=layout.pixel_aspect)
-        np.clip(tile, 0.0, 1.0, out=tile)
-        tile = np.rint(tile * np.float32(255.0)).astype(np.uint8)
-        x, y = tile_origin(i, layout)
-        quilt[y : y + th, x : x + tw] = tile  # broadcasts a grey tile onto R, G, B
+        _put(quilt, _fit_tile(view, layout, fit, mapping), i, layout)
     return quilt
 
 
