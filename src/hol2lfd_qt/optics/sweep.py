@@ -191,7 +191,8 @@ def run_sweep(
     reduce_image : callable or None
         ``image -> smaller image`` applied to each clipped float32 (H, W, C) image before
         the result keeps it (the quilt path's tile resize); files and events get the
-        full image.
+        full image. It runs in one helper thread while the next view computes (one view
+        in flight); an error it raises ends the sweep like an engine error.
 
     Yields
     ------
@@ -238,48 +239,90 @@ def run_sweep(
     return result
 
 
+class _Keeper:
+    """What the result keeps of each view: the image, or ``reduce_image`` of it run in one
+    helper thread while the next view computes (one view in flight: the thread's input
+    is the one extra full-size image), spilled to disk above ``spill_bytes``."""
+
+    def __init__(self, n_views, keep_amplitudes, spill_bytes, reduce_image):
+        from concurrent.futures import ThreadPoolExecutor
+
+        self.views: list[ViewResult] = []
+        self.n_views, self.keep_amplitudes = n_views, keep_amplitudes
+        self.limit = SPILL_BYTES if spill_bytes is None else spill_bytes
+        self.spill = None
+        self.reduce = reduce_image
+        self.pool = None
+        if reduce_image is not None:
+            self.pool = ThreadPoolExecutor(1, thread_name_prefix="hol2lfd-tile")
+        self.pending = None
+
+    def add(self, vr: ViewResult) -> None:
+        """Keep ``vr`` (its image reduced in the thread; the previous one collected)."""
+        vr = replace(vr, amplitude=vr.amplitude if self.keep_amplitudes else None)
+        job = self.pool.submit(self.reduce, vr.image) if self.pool is not None else None
+        self.collect()
+        self.pending = (vr, job)
+
+    def collect(self) -> None:
+        """Wait for the view in flight and keep it (errors of ``reduce_image`` raise)."""
+        if self.pending is None:
+            return
+        vr, job = self.pending
+        self.pending = None
+        kept = vr.image if job is None else np.ascontiguousarray(job.result())
+        if self.spill is None:
+            self.spill = kept.nbytes * self.n_views > self.limit
+        self.views.append(replace(vr, image=_spill(kept) if self.spill else kept))
+
+    def close(self) -> None:
+        """Stop the thread (waits for the view in flight, if any)."""
+        if self.pool is not None:
+            self.pool.shutdown(wait=True, cancel_futures=True)
+
+
 def _render_views(
     engine, todo, config, params, cancel, files, keep_amplitudes, spill_bytes, reduce_image
 ):
     """Generator behind :func:`run_sweep`: (views, clip levels)."""
-    views: list[ViewResult] = []
     levels = None
-    spill = None
-    for n, vc in enumerate(todo):
-        check(cancel)
-        gen = engine.iter_view_image(
-            h_angle_deg=vc.h_angle_deg,
-            v_angle_deg=vc.v_angle_deg,
-            aperture_deg=params.aperture_deg,
-            view=params.view,
-            cancel=cancel,
-        )
-        while True:
-            try:
-                ev = next(gen)
-            except StopIteration as stop:
-                vimg = stop.value
-                break
+    keeper = _Keeper(len(todo), keep_amplitudes, spill_bytes, reduce_image)
+    try:
+        for n, vc in enumerate(todo):
             check(cancel)
-            yield Progress("fft", n, len(todo), f"view {vc.index}: {ev.message}")
-        check(cancel)
-        amp = vimg.image
-        if levels is None:
-            levels = clip_levels(amp, config)
-        img = apply_clip(amp, levels, config)
-        vr = ViewResult(vc.index, vc.h_angle_deg, vc.v_angle_deg, amp, img, vc.window, vimg.pitch_m)
-        if files is not None:
-            files.submit(n, img)
-        kept = img if reduce_image is None else np.ascontiguousarray(reduce_image(img))
-        if spill is None:
-            limit = SPILL_BYTES if spill_bytes is None else spill_bytes
-            spill = kept.nbytes * len(todo) > limit
-        kept = kept if not spill else _spill(kept)
-        views.append(replace(vr, image=kept, amplitude=amp if keep_amplitudes else None))
-        del amp, img
-        yield Progress("view", n + 1, len(todo), f"view {vc.index} done", payload=vr)
-        del vr
-    return views, levels
+            gen = engine.iter_view_image(
+                h_angle_deg=vc.h_angle_deg,
+                v_angle_deg=vc.v_angle_deg,
+                aperture_deg=params.aperture_deg,
+                view=params.view,
+                cancel=cancel,
+            )
+            while True:
+                try:
+                    ev = next(gen)
+                except StopIteration as stop:
+                    vimg = stop.value
+                    break
+                check(cancel)
+                yield Progress("fft", n, len(todo), f"view {vc.index}: {ev.message}")
+            check(cancel)
+            amp = vimg.image
+            if levels is None:
+                levels = clip_levels(amp, config)
+            img = apply_clip(amp, levels, config)
+            vr = ViewResult(
+                vc.index, vc.h_angle_deg, vc.v_angle_deg, amp, img, vc.window, vimg.pitch_m
+            )
+            if files is not None:
+                files.submit(n, img)
+            keeper.add(vr)
+            del amp, img, vimg
+            yield Progress("view", n + 1, len(todo), f"view {vc.index} done", payload=vr)
+            del vr
+        keeper.collect()
+    finally:
+        keeper.close()
+    return keeper.views, levels
 
 
 def _one_view_window(hologram, distance_m, h_angle_deg, v_angle_deg, aperture_deg, view):
