@@ -3,8 +3,11 @@
 :func:`run_recipe` is a generator of :class:`~hol2lfd_qt.progress.Progress` events that
 returns a :class:`RecipeResult`; the CLI (``sweep``, ``demo``), the GUI's Run and Quilt
 pages and ``batch`` all run recipes through it, so the sweep -> quilt step
-(:func:`quilt_from_sweep`) and the layout rule (:meth:`Recipe.layout`) exist once.
-How views become a quilt (tone mapping, tile order, skipped views) is in docs/user_guide.md.
+(:func:`quilt_from_sweep`) and the layout rule (:meth:`Recipe.layout`) exist once. A run
+that makes a quilt and does not keep the views (``keep_views``, the GUI's) splits that
+step: each view is fitted into its tile as it is computed (:func:`view_to_tile`, in the
+sweep's helper thread) and the tiles are placed at the end (:func:`quilt_from_tiles`),
+same bytes, no full-size view kept. How views become a quilt (tone mapping, tile order, skipped views) is in docs/user_guide.md.
 
 Stages and their events (``stage``, ``done``/``total``):
 
@@ -12,7 +15,8 @@ Stages and their events (``stage``, ``done``/``total``):
 * ``"views"``: between FFT steps and when a view finishes; ``done`` counts finished views
   of the ``total`` to compute; a finished view's event carries its
   :class:`~hol2lfd_qt.optics.sweep.ViewResult` in ``payload`` (None otherwise);
-* ``"quilt"``: 0/1 then 1/1 around the assembly;
+* ``"quilt"``: 0/1 then 1/1 around the assembly (placing the tiles, when they were made
+  during the views);
 * ``"write"``: files being written (``payload`` the path when one is done);
 * ``"send"``: 0/1 then 1/1 around showing the quilt on ``display``.
 """
@@ -52,7 +56,8 @@ class RecipeResult:
     hologram : Hologram
         The hologram the views were computed from (one channel for a single colour).
     sweep : SweepResult
-        The views in quilt-tile order, their clip levels, the skipped view indices.
+        The views in quilt-tile order, their clip levels, the skipped view indices. With
+        ``tiles`` its images are the quilt's float tiles, not the full-size views.
     quilt : ndarray or None
         uint8 (layout.height, layout.width, 3); None when no quilt was asked for.
     layout : QuiltLayout
@@ -61,6 +66,10 @@ class RecipeResult:
         What was written: ``"quilt"`` (the quilt PNG/JPEG), ``"views"`` (views.json).
     timings : dict of str to float
         Seconds spent: ``load_s``, ``sweep_s``, ``write_s``, ``total_s``.
+    tiles : bool
+        ``sweep`` keeps each view as its float32 (tile_height, tile_width, C) tile
+        (:func:`view_to_tile`), made as the view was computed (``run_recipe`` with a
+        quilt and not ``keep_views``).
     """
 
     recipe: Recipe
@@ -70,6 +79,7 @@ class RecipeResult:
     layout: QuiltLayout
     files: dict[str, Path] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
+    tiles: bool = False
 
 
 def select_colour(hologram: Hologram, config: NRSHConfig, colour: str):
@@ -164,6 +174,22 @@ def tile_views(images: dict[int, np.ndarray], n_views: int) -> list[np.ndarray]:
     return [images.get(i, black) for i in range(n_views)]
 
 
+def _check_layout(sweep_result: SweepResult, layout: QuiltLayout) -> int:
+    n = sweep_result.params.n_views
+    if layout.n_views != n:
+        raise ParameterError(
+            f"a {layout.cols}x{layout.rows} quilt for a sweep of {n} views", field="layout"
+        )
+    return n
+
+
+def _colour_of(image: np.ndarray, c: int | None) -> np.ndarray:
+    """Channel ``c`` of a 3-channel image (as (H, W)); the image itself otherwise."""
+    if c is not None and image.ndim == 3 and image.shape[2] == 3:
+        return image[:, :, c]
+    return image
+
+
 def quilt_from_sweep(
     sweep_result: SweepResult, layout: QuiltLayout, *, colour: str = "rgb", fit: str = "letterbox"
 ) -> np.ndarray:
@@ -184,7 +210,8 @@ def quilt_from_sweep(
     Returns
     -------
     ndarray
-        uint8 (layout.height, layout.width, 3). Skipped views are black tiles.
+        uint8 (layout.height, layout.width, 3). Skipped views are black tiles. The same
+        bytes as :func:`quilt_from_tiles` of a sweep kept through :func:`view_to_tile`.
 
     Raises
     ------
@@ -193,19 +220,76 @@ def quilt_from_sweep(
     """
     from hol2lfd_qt.quilt import assemble
 
-    n = sweep_result.params.n_views
-    if layout.n_views != n:
-        raise ParameterError(
-            f"a {layout.cols}x{layout.rows} quilt for a sweep of {n} views", field="layout"
-        )
+    n = _check_layout(sweep_result, layout)
     c = _CHANNEL.get(colour)
-    images = {}
-    for v in sweep_result.views:
-        img = v.image
-        if c is not None and img.ndim == 3 and img.shape[2] == 3:
-            img = img[:, :, c]
-        images[v.index] = img
+    images = {v.index: _colour_of(v.image, c) for v in sweep_result.views}
     return assemble(tile_views(images, n), layout, fit=fit)
+
+
+def view_to_tile(layout: QuiltLayout, *, colour: str = "rgb", fit: str = "letterbox"):
+    """The per-view half of :func:`quilt_from_sweep`: a function image -> its tile.
+
+    Colour selection, then :func:`hol2lfd_qt.quilt.assemble.fit_tile` with the full-range
+    mapping that :func:`quilt_from_sweep` uses for float views; given to
+    :func:`~hol2lfd_qt.optics.sweep.run_sweep` as ``reduce_image`` so each view becomes
+    its tile as soon as it is computed.
+
+    Parameters
+    ----------
+    layout : QuiltLayout
+        The quilt's layout (tile size, pixel aspect).
+    colour : str
+        ``rgb``, or ``R``/``G``/``B`` (as :func:`quilt_from_sweep`).
+    fit : str
+        ``letterbox`` or ``crop``.
+
+    Returns
+    -------
+    callable
+        float (H, W, C) view -> float32 (tile_height, tile_width, C') tile in [0, 1].
+
+    Raises
+    ------
+    ParameterError
+        An unknown ``fit`` (at once, not at the first view).
+    """
+    from hol2lfd_qt.quilt.assemble import FITS, fit_tile
+
+    if fit not in FITS:
+        raise ParameterError(f"expected one of {FITS}, got {fit!r}", field="fit")
+    c = _CHANNEL.get(colour)
+
+    def tile(image: np.ndarray) -> np.ndarray:
+        return fit_tile(_colour_of(image, c), layout, fit=fit)
+
+    return tile
+
+
+def quilt_from_tiles(sweep_result: SweepResult, layout: QuiltLayout) -> np.ndarray:
+    """The placing half of :func:`quilt_from_sweep`, for a sweep kept as tiles.
+
+    Parameters
+    ----------
+    sweep_result : SweepResult
+        Its images the tiles made by :func:`view_to_tile` with ``layout``.
+    layout : QuiltLayout
+        Must have as many tiles as the sweep has views.
+
+    Returns
+    -------
+    ndarray
+        uint8 (layout.height, layout.width, 3). Skipped views are black tiles.
+
+    Raises
+    ------
+    ParameterError
+        The layout does not match the sweep or its tiles, or no view was computed.
+    """
+    from hol2lfd_qt.quilt.assemble import place_tiles
+
+    n = _check_layout(sweep_result, layout)
+    tiles = tile_views({v.index: v.image for v in sweep_result.views}, n)
+    return place_tiles(tiles, layout)
 
 
 def quilt_metadata(recipe: Recipe, hologram: Hologram, sweep_result: SweepResult) -> dict:
@@ -236,15 +320,22 @@ def quilt_metadata(recipe: Recipe, hologram: Hologram, sweep_result: SweepResult
     }
 
 
-def _sweep_stage(holo, config, recipe: Recipe, cancel, views_dir: Path | None = None):
+def _sweep_stage(holo, config, recipe: Recipe, cancel, views_dir=None, reduce_image=None):
     """Forward the optics sweep's events as "views" events; returns the SweepResult.
 
     With ``views_dir`` the view files are written there by the sweep's writer pool while
-    the next views compute (removed again if the sweep fails or is cancelled)."""
+    the next views compute (removed again if the sweep fails or is cancelled); with
+    ``reduce_image`` the result keeps what it makes of each view (the quilt's tiles)."""
     from hol2lfd_qt.optics.sweep import run_sweep
 
     gen = run_sweep(
-        holo, config, recipe.sweep, cancel=cancel, out_dir=views_dir, npy=recipe.output.npy
+        holo,
+        config,
+        recipe.sweep,
+        cancel=cancel,
+        out_dir=views_dir,
+        npy=recipe.output.npy,
+        reduce_image=reduce_image,
     )
     while True:
         try:
@@ -265,8 +356,7 @@ def _views_folder(out_dir, views_dir) -> Path | None:
     return Path(views_dir) if views_dir is not None else Path(out_dir) / VIEWS_DIR
 
 
-def _write_stage(recipe, holo, config, sweep, quilt, layout, out_dir, vdir):
-    from hol2lfd_qt.optics.sweep import write_sweep
+def _write_stage(recipe, holo, sweep, quilt, layout, out_dir, vdir):
     from hol2lfd_qt.quilt import quilt_filename, save_quilt
 
     files: dict[str, Path] = {}
@@ -274,15 +364,18 @@ def _write_stage(recipe, holo, config, sweep, quilt, layout, out_dir, vdir):
         path = Path(out_dir) / quilt_filename(recipe.quilt_name, layout, recipe.quilt.format)
         files["quilt"] = save_quilt(path, quilt, layout, quilt_metadata(recipe, holo, sweep))
         yield Progress("write", 1, 2, f"wrote {path.name}", payload=files["quilt"])
-    if vdir is not None:  # written while the sweep ran: views.json is there
-        files["views"] = write_sweep(sweep, holo, config, vdir, npy=recipe.output.npy)
+    if vdir is not None:  # written by the sweep's writer while it ran (full images)
+        files["views"] = sweep.views_json
         yield Progress("write", 2, 2, f"wrote {vdir.name}/", payload=files["views"])
     return files
 
 
-def _quilt_stage(recipe: Recipe, sweep, layout, cancel):
+def _quilt_stage(recipe: Recipe, sweep, layout, cancel, tiles: bool):
     yield Progress("quilt", 0, 1, f"assembling {layout.cols}x{layout.rows} quilt")
-    quilt = quilt_from_sweep(sweep, layout, colour=recipe.colour, fit=recipe.quilt.fit)
+    if tiles:
+        quilt = quilt_from_tiles(sweep, layout)
+    else:
+        quilt = quilt_from_sweep(sweep, layout, colour=recipe.colour, fit=recipe.quilt.fit)
     yield Progress("quilt", 1, 1, "quilt assembled")
     check(cancel)
     return quilt
@@ -306,6 +399,7 @@ def run_recipe(
     display=None,
     cancel: CancelToken | None = None,
     data_dir: str | Path | None = None,
+    keep_views: bool = False,
 ):
     """Run ``recipe``: load -> views -> quilt -> optional send (a generator; ``drive`` it).
 
@@ -328,6 +422,11 @@ def run_recipe(
         Checked between stages and between FFT steps.
     data_dir : path, optional
         Folder of the dataset's files.
+    keep_views : bool
+        Keep the full-size views in ``result.sweep`` (the GUI shows and saves them).
+        Without it, a run that makes a quilt fits each view into its tile as soon as it
+        is computed and keeps only the tiles (``result.tiles``); the quilt has the same
+        bytes either way, and view files (``write_views``) are always full size.
 
     Yields
     ------
@@ -357,23 +456,26 @@ def run_recipe(
     check(cancel)
     t1 = time.perf_counter()
     vdir = _views_folder(out_dir, views_dir) if write_views else None
-    sweep = yield from _sweep_stage(holo, config, recipe, cancel, vdir)
+    layout = recipe.layout()
+    make_quilt = write_quilt or display is not None
+    tiles = make_quilt and not keep_views
+    reduce = view_to_tile(layout, colour=recipe.colour, fit=recipe.quilt.fit) if tiles else None
+    sweep = yield from _sweep_stage(holo, config, recipe, cancel, vdir, reduce)
     t2 = time.perf_counter()
     check(cancel)
-    layout = recipe.layout()
     quilt = None
-    if write_quilt or display is not None:
-        quilt = yield from _quilt_stage(recipe, sweep, layout, cancel)
+    if make_quilt:
+        quilt = yield from _quilt_stage(recipe, sweep, layout, cancel, tiles)
     files = {}
     if out_dir is not None:
         q = quilt if write_quilt else None
-        files = yield from _write_stage(recipe, holo, config, sweep, q, layout, out_dir, vdir)
+        files = yield from _write_stage(recipe, holo, sweep, q, layout, out_dir, vdir)
     t3 = time.perf_counter()
     if display is not None:
         yield from _send_stage(display, quilt, layout, cancel)
     timings = {"load_s": t1 - t0, "sweep_s": t2 - t1, "write_s": t3 - t2}
     timings["total_s"] = time.perf_counter() - t0
-    return RecipeResult(recipe, holo, sweep, quilt, layout, files, timings)
+    return RecipeResult(recipe, holo, sweep, quilt, layout, files, timings, tiles)
 
 
 def run_recipe_staged(
@@ -402,7 +504,7 @@ def run_recipe_staged(
         Sub-folder of ``out_dir`` for the views; None: ``out_dir`` itself.
     **kwargs
         Passed to :func:`run_recipe` (``write_views``, ``write_quilt``, ``hologram``,
-        ``cancel``, ``data_dir``, ``display``).
+        ``cancel``, ``data_dir``, ``display``, ``keep_views``).
 
     Yields
     ------

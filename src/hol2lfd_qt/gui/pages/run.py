@@ -142,7 +142,8 @@ class RunPage(Page):
         self.log(f"sweep started: {self.model.hologram!r}, {params}")
         self._t0 = time.perf_counter()
         self._run_hologram = self.model.hologram
-        w = Worker(run_recipe, recipe, hologram=self.model.hologram, name="sweep")
+        # keep_views: the page shows the views and "Save views…" writes them from the result
+        w = Worker(run_recipe, recipe, hologram=self.model.hologram, keep_views=True, name="sweep")
         self.worker = self.start_worker(
             w,
             progress=self._progress,
