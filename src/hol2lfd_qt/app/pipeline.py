@@ -336,6 +336,7 @@ def _sweep_stage(holo, config, recipe: Recipe, cancel, views_dir=None, reduce_im
         out_dir=views_dir,
         npy=recipe.output.npy,
         reduce_image=reduce_image,
+        png_compression=recipe.output.png_compression,
     )
     while True:
         try:

@@ -15,7 +15,7 @@ job-file entry (the schema is in docs/batch.md)::
     [config]   file = "x.txt", perc_value = 98     # an NRSH .txt and/or key overrides
     [sweep]    distance_m = 0.0017, cols = 8 ...   # overrides of the base's sweep
     [quilt]    width = 3360, height = 3360, fit = "letterbox", format = "png"
-    [output]   name = "", views = true, npy = false
+    [output]   name = "", views = true, npy = false, png_compression = "auto"
 """
 
 from __future__ import annotations

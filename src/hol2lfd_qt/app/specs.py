@@ -110,11 +110,17 @@ class OutputSpec:
         Also write the single views (NRSH names) and views.json.
     npy : bool
         Also write each view's float image as ``.npy``.
+    png_compression : str
+        How the view PNGs are deflated: ``auto`` (where it pays: a speckled 16-bit view
+        barely shrinks, so it is stored), ``fast``, ``none`` (stored, the quickest, the
+        largest files) or ``small`` (:data:`hol2lfd_qt.io.png.PNG_COMPRESSION`). All
+        are standard PNGs.
     """
 
     name: str = ""
     views: bool = True
     npy: bool = False
+    png_compression: str = "auto"
 
 
 def _names(cls) -> set[str]:
@@ -263,7 +269,7 @@ def output_from_table(table, base: OutputSpec, *, path, where: str = "output") -
     Parameters
     ----------
     table : dict
-        The ``[output]`` table: ``name``, ``views``, ``npy``.
+        The ``[output]`` table: ``name``, ``views``, ``npy``, ``png_compression``.
     base : OutputSpec
         The values the table overrides.
     path : Path or None
@@ -289,6 +295,16 @@ def output_from_table(table, base: OutputSpec, *, path, where: str = "output") -
     for k in ("views", "npy"):
         if k in table:
             values[k] = expect_bool(table[k], path=path, field=join(where, k))
+    if "png_compression" in table:
+        from hol2lfd_qt.io.png import PNG_COMPRESSION
+
+        f = join(where, "png_compression")
+        v = expect_str(table["png_compression"], path=path, field=f, max_chars=16)
+        if v not in PNG_COMPRESSION:
+            raise PresetError(
+                f"expected one of {', '.join(PNG_COMPRESSION)}, got {v!r}", path=path, field=f
+            )
+        values["png_compression"] = v
     return replace(base, **values)
 
 

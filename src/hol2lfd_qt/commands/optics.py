@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 
@@ -128,6 +129,19 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="write into an output folder holding files this program did not make (they "
         "are kept unless a new file has the same name)",
     )
+    p.add_argument(
+        "--png-compression",
+        choices=("auto", "fast", "none", "small"),
+        help="deflate the view PNGs: auto (default: only where it pays; speckled views are "
+        "stored), fast, none (the quickest, files about 3x larger on dark scenes) or "
+        "small; all are standard 16-bit PNGs",
+    )
+    p.add_argument(
+        "--timings",
+        action="store_true",
+        help="print where the time went on stderr (reading, the first view with the "
+        "preparation, the cost per further view, the files after the last view)",
+    )
     p.add_argument("-o", "--out", type=Path, required=True, help="output folder")
     p.set_defaults(func=cmd_sweep)
     register_focus(sub)
@@ -231,6 +245,8 @@ def recipe_from_args(args, *, single: bool = False):
         recipe = recipe.replace(hologram_name=recipe.config.name)
     if getattr(args, "npy", False):
         recipe = recipe.replace(output=replace(recipe.output, npy=True))
+    if getattr(args, "png_compression", None):
+        recipe = recipe.replace(output=replace(recipe.output, png_compression=args.png_compression))
     return recipe
 
 
@@ -277,6 +293,43 @@ def cmd_render(args) -> int:
     return 0
 
 
+class SweepClock:
+    """Times a recipe run from its events: reading, the first view (with the engine's
+    preparation), the further views, what follows the last view (files, quilt)."""
+
+    def __init__(self):
+        self.start = time.perf_counter()
+        self.loaded = None
+        self.first = None
+        self.last = None
+        self.views = 0
+
+    def __call__(self, ev) -> None:
+        """Note the time of ``ev`` (a Progress event of :func:`run_recipe`)."""
+        now = time.perf_counter()
+        if ev.stage == "load" and ev.done == ev.total:
+            self.loaded = now
+        if ev.stage == "views" and ev.payload is not None:
+            self.views = ev.done
+            self.first = now if self.first is None else self.first
+            self.last = now
+
+    def summary(self) -> str:
+        """One line: the times, and the cost per view after the first."""
+        end = time.perf_counter()
+        loaded = self.loaded or self.start
+        first = self.first or end
+        parts = [f"reading {loaded - self.start:.2f} s", f"first view {first - loaded:.2f} s"]
+        if self.views > 1:
+            more = end - first
+            parts.append(
+                f"{self.views - 1} more views and the files {more:.2f} s "
+                f"({more / (self.views - 1):.4f} s per view)"
+            )
+        parts.append(f"after the last view {end - (self.last or end):.2f} s")
+        return "timings: " + ", ".join(parts) + f", total {end - self.start:.2f} s"
+
+
 def cmd_sweep(args) -> int:
     from hol2lfd_qt.app.outputs import files_under, owned_files
     from hol2lfd_qt.app.pipeline import run_recipe_staged
@@ -288,11 +341,12 @@ def cmd_sweep(args) -> int:
     if signals is not None:
         signals.cooperative = True
     previous = files_under(args.out) & owned_files(args.out)
-    bar, views = TerminalBar("sweep"), [0]
+    bar, views, clock = TerminalBar("sweep"), [0], SweepClock()
 
     def on_event(ev) -> None:
         if ev.stage == "views" and ev.payload is not None:
             views[0] = ev.done
+        clock(ev)
         bar(ev)
 
     gen = run_recipe_staged(
@@ -313,6 +367,8 @@ def cmd_sweep(args) -> int:
             file=sys.stderr,
         )
         raise
+    if args.timings:
+        print(clock.summary(), file=sys.stderr)
     if previous:
         print(f"replaced the {len(previous)} file(s) of the previous run", file=sys.stderr)
     if result.sweep.skipped:

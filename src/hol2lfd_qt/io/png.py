@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import struct
 import zlib
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +28,13 @@ def _chunk(kind: bytes, data: bytes) -> bytes:
         + data
         + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
     )
+
+
+def _crc32(data, crc: int) -> int:
+    """CRC-32 of ``data`` continuing ``crc`` (libdeflate's, five times zlib's speed)."""
+    import imagecodecs
+
+    return imagecodecs.deflate_crc32(data, crc)
 
 
 def _zlib(level: int, strategy: int):
@@ -48,12 +56,14 @@ def _imagecodecs(fn_name: str, level: int):
 
 #: Compressors of the IDAT stream (each returns the pieces of a standard zlib stream any
 #: PNG reader inflates); benchmarks/bench_png.py measures them. ``libdeflate-N`` and ``zlib-ng-N``
-#: come from imagecodecs.
+#: come from imagecodecs; ``stored`` is libdeflate's level 0 (stored blocks: no
+#: compression, a copy and a checksum).
 COMPRESSORS = {
     "zlib-0": _zlib(0, zlib.Z_DEFAULT_STRATEGY),
     "zlib-1-rle": _zlib(1, zlib.Z_RLE),
     "zlib-1": _zlib(1, zlib.Z_DEFAULT_STRATEGY),
     "zlib-6": _zlib(6, zlib.Z_DEFAULT_STRATEGY),
+    "stored": _imagecodecs("deflate_encode", 0),
     "libdeflate-1": _imagecodecs("deflate_encode", 1),
     "libdeflate-3": _imagecodecs("deflate_encode", 3),
     "libdeflate-6": _imagecodecs("deflate_encode", 6),
@@ -61,6 +71,42 @@ COMPRESSORS = {
 }
 #: What ``fast=True`` uses (the measured fastest, benchmarks/bench_png.py).
 FAST_COMPRESSOR = "libdeflate-1"
+#: ``auto`` deflates (:data:`FAST_COMPRESSOR`) only where it pays: when a sample of the
+#: rows shrinks to at most this fraction; otherwise the rows are stored. A speckled
+#: 16-bit reconstruction shrinks to about 0.97 at libdeflate's level 1 for twice the
+#: time of the optics; one on a black background to about 0.3 (benchmarks/bench_png.py).
+AUTO_STORE_ABOVE = 0.9
+#: Every this-many-th scanline is in the sample ``auto`` compresses.
+AUTO_SAMPLE_EVERY = 32
+#: The choices a user is offered (``--png-compression``): name -> compressor.
+PNG_COMPRESSION = {
+    "auto": "auto",
+    "fast": FAST_COMPRESSOR,
+    "none": "stored",
+    "small": "libdeflate-6",
+}
+
+
+def auto_compressor(raw: np.ndarray) -> str:
+    """The compressor ``auto`` picks for PNG scanlines: :data:`FAST_COMPRESSOR` when a
+    sample of the rows (every :data:`AUTO_SAMPLE_EVERY`-th) deflates to at most
+    :data:`AUTO_STORE_ABOVE` of its size, else ``stored``.
+
+    The choice depends only on the image, so the same image always gives the same file.
+
+    Parameters
+    ----------
+    raw : uint8 ndarray (H, 1 + row bytes)
+        The scanlines (:func:`scanlines`).
+
+    Returns
+    -------
+    str
+        A key of :data:`COMPRESSORS`.
+    """
+    sample = np.ascontiguousarray(raw[::AUTO_SAMPLE_EVERY])
+    packed = sum(memoryview(d).nbytes for d in COMPRESSORS[FAST_COMPRESSOR](sample))
+    return FAST_COMPRESSOR if packed <= AUTO_STORE_ABOVE * sample.nbytes else "stored"
 
 
 def compressor(name: str):
@@ -74,7 +120,7 @@ def compressor(name: str):
     Parameters
     ----------
     name : str
-        ``zlib-<level>``, ``libdeflate-<level>``, ``zlib-ng-<level>`` ...
+        ``zlib-<level>``, ``libdeflate-<level>``, ``zlib-ng-<level>``, ``stored`` ...
 
     Returns
     -------
@@ -102,6 +148,62 @@ def _layout(a: np.ndarray) -> tuple[np.ndarray, int, int]:
     return a, ctype, 8 if a.dtype == np.uint8 else 16
 
 
+@dataclass(frozen=True)
+class Scanlines:
+    """An image already laid out as PNG scanlines (filter byte 0, big-endian samples):
+    what :func:`encode_png_parts` compresses, filled in place by a caller that computes
+    the samples (the sweep's quantisation writes straight into :attr:`samples`).
+
+    Parameters
+    ----------
+    raw : uint8 ndarray (H, 1 + W·C·bytes)
+        The rows, each after its filter byte.
+    width, height : int
+        Pixels.
+    ctype : int
+        PNG colour type (0 grey, 2 RGB, 6 RGBA).
+    depth : int
+        8 or 16 bits.
+    """
+
+    raw: np.ndarray
+    width: int
+    height: int
+    ctype: int
+    depth: int
+
+    @classmethod
+    def empty(cls, shape: tuple, depth: int) -> Scanlines:
+        """Scanlines for an image of ``shape`` (H, W), (H, W, 1), (H, W, 3) or (H, W, 4).
+
+        Parameters
+        ----------
+        shape : tuple of int
+            The image's shape.
+        depth : int
+            8 or 16.
+
+        Returns
+        -------
+        Scanlines
+            Filter bytes set, samples uninitialised.
+        """
+        probe = np.empty((1,) * len(shape), np.uint8 if depth == 8 else np.uint16)
+        _, ctype, depth = _layout(np.broadcast_to(probe, shape))
+        h, w = shape[:2]
+        chans = {0: 1, 2: 3, 6: 4}[ctype]
+        raw = np.empty((h, w * chans * (depth // 8) + 1), dtype=np.uint8)
+        raw[:, 0] = 0
+        return cls(raw, w, h, ctype, depth)
+
+    @property
+    def samples(self) -> np.ndarray:
+        """The samples as a writable (H, W, C) array view (``>u2`` for 16 bits)."""
+        chans = {0: 1, 2: 3, 6: 4}[self.ctype]
+        dt = ">u2" if self.depth == 16 else np.uint8
+        return self.raw[:, 1:].view(dt).reshape(self.height, self.width, chans)
+
+
 def scanlines(array: np.ndarray) -> np.ndarray:
     """The PNG scanlines of an image: each row big-endian samples after filter byte 0.
 
@@ -114,14 +216,16 @@ def scanlines(array: np.ndarray) -> np.ndarray:
     uint8 ndarray (H, 1 + W·C·bytes)
         One contiguous buffer (the input is copied once, byte-swapped for 16 bits).
     """
+    return _as_scanlines(array).raw
+
+
+def _as_scanlines(array) -> Scanlines:
+    if isinstance(array, Scanlines):
+        return array
     a, _, depth = _layout(np.asarray(array))
-    h = a.shape[0]
-    row_bytes = a[0].size * (depth // 8)
-    raw = np.empty((h, row_bytes + 1), dtype=np.uint8)
-    raw[:, 0] = 0
-    dst = raw[:, 1:].view(">u2" if depth == 16 else np.uint8).reshape(a.shape)
-    dst[...] = a
-    return raw
+    lines = Scanlines.empty(a.shape, depth)
+    lines.samples[...] = a.reshape(lines.samples.shape)
+    return lines
 
 
 def encode_png(
@@ -145,7 +249,8 @@ def encode_png(
         Use :data:`FAST_COMPRESSOR` (speckled reconstructions barely compress at any
         level; still a standard PNG).
     compress : str or None
-        A :data:`COMPRESSORS` name (overrides ``fast`` and ``level``).
+        A :data:`COMPRESSORS` name, or ``"auto"`` (:func:`auto_compressor`); overrides
+        ``fast`` and ``level``.
 
     Returns
     -------
@@ -173,8 +278,8 @@ def encode_png_parts(
 
     Parameters
     ----------
-    array : uint8 or uint16 ndarray (H, W[, 3|4])
-        The image.
+    array : uint8 or uint16 ndarray (H, W[, 3|4]), or Scanlines
+        The image (Scanlines: already laid out, compressed without a copy).
     text : dict or None
         ``tEXt`` chunks.
     level : int
@@ -182,7 +287,7 @@ def encode_png_parts(
     fast : bool
         Use :data:`FAST_COMPRESSOR`.
     compress : str or None
-        A key of :data:`COMPRESSORS`.
+        A key of :data:`COMPRESSORS`, or ``"auto"``.
 
     Returns
     -------
@@ -194,20 +299,23 @@ def encode_png_parts(
     ValueError
         For another dtype or shape.
     """
-    a, ctype, depth = _layout(np.asarray(array))
-    h, w = a.shape[:2]
-    raw = scanlines(a)
+    lines = _as_scanlines(array)
+    w, h, depth, ctype = lines.width, lines.height, lines.depth, lines.ctype
+    raw = lines.raw
+    del lines
     parts = [_SIG, _chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, depth, ctype, 0, 0, 0))]
     for k, v in (text or {}).items():
         parts.append(_chunk(b"tEXt", f"{k}".encode("latin-1") + b"\0" + f"{v}".encode("latin-1")))
     if compress is None:
         compress = FAST_COMPRESSOR if fast else None
+    if compress == "auto":
+        compress = auto_compressor(raw)
     data = compressor(compress)(raw) if compress else _zlib(level, zlib.Z_DEFAULT_STRATEGY)(raw)
     del raw
     size = sum(memoryview(d).nbytes for d in data)
     crc = zlib.crc32(b"IDAT")
     for d in data:
-        crc = zlib.crc32(d, crc)
+        crc = _crc32(d, crc)
     parts += [struct.pack(">I", size), b"IDAT", *data, struct.pack(">I", crc & 0xFFFFFFFF)]
     parts.append(_chunk(b"IEND", b""))
     return parts

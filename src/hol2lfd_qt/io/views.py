@@ -306,7 +306,7 @@ def read_views(folder: str | Path, *, verify: bool = True) -> dict:
     return doc
 
 
-def write_views(folder: str | Path, doc: dict) -> Path:
+def write_views(folder: str | Path, doc: dict, sha256: dict | None = None) -> Path:
     """Write ``doc`` as ``folder/views.json`` (atomic), recording each file's sha256.
 
     Parameters
@@ -315,6 +315,9 @@ def write_views(folder: str | Path, doc: dict) -> Path:
         The sweep folder; the files the entries name must be there already.
     doc : dict
         The document without hashes (:func:`validate_views` applies).
+    sha256 : dict of str to str, optional
+        Hex digests already known (file name -> hex, e.g. hashed by the writer pool
+        while it wrote the bytes); the other files are read and hashed.
 
     Returns
     -------
@@ -342,7 +345,7 @@ def write_views(folder: str | Path, doc: dict) -> Path:
             f = folder / name
             if not f.is_file():
                 raise ViewsFileError(f"{name} is missing", path=path, field=f"views[{i}].{key}")
-            e[hkey] = sha256_file(f)
+            e[hkey] = (sha256 or {}).get(name) or sha256_file(f)
         entries.append(e)
     doc["views"] = entries
     validate_views(doc, path)

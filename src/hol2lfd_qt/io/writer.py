@@ -17,6 +17,7 @@ removed); no temporary file is left.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import os
 import threading
 from collections.abc import Callable
@@ -74,8 +75,9 @@ class ViewWriter:
     max_bytes : int or None
         Bound of the bytes held by queued and running jobs (default :data:`MAX_BYTES`,
         else :func:`default_max_bytes`).
-    compress : str
-        PNG compressor (a key of :data:`hol2lfd_qt.io.png.COMPRESSORS`).
+    compress : str or None
+        PNG compressor: a key of :data:`hol2lfd_qt.io.png.COMPRESSORS`, or ``"auto"``
+        (the default: deflate where it pays, :func:`hol2lfd_qt.io.png.auto_compressor`).
 
     Examples
     --------
@@ -91,12 +93,10 @@ class ViewWriter:
         max_bytes: int | None = None,
         compress: str | None = None,
     ):
-        from hol2lfd_qt.io.png import FAST_COMPRESSOR
-
         if max_bytes is None:
             max_bytes = MAX_BYTES if MAX_BYTES is not None else default_max_bytes()
         self.max_bytes = int(max_bytes)
-        self.compress = FAST_COMPRESSOR if compress is None else compress
+        self.compress = "auto" if compress is None else compress
         self._pool = ThreadPoolExecutor(
             max_workers=threads or default_threads(), thread_name_prefix="hol2lfd-writer"
         )
@@ -104,6 +104,8 @@ class ViewWriter:
         self._pending = 0
         #: the largest number of bytes held by jobs at any time
         self.peak_pending_bytes = 0
+        #: hex sha256 of each file written, by its final path
+        self.sha256: dict[Path, str] = {}
         self._futures: list[Future] = []
         self._created: list[Path] = []
         self._error: BaseException | None = None
@@ -156,12 +158,15 @@ class ViewWriter:
         try:
             existed = path.exists()
             data = encode()
+            digest = hashlib.sha256()  # hashed here, from memory: views.json needs it
             with atomic_path(path) as tmp, open(tmp, "wb") as fh:
                 for part in data if isinstance(data, list) else [data]:
+                    digest.update(part)
                     fh.write(part)
             del data
-            if not existed:
-                with self._cond:
+            with self._cond:
+                self.sha256[path] = digest.hexdigest()
+                if not existed:
                     self._created.append(path)
             return path
         except BaseException as err:
@@ -189,8 +194,9 @@ class ViewWriter:
         text : dict or None
             ``tEXt`` chunks.
         prepare : callable or None
-            ``array -> uint8/uint16 array``, run in the worker thread before encoding
-            (the sweep's quantisation, so it overlaps the next view's FFTs).
+            ``array -> uint8/uint16 array`` or :class:`hol2lfd_qt.io.png.Scanlines`, run
+            in the worker thread before encoding (the sweep's quantisation, so it
+            overlaps the next view's FFTs).
 
         Returns
         -------

@@ -167,6 +167,7 @@ def run_sweep(
     out_dir: str | Path | None = None,
     npy: bool = False,
     reduce_image=None,
+    png_compression: str = "auto",
 ):
     """Render every view of ``params`` (a generator; ``drive`` it).
 
@@ -188,6 +189,9 @@ def run_sweep(
         with each file's sha256; a cancel or an error removes the files it created.
     npy : bool
         With ``out_dir``: also the float images as ``.npy``.
+    png_compression : str
+        With ``out_dir``: how the PNGs are deflated (``auto``, ``fast``, ``none``,
+        ``small``; :data:`hol2lfd_qt.io.png.PNG_COMPRESSION`).
     reduce_image : callable or None
         ``image -> smaller image`` applied to each clipped float32 (H, W, C) image before
         the result keeps it (the quilt path's tile resize); files and events get the
@@ -224,7 +228,9 @@ def run_sweep(
     engine = get_engine(params.engine)(
         hologram, config, distance_m=params.distance_m, float64_phase=params.float64_phase
     )
-    files = None if out_dir is None else SweepFiles(out_dir, config, params, todo, npy)
+    files = (
+        None if out_dir is None else SweepFiles(out_dir, config, params, todo, npy, png_compression)
+    )
     try:
         views, levels = yield from _render_views(
             engine, todo, config, params, cancel, files, keep_amplitudes, spill_bytes, reduce_image

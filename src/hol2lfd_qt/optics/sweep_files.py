@@ -36,9 +36,13 @@ class SweepFiles:
         The views to be rendered, in order (their angles give the names).
     npy : bool
         Also write the float images as .npy.
+    png_compression : str
+        A key of :data:`hol2lfd_qt.io.png.PNG_COMPRESSION` (``auto``, ``fast``, ``none``,
+        ``small``).
     """
 
-    def __init__(self, out_dir, config, params, todo, npy: bool):
+    def __init__(self, out_dir, config, params, todo, npy: bool, png_compression: str = "auto"):
+        from hol2lfd_qt.io.png import PNG_COMPRESSION
         from hol2lfd_qt.io.writer import ViewWriter
 
         self.out = Path(out_dir)
@@ -48,7 +52,7 @@ class SweepFiles:
         self.config = config
         self.npy = npy
         self.stems = _stems(config, params, [(v.h_angle_deg, v.v_angle_deg) for v in todo])
-        self.writer = ViewWriter()
+        self.writer = ViewWriter(compress=PNG_COMPRESSION[png_compression])
 
     def submit(self, n: int, image: np.ndarray) -> None:
         """Queue view ``n``'s image (float32 (H, W, C) in [0, 1]); may block while the
@@ -66,12 +70,10 @@ class SweepFiles:
         if self.npy:
             self.writer.npy(self.out / f"{stem}.npy", image)
 
-    def _quantise(self, image: np.ndarray) -> np.ndarray:
-        """The PNG array of a view (in a writer thread); a spilled image's pages are
+    def _quantise(self, image: np.ndarray):
+        """The PNG scanlines of a view (in a writer thread); a spilled image's pages are
         released after it is read."""
-        out = _png_array(image, self.config.bit_depth)
-        release_pages(image)
-        return out
+        return png_scanlines(image, self.config.bit_depth)
 
     def finish(self, result: SweepResult, hologram: Hologram) -> Path:
         """Wait for the files, write views.json (with hashes); returns its path.
@@ -94,7 +96,7 @@ class SweepFiles:
         files = [f"{s}.png" for s in self.stems]
         npys = [f"{s}.npy" if self.npy else None for s in self.stems]
         doc = views_document(result, hologram, self.config, files, npys)
-        return write_views(self.out, doc)
+        return write_views(self.out, doc, _digests(self.writer, self.out))
 
     def abort(self) -> None:
         """Stop writing and remove the files and the (then empty) folders this sweep
@@ -140,6 +142,37 @@ def view_stems(result: SweepResult, config: NRSHConfig) -> list[str]:
         One stem per view.
     """
     return _stems(config, result.params, [(v.h_angle_deg, v.v_angle_deg) for v in result.views])
+
+
+def _digests(writer, folder: Path) -> dict[str, str]:
+    """File name -> sha256 of what ``writer`` wrote into ``folder``."""
+    return {p.name: h for p, h in writer.sha256.items() if p.parent == folder}
+
+
+def png_scanlines(image: np.ndarray, bits: int):
+    """A view's PNG scanlines, quantised (NRSH's rule) straight into them.
+
+    Parameters
+    ----------
+    image : float ndarray (H, W, C)
+        The clipped image; a spilled (memory-mapped) one has its pages released after.
+    bits : int
+        8 or 16.
+
+    Returns
+    -------
+    hol2lfd_qt.io.png.Scanlines
+        Ready for :func:`hol2lfd_qt.io.png.encode_png_parts`; the same bytes as
+        encoding ``quantise(image, bits)``.
+    """
+    from hol2lfd_qt.io.png import Scanlines
+    from hol2lfd_qt.optics.kernels.postprocess import quantise
+
+    shape = image.shape[:2] if image.ndim == 3 and image.shape[2] == 1 else image.shape
+    lines = Scanlines.empty(shape, bits)
+    quantise(image.reshape(lines.samples.shape), bits, out=lines.samples)
+    release_pages(image)
+    return lines
 
 
 def _png_array(image: np.ndarray, bits: int) -> np.ndarray:
@@ -211,6 +244,7 @@ def write_sweep(
     out_dir: str | Path,
     *,
     npy: bool = False,
+    png_compression: str = "auto",
 ) -> Path:
     """Write the views as NRSH-named PNGs (``bit_depth`` bits, NRSH quantisation) and
     ``views.json`` (with each file's sha256) into ``out_dir``.
@@ -232,12 +266,15 @@ def write_sweep(
         The folder (created).
     npy : bool
         Also the float images as ``.npy``.
+    png_compression : str
+        A key of :data:`hol2lfd_qt.io.png.PNG_COMPRESSION`.
 
     Returns
     -------
     Path
         The views.json.
     """
+    from hol2lfd_qt.io.png import PNG_COMPRESSION
     from hol2lfd_qt.io.views import write_views
     from hol2lfd_qt.io.writer import ViewWriter
 
@@ -252,11 +289,9 @@ def write_sweep(
     files, npys = [], []
 
     def quantise(image):
-        q = _png_array(image, config.bit_depth)
-        release_pages(image)  # a spilled image read back leaves the resident set
-        return q
+        return png_scanlines(image, config.bit_depth)
 
-    with ViewWriter() as w:
+    with ViewWriter(compress=PNG_COMPRESSION[png_compression]) as w:
         for v, stem in zip(result.views, stems, strict=True):
             w.png(out / f"{stem}.png", v.image, prepare=quantise)
             files.append(f"{stem}.png")
@@ -265,7 +300,7 @@ def write_sweep(
                 w.npy(out / f"{stem}.npy", np.array(v.image))
         w.wait()
         doc = views_document(result, hologram, config, files, npys)
-        return write_views(out, doc)
+        return write_views(out, doc, _digests(w, out))
 
 
 def write_view(
@@ -294,7 +329,7 @@ def write_view(
     from hol2lfd_qt.io.png import write_png
 
     path = Path(path)
-    write_png(path, _png_array(view.image, config.bit_depth), fast=True)
+    write_png(path, _png_array(view.image, config.bit_depth), compress="auto")
     if npy:
         with atomic_path(path.with_suffix(".npy")) as tmp, open(tmp, "wb") as fh:
             np.save(fh, view.image)

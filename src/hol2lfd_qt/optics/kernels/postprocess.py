@@ -118,11 +118,19 @@ def apply_clip(
     return x
 
 
-def quantise(image: np.ndarray, bits: int) -> np.ndarray:
+#: Elements quantised per block by :func:`quantise` (a block stays in the CPU cache
+#: through its five passes; the result does not depend on it).
+QUANTISE_BLOCK = 1 << 16
+
+
+def quantise(image: np.ndarray, bits: int, out: np.ndarray | None = None) -> np.ndarray:
     """NRSH's quantisation: x − min, ÷ max, × (2^bits − 1), round half away from zero.
 
     Computed in float32 in NRSH's order; uint8 for 8 bits, uint16 for 16. A constant image
-    gives zeros.
+    gives zeros. The work runs over blocks of rows (:data:`QUANTISE_BLOCK` elements), each
+    element by the same float32 operations as on the whole array, so the values do not
+    depend on the blocks; the max of x − min is max − min (float32 subtraction is
+    monotonic).
 
     Parameters
     ----------
@@ -130,6 +138,9 @@ def quantise(image: np.ndarray, bits: int) -> np.ndarray:
         The image.
     bits : int
         8 or 16.
+    out : integer ndarray or None
+        Receives the result (the shape of ``image``; any integer dtype holding
+        2^bits − 1, e.g. big-endian ``>u2`` inside a PNG scanline buffer).
 
     Examples
     --------
@@ -139,21 +150,35 @@ def quantise(image: np.ndarray, bits: int) -> np.ndarray:
     Returns
     -------
     uint8 or uint16 ndarray
-        The quantised image.
+        The quantised image (``out`` when given).
     """
     if bits not in (8, 16):
         raise ValueError(f"bit depth must be 8 or 16, got {bits}")
-    # the same float32 operations in NRSH's order, in place on one temporary
-    x = np.subtract(image, np.float32(np.min(image)), dtype=np.float32)
-    m = np.float32(x.max()) if x.size else np.float32(0)
-    if m > 0:
-        x /= m
-    else:
-        x[...] = 0
-    x *= np.float32(2**bits - 1)
-    x += np.float32(0.5)
-    np.floor(x, out=x)  # values are >= 0: half away from zero
-    return x.astype(np.uint8 if bits == 8 else np.uint16)
+    if out is None:
+        out = np.empty(np.shape(image), np.uint8 if bits == 8 else np.uint16)
+    if out.shape != np.shape(image):
+        raise ValueError(f"out has shape {out.shape}, the image {np.shape(image)}")
+    if out.size == 0:
+        return out
+    src = np.asarray(image)
+    lo = np.float32(np.min(src))
+    m = np.float32(np.float32(np.max(src)) - lo)
+    rows = src.reshape(src.shape[0], -1) if src.ndim > 1 else src.reshape(1, -1)
+    dst = out.reshape(rows.shape)
+    step = max(1, QUANTISE_BLOCK // rows.shape[1])
+    buf = np.empty((min(step, rows.shape[0]), rows.shape[1]), np.float32)
+    for r0 in range(0, rows.shape[0], step):
+        x = buf[: min(step, rows.shape[0] - r0)]
+        np.subtract(rows[r0 : r0 + step], lo, out=x, dtype=np.float32)
+        if m > 0:
+            x /= m
+        else:
+            x[...] = 0
+        x *= np.float32(2**bits - 1)
+        x += np.float32(0.5)
+        np.floor(x, out=x)  # values are >= 0: half away from zero
+        dst[r0 : r0 + step] = x
+    return out
 
 
 def write_png(path, array: np.ndarray, *, text: dict | None = None):
