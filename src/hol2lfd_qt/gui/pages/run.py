@@ -266,9 +266,12 @@ class RunPage(Page):
         self.settings.set("dirs/views", str(folder))
         holo, cfg = self.model.colour_inputs()
         result = self.model.result
+        output = self.model.recipe().output  # a preset's npy and PNG compression
 
         def job(cancel=None):
-            return write_sweep(result, holo, cfg, folder)
+            return write_sweep(
+                result, holo, cfg, folder, npy=output.npy, png_compression=output.png_compression
+            )
 
         self.begin("write views", f"writing {len(result.views)} views to {folder}…")
         self.save_views_button.setEnabled(False)
