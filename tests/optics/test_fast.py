@@ -362,3 +362,23 @@ def test_kept_work_arrays_do_not_leak_between_views(holo, view, apod):
     assert again.shape == fresh.shape
     np.testing.assert_allclose(first, fresh, rtol=1e-5, atol=1e-6 * float(fresh.max()))
     np.testing.assert_allclose(again, fresh, rtol=1e-5, atol=1e-6 * float(fresh.max()))
+
+
+def test_perspective_strip_kept_once_per_colour_and_only_a_cache(holo):
+    """Perspective views keep the y spectrum of the window rows per colour (one strip
+    each: the one of another φ is dropped), filled column block by column block as views
+    need them; it is only a cache: an engine that can keep nothing renders the same views,
+    and so does a sweep whose columns were computed for other views."""
+    kw = dict(h_angle_deg=-6.0, v_angle_deg=0.0, aperture_deg=PSI, view="perspective")
+    eng = FastEngine(holo, cfg(), distance_m=Z)
+    swept = [eng.view_amplitude(**{**kw, "h_angle_deg": th}) for th in (-19.0, 12.0, -6.0)]
+    eng.view_amplitude(**{**kw, "v_angle_deg": 2.0})
+    strips = [k for k in eng.cache.keys() if k[0] == "strip"]
+    assert sorted(k[1] for k in strips) == [0, 1, 2]
+    rows = {w.first_row for w in (eng.window(**{**kw, "v_angle_deg": p}) for p in (0.0, 2.0))}
+    assert len(rows) == 2  # φ = 2° moves the window rows, and only its strips are left
+    assert {k[2] for k in strips} == {eng.window(**{**kw, "v_angle_deg": 2.0}).first_row}
+    bare = FastEngine(holo, cfg(), distance_m=Z, cache_bytes=0)
+    for th, got in zip((-19.0, 12.0, -6.0), swept, strict=True):
+        want = bare.view_amplitude(**{**kw, "h_angle_deg": th})
+        np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-6 * float(want.max()))

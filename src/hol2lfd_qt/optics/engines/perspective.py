@@ -7,9 +7,10 @@ enough for the light the residual displaces; a forward FFT pruned to the directi
 can reach the image, × T_res, an inverse FFT of that band on a coarse grid, the Fresnel
 chirp and one more FFT whose bins (pitch λ z_e/(N p)) cover the image plus everything
 landing beside it, so nothing wraps back in. The intensity is resampled linearly onto the
-common output grid. The steps are separable: along y on the band's columns, then along x
-on the output rows the grid reads. docs/fast_engine.md gives the derivation and the
-measured error.
+common output grid. The steps are separable: the y spectrum of the window rows is kept per
+hologram column (:mod:`~hol2lfd_qt.optics.engines.perspective_chain`), then the x chain
+runs on the band rows and the y chain on the output columns the grid reads.
+docs/fast_engine.md gives the derivation and the measured error.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import math
 
 import numpy as np
 
+from hol2lfd_qt.optics.engines import perspective_chain as pc
 from hol2lfd_qt.optics.engines import sampling as sm
 from hol2lfd_qt.optics.engines.perspective_plan import (  # noqa: F401  (re-exported)
     axis_plan,
@@ -25,7 +27,7 @@ from hol2lfd_qt.optics.engines.perspective_plan import (  # noqa: F401  (re-expo
 )
 from hol2lfd_qt.optics.kernels import aperture as ap
 from hol2lfd_qt.optics.kernels import propagation as prop
-from hol2lfd_qt.optics.kernels.backend import fft, map_threads, parallel_rows, workers
+from hol2lfd_qt.optics.kernels.backend import map_threads, workers
 from hol2lfd_qt.progress import Progress
 from hol2lfd_qt.progress import drive as _drive
 
@@ -46,6 +48,8 @@ class PerspectiveViews:
         #: G array size per (colour, axis, ψ): it only grows within an engine, so a sweep
         #: or a slider reuses one residual transfer function per colour
         self.g_size: dict[tuple, int] = {}
+        #: the cache key of each colour's y-spectrum strip (perspective_chain.y_spectrum)
+        self.strip_keys: dict[int, tuple] = {}
 
     def grid(self, aperture_deg: float) -> tuple[int, int]:
         """(rows, cols) of the output grid for aperture ψ (degrees): the perspective
@@ -239,18 +243,13 @@ class PerspectiveViews:
             "fft" steps; the generator returns (float32 (rows, cols, C) amplitude, (px, py)
             pitch in metres).
         """
-        holo, cfg = self.e.hologram, self.e.config
+        holo = self.e.hologram
         h, w = holo.shape
         n_out_y, n_out_x = self.grid(a_deg)
         pitch = (holo.pitch[0] * w / n_out_x, holo.pitch[1] * h / n_out_y)
         if self.e.distance_m == 0:
             out = yield from self.render_full(win, n_out_y, n_out_x, check)
             return out, pitch
-        hann = None
-        if cfg.apod:
-            hann = self.e.cache.get(("hann", win.rows, win.cols))
-            if hann is None:
-                hann = self.e.cache.put(("hann", win.rows, win.cols), ap.hann2d(win.rows, win.cols))
         nch = holo.channels
         jobs = []  # plans and residual transfer functions in this thread
         for c in range(nch):
@@ -263,7 +262,7 @@ class PerspectiveViews:
         if threads > 1:  # colours in parallel, their element-wise steps single-threaded
 
             def run(job):
-                return _drive(self.colour(win, hann, *job, check=check, nw=1))
+                return _drive(self.colour(win, *job, check=check, nw=1))
 
             for k, amp in enumerate(map_threads(run, jobs, threads)):
                 out.append(amp)
@@ -273,7 +272,7 @@ class PerspectiveViews:
         else:
             step = 0
             for job in jobs:
-                gen = self.colour(win, hann, *job, check=check, nw=workers())
+                gen = self.colour(win, *job, check=check, nw=workers())
                 while True:
                     try:
                         label = next(gen)
@@ -284,7 +283,7 @@ class PerspectiveViews:
                     yield Progress("fft", step, 3 * nch, label)
         return np.stack(out, axis=2), pitch
 
-    def colour(self, win: ap.Window, hann, c: int, plans, tres, *, check, nw):
+    def colour(self, win: ap.Window, c: int, plans, tres, *, check, nw):
         """Generator (yields step labels, checks ``check`` between FFT steps): the split
         transform of one colour; returns its amplitude (rows, cols) on the output grid.
 
@@ -292,8 +291,6 @@ class PerspectiveViews:
         ----------
         win : Window
             The NRSH aperture window.
-        hann : float32 ndarray or None
-            The window's Hann weights (apod).
         c : int
             Colour (channel) index.
         plans : (dict, dict)
@@ -311,133 +308,19 @@ class PerspectiveViews:
             Step labels; the generator returns the float32 (rows, cols) amplitude.
         """
         lam = self.e.hologram.wavelengths[c]
-        col = self._aperture_spectrum(win, hann, c, plans, nw)
+        plan_y, plan_x = plans
+        ys = pc.y_spectrum(self, win, c, plan_y, nw)
         yield f"{lam * 1e9:g} nm aperture spectrum"
         if check:
             check()
-        work = self._residual_y(c, plans, tres, col, nw)
-        yield f"{lam * 1e9:g} nm non-paraxial residual"
+        xw = pc.x_chain(self, win, c, plans, tres, ys, nw)
+        yield f"{lam * 1e9:g} nm non-paraxial residual, Fresnel x {plan_x['Nb']}"
         if check:
             check()
-        inten, spans = self._fresnel(c, plans, work, nw)
-        out = self._resample(c, plans, inten, spans)
-        plan_y, plan_x = plans
+        inten, spans = pc.y_chain(self, c, plans, xw, nw)
+        out = pc.resample(lam, plans, inten, spans)
         yield f"{lam * 1e9:g} nm Fresnel {plan_y['Nb']}x{plan_x['Nb']}"
         return self._amp_from_intensity(out)
-
-    def _aperture_spectrum(self, win, hann, c, plans, nw):
-        """Step 3: the Hann-weighted window in the G array, a forward FFT along x, × the x
-        band weights into the (N_Gy, nb_x) column array, a forward FFT along y."""
-        plan_y, plan_x = plans
-        rs, cs = win.slices
-        ngx, nbx_ = plan_x["N"], plan_x["nb"]
-        row = self.scratch(c, "row", (win.rows, ngx))
-        c0 = win.first_col - plan_x["base"]
-        src = self.e.hologram.field[rs, cs, c]
-
-        def place(r0_, r1_):
-            row[r0_:r1_, :c0] = 0
-            row[r0_:r1_, c0 + win.cols :] = 0
-            dst = row[r0_:r1_, c0 : c0 + win.cols]
-            dst[...] = src[r0_:r1_]
-            if hann is not None:
-                dst *= hann[r0_:r1_]
-
-        parallel_rows(place, win.rows, nw)
-        fft(row, 1, nw=nw)
-        col = self.scratch(c, "col", (plan_y["N"], nbx_))
-        r0 = win.first_row - plan_y["base"]
-        col[:r0] = 0
-        col[r0 + win.rows :] = 0
-        wx_ = plan_x["weights"]
-        xpieces = sm.mod_pieces(plan_x["k_lo"], nbx_, ngx)
-
-        def weigh(r0_, r1_):  # the x weights commute with the column FFT
-            for s0, s1, d0, d1 in xpieces:
-                np.multiply(row[r0_:r1_, s0:s1], wx_[d0:d1], out=col[r0 + r0_ : r0 + r1_, d0:d1])
-
-        parallel_rows(weigh, win.rows, nw)
-        return fft(col, 0, nw=nw)
-
-    def _residual_y(self, c, plans, tres, col, nw):
-        """Step 4 along y: the band rows × T_res × the y weights, inverse FFT on N_b,y."""
-        plan_y, plan_x = plans
-        nby, nby_, nbx_ = plan_y["Nb"], plan_y["nb"], plan_x["nb"]
-        work = self.scratch(c, "work", (nby, nbx_))
-        work[nby_:] = 0
-        ngy, ngx = plan_y["N"], plan_x["N"]
-        tband = sm.take_mod(
-            sm.take_mod(tres, plan_y["k_lo"] + ngy // 2, nby_, axis=0, view=True),
-            plan_x["k_lo"] + ngx // 2,
-            nbx_,
-            axis=1,
-            view=True,
-        )
-        wy_ = plan_y["weights"]
-        ypieces = sm.mod_pieces(plan_y["k_lo"], nby_, ngy)
-
-        def residual(d_lo, d_hi):
-            for s0, _s1, d0, d1 in ypieces:
-                lo, hi = max(d0, d_lo), min(d1, d_hi)
-                if lo < hi:
-                    dst = work[lo:hi]
-                    np.multiply(col[s0 + lo - d0 : s0 + hi - d0], tband[lo:hi], out=dst)
-                    dst *= wy_[lo:hi, None]
-
-        parallel_rows(residual, nby_, nw)
-        return fft(work, 0, inverse=True, nw=nw)
-
-    def _fresnel(self, c, plans, work, nw):
-        """Step 5: the y chirp and Fresnel FFT, then along x on the output rows the grid
-        reads: inverse FFT, chirp, Fresnel FFT; the intensity of the kept bins."""
-        plan_y, plan_x = plans
-        nby, nbx, nbx_ = plan_y["Nb"], plan_x["Nb"], plan_x["nb"]
-        ky0, ky1, _ = plan_y["interp"]
-        kx0, kx1, _ = plan_x["interp"]
-        kx_lo, kx_n = sm.index_span(kx0, kx1, nbx)
-        ky_lo, ky_n = sm.index_span(ky0, ky1, nby)
-        chy, chx = plan_y["chirp"], plan_x["chirp"]
-        parallel_rows(lambda r0_, r1_: work[r0_:r1_].__imul__(chy[r0_:r1_, None]), nby, nw)
-        fft(work, 0, inverse=True, nw=nw)
-        rows = self.scratch(c, "rows", (ky_n, nbx))
-        rows[:, nbx_:] = 0
-        for s0, s1, d0, d1 in sm.mod_pieces(ky_lo, ky_n, nby):
-            rows[d0:d1, :nbx_] = work[s0:s1]
-        fft(rows, 1, inverse=True, nw=nw)
-        parallel_rows(lambda r0_, r1_: rows[r0_:r1_].__imul__(chx[None, :]), ky_n, nw)
-        fft(rows, 1, inverse=True, nw=nw)
-        inten = np.empty((ky_n, kx_n), dtype=np.float32)
-        xp = sm.mod_pieces(kx_lo, kx_n, nbx)
-
-        def intensity(r0_, r1_):
-            for u0, u1, e0, e1 in xp:
-                dst = inten[r0_:r1_, e0:e1]
-                np.abs(rows[r0_:r1_, u0:u1], out=dst)
-                np.multiply(dst, dst, out=dst)
-
-        parallel_rows(intensity, ky_n, nw)
-        return inten, (ky_lo, ky_n, kx_lo, kx_n)
-
-    def _resample(self, c, plans, inten, spans):
-        """Step 6: scale (ifft normalisations, p_b/sqrt(λ|z_e|) per axis) and interpolate
-        the intensity linearly onto the output grid (two sparse products)."""
-        plan_y, plan_x = plans
-        lam = self.e.hologram.wavelengths[c]
-        nby, nbx = plan_y["Nb"], plan_x["Nb"]
-        ky_lo, ky_n, kx_lo, kx_n = spans
-        scale = np.float32(
-            (nby * nby / plan_y["N"])
-            * (nbx * nbx / plan_x["N"])
-            * plan_x["p_b"]
-            * plan_y["p_b"]
-            / (lam * math.sqrt(abs(plan_x["z_e"] * plan_y["z_e"])))
-        )
-        inten *= scale * scale
-        ky0, ky1, wy = plan_y["interp"]
-        kx0, kx1, wx = plan_x["interp"]
-        my_ = sm.interp_matrix((ky0 - ky_lo) % nby, (ky1 - ky_lo) % nby, wy, ky_n)
-        mxt = sm.interp_matrix((kx0 - kx_lo) % nbx, (kx1 - kx_lo) % nbx, wx, kx_n, transpose=True)
-        return np.ascontiguousarray((my_ @ inten) @ mxt, dtype=np.float32)
 
     def _amp_from_intensity(self, inten: np.ndarray) -> np.ndarray:
         inten = np.maximum(inten, 0, out=inten)

@@ -1,0 +1,329 @@
+"""The per-view, per-colour chain of the fast engine's perspective views.
+
+Steps 3–6 of docs/fast_engine.md ("Perspective"), arranged so that every FFT runs along
+the contiguous axis of its array and nothing is transformed twice within a sweep:
+
+* **y spectrum of the window rows** (:func:`y_spectrum`): the window rows (Hann along y
+  with ``apod``) placed at the start of an N_G,y array and transformed along y, the band
+  rows kept — per hologram column, computed once for the columns a view needs and kept
+  (a :class:`Strip` per colour and window rows); a view's own place in its G array is a
+  phase ramp on those bins (the shift theorem), folded into the y weights.
+* **x chain** (:func:`x_chain`): the view's columns of the strip (Hann along x) in the
+  N_G,x array, one forward FFT per band row, × T_res × the x and y weights (one pass in
+  row blocks), the inverse FFT on N_b,x, the x chirp and the Fresnel FFT.
+* **y chain** (:func:`y_chain`): the output columns the grid reads, transposed, the
+  inverse FFT on N_b,y, the y chirp, the Fresnel FFT and the intensity of the rows the
+  grid reads (x by y).
+
+The Fresnel chains along x and y commute (docs/fast_engine.md), so doing x first on the
+band rows equals the former y-first order to float rounding.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hol2lfd_qt.optics.engines import sampling as sm
+from hol2lfd_qt.optics.kernels.backend import fft, fft_backend, parallel_rows
+
+#: hologram columns per block of the y-spectrum strip (computed on demand, kept)
+STRIP_BLOCK = 128
+#: rows per block of the fused element-wise products (the block stays in cache)
+ROW_BLOCK = 32
+
+
+class Strip:
+    """The y spectrum (band rows) of one colour's window rows, per hologram column.
+
+    Parameters
+    ----------
+    nb : int
+        Band rows kept.
+    width : int
+        Hologram columns.
+    """
+
+    def __init__(self, nb: int, width: int):
+        self.s = np.empty((nb, width), dtype=np.complex64)
+        self.done = np.zeros(-(-width // STRIP_BLOCK), dtype=bool)
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held (for the engine cache's budget).
+
+        Returns
+        -------
+        int
+            The strip's bytes.
+        """
+        return int(self.s.nbytes)
+
+
+def y_spectrum(pv, win, c: int, plan_y: dict, nw: int) -> np.ndarray:
+    """The band rows of the y FFT of the window rows, for the window's columns.
+
+    The rows sit at the start of the N_G,y array; :func:`y_ramp` moves them to the view's
+    place. Column blocks not yet computed for this colour and these rows are computed
+    and kept.
+
+    Parameters
+    ----------
+    pv : PerspectiveViews
+        Supplies the engine (hologram, config, cache).
+    win : Window
+        The NRSH aperture window.
+    c : int
+        Colour (channel) index.
+    plan_y : dict
+        The y plan of :func:`~hol2lfd_qt.optics.engines.perspective_plan.axis_plan`.
+    nw : int
+        FFT threads.
+
+    Returns
+    -------
+    complex64 ndarray (nb_y, win.cols)
+        A view of the kept strip.
+    """
+    holo = pv.e.hologram
+    ng, nb, k_lo = plan_y["N"], plan_y["nb"], plan_y["k_lo"]
+    apod = bool(pv.e.config.apod)
+    key = ("strip", c, win.first_row, win.rows, ng, k_lo, nb, apod)
+    strip = pv.e.cache.get(key)
+    if strip is None:  # one strip per colour: the one of other rows or sizes goes
+        old = pv.strip_keys.get(c)
+        if old is not None and old != key:
+            pv.e.cache.pop(old)
+        strip = pv.e.cache.put(key, Strip(nb, holo.shape[1]))
+        pv.strip_keys[c] = key
+    b0, b1 = win.first_col // STRIP_BLOCK, win.last_col // STRIP_BLOCK + 1
+    todo = np.nonzero(~strip.done[b0:b1])[0] + b0
+    if todo.size:
+        hy = np.hanning(win.rows).astype(np.float32) if apod else None
+        runs = np.split(todo, np.nonzero(np.diff(todo) > 1)[0] + 1)
+        for run in runs:
+            a = int(run[0]) * STRIP_BLOCK
+            b = min(int(run[-1] + 1) * STRIP_BLOCK, holo.shape[1])
+            _strip_columns(strip.s, holo.field, c, win, hy, a, b, plan_y, nw)
+            strip.done[run] = True
+    return strip.s[:, win.first_col : win.last_col + 1]
+
+
+def _strip_columns(s, field, c, win, hy, a, b, plan_y, nw):
+    """Columns a:b of the strip: the window rows (× Hann y) transposed into a zeroed
+    (b − a, N_G,y) array, FFT along its rows, the band bins written back transposed."""
+    ng, nb, k_lo = plan_y["N"], plan_y["nb"], plan_y["k_lo"]
+    rs = slice(win.first_row, win.last_row + 1)
+    tmp = np.zeros((b - a, ng), dtype=np.complex64)
+    tmp[:, : win.rows] = field[rs, a:b, c].T
+    if hy is not None:
+        tmp[:, : win.rows] *= hy
+    fft(tmp, 1, nw=nw)
+    for s0, s1, d0, d1 in sm.mod_pieces(k_lo, nb, ng):
+        s[d0:d1, a:b] = tmp[:, s0:s1].T
+
+
+def y_ramp(win, plan_y: dict) -> np.ndarray:
+    """The y weights × the shift-theorem ramp that moves the strip's rows (placed at the
+    start of the G array) to the view's place ``first_row − base``.
+
+    Parameters
+    ----------
+    win : Window
+        The NRSH aperture window.
+    plan_y : dict
+        The y plan.
+
+    Returns
+    -------
+    complex64 ndarray (nb_y,)
+        Weights of the band rows.
+    """
+    r0 = win.first_row - plan_y["base"]
+    k = plan_y["k_lo"] + np.arange(plan_y["nb"])
+    ramp = np.exp(-2j * np.pi * ((k * r0) % plan_y["N"]) / plan_y["N"])
+    return (plan_y["weights"] * ramp).astype(np.complex64)
+
+
+def row_fft():
+    """``c2c(a, out, inverse)``: single-threaded FFTs along the rows of ``a`` into ``out``
+    (may be ``a``; inverse divided by the length), bound once to the backend of
+    :func:`~hol2lfd_qt.optics.kernels.backend.fft` (the chains call it per row block).
+
+    Returns
+    -------
+    callable
+        ``c2c(a, out, inverse)``.
+    """
+    if fft_backend() == "ducc0":
+        import ducc0
+
+        c2c = ducc0.fft.c2c
+
+        def run(a, out, inverse):
+            c2c(a, axes=(1,), forward=not inverse, inorm=2 if inverse else 0, out=out)
+
+        return run
+    return lambda a, out, inverse: fft(a, 1, inverse=inverse, nw=1, out=out)
+
+
+def x_chain(pv, win, c: int, plans, tres: np.ndarray, ys: np.ndarray, nw: int) -> np.ndarray:
+    """The x chain on the band rows, in blocks of rows that stay in cache: the strip's
+    window columns (× Hann x) in the N_G,x array, FFT, × T_res × weights on the band,
+    inverse FFT on N_b,x, × chirp, the Fresnel FFT.
+
+    Parameters
+    ----------
+    pv : PerspectiveViews
+        Supplies the engine and the work arrays.
+    win : Window
+        The NRSH aperture window.
+    c : int
+        Colour (channel) index.
+    plans : (dict, dict)
+        The y and x plans.
+    tres : complex64 ndarray
+        T_res of this colour on the G array, centred.
+    ys : complex64 ndarray (nb_y, win.cols)
+        :func:`y_spectrum`.
+    nw : int
+        Threads.
+
+    Returns
+    -------
+    complex64 ndarray (nb_y, N_b,x)
+        The field on the Fresnel x bins, per band row (a kept work array).
+    """
+    plan_y, plan_x = plans
+    nby, ngx, nbx, nbx_ = plan_y["nb"], plan_x["N"], plan_x["Nb"], plan_x["nb"]
+    c0, c1 = win.first_col - plan_x["base"], win.first_col - plan_x["base"] + win.cols
+    hx = np.hanning(win.cols).astype(np.float32) if pv.e.config.apod else None
+    work = pv.scratch(c, "xwork", (nby, nbx))
+    tband = sm.take_mod(
+        sm.take_mod(tres, plan_y["k_lo"] + plan_y["N"] // 2, nby, axis=0, view=True),
+        plan_x["k_lo"] + ngx // 2,
+        nbx_,
+        axis=1,
+        view=True,
+    )
+    wy, wx, chx = y_ramp(win, plan_y)[:, None], plan_x["weights"], plan_x["chirp"]
+    xpieces = sm.mod_pieces(plan_x["k_lo"], nbx_, ngx)
+    c2c = row_fft()
+
+    def rows(r0_, r1_):
+        # the input keeps its zeros outside the window and the inverse FFT's input its
+        # zero tail: the transforms are out of place, so they are cleared once
+        inb = np.zeros((ROW_BLOCK, ngx), dtype=np.complex64)
+        f = np.empty((ROW_BLOCK, ngx), dtype=np.complex64)
+        g = np.zeros((ROW_BLOCK, nbx), dtype=np.complex64)
+        for b0 in range(r0_, r1_, ROW_BLOCK):
+            b1 = min(b0 + ROW_BLOCK, r1_)
+            m = b1 - b0
+            dst = inb[:m, c0:c1]
+            np.multiply(ys[b0:b1], wy[b0:b1], out=dst)  # the y weights: per band row
+            if hx is not None:
+                dst *= hx
+            c2c(inb[:m], f[:m], False)
+            for s0, s1, d0, d1 in xpieces:  # T_res × x weights on the band
+                np.multiply(f[:m, s0:s1], tband[b0:b1, d0:d1], out=g[:m, d0:d1])
+            g[:m, :nbx_] *= wx
+            wb = work[b0:b1]
+            c2c(g[:m], wb, True)
+            wb *= chx
+            c2c(wb, wb, True)
+
+    parallel_rows(rows, nby, nw)
+    return work
+
+
+def y_chain(pv, c: int, plans, xw: np.ndarray, nw: int):
+    """The y chain on the output columns the grid reads, in blocks of columns that stay
+    in cache: transposed onto N_b,y, inverse FFT, × chirp, the Fresnel FFT; the
+    intensity of the rows the grid reads.
+
+    Parameters
+    ----------
+    pv : PerspectiveViews
+        Supplies the work arrays.
+    c : int
+        Colour (channel) index.
+    plans : (dict, dict)
+        The y and x plans.
+    xw : complex64 ndarray (nb_y, N_b,x)
+        :func:`x_chain`.
+    nw : int
+        Threads.
+
+    Returns
+    -------
+    (float32 ndarray (kx_n, ky_n), (ky_lo, ky_n, kx_lo, kx_n))
+        Intensity (x by y) and the bin spans it covers.
+    """
+    import ducc0
+
+    plan_y, plan_x = plans
+    nby, nby_, nbx = plan_y["Nb"], plan_y["nb"], plan_x["Nb"]
+    kx_lo, kx_n = sm.index_span(*plan_x["interp"][:2], nbx)
+    ky_lo, ky_n = sm.index_span(*plan_y["interp"][:2], nby)
+    chy = plan_y["chirp"]
+    inten = np.empty((kx_n, ky_n), dtype=np.float32)
+    yp = sm.mod_pieces(ky_lo, ky_n, nby)
+    c2c = row_fft()
+
+    def cols(r0_, r1_):
+        g = np.zeros((ROW_BLOCK, nby), dtype=np.complex64)  # its zero tail is kept
+        f = np.empty((ROW_BLOCK, nby), dtype=np.complex64)
+        for b0 in range(r0_, r1_, ROW_BLOCK):
+            b1 = min(b0 + ROW_BLOCK, r1_)
+            m = b1 - b0
+            for u0, u1, e0, e1 in sm.mod_pieces(kx_lo + b0, m, nbx):
+                ducc0.misc.transpose(xw[:, u0:u1].T, g[e0:e1, :nby_])
+            c2c(g[:m], f[:m], True)
+            f[:m] *= chy
+            c2c(f[:m], f[:m], True)
+            for u0, u1, e0, e1 in yp:
+                dst = inten[b0:b1, e0:e1]
+                np.abs(f[:m, u0:u1], out=dst)
+                np.multiply(dst, dst, out=dst)
+
+    parallel_rows(cols, kx_n, nw)
+    return inten, (ky_lo, ky_n, kx_lo, kx_n)
+
+
+def resample(lam: float, plans, inten: np.ndarray, spans) -> np.ndarray:
+    """Step 6: scale (the inverse FFTs' normalisations, p_b/sqrt(λ|z_e|) per axis) and
+    interpolate the (x by y) intensity linearly onto the output grid.
+
+    Parameters
+    ----------
+    lam : float
+        Wavelength, metres.
+    plans : (dict, dict)
+        The y and x plans.
+    inten : float32 ndarray (kx_n, ky_n)
+        :func:`y_chain`'s intensity.
+    spans : tuple
+        :func:`y_chain`'s bin spans.
+
+    Returns
+    -------
+    float32 ndarray (rows, cols)
+        The intensity on the output grid.
+    """
+    plan_y, plan_x = plans
+    nby, nbx = plan_y["Nb"], plan_x["Nb"]
+    ky_lo, ky_n, kx_lo, kx_n = spans
+    scale = np.float32(
+        (nby * nby / plan_y["N"])
+        * (nbx * nbx / plan_x["N"])
+        * plan_x["p_b"]
+        * plan_y["p_b"]
+        / (lam * math.sqrt(abs(plan_x["z_e"] * plan_y["z_e"])))
+    )
+    inten *= scale * scale
+    ky0, ky1, wy = plan_y["interp"]
+    kx0, kx1, wx = plan_x["interp"]
+    mx = sm.interp_matrix((kx0 - kx_lo) % nbx, (kx1 - kx_lo) % nbx, wx, kx_n)
+    myt = sm.interp_matrix((ky0 - ky_lo) % nby, (ky1 - ky_lo) % nby, wy, ky_n, transpose=True)
+    return np.ascontiguousarray(((mx @ inten) @ myt).T, dtype=np.float32)
