@@ -357,10 +357,22 @@ def _views_folder(out_dir, views_dir) -> Path | None:
     return Path(views_dir) if views_dir is not None else Path(out_dir) / VIEWS_DIR
 
 
+def _load_stage(recipe: Recipe, hologram, data_dir):
+    """The given hologram, else the recipe's files read (with "load" events)."""
+    if hologram is None:
+        yield Progress("load", 0, 1, f"reading {recipe.hologram_name}")
+        hologram = load_hologram(recipe, data_dir)
+        yield Progress("load", 1, 1, f"{hologram.name} loaded")
+    return hologram
+
+
 def _write_stage(recipe, holo, sweep, quilt, layout, out_dir, vdir):
+    """Write the quilt (when given) and name the views.json; nothing without ``out_dir``."""
     from hol2lfd_qt.quilt import quilt_filename, save_quilt
 
     files: dict[str, Path] = {}
+    if out_dir is None:
+        return files
     if quilt is not None:
         path = Path(out_dir) / quilt_filename(recipe.quilt_name, layout, recipe.quilt.format)
         files["quilt"] = save_quilt(path, quilt, layout, quilt_metadata(recipe, holo, sweep))
@@ -424,10 +436,8 @@ def run_recipe(
     data_dir : path, optional
         Folder of the dataset's files.
     keep_views : bool
-        Keep the full-size views in ``result.sweep`` (the GUI shows and saves them).
-        Without it, a run that makes a quilt fits each view into its tile as soon as it
-        is computed and keeps only the tiles (``result.tiles``); the quilt has the same
-        bytes either way, and view files (``write_views``) are always full size.
+        Keep the full-size views in ``result.sweep`` (the GUI shows and saves them); else
+        a quilt run keeps each view's tile, fitted as it is computed (``result.tiles``).
 
     Yields
     ------
@@ -449,28 +459,21 @@ def run_recipe(
     """
     t0 = time.perf_counter()
     check(cancel)
-    if hologram is None:
-        yield Progress("load", 0, 1, f"reading {recipe.hologram_name}")
-        hologram = load_hologram(recipe, data_dir)
-        yield Progress("load", 1, 1, f"{hologram.name} loaded")
+    hologram = yield from _load_stage(recipe, hologram, data_dir)
     holo, config = select_colour(hologram, recipe.config, recipe.colour)
     check(cancel)
     t1 = time.perf_counter()
     vdir = _views_folder(out_dir, views_dir) if write_views else None
     layout = recipe.layout()
     make_quilt = write_quilt or display is not None
-    tiles = make_quilt and not keep_views
+    tiles = make_quilt and not keep_views  # each view becomes its tile as it is computed
     reduce = view_to_tile(layout, colour=recipe.colour, fit=recipe.quilt.fit) if tiles else None
     sweep = yield from _sweep_stage(holo, config, recipe, cancel, vdir, reduce)
     t2 = time.perf_counter()
     check(cancel)
-    quilt = None
-    if make_quilt:
-        quilt = yield from _quilt_stage(recipe, sweep, layout, cancel, tiles)
-    files = {}
-    if out_dir is not None:
-        q = quilt if write_quilt else None
-        files = yield from _write_stage(recipe, holo, sweep, q, layout, out_dir, vdir)
+    quilt = (yield from _quilt_stage(recipe, sweep, layout, cancel, tiles)) if make_quilt else None
+    q = quilt if write_quilt else None
+    files = yield from _write_stage(recipe, holo, sweep, q, layout, out_dir, vdir)
     t3 = time.perf_counter()
     if display is not None:
         yield from _send_stage(display, quilt, layout, cancel)

@@ -195,8 +195,7 @@ def run_sweep(
     reduce_image : callable or None
         ``image -> smaller image`` applied to each clipped float32 (H, W, C) image before
         the result keeps it (the quilt path's tile resize); files and events get the
-        full image. It runs in one helper thread while the next view computes (one view
-        in flight); an error it raises ends the sweep like an engine error.
+        full image. It runs in a helper thread while the next view computes.
 
     Yields
     ------
@@ -215,22 +214,14 @@ def run_sweep(
     Cancelled
         When ``cancel`` is set; checked between FFT steps, so no view completes after it.
     """
-    res = validate_sweep(hologram, params)
-    todo = [v for v in res.views if v.valid]
-    skipped = [v.index for v in res.views if not v.valid]
-    yield Progress(
-        "prepare",
-        0,
-        len(todo),
-        f"{len(todo)} view(s)" + (f", {len(skipped)} skipped" if skipped else ""),
-    )
+    todo, skipped = yield from _prepare(hologram, params)
     check(cancel)
     engine = get_engine(params.engine)(
         hologram, config, distance_m=params.distance_m, float64_phase=params.float64_phase
     )
-    files = (
-        None if out_dir is None else SweepFiles(out_dir, config, params, todo, npy, png_compression)
-    )
+    files = None
+    if out_dir is not None:
+        files = SweepFiles(out_dir, config, params, todo, npy, png_compression)
     try:
         views, levels = yield from _render_views(
             engine, todo, config, params, cancel, files, keep_amplitudes, spill_bytes, reduce_image
@@ -243,6 +234,20 @@ def run_sweep(
             files.abort()
         raise
     return result
+
+
+def _prepare(hologram, params):
+    """Validate the sweep, yield the "prepare" event; (views to compute, skipped indices)."""
+    res = validate_sweep(hologram, params)
+    todo = [v for v in res.views if v.valid]
+    skipped = [v.index for v in res.views if not v.valid]
+    yield Progress(
+        "prepare",
+        0,
+        len(todo),
+        f"{len(todo)} view(s)" + (f", {len(skipped)} skipped" if skipped else ""),
+    )
+    return todo, skipped
 
 
 class _Keeper:
