@@ -129,6 +129,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="write into an output folder holding files this program did not make (they "
         "are kept unless a new file has the same name)",
     )
+    _file_flags(p)
+    p.add_argument("-o", "--out", type=Path, required=True, help="output folder")
+    p.set_defaults(func=cmd_sweep)
+    register_focus(sub)
+
+
+def _file_flags(p: argparse.ArgumentParser) -> None:
+    """The sweep's flags on how its files are written and timed."""
     p.add_argument(
         "--png-compression",
         choices=("auto", "fast", "none", "small"),
@@ -142,9 +150,6 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="print where the time went on stderr (reading, the first view with the "
         "preparation, the cost per further view, the files after the last view)",
     )
-    p.add_argument("-o", "--out", type=Path, required=True, help="output folder")
-    p.set_defaults(func=cmd_sweep)
-    register_focus(sub)
 
 
 #: Recipe fields and the flags that set them (errors name the flag).
