@@ -30,8 +30,10 @@ from hol2lfd_qt.optics.kernels.backend import fft, fft_backend, parallel_rows
 
 #: hologram columns per block of the y-spectrum strip (computed on demand, kept)
 STRIP_BLOCK = 128
-#: rows per block of the fused element-wise products (the block stays in cache)
-ROW_BLOCK = 32
+#: rows per block of the chains: small enough for the block's buffers to stay in cache,
+#: large enough that the per-call work outweighs the interpreter and the GIL (the colours
+#: run in parallel threads); 128 was fastest at 2048² and 4096² (64–256 tried)
+ROW_BLOCK = 128
 
 
 class Strip:
