@@ -169,6 +169,24 @@ def test_quilt_only_files_keep_tiles_and_full_view_files_stay_full(recipe, full,
     assert len(pngs) == 2 and shapes == {full.sweep.views[0].image.shape[:2]}
 
 
+def test_a_views_only_run_keeps_no_image_and_writes_full_views(recipe, tmp_path):
+    """As ``hol2lfd sweep`` (no quilt) runs it: the files have the views, memory none."""
+    from hol2lfd_qt.io.png import read_png
+
+    kw = dict(write_views=True, write_quilt=False)
+    bare = drive(run_recipe_staged(recipe, tmp_path / "bare", **kw))
+    kept = drive(run_recipe_staged(recipe, tmp_path / "kept", keep_views=True, **kw))
+    assert not bare.tiles and {v.image.shape for v in bare.sweep.views} == {(0, 0, 3)}
+    assert all(v.image.ndim == 3 and v.image.shape[0] > 1 for v in kept.sweep.views)
+    names = sorted(p.name for p in (tmp_path / "bare").glob("*.png"))
+    assert len(names) == 2 and names == sorted(p.name for p in (tmp_path / "kept").glob("*.png"))
+    for name in names:
+        a, b = (read_png(tmp_path / d / name) for d in ("bare", "kept"))
+        assert a.shape[:2] == kept.sweep.views[0].image.shape[:2] and np.array_equal(a, b)
+    with pytest.raises(ParameterError):  # nothing left to quilt: an error, not a wrong quilt
+        quilt_from_sweep(bare.sweep, bare.layout)
+
+
 def test_a_failing_tile_ends_the_sweep_and_its_thread(recipe, full):
     holo, cfg = full.hologram, recipe.config
 

@@ -57,7 +57,8 @@ class RecipeResult:
         The hologram the views were computed from (one channel for a single colour).
     sweep : SweepResult
         The views in quilt-tile order, their clip levels, the skipped view indices. With
-        ``tiles`` its images are the quilt's float tiles, not the full-size views.
+        ``tiles`` its images are the quilt's float tiles, not the full-size views; a run
+        that only wrote the views (no quilt, not ``keep_views``) keeps empty images.
     quilt : ndarray or None
         uint8 (layout.height, layout.width, 3); None when no quilt was asked for.
     layout : QuiltLayout
@@ -401,6 +402,19 @@ def _send_stage(display, quilt, layout, cancel):
     yield Progress("send", 1, 1, "quilt shown")
 
 
+def _no_image(image: np.ndarray) -> np.ndarray:
+    """What a run that only writes the views keeps of each: an empty (0, 0, C) array."""
+    return np.empty((0, 0, image.shape[2] if image.ndim == 3 else 1), np.float32)
+
+
+def _reducer(recipe: Recipe, layout, tiles: bool, keep: bool):
+    """``run_sweep``'s ``reduce_image`` for a run: the tile fit for a quilt, nothing kept
+    for a run that only writes the views (their files have the full images), else None."""
+    if tiles:
+        return view_to_tile(layout, colour=recipe.colour, fit=recipe.quilt.fit)
+    return None if keep else _no_image
+
+
 def run_recipe(
     recipe: Recipe,
     *,
@@ -437,7 +451,8 @@ def run_recipe(
         Folder of the dataset's files.
     keep_views : bool
         Keep the full-size views in ``result.sweep`` (the GUI shows and saves them); else
-        a quilt run keeps each view's tile, fitted as it is computed (``result.tiles``).
+        a quilt run keeps each view's tile (``result.tiles``) and a run that only writes
+        the views keeps empty (0, 0, C) images (the files hold them).
 
     Yields
     ------
@@ -467,7 +482,7 @@ def run_recipe(
     layout = recipe.layout()
     make_quilt = write_quilt or display is not None
     tiles = make_quilt and not keep_views  # each view becomes its tile as it is computed
-    reduce = view_to_tile(layout, colour=recipe.colour, fit=recipe.quilt.fit) if tiles else None
+    reduce = _reducer(recipe, layout, tiles, keep_views or vdir is None)
     sweep = yield from _sweep_stage(holo, config, recipe, cancel, vdir, reduce)
     t2 = time.perf_counter()
     check(cancel)
