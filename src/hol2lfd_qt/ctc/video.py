@@ -221,20 +221,20 @@ def write_quilt_video(
     distances_m : list of float
         One reconstruction distance per frame (m).
     """
-    from hol2lfd_qt.app.pipeline import quilt_from_sweep
+    from hol2lfd_qt.app.pipeline import quilt_from_tiles, view_to_tile
     from hol2lfd_qt.optics.sweep import run_sweep
 
     if not distances_m:
         raise ParameterError("no frame (empty distance list)", field="distances_m")
     layout = recipe.layout()
+    to_tile = view_to_tile(layout, colour=recipe.colour, fit=recipe.quilt.fit)
     config = recipe.config
     writer = VideoWriter(path, fps=fps)
     try:
         for i, z in enumerate(distances_m):
             check(cancel)
-            gen = run_sweep(
-                hologram, config, recipe.sweep.replace(distance_m=float(z)), cancel=cancel
-            )
+            sweep = recipe.sweep.replace(distance_m=float(z))
+            gen = run_sweep(hologram, config, sweep, cancel=cancel, reduce_image=to_tile)
             while True:
                 try:
                     next(gen)
@@ -245,7 +245,7 @@ def write_quilt_video(
             if i == 0:
                 lo, hi = result.clip
                 config = replace(config, extra={**config.extra, "clip_min": lo, "clip_max": hi})
-            writer.add(quilt_from_sweep(result, layout, colour=recipe.colour, fit=recipe.quilt.fit))
+            writer.add(quilt_from_tiles(result, layout))  # each view fitted as it was made
             yield Progress("frame", i + 1, len(distances_m), f"z = {z * 1e3:g} mm")
         check(cancel)
         return writer.close()
