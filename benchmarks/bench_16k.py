@@ -12,10 +12,10 @@ once as a complex64 ``.npy`` in ``--cache`` and reused. z = 1.7 mm × size/4096,
 
 Each measurement runs in a fresh child process (its peak RSS is ``ru_maxrss``): the
 hologram read into memory (as ``read_pair`` would hold it), then ``run_recipe`` as the
-CLI runs it — ``quilt``: the views into the quilt (no view files); ``sweep``: the
-NRSH-named 16-bit PNGs and views.json (``hol2lfd sweep -o``); and ``tiles``: the optics
-sweep with ``reduce_image`` fitting each view into its tile as it is made, then the
-quilt assembled from the tiles (what the quilt path needs, without full-size views). A last child asks the
+CLI runs it — ``quilt``: the views into the quilt (``--quilt-only``: each view fitted
+into its tile as it is made, no view files, no full-size view kept); ``sweep``: the
+NRSH-named 16-bit PNGs and views.json (``hol2lfd sweep -o``: written by the writer pool
+while the next views compute, no image kept in memory). A last child asks the
 reference engine for one view: it must refuse before any work, naming the memory it
 would need. Figures are printed as a table and written as JSON with ``--json``.
 """
@@ -134,39 +134,6 @@ print(json.dumps({{"load_s": t_load, "total_s": time.perf_counter() - t0,
                   "peak_rss_gib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}}))
 """
 
-TILES = """
-import json, resource, sys, time
-import numpy as np
-sys.path.insert(0, {src!r})
-t0 = time.perf_counter()
-from hol2lfd_qt import Hologram
-from hol2lfd_qt.app.recipe import Recipe
-from hol2lfd_qt.io.nrsh_config import load_config
-from hol2lfd_qt.optics.params import SweepParams
-from hol2lfd_qt.optics.sweep import run_sweep
-from hol2lfd_qt.progress import drive
-from hol2lfd_qt.quilt import assemble
-from hol2lfd_qt.quilt.assemble import fit_view
-cfg = load_config({config!r})
-field = np.load({npy!r})
-holo = Hologram(field=field, pitch=cfg.pixel_pitch, wavelengths=cfg.wlen, name="points")
-del field
-t_load = time.perf_counter() - t0
-sp = SweepParams(distance_m={z!r}, h_range_deg=(-20, 20), cols={views}, rows=1,
-                 aperture_deg=6, view={view!r}, engine="fast")
-layout = Recipe(name="points", config=cfg, sweep=sp).layout()
-tw, th, pa = layout.tile_width, layout.tile_height, layout.pixel_aspect
-t1 = time.perf_counter()
-res = drive(run_sweep(holo, cfg, sp, reduce_image=lambda im: fit_view(im, tw, th, pixel_aspect=pa)))
-t2 = time.perf_counter()
-quilt = assemble([v.image for v in res.views], layout)
-t3 = time.perf_counter()
-print(json.dumps({{"load_s": t_load, "total_s": t3 - t0,
-                  "timings": {{"sweep_s": t2 - t1, "write_s": t3 - t2}},
-                  "view_shape": list(res.views[0].image.shape), "bytes_written": 0,
-                  "peak_rss_gib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}}))
-"""
-
 REFUSE = """
 import json, sys
 import numpy as np
@@ -209,8 +176,8 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--paths",
         nargs="+",
-        default=["quilt", "tiles", "sweep"],
-        choices=["quilt", "tiles", "sweep"],
+        default=["quilt", "sweep"],
+        choices=["quilt", "sweep"],
     )
     ap.add_argument("--cache", type=Path, default=Path("/tmp/hol2lfd_bench16k"))
     ap.add_argument("--timeout", type=float, default=3600)
@@ -224,7 +191,7 @@ def main(argv=None) -> int:
         common = dict(src=str(ROOT / "src"), config=str(CONFIG), npy=str(npy), z=distance_m(n))
         for view in args.views_models:
             for path in args.paths:
-                code = (TILES if path == "tiles" else CHILD).format(
+                code = CHILD.format(
                     **common,
                     views=args.views,
                     view=view,
