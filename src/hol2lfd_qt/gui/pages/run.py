@@ -259,19 +259,39 @@ class RunPage(Page):
         if folder:
             self.write_views(folder)
 
-    def write_views(self, folder) -> None:
-        """Write the NRSH-named PNGs and views.json into ``folder`` (in a worker)."""
+    def write_views(self, folder, *, overwrite: bool | None = None) -> None:
+        """Write the NRSH-named PNGs and views.json into ``folder`` (in a worker), staged
+        as the CLI stages its runs (:mod:`hol2lfd_qt.app.outputs`): the folder changes only
+        once every file is written, an earlier save's views are replaced (never mixed)
+        and files this program did not make are kept. A folder holding such files is
+        written only after the person agrees (``overwrite`` None: ask)."""
+        from pathlib import Path
+
+        from hol2lfd_qt.app.outputs import OutputExistsError, check_target, staged_folder
         from hol2lfd_qt.optics.sweep import write_sweep
 
+        final = Path(folder).resolve()
+        if overwrite is None:
+            try:
+                check_target(final)
+                overwrite = False
+            except OutputExistsError as err:
+                if not self.confirm_overwrite(err):
+                    self.stopped("write views", f"views not written: {final} left as it was")
+                    return
+                overwrite = True
         self.settings.set("dirs/views", str(folder))
         holo, cfg = self.model.colour_inputs()
         result = self.model.result
         output = self.model.recipe().output  # a preset's npy and PNG compression
 
         def job(cancel=None):
-            return write_sweep(
-                result, holo, cfg, folder, npy=output.npy, png_compression=output.png_compression
-            )
+            with staged_folder(final, overwrite=overwrite) as staging:
+                write_sweep(
+                    result, holo, cfg, staging, npy=output.npy,
+                    png_compression=output.png_compression,
+                )  # fmt: skip
+            return final / "views.json"
 
         self.begin("write views", f"writing {len(result.views)} views to {folder}…")
         self.save_views_button.setEnabled(False)
@@ -281,6 +301,23 @@ class RunPage(Page):
             error=lambda err: self.report_error("write views", err),
             done=self._update_enabled,
         )
+
+    def confirm_overwrite(self, err) -> bool:
+        """Ask whether to write beside files this program did not make (``err``, an
+        OutputExistsError); No is the default."""
+        from PySide6.QtWidgets import QMessageBox
+
+        shown = ", ".join(err.foreign[:3]) + (" …" if len(err.foreign) > 3 else "")
+        answer = QMessageBox.question(
+            self,
+            "Save views",
+            f"{err.folder} holds {len(err.foreign)} file(s) this program did not make "
+            f"({shown}).\n\nWrite the views there anyway? Those files are kept unless a "
+            "view has the same name.",
+            QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.No,
+            QMessageBox.StandardButton.No,
+        )
+        return answer == QMessageBox.StandardButton.Yes
 
     def _views_written(self, path) -> None:
         self.finish("write views", f"views written to {path}")
