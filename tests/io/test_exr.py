@@ -228,3 +228,25 @@ def test_stripes_reassemble_the_field_exactly(tmp_path, monkeypatch):
     real, imag = write_pair(holo, tmp_path, half=True)
     back = read_pair(real, imag)
     np.testing.assert_array_equal(back.field.view(np.uint32), holo.field.view(np.uint32))
+
+
+def test_openexr_notes_are_kept_only_for_files_that_had_some(tmp_path, monkeypatch):
+    from hol2lfd_qt.io import exr
+
+    monkeypatch.setattr(exr, "_NOTES", {})
+    for i in range(5):  # headers read for a file list: nothing said, nothing kept
+        real, imag = write_pair(_random_holo((16, 16), seed=i), tmp_path / f"p{i}", name="h")
+        check_pair(real, imag)
+        read_exr_info(real)
+    assert exr._NOTES == {}
+    monkeypatch.setattr(exr, "_MAX_NOTED", 3)
+    for i in range(6):  # a library that complains about every file: the oldest dropped
+        path = tmp_path / f"n{i}.exr"
+
+        def speak(path=path):  # as the C++ library does: straight to file descriptor 2
+            import os
+
+            os.write(2, f"{path}: a note\n".encode())
+
+        exr._openexr_call(path, "reading", speak)
+    assert list(exr._NOTES) == [tmp_path / f"n{i}.exr" for i in (3, 4, 5)]

@@ -206,6 +206,8 @@ def _capture_stderr():
 #: added to a later error about the same file (a damaged chunk table is reported when the
 #: header is read, the read fails later).
 _NOTES: dict[Path, list[str]] = {}
+#: Files whose notes are kept at most (the oldest are dropped).
+_MAX_NOTED = 64
 
 
 def _openexr_call(path: Path, what: str, fn):
@@ -220,8 +222,12 @@ def _openexr_call(path: Path, what: str, fn):
             value, err = None, e
     prefix = f"{path}: "
     ours = [ln for ln in cap.text.splitlines() if ln.strip()]
-    notes = _NOTES.setdefault(path, [])
-    notes += [ln[len(prefix) :].strip() for ln in ours if ln.startswith(prefix)]
+    said = [ln[len(prefix) :].strip() for ln in ours if ln.startswith(prefix)]
+    if said:
+        _NOTES.setdefault(path, []).extend(said)
+        while len(_NOTES) > _MAX_NOTED:  # a long GUI session reads many files
+            _NOTES.pop(next(iter(_NOTES)))
+    notes = _NOTES.get(path, [])
     others = [ln for ln in ours if not ln.startswith(prefix)]
     if err is None:
         if others:
