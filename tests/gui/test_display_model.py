@@ -176,3 +176,30 @@ def test_the_sht_quilt_follows_the_display_model(qtbot, window):
     assert lay.aspect == pytest.approx(0.5625)
     # the recipe's one rule, for the Go's own grid and without a model
     assert (quilt_layout(11, 6, "go").width, quilt_layout(8, 6).width) == (4092, 3360)
+
+
+def test_a_quilt_for_another_panel_is_sent_with_a_warning(qtbot, window, pair128):
+    """A quilt made for the Portrait (aspect 0.75) sent to a Go (0.5625) is stretched:
+    the person is told, and told how to make the right one."""
+    from tests.gui.test_main_window import set_sweep
+    from tests.gui.test_results_kept import run_sweep
+
+    load_ok(qtbot, window, pair128)
+    set_sweep(qtbot, window, cols=2, rows=1, theta=5)
+    wait_valid(qtbot, window, True)
+    assert run_sweep(qtbot, window) == "result"
+    assert window.model.layout.aspect == pytest.approx(0.75)
+    disp = window.pages["display"]
+    window.show_page("display")
+    for key, stretched in (("portrait", False), ("go", True)):
+        disp.model_combo.setCurrentIndex(disp.model_combo.findData(key))
+        with qtbot.waitSignal(disp.connected, timeout=WAIT_MS):
+            qtbot.mouseClick(disp.mock_button, Qt.MouseButton.LeftButton)
+        with qtbot.waitSignal(disp.sent, timeout=WAIT_MS):
+            qtbot.keyClick(window, Qt.Key.Key_E, Qt.KeyboardModifier.ControlModifier)
+        log = window.pages["log"].text.toPlainText()
+        assert ("made for aspect 0.75" in log) is stretched
+        assert ("stretched" in window.status_text()) is stretched
+        if stretched:
+            assert "0.5625" in log and "Ctrl+R" in log
+        qtbot.mouseClick(disp.mock_button, Qt.MouseButton.LeftButton)  # stop it

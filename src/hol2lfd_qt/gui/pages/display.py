@@ -527,6 +527,9 @@ class DisplayPage(Page):
         quilt = str(path) if path is not None and path.exists() else self.model.quilt
         layout = self.model.layout
         self.begin("send", f"sending the quilt ({layout.cols} × {layout.rows})…")
+        mismatch = self.aspect_mismatch(layout)
+        if mismatch:
+            self.log(mismatch, "warning")
         self._sending = (self.model.quilt, layout)
         if self.info.transport == "window":
             try:
@@ -536,12 +539,27 @@ class DisplayPage(Page):
             return
         self._run(_call, self.display.show, quilt, layout, on_result=self._sent, what="send")
 
+    def aspect_mismatch(self, layout) -> str | None:
+        """A warning when ``layout`` was made for another panel shape than the
+        connected display's (a quilt of the previous model): the display stretches it."""
+        cal = self.info.calibration if self.info is not None else None
+        if cal is None or abs(layout.aspect - cal.aspect) <= 0.01 * cal.aspect:
+            return None
+        return (
+            f"this quilt was made for aspect {layout.aspect:.4g} ({layout.cols} × "
+            f"{layout.rows} views), the display's panel is {cal.aspect:.4g}: its picture is "
+            "stretched; run the sweep again (Ctrl+R) to make the quilt for this display"
+        )
+
     def _sent(self, reply) -> None:
         where = self.info.address or self.info.name
         quilt, layout = self._sending
         self.log(f"send: reply {reply!r}"[:300])
+        stretched = " (stretched: made for another aspect)" if self.aspect_mismatch(layout) else ""
         self.finish(
-            "send", f"quilt ({layout.cols} × {layout.rows}) sent to {self.info.transport} {where}"
+            "send",
+            f"quilt ({layout.cols} × {layout.rows}) sent to {self.info.transport} {where}"
+            + stretched,
         )
         self.last_sent = quilt
         self.sent_view.set_image(thumbnail(quilt), fit=True)
