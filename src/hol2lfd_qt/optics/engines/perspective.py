@@ -258,34 +258,28 @@ class PerspectiveViews:
             plans = self.plans(win, c, a_deg)
             jobs.append((c, plans, self.tres(c, (plans[0]["N"], plans[1]["N"]))))
         threads = min(self.e.threads, nch)
-        out = []
+        res = np.empty((n_out_y, n_out_x, nch), dtype=np.float32)  # each colour writes its plane
         if threads > 1:  # colours in parallel, their element-wise steps single-threaded
 
             def run(job):
-                return _drive(self.colour(win, *job, check=check, nw=1))
+                return _drive(self.colour(win, *job, check=check, nw=1, out=res[:, :, job[0]]))
 
-            for k, amp in enumerate(map_threads(run, jobs, threads)):
-                out.append(amp)
+            for k, _ in enumerate(map_threads(run, jobs, threads)):
                 yield Progress("fft", k + 1, nch, f"{holo.wavelengths[k] * 1e9:g} nm perspective")
                 if check:  # the other colours may be done already: no view after cancel
                     check()
         else:
             step = 0
             for job in jobs:
-                gen = self.colour(win, *job, check=check, nw=workers())
-                while True:
-                    try:
-                        label = next(gen)
-                    except StopIteration as stop:
-                        out.append(stop.value)
-                        break
+                gen = self.colour(win, *job, check=check, nw=workers(), out=res[:, :, job[0]])
+                for label in gen:
                     step += 1
                     yield Progress("fft", step, 3 * nch, label)
-        return np.stack(out, axis=2), pitch
+        return res, pitch
 
-    def colour(self, win: ap.Window, c: int, plans, tres, *, check, nw):
+    def colour(self, win: ap.Window, c: int, plans, tres, *, check, nw, out):
         """Generator (yields step labels, checks ``check`` between FFT steps): the split
-        transform of one colour; returns its amplitude (rows, cols) on the output grid.
+        transform of one colour; writes its amplitude on the output grid into ``out``.
 
         Parameters
         ----------
@@ -301,11 +295,13 @@ class PerspectiveViews:
             The cancel check, called between FFT steps.
         nw : int
             Threads of the element-wise steps and FFTs.
+        out : float32 ndarray (rows, cols)
+            Where the amplitude goes (a plane of the view's (rows, cols, C) array).
 
         Yields
         ------
         str
-            Step labels; the generator returns the float32 (rows, cols) amplitude.
+            Step labels; the generator returns ``out``.
         """
         lam = self.e.hologram.wavelengths[c]
         plan_y, plan_x = plans
@@ -318,9 +314,9 @@ class PerspectiveViews:
         if check:
             check()
         inten, spans = pc.y_chain(self, c, plans, xw, nw)
-        out = pc.resample(lam, plans, inten, spans)
+        out[...] = self._amp_from_intensity(pc.resample(lam, plans, inten, spans))
         yield f"{lam * 1e9:g} nm Fresnel {plan_y['Nb']}x{plan_x['Nb']}"
-        return self._amp_from_intensity(out)
+        return out
 
     def _amp_from_intensity(self, inten: np.ndarray) -> np.ndarray:
         inten = np.maximum(inten, 0, out=inten)

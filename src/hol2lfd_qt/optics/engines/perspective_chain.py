@@ -295,7 +295,8 @@ def y_chain(pv, c: int, plans, xw: np.ndarray, nw: int):
 
 def resample(lam: float, plans, inten: np.ndarray, spans) -> np.ndarray:
     """Step 6: scale (the inverse FFTs' normalisations, p_b/sqrt(λ|z_e|) per axis) and
-    interpolate the (x by y) intensity linearly onto the output grid.
+    interpolate the (x by y) intensity linearly onto the output grid: two sparse
+    products, each of a CSR matrix with a C-ordered array.
 
     Parameters
     ----------
@@ -313,19 +314,23 @@ def resample(lam: float, plans, inten: np.ndarray, spans) -> np.ndarray:
     float32 ndarray (rows, cols)
         The intensity on the output grid.
     """
+    import ducc0
+
     plan_y, plan_x = plans
     nby, nbx = plan_y["Nb"], plan_x["Nb"]
     ky_lo, ky_n, kx_lo, kx_n = spans
-    scale = np.float32(
+    scale = (
         (nby * nby / plan_y["N"])
         * (nbx * nbx / plan_x["N"])
         * plan_x["p_b"]
         * plan_y["p_b"]
         / (lam * math.sqrt(abs(plan_x["z_e"] * plan_y["z_e"])))
     )
-    inten *= scale * scale
     ky0, ky1, wy = plan_y["interp"]
     kx0, kx1, wx = plan_x["interp"]
-    mx = sm.interp_matrix((kx0 - kx_lo) % nbx, (kx1 - kx_lo) % nbx, wx, kx_n)
-    myt = sm.interp_matrix((ky0 - ky_lo) % nby, (ky1 - ky_lo) % nby, wy, ky_n, transpose=True)
-    return np.ascontiguousarray(((mx @ inten) @ myt).T, dtype=np.float32)
+    mx = sm.interp_matrix((kx0 - kx_lo) % nbx, (kx1 - kx_lo) % nbx, wx, kx_n, scale=scale**2)
+    my = sm.interp_matrix((ky0 - ky_lo) % nby, (ky1 - ky_lo) % nby, wy, ky_n)
+    a = np.asarray(mx @ inten, dtype=np.float32)  # (cols, ky_n)
+    at = np.empty((ky_n, a.shape[0]), dtype=np.float32)
+    ducc0.misc.transpose(a.T, at)
+    return np.asarray(my @ at, dtype=np.float32)

@@ -99,11 +99,17 @@ def lin_weights(pos: np.ndarray, n: int):
 
 
 def interp_matrix(
-    k0: np.ndarray, k1: np.ndarray, w: np.ndarray, n_in: int, *, transpose: bool = False
+    k0: np.ndarray,
+    k1: np.ndarray,
+    w: np.ndarray,
+    n_in: int,
+    *,
+    transpose: bool = False,
+    scale: float = 1.0,
 ):
     """Sparse (len(k0), n_in) float32 CSR matrix of linear interpolation: row i holds
-    1 − w[i] at k0[i] and w[i] at k1[i] (``transpose``: its transpose, built as CSR, for
-    ``dense @ matrix``).
+    scale·(1 − w[i]) at k0[i] and scale·w[i] at k1[i] (``transpose``: its transpose,
+    built as CSR, for ``dense @ matrix``).
 
     Parameters
     ----------
@@ -117,6 +123,8 @@ def interp_matrix(
         Input length.
     transpose : bool
         Build the transpose.
+    scale : float
+        Factor of every entry.
 
     Returns
     -------
@@ -126,12 +134,19 @@ def interp_matrix(
     import scipy.sparse as sp
 
     n = k0.size
-    rows = np.concatenate([np.arange(n), np.arange(n)])
-    cols = np.concatenate([k0, k1])
-    vals = np.concatenate([1 - w, w]).astype(np.float32)
+    vals = np.empty((n, 2), dtype=np.float32)
+    vals[:, 0] = 1 - w
+    vals[:, 1] = w
+    if scale != 1.0:
+        vals *= np.float32(scale)
     if transpose:
-        return sp.csr_matrix((vals, (cols, rows)), shape=(n_in, n))
-    return sp.csr_matrix((vals, (rows, cols)), shape=(n, n_in))
+        rows = np.concatenate([np.arange(n), np.arange(n)])
+        cols = np.concatenate([k0, k1])
+        return sp.csr_matrix((vals.T.ravel(), (cols, rows)), shape=(n_in, n))
+    # two entries a row, built directly (no COO sort)
+    idx = np.stack([k0, k1], axis=1).astype(np.int32).ravel()
+    ptr = np.arange(0, 2 * n + 1, 2, dtype=np.int32)
+    return sp.csr_matrix((vals.ravel(), idx, ptr), shape=(n, n_in))
 
 
 def mod_pieces(start: int, count: int, n: int) -> list[tuple[int, int, int, int]]:
