@@ -26,6 +26,7 @@ def save(qtbot, window, folder, monkeypatch, answer=None):
     monkeypatch.setattr(QFileDialog, "getExistingDirectory", lambda *a, **k: str(folder))
     monkeypatch.setattr(QMessageBox, "question", staticmethod(question))
     run = window.pages["run"]
+    qtbot.waitUntil(run.save_views_button.isEnabled, timeout=WAIT_MS)  # the last save done
     if answer == QMessageBox.StandardButton.No:
         run.save_views_button.click()
         return asked
