@@ -30,6 +30,9 @@ from hol2lfd_qt.optics.kernels.backend import fft, fft_backend, parallel_rows
 
 #: hologram columns per block of the y-spectrum strip (computed on demand, kept)
 STRIP_BLOCK = 128
+#: extra row elements of the chains' arrays: a row stride of a multiple of 4 KiB (rows
+#: of 1024, 1536 or 2048, frequent at 2048²) makes the batched row FFTs 2.4× slower here
+PAD = 8
 #: rows per block of the chains: small enough for the block's buffers to stay in cache,
 #: large enough that the per-call work outweighs the interpreter and the GIL (the colours
 #: run in parallel threads); 128 was fastest at 2048² and 4096² (64–256 tried)
@@ -117,7 +120,7 @@ def _strip_columns(s, field, c, win, hy, a, b, plan_y, nw):
     (b − a, N_G,y) array, FFT along its rows, the band bins written back transposed."""
     ng, nb, k_lo = plan_y["N"], plan_y["nb"], plan_y["k_lo"]
     rs = slice(win.first_row, win.last_row + 1)
-    tmp = np.zeros((b - a, ng), dtype=np.complex64)
+    tmp = padded((b - a, ng), zero=True)
     tmp[:, : win.rows] = field[rs, a:b, c].T
     if hy is not None:
         tmp[:, : win.rows] *= hy
@@ -146,6 +149,27 @@ def y_ramp(win, plan_y: dict) -> np.ndarray:
     k = plan_y["k_lo"] + np.arange(plan_y["nb"])
     ramp = np.exp(-2j * np.pi * ((k * r0) % plan_y["N"]) / plan_y["N"])
     return (plan_y["weights"] * ramp).astype(np.complex64)
+
+
+def padded(shape: tuple[int, int], *, zero: bool = False) -> np.ndarray:
+    """A complex64 (rows, cols) array whose rows are :data:`PAD` elements apart beyond
+    ``cols`` (no row stride of a multiple of 4 KiB for the row FFTs).
+
+    Parameters
+    ----------
+    shape : (int, int)
+        (rows, cols).
+    zero : bool
+        Zero-filled.
+
+    Returns
+    -------
+    complex64 ndarray
+        A (rows, cols) view with row stride cols + PAD.
+    """
+    rows, cols = shape
+    make = np.zeros if zero else np.empty
+    return make((rows, cols + PAD), dtype=np.complex64)[:, :cols]
 
 
 def row_fft():
@@ -201,7 +225,7 @@ def x_chain(pv, win, c: int, plans, tres: np.ndarray, ys: np.ndarray, nw: int) -
     nby, ngx, nbx, nbx_ = plan_y["nb"], plan_x["N"], plan_x["Nb"], plan_x["nb"]
     c0, c1 = win.first_col - plan_x["base"], win.first_col - plan_x["base"] + win.cols
     hx = np.hanning(win.cols).astype(np.float32) if pv.e.config.apod else None
-    work = pv.scratch(c, "xwork", (nby, nbx))
+    work = pv.scratch(c, "xwork", (nby, nbx + PAD))[:, :nbx]
     tband = sm.take_mod(
         sm.take_mod(tres, plan_y["k_lo"] + plan_y["N"] // 2, nby, axis=0, view=True),
         plan_x["k_lo"] + ngx // 2,
@@ -214,11 +238,9 @@ def x_chain(pv, win, c: int, plans, tres: np.ndarray, ys: np.ndarray, nw: int) -
     c2c = row_fft()
 
     def rows(r0_, r1_):
-        # the input keeps its zeros outside the window and the inverse FFT's input its
-        # zero tail: the transforms are out of place, so they are cleared once
-        inb = np.zeros((ROW_BLOCK, ngx), dtype=np.complex64)
-        f = np.empty((ROW_BLOCK, ngx), dtype=np.complex64)
-        g = np.zeros((ROW_BLOCK, nbx), dtype=np.complex64)
+        # the forward FFT is out of place: its input keeps its zeros outside the window
+        inb = padded((ROW_BLOCK, ngx), zero=True)
+        f = padded((ROW_BLOCK, ngx))
         for b0 in range(r0_, r1_, ROW_BLOCK):
             b1 = min(b0 + ROW_BLOCK, r1_)
             m = b1 - b0
@@ -227,11 +249,12 @@ def x_chain(pv, win, c: int, plans, tres: np.ndarray, ys: np.ndarray, nw: int) -
             if hx is not None:
                 dst *= hx
             c2c(inb[:m], f[:m], False)
-            for s0, s1, d0, d1 in xpieces:  # T_res × x weights on the band
-                np.multiply(f[:m, s0:s1], tband[b0:b1, d0:d1], out=g[:m, d0:d1])
-            g[:m, :nbx_] *= wx
             wb = work[b0:b1]
-            c2c(g[:m], wb, True)
+            for s0, s1, d0, d1 in xpieces:  # T_res × x weights on the band
+                np.multiply(f[:m, s0:s1], tband[b0:b1, d0:d1], out=wb[:, d0:d1])
+            wb[:, :nbx_] *= wx
+            wb[:, nbx_:] = 0
+            c2c(wb, wb, True)
             wb *= chx
             c2c(wb, wb, True)
 
@@ -274,14 +297,14 @@ def y_chain(pv, c: int, plans, xw: np.ndarray, nw: int):
     c2c = row_fft()
 
     def cols(r0_, r1_):
-        g = np.zeros((ROW_BLOCK, nby), dtype=np.complex64)  # its zero tail is kept
-        f = np.empty((ROW_BLOCK, nby), dtype=np.complex64)
+        f = padded((ROW_BLOCK, nby))
         for b0 in range(r0_, r1_, ROW_BLOCK):
             b1 = min(b0 + ROW_BLOCK, r1_)
             m = b1 - b0
             for u0, u1, e0, e1 in sm.mod_pieces(kx_lo + b0, m, nbx):
-                ducc0.misc.transpose(xw[:, u0:u1].T, g[e0:e1, :nby_])
-            c2c(g[:m], f[:m], True)
+                ducc0.misc.transpose(xw[:, u0:u1].T, f[e0:e1, :nby_])
+            f[:m, nby_:] = 0
+            c2c(f[:m], f[:m], True)
             f[:m] *= chy
             c2c(f[:m], f[:m], True)
             for u0, u1, e0, e1 in yp:
