@@ -34,6 +34,17 @@ def test_send_via_service(tmp_path, capsys):
     assert "via service" in capsys.readouterr().out
 
 
+def test_send_warns_of_a_quilt_for_another_panel(tmp_path, capsys):
+    path = a_quilt_file(tmp_path)  # aspect 0.75: the Portrait's
+    for model, stretched in (("portrait", False), ("go", True)):
+        with MockService(model=model) as mock:
+            args = ["send", str(path), "--transport", "service", "--address", mock.address]
+            assert main(args) == 0
+        err = capsys.readouterr().err
+        assert ("warning: this quilt was made for aspect 0.75" in err) is stretched
+        assert ("0.5625" in err) is stretched
+
+
 def test_send_via_bridge_and_file(tmp_path, capsys):
     path = a_quilt_file(tmp_path)
     with MockBridge() as bridge:

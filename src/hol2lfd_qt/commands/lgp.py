@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 import time
@@ -223,7 +224,7 @@ def cmd_send(args) -> int:
 
     if not args.quilt.is_file():
         raise ParameterError(f"{args.quilt}: no such quilt file", field="quilt")
-    quilt_layout_of(args.quilt)  # a clear error for unreadable / unnamed quilts first
+    layout, _ = quilt_layout_of(args.quilt)  # a clear error for unreadable quilts first
     model = get_model(args.device) if args.device else None
     calibration = Calibration.from_visual_json(args.calibration) if args.calibration else None
     if calibration is None and model is not None and args.transport == "window":
@@ -239,12 +240,30 @@ def cmd_send(args) -> int:
         elapsed = time.perf_counter() - start
         where = f" → {result}" if display.transport == "file" else ""
         print(f"sent {args.quilt} via {display.transport}{where} in {elapsed:.2f} s")
+        _warn_stretched(display, layout)
         if display.transport == "window" and not args.no_wait:
             print("showing full-screen; press Escape on it to return")
             display.wait_closed()
     finally:
         display.close()
     return 0
+
+
+def _warn_stretched(display, layout) -> None:
+    """On stderr: the quilt was made for another panel shape than the display's (as far
+    as it is known without another request: the service's connect-time reply, the
+    window's calibration)."""
+    from hol2lfd_qt.errors import Hol2LFDError
+    from hol2lfd_qt.lgp.models import stretch_warning
+    from hol2lfd_qt.lgp.service import pick_service_device
+
+    cal = getattr(display, "calibration", None) if display.transport == "window" else None
+    if display.transport == "service" and getattr(display, "init_reply", None):
+        with contextlib.suppress(Hol2LFDError):  # no device: nothing to compare with
+            cal = pick_service_device(display.init_reply, display.target_display).calibration
+    warning = stretch_warning(layout, cal)
+    if warning:
+        print(f"warning: {warning}", file=sys.stderr)
 
 
 def _check_model(display, model) -> None:

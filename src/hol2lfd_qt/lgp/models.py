@@ -294,3 +294,28 @@ def calibration_lines(calibration: Calibration) -> list[str]:
             value = value["value"]
         lines.append(f"{key:>14}: {json.dumps(value) if isinstance(value, str) else value}")
     return lines
+
+
+def stretch_warning(layout: QuiltLayout, calibration: Calibration | None) -> str | None:
+    """A warning when a quilt was made for another panel shape than ``calibration``'s
+    (the previous model's quilt): the display stretches its picture.
+
+    Parameters
+    ----------
+    layout : QuiltLayout
+        The quilt's layout (its ``aspect``: the width / height its views are shown at).
+    calibration : Calibration or None
+        The display's (None: nothing to compare with).
+
+    Returns
+    -------
+    str or None
+        The warning, or None when the aspects agree to 1 %.
+    """
+    if calibration is None or abs(layout.aspect - calibration.aspect) <= 0.01 * calibration.aspect:
+        return None
+    return (
+        f"this quilt was made for aspect {layout.aspect:.4g} ({layout.cols} × "
+        f"{layout.rows} views), the display's panel is {calibration.aspect:.4g}: its picture "
+        "is stretched; make the quilt again for this display's model"
+    )

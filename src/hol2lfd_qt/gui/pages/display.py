@@ -540,16 +540,11 @@ class DisplayPage(Page):
         self._run(_call, self.display.show, quilt, layout, on_result=self._sent, what="send")
 
     def aspect_mismatch(self, layout) -> str | None:
-        """A warning when ``layout`` was made for another panel shape than the
-        connected display's (a quilt of the previous model): the display stretches it."""
-        cal = self.info.calibration if self.info is not None else None
-        if cal is None or abs(layout.aspect - cal.aspect) <= 0.01 * cal.aspect:
-            return None
-        return (
-            f"this quilt was made for aspect {layout.aspect:.4g} ({layout.cols} × "
-            f"{layout.rows} views), the display's panel is {cal.aspect:.4g}: its picture is "
-            "stretched; run the sweep again (Ctrl+R) to make the quilt for this display"
-        )
+        """:func:`hol2lfd_qt.lgp.models.stretch_warning` for the connected display."""
+        from hol2lfd_qt.lgp.models import stretch_warning
+
+        warning = stretch_warning(layout, self.info.calibration if self.info else None)
+        return warning and warning + " (run the sweep again: Ctrl+R)"
 
     def _sent(self, reply) -> None:
         where = self.info.address or self.info.name
