@@ -182,7 +182,8 @@ class PerspectiveViews:
 
     def prepare(self, *, aperture_deg: float, h_angles_deg=None, v_angle_deg=0.0, cancel=None):
         """Generator: size the work arrays for the views at ``h_angles_deg`` (default: the
-        largest angles that fit, both ways) and build their residual transfer functions.
+        largest angles that fit, both ways), build their residual transfer functions and
+        the y spectrum of their window rows over the columns they span.
 
         Parameters
         ----------
@@ -222,6 +223,9 @@ class PerspectiveViews:
             plans = [self.plans(win, c, aperture_deg) for win in wins]
             if plans:
                 self.tres(c, (plans[-1][0]["N"], plans[-1][1]["N"]))
+                cols = (min(w.first_col for w in wins), max(w.last_col for w in wins))
+                plan_y = self.plans(wins[0], c, aperture_deg)[0]  # at the grown size
+                pc.y_spectrum(self, wins[0], c, plan_y, workers(), cols=cols)
             yield Progress("prepare", c + 1, n, f"{holo.wavelengths[c] * 1e9:g} nm")
 
     def render(self, win: ap.Window, a_deg: float, check):

@@ -66,7 +66,7 @@ class Strip:
         return int(self.s.nbytes)
 
 
-def y_spectrum(pv, win, c: int, plan_y: dict, nw: int) -> np.ndarray:
+def y_spectrum(pv, win, c: int, plan_y: dict, nw: int, cols=None) -> np.ndarray:
     """The band rows of the y FFT of the window rows, for the window's columns.
 
     The rows sit at the start of the N_G,y array; :func:`y_ramp` moves them to the view's
@@ -85,11 +85,13 @@ def y_spectrum(pv, win, c: int, plan_y: dict, nw: int) -> np.ndarray:
         The y plan of :func:`~hol2lfd_qt.optics.engines.perspective_plan.axis_plan`.
     nw : int
         FFT threads.
+    cols : (int, int) or None
+        First and last hologram column to have computed (default: the window's).
 
     Returns
     -------
     complex64 ndarray (nb_y, win.cols)
-        A view of the kept strip.
+        A view of the kept strip (the window's columns).
     """
     holo = pv.e.hologram
     ng, nb, k_lo = plan_y["N"], plan_y["nb"], plan_y["k_lo"]
@@ -102,7 +104,8 @@ def y_spectrum(pv, win, c: int, plan_y: dict, nw: int) -> np.ndarray:
             pv.e.cache.pop(old)
         strip = pv.e.cache.put(key, Strip(nb, holo.shape[1]))
         pv.strip_keys[c] = key
-    b0, b1 = win.first_col // STRIP_BLOCK, win.last_col // STRIP_BLOCK + 1
+    first, last = (win.first_col, win.last_col) if cols is None else cols
+    b0, b1 = first // STRIP_BLOCK, last // STRIP_BLOCK + 1
     todo = np.nonzero(~strip.done[b0:b1])[0] + b0
     if todo.size:
         hy = np.hanning(win.rows).astype(np.float32) if apod else None
@@ -116,17 +119,26 @@ def y_spectrum(pv, win, c: int, plan_y: dict, nw: int) -> np.ndarray:
 
 
 def _strip_columns(s, field, c, win, hy, a, b, plan_y, nw):
-    """Columns a:b of the strip: the window rows (× Hann y) transposed into a zeroed
-    (b − a, N_G,y) array, FFT along its rows, the band bins written back transposed."""
+    """Columns a:b of the strip, STRIP_BLOCK × 4 at a time: the window rows read row by
+    row (the hologram's order), × Hann y, transposed (blocked) into a zeroed
+    (cols, N_G,y) array, FFT along its rows, the band bins transposed back."""
+    import ducc0
+
     ng, nb, k_lo = plan_y["N"], plan_y["nb"], plan_y["k_lo"]
     rs = slice(win.first_row, win.last_row + 1)
-    tmp = padded((b - a, ng), zero=True)
-    tmp[:, : win.rows] = field[rs, a:b, c].T
-    if hy is not None:
-        tmp[:, : win.rows] *= hy
-    fft(tmp, 1, nw=nw)
-    for s0, s1, d0, d1 in sm.mod_pieces(k_lo, nb, ng):
-        s[d0:d1, a:b] = tmp[:, s0:s1].T
+    step = 4 * STRIP_BLOCK
+    tmp = padded((min(step, b - a), ng), zero=True)
+    for a0 in range(a, b, step):
+        a1 = min(a0 + step, b)
+        t = tmp[: a1 - a0]
+        rows = np.array(field[rs, a0:a1, c], dtype=np.complex64)  # (rows, cols)
+        if hy is not None:
+            rows *= hy[:, None]
+        t[:, win.rows :] = 0
+        ducc0.misc.transpose(rows.T, t[:, : win.rows], nthreads=nw)
+        fft(t, 1, nw=nw)
+        for s0, s1, d0, d1 in sm.mod_pieces(k_lo, nb, ng):
+            ducc0.misc.transpose(t[:, s0:s1].T, s[d0:d1, a0:a1], nthreads=nw)
 
 
 def y_ramp(win, plan_y: dict) -> np.ndarray:
