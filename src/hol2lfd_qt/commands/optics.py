@@ -141,8 +141,8 @@ def _file_flags(p: argparse.ArgumentParser) -> None:
         "--png-compression",
         choices=("auto", "fast", "none", "small"),
         help="deflate the view PNGs: auto (default: only where it pays; speckled views are "
-        "stored), fast, none (the quickest, files about 3x larger on dark scenes) or "
-        "small; all are standard 16-bit PNGs",
+        "stored), fast, none (no deflate: the least CPU, the largest files) or small; all "
+        "are standard 16-bit PNGs",
     )
     p.add_argument(
         "--timings",
