@@ -15,9 +15,9 @@ N = 128
 Z = scaled_distance(N)
 
 
-@pytest.fixture(scope="module")
-def files(tmp_path_factory):
-    d = tmp_path_factory.mktemp("holo")
+def points_pair_args(d, bit_depth: int = 8) -> list[str]:
+    """One point source at ``N``² written as an EXR pair and config in ``d``: the CLI's
+    input flags for them."""
     h = point_cloud_hologram([PointSource(6e-6, 0, Z)], shape=(N, N), name="pts")
     real, imag = write_pair(h, d, name="pts")
     cfg = d / "pts_000.txt"
@@ -30,11 +30,16 @@ def files(tmp_path_factory):
             perc_clip=True,
             perc_value=97,
             hist_stretch=True,
-            bit_depth=8,
+            bit_depth=bit_depth,
         ),
         cfg,
     )
     return ["--real", str(real), "--imag", str(imag), "--config", str(cfg)]
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    return points_pair_args(tmp_path_factory.mktemp("holo"))
 
 
 def test_render_writes_nrsh_named_png_and_npy(files, tmp_path, capsys):

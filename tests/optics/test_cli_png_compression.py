@@ -7,26 +7,17 @@ import json
 
 import numpy as np
 import pytest
+from tests.optics.test_cli_optics import Z, points_pair_args
 
 from hol2lfd_qt.cli import main
-from hol2lfd_qt.io.exr import write_pair
 from hol2lfd_qt.io.nrsh_config import NRSHConfig, save_config
 from hol2lfd_qt.io.png import read_png
 from hol2lfd_qt.io.views import sha256_file
-from hol2lfd_qt.synth.points import PointSource, point_cloud_hologram, scaled_distance
-
-N = 128
-Z = scaled_distance(N)
 
 
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
-    d = tmp_path_factory.mktemp("holo")
-    h = point_cloud_hologram([PointSource(6e-6, 0, Z)], shape=(N, N), name="pts")
-    real, imag = write_pair(h, d, name="pts")
-    cfg = d / "pts_000.txt"
-    save_config(NRSHConfig(wlen=h.wavelengths, pixel_pitch=(0.4e-6,), bit_depth=16), cfg)
-    return ["--real", str(real), "--imag", str(imag), "--config", str(cfg)]
+    return points_pair_args(tmp_path_factory.mktemp("holo"), bit_depth=16)
 
 
 def sweep(files, out, *extra):
