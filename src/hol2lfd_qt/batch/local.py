@@ -117,6 +117,9 @@ def _die_with_parent(parent: int) -> None:
 def _pool_init(q, ev, fft_workers: int, parent: int) -> None:
     global _queue, _event
     _queue, _event = q, ev
+    # Progress only: a worker that exits must not wait to flush it into a pipe that the
+    # parent has stopped reading (an interrupted parent would wait for it for ever).
+    q.cancel_join_thread()
     # Ctrl-C reaches the whole process group: the parent cancels through ``ev``.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_sigterm)
@@ -186,12 +189,17 @@ def run_local(
         yield from _watch(futures, pending, q, ev, cancel, poll_s)
         finished = True
     finally:
-        if finished:
-            pool.shutdown(wait=True)
-        else:  # interrupted, or the consumer stopped early: stop the workers now
-            _stop_pool(pool, ev, pending, jobs, Path(out_dir))
-        q.close()
-        q.cancel_join_thread()
+        try:
+            if finished:
+                pool.shutdown(wait=True)
+        except BaseException:  # a second signal while waiting for the workers
+            finished = False
+            raise
+        finally:
+            if not finished:  # interrupted, or the consumer stopped early: stop them now
+                _stop_pool(pool, ev, pending, jobs, Path(out_dir))
+            q.close()
+            q.cancel_join_thread()
 
 
 def _cancelled_outcome(job):

@@ -9,19 +9,9 @@ from __future__ import annotations
 import contextlib
 import glob
 import os
-import tempfile
+import secrets
 from collections.abc import Iterator
 from pathlib import Path
-
-
-def _read_umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-#: The process's umask, read once at import (reading it means setting it).
-_UMASK = _read_umask()
 
 
 def pid_alive(pid: int) -> bool:
@@ -100,19 +90,33 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     clean_stale_parts(path)
-    fd, tmp = tempfile.mkstemp(
-        prefix=f".{path.stem}.{os.getpid()}-", suffix=f".part{path.suffix}", dir=path.parent
-    )
-    os.close(fd)
-    tmp = Path(tmp)
-    os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; a finished file gets open()'s mode
+    # The clean-up is armed before the file exists: an interrupt (SIGINT/SIGTERM raise in
+    # the main thread between any two calls) right after it is created still removes it.
+    made = None
     try:
-        yield tmp
-        os.replace(tmp, path)
+        for _ in range(100):
+            made = path.parent / (
+                f".{path.stem}.{os.getpid()}-{secrets.token_hex(4)}.part{path.suffix}"
+            )
+            try:
+                os.close(_create_exclusive(made))
+                break
+            except FileExistsError:  # a name this process used already: another one
+                made = None
+        else:
+            raise FileExistsError(f"{path.parent}: no free temporary name")
+        yield made
+        os.replace(made, path)
     except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
+        if made is not None:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(made)
         raise
+
+
+def _create_exclusive(path: Path) -> int:
+    """Create ``path`` (it must not exist) with open()'s mode under the umask; its fd."""
+    return os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
 
 
 def write_bytes(path: str | Path, data: bytes) -> Path:
