@@ -18,11 +18,12 @@ Z = scaled_distance(N)
 QUILT = "pts_qs4x1a0.75.png"
 
 
-def write_points_preset(preset_dir: Path, data_dir: Path, *, engine: str | None = None) -> Path:
-    """Write ``pts.toml`` and its config into ``preset_dir``, the EXR pair into
-    ``data_dir``; return the preset's path. ``engine`` goes into its sweep when given."""
+def write_point_pair(data_dir: Path, config_dir: Path, depths: tuple[float, float]) -> None:
+    """Two points of a 128² RGB hologram ``pts`` (at −6 and +8 pixels, ``depths`` × z) as
+    ``pts_real.exr``/``pts_imag.exr`` in ``data_dir``, its NRSH config ``pts_000.txt``
+    (zero padding, apodisation, 97 % clip, histogram stretch) in ``config_dir``."""
     holo = point_cloud_hologram(
-        [PointSource(-6 * PITCH, 0, 0.8 * Z), PointSource(8 * PITCH, 0, 1.25 * Z)],
+        [PointSource(-6 * PITCH, 0, depths[0] * Z), PointSource(8 * PITCH, 0, depths[1] * Z)],
         shape=(N, N),
         pitch_m=PITCH,
         name="pts",
@@ -38,7 +39,13 @@ def write_points_preset(preset_dir: Path, data_dir: Path, *, engine: str | None 
         hist_stretch=True,
         name="pts_000",
     )
-    save_config(cfg, preset_dir / "pts_000.txt")
+    save_config(cfg, config_dir / "pts_000.txt")
+
+
+def write_points_preset(preset_dir: Path, data_dir: Path, *, engine: str | None = None) -> Path:
+    """Write ``pts.toml`` and its config into ``preset_dir``, the EXR pair into
+    ``data_dir``; return the preset's path. ``engine`` goes into its sweep when given."""
+    write_point_pair(data_dir, preset_dir, (0.8, 1.25))
     engine_line = f'engine = "{engine}"\n' if engine else ""
     path = preset_dir / "pts.toml"
     path.write_text(f"""

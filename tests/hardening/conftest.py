@@ -5,38 +5,15 @@ from __future__ import annotations
 import json
 
 import pytest
-
-from hol2lfd_qt.io.exr import write_pair
-from hol2lfd_qt.io.nrsh_config import NRSHConfig, save_config
-from hol2lfd_qt.synth import PointSource, point_cloud_hologram, scaled_distance
-
-SIZE = 128
-PITCH = 0.4e-6
+from tests.points_preset import Z, write_point_pair
 
 
 @pytest.fixture(scope="session")
 def holo(tmp_path_factory):
     """A 128² RGB point hologram ``pts`` (EXR pair and NRSH config) in one folder."""
     d = tmp_path_factory.mktemp("hard-holo")
-    z = scaled_distance(SIZE)
-    h = point_cloud_hologram(
-        [PointSource(-6 * PITCH, 0, 0.9 * z), PointSource(8 * PITCH, 0, 1.1 * z)],
-        shape=(SIZE, SIZE),
-        pitch_m=PITCH,
-        name="pts",
-    )
-    write_pair(h, d, name="pts")
-    cfg = NRSHConfig(
-        wlen=h.wavelengths,
-        pixel_pitch=(PITCH, PITCH),
-        zero_pad=True,
-        apod=True,
-        perc_clip=True,
-        perc_value=97,
-        hist_stretch=True,
-        name="pts_000",
-    )
-    save_config(cfg, d / "pts_000.txt")
+    z = Z
+    write_point_pair(d, d, (0.9, 1.1))
     return {"dir": d, "z": z, "real": d / "pts_real.exr", "imag": d / "pts_imag.exr"}
 
 

@@ -65,6 +65,17 @@ def test_16k_rgb_needs_more_than_a_24_gib_machine_has():
     assert eng.memory_needed("perspective") > 20 * 2**30
 
 
+def _two_points():
+    """A 160 × 192 RGB hologram of two points 100–120 µm away, and its config."""
+    h = point_cloud_hologram(
+        [PointSource(2e-5, -1e-5, 1e-4), PointSource(-3e-5, 2e-5, 1.2e-4)],
+        shape=(160, 192),
+        pitch_m=1e-6,
+        wavelengths_m=WL,
+    )
+    return h, NRSHConfig(name="t", wlen=WL, pixel_pitch=(1e-6,), zero_pad=True, apod=True)
+
+
 def test_orthographic_views_without_kept_y_spectra_are_the_same(monkeypatch):
     """A cache too small for the y-spectra (16K holograms) makes the column pass
     transform the padded columns in chunks: the same views."""
@@ -73,13 +84,7 @@ def test_orthographic_views_without_kept_y_spectra_are_the_same(monkeypatch):
     from hol2lfd_qt.optics.engines import orthographic
     from hol2lfd_qt.optics.engines.fast import FastEngine
 
-    h = point_cloud_hologram(
-        [PointSource(2e-5, -1e-5, 1e-4), PointSource(-3e-5, 2e-5, 1.2e-4)],
-        shape=(160, 192),
-        pitch_m=1e-6,
-        wavelengths_m=WL,
-    )
-    cfg = NRSHConfig(name="t", wlen=WL, pixel_pitch=(1e-6,), zero_pad=True, apod=True)
+    h, cfg = _two_points()
     monkeypatch.setattr(orthographic, "_CCHUNK", 50)  # chunks that do not divide the width
     kw = dict(h_angle_deg=5, v_angle_deg=2, aperture_deg=8, view="orthographic")
     big = FastEngine(h, cfg, distance_m=1e-4)
@@ -100,13 +105,7 @@ def test_orthographic_row_blocks_give_the_same_views(monkeypatch):
     from hol2lfd_qt.optics.engines import orthographic
     from hol2lfd_qt.optics.engines.fast import FastEngine
 
-    h = point_cloud_hologram(
-        [PointSource(2e-5, -1e-5, 1e-4), PointSource(-3e-5, 2e-5, 1.2e-4)],
-        shape=(160, 192),
-        pitch_m=1e-6,
-        wavelengths_m=WL,
-    )
-    cfg = NRSHConfig(name="t", wlen=WL, pixel_pitch=(1e-6,), zero_pad=True, apod=True)
+    h, cfg = _two_points()
     views = [
         dict(h_angle_deg=t, v_angle_deg=1, aperture_deg=6, view="orthographic") for t in (-5, 3)
     ]
