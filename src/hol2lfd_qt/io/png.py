@@ -148,6 +148,10 @@ def _layout(a: np.ndarray) -> tuple[np.ndarray, int, int]:
     return a, ctype, 8 if a.dtype == np.uint8 else 16
 
 
+#: Samples per pixel of a PNG colour type (grey, RGB, RGBA).
+_CHANNELS = {0: 1, 2: 3, 6: 4}
+
+
 @dataclass(frozen=True)
 class Scanlines:
     """An image already laid out as PNG scanlines (filter byte 0, big-endian samples):
@@ -191,17 +195,15 @@ class Scanlines:
         probe = np.empty((1,) * len(shape), np.uint8 if depth == 8 else np.uint16)
         _, ctype, depth = _layout(np.broadcast_to(probe, shape))
         h, w = shape[:2]
-        chans = {0: 1, 2: 3, 6: 4}[ctype]
-        raw = np.empty((h, w * chans * (depth // 8) + 1), dtype=np.uint8)
+        raw = np.empty((h, w * _CHANNELS[ctype] * (depth // 8) + 1), dtype=np.uint8)
         raw[:, 0] = 0
         return cls(raw, w, h, ctype, depth)
 
     @property
     def samples(self) -> np.ndarray:
         """The samples as a writable (H, W, C) array view (``>u2`` for 16 bits)."""
-        chans = {0: 1, 2: 3, 6: 4}[self.ctype]
         dt = ">u2" if self.depth == 16 else np.uint8
-        return self.raw[:, 1:].view(dt).reshape(self.height, self.width, chans)
+        return self.raw[:, 1:].view(dt).reshape(self.height, self.width, _CHANNELS[self.ctype])
 
 
 def scanlines(array: np.ndarray) -> np.ndarray:

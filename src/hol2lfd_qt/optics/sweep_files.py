@@ -175,13 +175,6 @@ def png_scanlines(image: np.ndarray, bits: int):
     return lines
 
 
-def _png_array(image: np.ndarray, bits: int) -> np.ndarray:
-    from hol2lfd_qt.optics.kernels.postprocess import quantise
-
-    q = quantise(image, bits)
-    return q[:, :, 0] if q.ndim == 3 and q.shape[2] == 1 else q
-
-
 def views_document(
     result: SweepResult,
     hologram: Hologram,
@@ -288,7 +281,7 @@ def write_sweep(
     stems = view_stems(result, config)
     files, npys = [], []
 
-    def quantise(image):
+    def quantise(image):  # in a writer thread
         return png_scanlines(image, config.bit_depth)
 
     with ViewWriter(compress=PNG_COMPRESSION[png_compression]) as w:
@@ -329,7 +322,7 @@ def write_view(
     from hol2lfd_qt.io.png import write_png
 
     path = Path(path)
-    write_png(path, _png_array(view.image, config.bit_depth), compress="auto")
+    write_png(path, png_scanlines(view.image, config.bit_depth), compress="auto")
     if npy:
         with atomic_path(path.with_suffix(".npy")) as tmp, open(tmp, "wb") as fh:
             np.save(fh, view.image)
