@@ -4,9 +4,13 @@ Rules (docs/nrsh_port.md): one ``key : value`` a line; blank lines and lines sta
 ``#`` are skipped; all whitespace in a line is removed, then the line is split at the first
 ``:``; keys are case-insensitive; numeric values are a number or a comma-separated list.
 A space-separated list is not NRSH syntax (NRSH would glue the numbers together) and is
-rejected. Mandatory keys: ``wlen``, ``pixel_pitch``, ``method``. Unknown keys give a
-warning naming the file, line and key. The config carries no distance, angle or aperture:
-those are run parameters.
+rejected. Mandatory keys: ``wlen``, ``pixel_pitch``, ``method``. The key rules of NRSH 13
+(:mod:`~hol2lfd_qt.io.nrsh_config_parse`): a key is accepted when it is a substring of a
+valid key, the first line of a key wins, an empty numeric value is "not given", and any
+other key (the run options ``clip_min``, ``usagemode``, ``resize_fun``, ``targetres``,
+NRSH 6's ``recons_img_size``…) gives NRSH's warning naming the file, line and key and is
+skipped; ``method : RAYS`` (print holograms) is refused. The config carries no distance,
+angle or aperture: those are run parameters.
 
 The parser scans each line once (no regular expressions on user text, so no input makes
 it slow), and refuses files over :data:`MAX_CONFIG_BYTES`, lines over
@@ -17,12 +21,25 @@ number must be finite.
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
 from hol2lfd_qt.errors import ConfigError
 from hol2lfd_qt.io.atomic import write_text
+from hol2lfd_qt.io.nrsh_config_parse import MAX_LIST_ITEMS, is_number, raw_values
+
+__all__ = [
+    "MAX_CONFIG_BYTES",
+    "MAX_LINE_CHARS",
+    "MAX_LIST_ITEMS",
+    "METHODS",
+    "NRSHConfig",
+    "format_config",
+    "is_number",
+    "load_config",
+    "parse_config",
+    "save_config",
+]
 
 METHODS = ("asm", "fresnel", "fourier-fresnel")
 
@@ -37,27 +54,6 @@ _BOOL_DEFAULTS = {
     "save_as_image": True,
     "show": False,
     "orthographic": False,
-}
-
-#: Keys NRSH knows that this port keeps verbatim in ``extra`` (numbers or strings).
-_EXTRA_KEYS = {
-    "dc_filter_type",
-    "dc_filter_size",
-    "shift_yx",
-    "shift_yx_r",
-    "shift_yx_g",
-    "shift_yx_b",
-    "img_flt",
-    "targetres",
-    "clip_min",
-    "clip_max",
-    "usagemode",
-    "cues",
-    "name_prefix",
-    "outfolderpath",
-    "resize_fun",
-    "direction",
-    "recons_img_size",
 }
 
 _ORDER = (
@@ -83,45 +79,6 @@ _ORDER = (
 MAX_CONFIG_BYTES = 1024 * 1024
 #: Longest line of a config (characters).
 MAX_LINE_CHARS = 4096
-#: Most numbers in one list value.
-MAX_LIST_ITEMS = 64
-
-
-def is_number(token: str) -> bool:
-    """Whether ``token`` is a decimal number ``[+-]digits[.digits][e[+-]digits]`` (one pass).
-
-    Parameters
-    ----------
-    token : str
-        Text without whitespace.
-
-    Returns
-    -------
-    bool
-        True for ``1``, ``-2.5``, ``.5``, ``3.``, ``6.4e-7``; False for ``inf``, ``nan``,
-        ``1_000``, ``0x10``, ``1e``, ``.``, ``e5`` and anything else.
-    """
-    n = len(token)
-    i = 1 if n and token[0] in "+-" else 0
-    digits = 0
-    while i < n and token[i].isdigit() and token[i].isascii():
-        i, digits = i + 1, digits + 1
-    if i < n and token[i] == ".":
-        i += 1
-        while i < n and token[i].isdigit() and token[i].isascii():
-            i, digits = i + 1, digits + 1
-    if digits == 0:
-        return False
-    if i < n and token[i] in "eE":
-        i += 1
-        if i < n and token[i] in "+-":
-            i += 1
-        start = i
-        while i < n and token[i].isdigit() and token[i].isascii():
-            i += 1
-        if i == start:
-            return False
-    return i == n
 
 
 @dataclass(frozen=True)
@@ -276,48 +233,6 @@ class NRSHConfig:
         return d
 
 
-def _compact(text: str) -> str:
-    """``text`` without any whitespace (NRSH removes all of it)."""
-    return "".join(text.split())
-
-
-def _parse_value(key: str, raw_value: str, *, path, line):
-    """Turn an NRSH value into a tuple of numbers or a string (linear in its length)."""
-    tokens = raw_value.split()
-    if len(tokens) > 1 and key != "method" and all(is_number(t) for t in tokens):
-        raise ConfigError(
-            f"'{raw_value.strip()[:80]}' looks like a space-separated list; NRSH lists are "
-            "comma-separated (e.g. 640e-9, 532e-9, 473e-9)",
-            path=path,
-            field=key,
-            line=line,
-        )
-    value = "".join(tokens)
-    if value == "":
-        raise ConfigError("empty value", path=path, field=key, line=line)
-    items = value.strip("[]").split(",")
-    numeric = [is_number(it) for it in items]
-    if all(numeric):
-        if len(items) > MAX_LIST_ITEMS:
-            raise ConfigError(
-                f"{len(items)} numbers; a list holds at most {MAX_LIST_ITEMS}",
-                path=path,
-                field=key,
-                line=line,
-            )
-        nums = tuple(float(it) for it in items)
-        if not all(math.isfinite(x) for x in nums):
-            raise ConfigError(
-                f"number out of range in '{value[:80]}'", path=path, field=key, line=line
-            )
-        return nums
-    if len(items) > 1 and any(numeric):
-        raise ConfigError(
-            f"malformed number list '{raw_value.strip()[:80]}'", path=path, field=key, line=line
-        )
-    return value
-
-
 def _as_bool(key, v, *, path, line) -> bool:
     if isinstance(v, tuple) and len(v) == 1 and v[0] in (0.0, 1.0):
         return bool(v[0])
@@ -330,35 +245,6 @@ def _as_scalar(key, v, *, path, line) -> float:
     if isinstance(v, tuple) and len(v) == 1:
         return v[0]
     raise ConfigError(f"expected one number, got {v!r}", path=path, field=key, line=line)
-
-
-def _raw_values(text: str, path) -> dict[str, tuple]:
-    """key -> (parsed value, line number) of every ``key : value`` line."""
-    raw: dict[str, tuple] = {}
-    for lineno, line in enumerate(text.splitlines(), start=1):
-        if len(line) > MAX_LINE_CHARS:
-            raise ConfigError(
-                f"line of {len(line)} characters; the limit is {MAX_LINE_CHARS}",
-                path=path,
-                line=lineno,
-            )
-        compact = _compact(line)
-        if not compact or compact.startswith("#"):
-            continue
-        if ":" not in compact:
-            raise ConfigError(
-                f"line is not 'key : value': {line.strip()[:80]!r}", path=path, line=lineno
-            )
-        key = compact.split(":", 1)[0].lower()
-        raw_value = line.split(":", 1)[1]
-        if key in raw:
-            warnings.warn(
-                f"{path or '<config>'}:{lineno}: key '{key[:80]}' given twice; the last value wins",
-                UserWarning,
-                stacklevel=3,
-            )
-        raw[key] = (_parse_value(key, raw_value, path=path, line=lineno), lineno)
-    return raw
 
 
 def _typed(key: str, v, loc: dict, kw: dict, extra: dict) -> None:
@@ -382,14 +268,9 @@ def _typed(key: str, v, loc: dict, kw: dict, extra: dict) -> None:
         if b not in (8.0, 16.0):
             raise ConfigError(f"expected 8 or 16, got {b:g}", field=key, **loc)
         kw[key] = int(b)
-    elif key in _EXTRA_KEYS:
+    else:  # the other NRSH 13 keys (DC/twin filter, colour shifts, offaxisfilter, print
+        # keys) and the substring names NRSH accepts, kept verbatim; optics.nrsh13 reads them
         extra[key] = v
-    else:
-        warnings.warn(
-            f"{loc['path'] or '<config>'}:{loc['line']}: unknown key '{key[:80]}' ignored",
-            UserWarning,
-            stacklevel=4,
-        )
 
 
 def parse_config(
@@ -420,10 +301,12 @@ def parse_config(
     Warns
     -----
     UserWarning
-        An unknown key, or a key given twice (the last value wins).
+        A key NRSH 13 does not accept in a config (skipped, with NRSH's message), or a key
+        given again (the first value is kept, as NRSH does).
     """
     path = Path(path) if path is not None else None
-    raw = _raw_values(text, path)
+    raw = raw_values(text, path, max_line_chars=MAX_LINE_CHARS)
+    raw = {k: v for k, v in raw.items() if v[0] is not None}  # empty numeric: not given
     for key in ("wlen", "pixel_pitch", "method"):
         if key not in raw:
             raise ConfigError(f"mandatory key '{key}' is missing", path=path, field=key)
