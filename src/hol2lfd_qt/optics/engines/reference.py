@@ -23,8 +23,14 @@ from hol2lfd_qt.errors import ApertureOutOfBounds, ParameterError
 from hol2lfd_qt.hologram import Hologram
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
 from hol2lfd_qt.optics.engines import EngineBase
+from hol2lfd_qt.optics.engines.reference_nrsh13 import (
+    Nrsh13Mixin,
+    check_steps,
+    prepare_hologram,
+)
 from hol2lfd_qt.optics.engines.reference_ortho import OrthographicMixin
 from hol2lfd_qt.optics.kernels import aperture as ap
+from hol2lfd_qt.optics.kernels import emergimg
 from hol2lfd_qt.optics.kernels import fresnel as fres
 from hol2lfd_qt.optics.kernels import propagation as prop
 from hol2lfd_qt.optics.kernels.backend import fft, fft2_copy
@@ -47,7 +53,7 @@ def _blocks(idx: np.ndarray) -> list[tuple[int, int]]:
     return runs
 
 
-class ReferenceEngine(OrthographicMixin, EngineBase):
+class ReferenceEngine(Nrsh13Mixin, OrthographicMixin, EngineBase):
     """NRSH-exact views of one hologram at one distance.
 
     Parameters
@@ -66,6 +72,17 @@ class ReferenceEngine(OrthographicMixin, EngineBase):
         FFT pair and a newly built transfer function
         (``propagation.asm_steps(..., literal=True)``). The same numbers to
         float rounding, several times slower; the benchmarks' cost baseline.
+    steps : Steps, optional
+        The NRSH 13 steps beyond the BCOM path
+        (:func:`~hol2lfd_qt.optics.engines.reference_nrsh13.steps_for`): the binary
+        pre-filter and on-axis conversion are applied to the hologram here, the DC filter
+        after each propagation, colour alignment, twin filter, resize and squaring on each
+        view's amplitude, the EmergImg kernel for ``fresnel``. None: the BCOM path only.
+    options : RunOptions, optional
+        The run options (the custom ``resize_fun``).
+    resize_ratio : (float, float), optional
+        The Fourier-resize ratio of ``targetres`` mode (from
+        :func:`~hol2lfd_qt.optics.kernels.lowres.targetres_setup`).
     """
 
     name = "reference"
@@ -78,8 +95,15 @@ class ReferenceEngine(OrthographicMixin, EngineBase):
         distance_m: float,
         float64_phase: bool = False,
         literal: bool = False,
+        steps=None,
+        options=None,
+        resize_ratio=None,
     ):
         self.check_inputs(hologram, config, distance_m)
+        self.steps, self.options, self.resize_ratio = steps, options, resize_ratio
+        if steps is not None:
+            check_steps(hologram, config, steps)
+            hologram = prepare_hologram(hologram, steps)
         self.literal = bool(literal)
         self.hologram = hologram
         self.config = config
@@ -282,9 +306,15 @@ class ReferenceEngine(OrthographicMixin, EngineBase):
             The view with its sampling (the generator's return value).
         """
         amp = yield from self._amplitude(h_angle_deg, v_angle_deg, aperture_deg, view, cancel)
-        return self.result(
+        amp, pitch = self.after_amplitude(
             amp,
             self.output_pitch(amp.shape[:2]),
+            distance_m=self.distance_m,
+            aperture=aperture_deg,
+        )
+        return self.result(
+            amp,
+            pitch,
             h=h_angle_deg,
             v=v_angle_deg,
             a=aperture_deg,
@@ -338,15 +368,16 @@ class ReferenceEngine(OrthographicMixin, EngineBase):
                 yield Progress(
                     "fft", min(done, total), total, f"{holo.wavelengths[c] * 1e9:g} nm {step}"
                 )
+            if view != "nrsh-orthographic":  # there it comes before the spectrum mask
+                u = self.after_propagation(u)
+            square = self.config.save_intensity and not self.defers_square
             if out is not None:
                 dst = out[:, :, c]
                 np.abs(u, out=dst)
-                if self.config.save_intensity:
+                if square:
                     np.multiply(dst, dst, out=dst)
                 continue
-            channels.append(
-                self._to_common_grid(c, amplitude(u, intensity=self.config.save_intensity))
-            )
+            channels.append(self._to_common_grid(c, amplitude(u, intensity=square)))
         return out if out is not None else np.stack(channels, axis=2)
 
     def _wrap(self, gen, total):
@@ -409,6 +440,17 @@ class ReferenceEngine(OrthographicMixin, EngineBase):
                     copy=False,
                 )
             )
+        if cfg.method == "fresnel" and self.steps is not None and self.steps.emergimg_fresnel:
+            masked = ap.apply_window(f, win, apod=cfg.apod)
+            u = emergimg.emergimg_fresnel(
+                masked,
+                pixel_pitch=holo.pitch[0],
+                wavelength_m=lam,
+                distance_m=z,
+                zero_pad=cfg.zero_pad,
+            )
+            yield "fresnel"
+            return u.astype(np.complex64)
         if cfg.method == "fresnel":
             masked = ap.apply_window(f, win, apod=cfg.apod)
             u = fres.fresnel(
@@ -441,6 +483,7 @@ class ReferenceEngine(OrthographicMixin, EngineBase):
         spec = self._nrsh_ortho_spec.get(c)
         if spec is None:
             u = yield from self._propagate_channel(c, None, check)
+            u = self.after_propagation(u)
             if check:
                 check()
             if u.shape[0] % 2 or u.shape[1] % 2:  # odd sizes: NRSH's shifts, literally

@@ -1,0 +1,188 @@
+"""The NRSH 13 steps in the reference engine (NRSH_PORT_2.md §1 order): each view equals
+the steps composed by hand from the kernels in float64, and its 16-bit image is within
+2 LSB of that composition for ≥ 99 % of the pixels (the BCOM parity tolerance)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.hologram import Hologram
+from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.optics.engines.reference import ReferenceEngine
+from hol2lfd_qt.optics.engines.reference_nrsh13 import steps_for
+from hol2lfd_qt.optics.kernels import binary, dc_filter, emergimg, lowres, wut
+from hol2lfd_qt.optics.kernels import fresnel as fres
+from hol2lfd_qt.optics.kernels import propagation as prop
+from hol2lfd_qt.optics.kernels.nrsh13 import RunOptions, resolve_steps
+from hol2lfd_qt.optics.kernels.postprocess import quantise
+
+WLEN = (632.8e-9, 532e-9, 460e-9)
+
+
+def _holo(shape, nch=3, seed=0, wlen=WLEN, pitch=3.45e-6):
+    rng = np.random.default_rng(seed)
+    f = (rng.standard_normal((*shape, nch)) + 1j * rng.standard_normal((*shape, nch))).astype(
+        np.complex64
+    )
+    return Hologram(f, (pitch, pitch), tuple(wlen[:nch]))
+
+
+def _within_2_lsb(a, b):
+    qa = quantise(np.asarray(a, np.float32), 16).astype(np.int64)
+    qb = quantise(np.asarray(b, np.float32), 16).astype(np.int64)
+    return np.mean(np.abs(qa - qb) <= 2)
+
+
+def _view(engine, **kw):
+    return engine.view_image(**kw).image
+
+
+def test_wut_view_is_dc_filter_alignment_and_twin_filter():
+    h = _holo((32, 40))
+    extra = {
+        "dc_filter_type": "wut",
+        "dc_filter_size": (0.3,),
+        "img_flt": "L",
+        "shift_yx_r": (-6.6035018e-4, 77.407184e-6),
+        "shift_yx_g": (-3.1845007e-3, 6.1635088e-4),
+    }
+    cfg = NRSHConfig(
+        wlen=WLEN,
+        pixel_pitch=(3.45e-6,),
+        method="fourier-fresnel",
+        ref_wave_rad=1.06,
+        extra=extra,
+    )
+    steps = steps_for(h, cfg, RunOptions(dataset="wut_disp"))
+    eng = ReferenceEngine(h, cfg, distance_m=0.5, steps=steps)
+    got = _view(eng)
+    amp = []
+    for c in range(3):
+        u = fres.fourier_fresnel(
+            h.channel(c), pitch=h.pitch, wavelength_m=WLEN[c], distance_m=0.5, ref_wave_rad=1.06
+        )
+        amp.append(np.abs(dc_filter.apply_dc_filter(u.astype(np.complex128), "wut", 0.3)))
+    a = np.stack(amp, axis=2)
+    # the engine resamples Fourier-Fresnel colours onto one grid (the port's choice, before
+    # 3a): compare with that resampling applied
+    a = np.stack([eng._to_common_grid(c, a[:, :, c].astype(np.float32)) for c in range(3)], 2)
+    a = wut.colour_align(
+        a,
+        wlen=WLEN,
+        ref_wave_rad=1.06,
+        pixel_pitch=3.45e-6,
+        shift_yx_r=extra["shift_yx_r"],
+        shift_yx_g=extra["shift_yx_g"],
+    )
+    a = wut.twin_filter(a, "L")
+    assert got.shape == (32, 20, 3)
+    np.testing.assert_allclose(got, a, rtol=0, atol=2e-5 * a.max())
+    assert _within_2_lsb(got, a) >= 0.99
+
+
+def test_wut_tag_is_what_switches_the_filters():
+    h = _holo((16, 16), nch=1)
+    cfg = NRSHConfig(
+        wlen=WLEN[:1],
+        pixel_pitch=(3.45e-6,),
+        method="fourier-fresnel",
+        ref_wave_rad=0.35,
+        extra={"dc_filter_type": "wut", "dc_filter_size": (0.5,), "img_flt": "R"},
+    )
+    plain = _view(ReferenceEngine(h, cfg, distance_m=0.2))
+    assert plain.shape == (16, 16, 1)
+    wutv = _view(
+        ReferenceEngine(h, cfg, distance_m=0.2, steps=steps_for(h, cfg, RunOptions("wut_disp")))
+    )
+    assert wutv.shape == (16, 8, 1)
+    assert wutv[8, 7, 0] == 0 or wutv[8, 7, 0] < plain[8, 7, 0]  # the notch at the centre
+
+
+def test_binary_hologram_is_prefiltered_once():
+    rng = np.random.default_rng(3)
+    bits = rng.random((32, 24, 1)) > 0.5
+    h = Hologram(bits.astype(np.complex64), (1e-6, 1e-6), (532e-9,))
+    cfg = NRSHConfig(
+        wlen=(532e-9,), pixel_pitch=(1e-6,), method="asm", extra={"offaxisfilter": "h"}
+    )
+    # a boolean hologram (its kind comes from the file reader)
+    steps = resolve_steps(cfg, RunOptions(dataset="bcom32_bin"), binary=True)
+    eng = ReferenceEngine(h, cfg, distance_m=1e-4, steps=steps)
+    assert eng.hologram.shape == (16, 24)
+    f = binary.prefilter(bits[:, :, 0], offaxisfilter="h")
+    u = prop.asm(f, pitch=(1e-6, 1e-6), wavelength_m=532e-9, distance_m=1e-4)
+    np.testing.assert_allclose(_view(eng)[:, :, 0], np.abs(u), rtol=0, atol=1e-5 * np.abs(u).max())
+    with pytest.raises(ParameterError, match="multiple of 4"):
+        ReferenceEngine(
+            Hologram(np.ones((30, 24), np.complex64), (1e-6, 1e-6), (532e-9,)),
+            cfg,
+            distance_m=1e-4,
+            steps=steps,
+        )
+
+
+def test_emergimg_fresnel_in_the_engine():
+    h = _holo((32, 32), nch=1, wlen=(632.8e-9,), pitch=2.2e-6)
+    cfg = NRSHConfig(wlen=(632.8e-9,), pixel_pitch=(2.2e-6,), method="fresnel")
+    eng = ReferenceEngine(h, cfg, distance_m=0.05, steps=steps_for(h, cfg, RunOptions("emergimg")))
+    u = emergimg.emergimg_fresnel(
+        h.channel(0), pixel_pitch=2.2e-6, wavelength_m=632.8e-9, distance_m=0.05
+    )
+    got = _view(eng)[:, :, 0]
+    np.testing.assert_allclose(got, np.abs(u), rtol=0, atol=1e-5 * np.abs(u).max())
+    plain = _view(ReferenceEngine(h, cfg, distance_m=0.05))[:, :, 0]
+    # the same picture as the port's Fresnel, scaled by 1/(λz)
+    np.testing.assert_allclose(got, plain / (632.8e-9 * 0.05), rtol=2e-4, atol=1e-3 * got.max())
+
+
+def test_dr_aperture_mode_resizes_each_view():
+    h = _holo((256, 256), nch=1, wlen=(532e-9,), pitch=1e-6)
+    cfg = NRSHConfig(wlen=(532e-9,), pixel_pitch=(1e-6,), method="asm", save_intensity=True)
+    steps = steps_for(h, cfg, RunOptions(resize_fun="DR"))
+    eng = ReferenceEngine(h, cfg, distance_m=1e-3, steps=steps)
+    v = eng.view_image(aperture_deg=(128, 128))
+    assert v.image.shape == (62, 62, 1)
+    assert v.pitch_m[0] == pytest.approx(1e-6 * 256 / 62)
+    base = ReferenceEngine(h, cfg, distance_m=1e-3).view_image(aperture_deg=(128, 128)).image
+    rho = lowres.aperture_ratio(
+        wlen=(532e-9,), distance_m=1e-3, pixel_pitch=(1e-6,), aperture_px=(128, 128)
+    )
+    expect = lowres.fourier_resize(np.sqrt(base), rho) ** 2  # 3c squares after the resize
+    np.testing.assert_allclose(v.image, expect, rtol=1e-4, atol=1e-6 * expect.max())
+    with pytest.raises(ParameterError, match="pixel aperture"):
+        eng.view_image(aperture_deg=0.0)
+
+
+def test_targetres_mode_resizes_to_the_target():
+    h = _holo((256, 256), nch=1, wlen=(532e-9,), pitch=1e-6)
+    cfg = NRSHConfig(wlen=(532e-9,), pixel_pitch=(1e-6,), method="asm")
+    ap, ratio = lowres.targetres_setup(
+        shape=(256, 256), wlen=(532e-9,), pixel_pitch=1e-6, targetres=(128, 128), distances=[1e-3]
+    )
+    steps = steps_for(h, cfg, RunOptions(resize_fun="DR", targetres=(128, 128)))
+    eng = ReferenceEngine(h, cfg, distance_m=1e-3, steps=steps, resize_ratio=ratio)
+    assert eng.view_image(aperture_deg=ap).image.shape == (128, 128, 1)
+
+
+def test_colour_alignment_with_two_pitches_is_refused_before_work():
+    h = _holo((16, 16))
+    cfg = NRSHConfig(
+        wlen=WLEN, pixel_pitch=(3.45e-6, 3.5e-6), method="fourier-fresnel", ref_wave_rad=1.0
+    )
+    with pytest.raises(ParameterError, match="one pixel pitch"):
+        ReferenceEngine(h, cfg, distance_m=0.5, steps=steps_for(h, cfg, RunOptions("wut_disp")))
+
+
+def test_on_axis_tag_converts_the_hologram():
+    h = _holo((16, 20), nch=1)
+    cfg = NRSHConfig(
+        wlen=WLEN[:1], pixel_pitch=(3.45e-6,), method="fourier-fresnel", ref_wave_rad=0.35
+    )
+    steps = steps_for(h, cfg, RunOptions("wut_disp_on_axis"))
+    eng = ReferenceEngine(h, cfg, distance_m=0.2, steps=steps)
+    j = np.arange(20)
+    np.testing.assert_allclose(
+        eng.hologram.channel(0), h.channel(0) * np.exp(2j * np.pi * 5 * j / 20), atol=1e-5
+    )
