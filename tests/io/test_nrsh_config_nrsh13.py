@@ -1,4 +1,4 @@
-"""Configs as NRSH 13 loads them (NRSH_PORT_2.md §2, §13): empty values, the first of
+"""Configs as NRSH 13 loads them (docs/nrsh_port.md part 2 §2, §13): empty values, the first of
 duplicate keys, substring keys, offaxisfilter and the WUT keys, NRSH's warning for keys it
 does not accept, method RAYS refused; every config shape of the 56 JPEG Pleno configs."""
 

@@ -1,4 +1,4 @@
-"""The NRSH 13 steps in the reference engine (NRSH_PORT_2.md §1 order): each view equals
+"""The NRSH 13 steps in the reference engine (docs/nrsh_port.md part 2 §1 order): each view equals
 the steps composed by hand from the kernels in float64, and its 16-bit image is within
 2 LSB of that composition for ≥ 99 % of the pixels (the BCOM parity tolerance)."""
 

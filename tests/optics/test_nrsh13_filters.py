@@ -1,4 +1,4 @@
-"""NRSH 13's DC filter (NRSH_PORT_2.md §4), binary pre-filter (§5) and WUT steps (§6, §7),
+"""NRSH 13's DC filter (docs/nrsh_port.md part 2 §4), binary pre-filter (§5) and WUT steps (§6, §7),
 against closed forms, hand-worked cases and independent restatements."""
 
 from __future__ import annotations

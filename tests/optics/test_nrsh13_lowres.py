@@ -1,4 +1,4 @@
-"""NRSH 13's low-resolution modes (NRSH_PORT_2.md §8), the EmergImg Fresnel kernel (§11)
+"""NRSH 13's low-resolution modes (docs/nrsh_port.md part 2 §8), the EmergImg Fresnel kernel (§11)
 and the run switches (§3, §8, §10), against closed forms and the worked examples."""
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The line-level half of the NRSH config reader: which keys NRSH 13 accepts, and how.
 
-NRSH 13 (``NRSH_PORT_2.md`` §2) accepts a fixed list of numeric and string keys. A key is
+NRSH 13 (docs/nrsh_port.md part 2 §2) accepts a fixed list of numeric and string keys. A key is
 accepted when it is a *substring* of one of them and is stored under the name as written
 (``pitch : 5e-6`` makes an unused field ``pitch``); the *first* line of a key wins and later
 ones are skipped; an empty numeric value is "not given" (the default applies) and an empty
@@ -96,7 +96,7 @@ def is_number(token: str) -> bool:
 def key_kind(key: str) -> str | None:
     """How NRSH 13 reads ``key``: "numeric", "string", or None (warned about, skipped).
 
-    A key is accepted when it is a substring of a valid key (NRSH_PORT_2.md §2 (a)); one that
+    A key is accepted when it is a substring of a valid key (docs/nrsh_port.md part 2 §2 (a)); one that
     is a substring of a numeric key counts as numeric.
 
     Parameters
@@ -135,7 +135,16 @@ def invalid_key_message(key: str) -> str:
 
 
 def compact(text: str) -> str:
-    """``text`` without any whitespace (NRSH removes all of it)."""
+    """``text`` without any whitespace (NRSH removes all of it).
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    str
+    """
     return "".join(text.split())
 
 

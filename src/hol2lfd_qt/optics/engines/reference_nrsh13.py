@@ -1,5 +1,5 @@
 """The NRSH 13 steps beyond the BCOM path, wired into the reference engine
-(NRSH_PORT_2.md §1): run-level B1 (binary pre-filter) and B2 (on-axis conversion) on the
+(docs/nrsh_port.md part 2 §1): run-level B1 (binary pre-filter) and B2 (on-axis conversion) on the
 hologram, 2a (DC filter) on each propagated channel, and 3a–3c (colour alignment, twin
 filter, low-resolution resize, squaring) on the view's amplitude.
 
@@ -20,7 +20,16 @@ from hol2lfd_qt.optics.kernels.nrsh13 import RunOptions, Steps, resolve_steps
 
 
 def hologram_kind(hologram) -> str:
-    """ "binary", "real" or "complex" (holograms without a kind are complex)."""
+    """The hologram's kind: binary, real or complex (holograms without a kind are complex).
+
+    Parameters
+    ----------
+    hologram : Hologram
+
+    Returns
+    -------
+    str
+    """
     return str(getattr(hologram, "kind", "complex") or "complex")
 
 
@@ -146,7 +155,17 @@ class Nrsh13Mixin:
         return self.steps is not None
 
     def after_propagation(self, u: np.ndarray) -> np.ndarray:
-        """Step 2a: the DC filter of ``wut_disp`` on one propagated channel."""
+        """Step 2a: the DC filter of ``wut_disp`` on one propagated channel.
+
+        Parameters
+        ----------
+        u : complex ndarray (h, w)
+
+        Returns
+        -------
+        complex ndarray
+            ``u`` itself when the filter is off.
+        """
         s = self.steps
         if s is None or not s.wut:
             return u

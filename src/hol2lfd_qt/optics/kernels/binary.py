@@ -1,4 +1,4 @@
-"""NRSH 13's pre-filter of binary (boolean) holograms (NRSH_PORT_2.md §5, step B1).
+"""NRSH 13's pre-filter of binary (boolean) holograms (docs/nrsh_port.md part 2 §5, step B1).
 
 The 0/1 hologram is modulated by a quarter-band carrier along the filtered axis, its centred
 spectrum is cut to the middle half along that axis, and it is transformed back: a complex

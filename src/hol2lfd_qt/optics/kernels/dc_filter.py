@@ -1,4 +1,4 @@
-"""NRSH 13's DC filter of WUT display holograms (NRSH_PORT_2.md §4, step 2a).
+"""NRSH 13's DC filter of WUT display holograms (docs/nrsh_port.md part 2 §4, step 2a).
 
 A real mask multiplies the complex field just after propagation, the same mask for every
 colour channel. ``wut`` (the default) is a notch with linear ramps; any other name is a
@@ -16,7 +16,16 @@ from hol2lfd_qt.errors import ParameterError
 
 
 def mround(x: float) -> int:
-    """MATLAB's ``round``: half away from zero."""
+    """MATLAB's ``round``: half away from zero.
+
+    Parameters
+    ----------
+    x : float
+
+    Returns
+    -------
+    int
+    """
     return int(math.copysign(math.floor(abs(x) + 0.5), x))
 
 

@@ -1,4 +1,4 @@
-"""The Fresnel kernel NRSH 13 uses for EmergImg holograms (NRSH_PORT_2.md §11). Float64.
+"""The Fresnel kernel NRSH 13 uses for EmergImg holograms (docs/nrsh_port.md part 2 §11). Float64.
 
 The kernel receives z' = −z. Forward: U = ifftshift(ifft2((−i/(λz'))·exp(i k F/(2z'))·X)),
 F = x² + y² on the grid x = −W·p/2 + j·p; inverse (complex mode): U =
@@ -33,7 +33,18 @@ def _centre_crop(s: np.ndarray, d: tuple[int, int]) -> np.ndarray:
 
 def fourierpadcrop(x: np.ndarray, f: float) -> np.ndarray:
     """NRSH's ``fourierpadcrop``: Fourier interpolation by f (> 1) or decimation (< 1), times
-    the single factor f (f < 1: the input is scaled by f before the crop)."""
+    the single factor f (f < 1: the input is scaled by f before the crop).
+
+    Parameters
+    ----------
+    x : complex ndarray (H, W)
+    f : float
+        2 or ½ here; the new size is mround(f·[H, W]).
+
+    Returns
+    -------
+    complex128 ndarray
+    """
     from hol2lfd_qt.optics.kernels.dc_filter import mround
 
     d = (mround(f * x.shape[0]), mround(f * x.shape[1]))

@@ -1,4 +1,4 @@
-"""NRSH 13's low-resolution modes (NRSH_PORT_2.md §8): the Fourier resize and the two
+"""NRSH 13's low-resolution modes (docs/nrsh_port.md part 2 §8): the Fourier resize and the two
 diffraction-limited (``resize_fun`` DR) ratios, without and with ``targetres``. Float64."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Which NRSH 13 steps beyond the BCOM path a run takes (NRSH_PORT_2.md §1–§3, §8–§10).
+"""Which NRSH 13 steps beyond the BCOM path a run takes (docs/nrsh_port.md part 2 §1–§3, §8–§10).
 
 :class:`RunOptions` holds NRSH's run options (never config keys: ``usagemode``, the
 ``clip_min``/``clip_max`` lists, ``use_first_frame_reference``, ``dataset``, ``direction``,

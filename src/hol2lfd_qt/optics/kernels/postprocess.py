@@ -6,6 +6,8 @@ levels of the first view of a run are reused for all later views (:mod:`sweep`).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
@@ -201,3 +203,70 @@ def write_png(path, array: np.ndarray, *, text: dict | None = None):
     from hol2lfd_qt.io.png import write_png as _w
 
     return _w(path, array, text=text)
+
+
+class RunClipLevels:
+    """NRSH's clip levels over a run's views (docs/nrsh_port.md part 2 §9).
+
+    View k uses (clip_min[k], clip_max[k]) (a single value: every view) as absolute levels
+    when both are > −1; otherwise the percentile path of :func:`clip_levels`. With
+    ``use_first_frame_reference`` (NRSH's default) view 0's levels replace every entry
+    after view 0. :attr:`clip_min` / :attr:`clip_max` are the lists NRSH returns.
+
+    Parameters
+    ----------
+    clip_min, clip_max : float or sequence of float
+    n_views : int
+    use_first_frame_reference : bool
+
+    Raises
+    ------
+    ParameterError
+        A list longer than 1 but shorter than the views ("mismatch in parameter list
+        lengths, wrt. clip_min.").
+    """
+
+    def __init__(self, clip_min, clip_max, n_views: int, *, use_first_frame_reference=True):
+        from hol2lfd_qt.errors import ParameterError
+
+        lists = []
+        for name, v in (("clip_min", clip_min), ("clip_max", clip_max)):
+            vals = [float(x) for x in np.atleast_1d(np.asarray(v, dtype=np.float64))]
+            if 1 < len(vals) < n_views:
+                raise ParameterError(
+                    f"Error in nrsh: mismatch in parameter list lengths, wrt. {name}.", field=name
+                )
+            lists.append(vals)
+        self.clip_min, self.clip_max = lists
+        self.first = bool(use_first_frame_reference)
+
+    def _at(self, vals: list[float], k: int) -> float:
+        return vals[0] if len(vals) == 1 else vals[k]
+
+    def levels(self, k: int, image: np.ndarray, config: NRSHConfig) -> tuple[float, float]:
+        """The levels of view ``k`` (records them; view 0's become everyone's with reuse).
+
+        Parameters
+        ----------
+        k : int
+            The view's position among the valid views.
+        image : float ndarray
+            The view at step 4 (amplitude, or intensity with ``save_intensity``).
+        config : NRSHConfig
+
+        Returns
+        -------
+        (float, float)
+        """
+        lo, hi = self._at(self.clip_min, k), self._at(self.clip_max, k)
+        if not (lo > -1 and hi > -1):
+            plain = replace(config, extra={**config.extra, "clip_min": -1.0, "clip_max": -1.0})
+            lo, hi = clip_levels(image, plain)
+        if k == 0 and self.first:
+            n = max(len(self.clip_min), len(self.clip_max))
+            self.clip_min, self.clip_max = [lo] * n, [hi] * n
+        else:
+            for vals, x in ((self.clip_min, lo), (self.clip_max, hi)):
+                if len(vals) > 1:
+                    vals[k] = x
+        return lo, hi

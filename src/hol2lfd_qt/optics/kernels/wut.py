@@ -1,4 +1,4 @@
-"""NRSH 13's WUT steps (NRSH_PORT_2.md §6, §7): on-axis → off-axis conversion (B2),
+"""NRSH 13's WUT steps (docs/nrsh_port.md part 2 §6, §7): on-axis → off-axis conversion (B2),
 colour alignment and twin filter (3a). Float64, as NRSH."""
 
 from __future__ import annotations
@@ -12,7 +12,16 @@ from hol2lfd_qt.optics.kernels.dc_filter import mround
 
 
 def on_axis_shift(cols: int) -> int:
-    """The spectrum shift of the on-axis conversion: mround(C/4) columns (250 → 63)."""
+    """The spectrum shift of the on-axis conversion: mround(C/4) columns (250 → 63).
+
+    Parameters
+    ----------
+    cols : int
+
+    Returns
+    -------
+    int
+    """
     return mround(cols / 4)
 
 
@@ -74,7 +83,21 @@ def _shift(a: np.ndarray, s: tuple[float, float], n: tuple[int, int]) -> np.ndar
 def alignment_shifts(
     shape: tuple[int, int], wlen, ref_wave_rad: float, pitch: float, shift_r, shift_g
 ) -> tuple[tuple[float, float], tuple[float, float]]:
-    """s_R = ((shift_yx_r·[R, C])/λ0)/r·p and s_G likewise with λ1, in pixels (y, x)."""
+    """s_R = ((shift_yx_r·[R, C])/λ0)/r·p and s_G likewise with λ1, in pixels (y, x).
+
+    Parameters
+    ----------
+    shape : (int, int)
+    wlen : sequence of float
+    ref_wave_rad : float
+    pitch : float
+    shift_r, shift_g : (float, float)
+        (y, x), metres.
+
+    Returns
+    -------
+    ((float, float), (float, float))
+    """
     rc = np.array(shape, dtype=np.float64)
     s_r = ((np.asarray(shift_r, float) * rc) / wlen[0]) / ref_wave_rad * pitch
     s_g = ((np.asarray(shift_g, float) * rc) / wlen[1]) / ref_wave_rad * pitch
