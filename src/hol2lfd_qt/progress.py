@@ -108,6 +108,55 @@ def drive(gen: ProgressGen[T], on_progress: Callable[[Progress], None] | None = 
             on_progress(ev)
 
 
+def relay(
+    gen: ProgressGen[T],
+    event: Callable[[Progress], Progress | None] | None = None,
+    *,
+    cancel: CancelToken | None = None,
+) -> ProgressGen[T]:
+    """Drive the sub-generator ``gen`` from inside another generator, relaying its
+    progress: ``result = yield from relay(gen, event, cancel=cancel)``.
+
+    Each event of ``gen`` is passed to ``event`` and what that returns is yielded (the
+    event itself without ``event``; nothing when it returns ``None``); ``cancel`` is
+    checked after each. Returns ``gen``'s result.
+
+    Parameters
+    ----------
+    gen : generator of Progress
+        The sub-computation.
+    event : callable, optional
+        Maps a sub-event to the event to yield (or ``None`` to swallow it).
+    cancel : CancelToken, optional
+        Checked after every sub-event.
+
+    Returns
+    -------
+    object
+        ``gen``'s result.
+
+    Examples
+    --------
+    >>> def inner():
+    ...     yield Progress("fft", 1, 2)
+    ...     return "done"
+    >>> def outer():
+    ...     return (yield from relay(inner(), lambda ev: Progress("view", ev.done, 4)))
+    >>> events = []
+    >>> drive(outer(), events.append), [e.stage for e in events]
+    ('done', ['view'])
+    """
+    while True:
+        try:
+            ev = next(gen)
+        except StopIteration as stop:
+            return stop.value
+        check(cancel)
+        out = ev if event is None else event(ev)
+        if out is not None:
+            yield out
+
+
 class TerminalBar:
     """A small tqdm-style progress bar on stderr (only when stderr is a TTY).
 

@@ -11,9 +11,120 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 
 from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.optics.fields import ENGINES, SWEEP_FIELDS, VIEW_MODELS, check  # noqa: F401 (re-exported)
 
-VIEW_MODELS = ("perspective", "orthographic", "nrsh-orthographic")
-ENGINES = ("reference", "fast")
+
+@dataclass(frozen=True)
+class AngleAperture:
+    """A synthetic aperture given as the half-angle ψ in degrees (0: the whole hologram).
+
+    >>> AngleAperture(6).engine_value, AngleAperture(0).whole
+    (6.0, True)
+    """
+
+    deg: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "deg", check("aperture_deg", self.deg, where="aperture"))
+
+    @property
+    def whole(self) -> bool:
+        """True for ψ = 0 (no aperture)."""
+        return self.deg == 0
+
+    @property
+    def engine_value(self) -> float:
+        """What the engines' ``aperture_deg`` takes: ψ in degrees."""
+        return self.deg
+
+    def __str__(self) -> str:
+        return f"{self.deg:g}"
+
+
+@dataclass(frozen=True)
+class PixelAperture:
+    """NRSH's pixel-mode aperture: a window of ``rows`` x ``cols`` hologram samples,
+    placed by a :class:`PixelPosition`.
+
+    >>> PixelAperture(2048, 1024).engine_value, str(PixelAperture(8, 8))
+    ((2048, 1024), '8x8')
+    """
+
+    rows: int
+    cols: int
+
+    def __post_init__(self):
+        for name in ("rows", "cols"):
+            object.__setattr__(
+                self, name, check("aperture_px", getattr(self, name), where=f"aperture {name}")
+            )
+
+    whole = False
+
+    @property
+    def engine_value(self) -> tuple[int, int]:
+        """What the engines' ``aperture_deg`` takes in pixel mode: ``(rows, cols)``."""
+        return (self.rows, self.cols)
+
+    def __str__(self) -> str:
+        return f"{self.rows}x{self.cols}"
+
+
+#: An aperture: an angle, or a pixel window.
+Aperture = AngleAperture | PixelAperture
+
+
+@dataclass(frozen=True)
+class ViewAngles:
+    """Where a view looks from: θ (horizontal, positive right) and φ (vertical, positive
+    up), degrees."""
+
+    h_deg: float = 0.0
+    v_deg: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "h_deg", check("h_angle_deg", self.h_deg, where="h_angle"))
+        object.__setattr__(self, "v_deg", check("v_angle_deg", self.v_deg, where="v_angle"))
+
+    @property
+    def engine_value(self) -> tuple[float, float]:
+        """The engines' ``(h_angle_deg, v_angle_deg)``."""
+        return (self.h_deg, self.v_deg)
+
+
+@dataclass(frozen=True)
+class PixelPosition:
+    """Where a pixel-mode window sits: h (positive right) and v (positive up) in [−1, 1]."""
+
+    h: float = 0.0
+    v: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "h", check("h_pos", self.h, where="h_pos"))
+        object.__setattr__(self, "v", check("v_pos", self.v, where="v_pos"))
+
+    @property
+    def engine_value(self) -> tuple[float, float]:
+        """The engines' ``(h_angle_deg, v_angle_deg)`` arguments, which in pixel mode hold
+        the position (NRSH's convention)."""
+        return (self.h, self.v)
+
+
+#: Where one view is: angles, or a pixel-mode position.
+Viewpoint = ViewAngles | PixelPosition
+
+
+def aperture_of(value) -> Aperture:
+    """The tagged aperture of a legacy value: degrees, or ``(rows, cols)``.
+
+    >>> aperture_of(6), aperture_of((8, 16))
+    (AngleAperture(deg=6.0), PixelAperture(rows=8, cols=16))
+    """
+    if isinstance(value, AngleAperture | PixelAperture):
+        return value
+    if isinstance(value, tuple | list) and len(value) == 2:
+        return PixelAperture(*value)
+    return AngleAperture(value)
 
 
 def resolve_engine(engine: str, view: str = "perspective", aperture=0.0) -> str:
@@ -26,7 +137,7 @@ def resolve_engine(engine: str, view: str = "perspective", aperture=0.0) -> str:
         "auto", "fast" or "reference".
     view : str
         "perspective", "orthographic" or "nrsh-orthographic".
-    aperture : float or (int, int)
+    aperture : AngleAperture, PixelAperture, float or (int, int)
         The aperture (degrees or pixel window).
 
     Returns
@@ -36,6 +147,10 @@ def resolve_engine(engine: str, view: str = "perspective", aperture=0.0) -> str:
     """
     if engine != "auto":
         return engine
+    if isinstance(aperture, PixelAperture):
+        return "reference"
+    if isinstance(aperture, AngleAperture):
+        aperture = aperture.deg
     if view == "nrsh-orthographic" or not isinstance(aperture, int | float):
         return "reference"
     return "fast"
@@ -82,36 +197,20 @@ class SweepParams:
     float64_phase: bool = False
 
     def __post_init__(self):
-        if not np.isfinite(self.distance_m):
-            raise ParameterError(
-                f"must be a finite number of metres, got {self.distance_m}", field="distance_m"
-            )
-        for name in ("h_range_deg", "v_range_deg"):
-            r = tuple(float(x) for x in getattr(self, name))
-            if len(r) != 2 or not all(np.isfinite(r)) or not all(-89 < x < 89 for x in r):
-                raise ParameterError(
-                    f"expected (min, max) within (-89, 89) degrees, got {r}", field=name
-                )
-            object.__setattr__(self, name, r)
-        for name in ("cols", "rows"):
-            v = getattr(self, name)
-            if int(v) != v or not 1 <= int(v) <= 256:
-                raise ParameterError(f"expected an integer 1..256, got {v}", field=name)
-            object.__setattr__(self, name, int(v))
-        if not (np.isfinite(self.aperture_deg) and 0 <= self.aperture_deg < 89):
-            raise ParameterError(
-                f"expected 0 <= aperture < 89 degrees, got {self.aperture_deg}",
-                field="aperture_deg",
-            )
-        if self.view not in VIEW_MODELS:
-            raise ParameterError(
-                f"expected one of {', '.join(VIEW_MODELS)}, got {self.view!r}", field="view"
-            )
+        for f in SWEEP_FIELDS:
+            if f.name == "engine":
+                continue
+            object.__setattr__(self, f.name, f.check(getattr(self, f.name)))
         object.__setattr__(self, "engine", resolve_engine(self.engine, self.view))
         if self.engine not in ENGINES:
             raise ParameterError(
                 f"expected one of {', '.join(ENGINES)}, got {self.engine!r}", field="engine"
             )
+
+    @property
+    def aperture(self) -> AngleAperture:
+        """ψ as a tagged :class:`AngleAperture` (a sweep's aperture is an angle)."""
+        return AngleAperture(self.aperture_deg)
 
     @property
     def n_views(self) -> int:

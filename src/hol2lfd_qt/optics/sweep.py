@@ -37,7 +37,7 @@ from hol2lfd_qt.optics.sweep_types import (
     ViewResult,
     release_pages,
 )
-from hol2lfd_qt.progress import CancelToken, Progress, check, drive
+from hol2lfd_qt.progress import CancelToken, Progress, check, drive, relay
 
 
 def check_sweep(hologram: Hologram, params: SweepParams) -> SweepCheck:
@@ -60,31 +60,11 @@ def check_sweep(hologram: Hologram, params: SweepParams) -> SweepCheck:
         Per-view validity and the largest angles that fit.
     """
     shape, pitch = hologram.shape, hologram.pitch
-    out = []
     a = params.aperture_deg
-    for i, (th, ph) in enumerate(params.angles_deg()):
-        if params.view == "orthographic":
-            reason = (
-                ap.orthographic_reason(
-                    pitch, hologram.wavelengths, h_angle_deg=th, v_angle_deg=ph, aperture_deg=a
-                )
-                if a > 0
-                else ""
-            )
-            out.append(ViewCheck(i, th, ph, not reason, reason))
-            continue
-        win = ap.aperture_window(
-            shape,
-            pitch,
-            distance_m=params.distance_m,
-            h_angle_deg=th,
-            v_angle_deg=ph,
-            aperture_deg=a,
-        )
-        if win is None:
-            out.append(ViewCheck(i, th, ph, True))
-        else:
-            out.append(ViewCheck(i, th, ph, win.valid, win.reason, win))
+    out = [
+        view_check(hologram, i, params.distance_m, th, ph, a, params.view)
+        for i, (th, ph) in enumerate(params.angles_deg())
+    ]
     vs = sorted({v.v_angle_deg for v in out}, key=abs)
     worst_v = vs[-1] if vs else 0.0
     if params.view == "orthographic":
@@ -307,15 +287,15 @@ def _render_views(
                 aperture_deg=params.aperture_deg,
                 view=params.view,
                 cancel=cancel,
+                window=vc.window,
             )
-            while True:
-                try:
-                    ev = next(gen)
-                except StopIteration as stop:
-                    vimg = stop.value
-                    break
-                check(cancel)
-                yield Progress("fft", n, len(todo), f"view {vc.index}: {ev.message}")
+            vimg = yield from relay(
+                gen,
+                lambda ev, n=n, vc=vc: Progress(
+                    "fft", n, len(todo), f"view {vc.index}: {ev.message}"
+                ),
+                cancel=cancel,
+            )
             check(cancel)
             amp = vimg.image
             if levels is None:
@@ -336,66 +316,85 @@ def _render_views(
     return keeper.views, levels
 
 
-def _one_view_window(hologram, distance_m, h_angle_deg, v_angle_deg, aperture_deg, view):
-    """The aperture window of one view (None for orthographic views or no aperture);
-    ApertureOutOfBounds, naming the largest angle that fits, when it does not fit."""
-    if view != "orthographic":
-        win = ap.aperture_window(
-            hologram.shape,
-            hologram.pitch,
-            distance_m=distance_m,
-            h_angle_deg=h_angle_deg,
-            v_angle_deg=v_angle_deg,
-            aperture_deg=aperture_deg,
-        )
-        if win is not None and not win.valid:
-            mx = None
-            if not ap.is_pixel_aperture(aperture_deg):
-                mx = ap.max_valid_angle_deg(
-                    hologram.shape,
-                    hologram.pitch,
-                    distance_m=distance_m,
-                    aperture_deg=aperture_deg,
-                    v_angle_deg=v_angle_deg,
-                )
-            hint = (
-                f"; largest horizontal angle that fits: ±{mx:g}°"
-                if mx is not None
-                else "; no angle fits at this distance and aperture"
-            )
-            raise ApertureOutOfBounds(
-                f"view at h={h_angle_deg:g}°, v={v_angle_deg:g}° does not fit in the "
-                f"hologram: {win.reason}{hint}",
-                views=[(0, win.reason)],
-                max_angle_deg=mx,
-            )
-    else:
-        win = None
+def view_check(hologram, index, distance_m, h_angle_deg, v_angle_deg, aperture_deg, view):
+    """Whether one view fits, and its window: the one place a view's window is computed
+    and checked (the sweep's check, :func:`render_view`, and through them the engines,
+    which are handed the window).
+
+    Perspective and ``nrsh-orthographic`` use NRSH's window rule (the latter on the
+    spectrum array of the same size); the physical orthographic view needs its direction
+    band inside the sampled spectrum for every wavelength (no window).
+
+    Returns
+    -------
+    ViewCheck
+    """
+    if view == "orthographic":
+        a = float(aperture_deg)
         reason = (
             ap.orthographic_reason(
                 hologram.pitch,
                 hologram.wavelengths,
                 h_angle_deg=h_angle_deg,
                 v_angle_deg=v_angle_deg,
-                aperture_deg=float(aperture_deg),
+                aperture_deg=a,
             )
-            if float(aperture_deg) > 0
+            if a > 0
             else ""
         )
-        if reason:
-            mx = ap.max_orthographic_angle_deg(
-                hologram.pitch,
-                hologram.wavelengths,
-                aperture_deg=float(aperture_deg),
-                v_angle_deg=v_angle_deg,
-            )
-            raise ApertureOutOfBounds(
-                f"orthographic view at h={h_angle_deg:g}°: {reason}; "
-                f"largest horizontal angle that fits: ±{mx}°",
-                views=[(0, reason)],
-                max_angle_deg=mx,
-            )
-    return win
+        return ViewCheck(index, h_angle_deg, v_angle_deg, not reason, reason)
+    win = ap.aperture_window(
+        hologram.shape,
+        hologram.pitch,
+        distance_m=distance_m,
+        h_angle_deg=h_angle_deg,
+        v_angle_deg=v_angle_deg,
+        aperture_deg=aperture_deg,
+    )
+    if win is None:
+        return ViewCheck(index, h_angle_deg, v_angle_deg, True)
+    return ViewCheck(index, h_angle_deg, v_angle_deg, win.valid, win.reason, win)
+
+
+def _one_view_window(hologram, distance_m, h_angle_deg, v_angle_deg, aperture_deg, view):
+    """The checked window of one view (:func:`view_check`); ApertureOutOfBounds, naming
+    the largest angle that fits, when it does not fit."""
+    vc = view_check(hologram, 0, distance_m, h_angle_deg, v_angle_deg, aperture_deg, view)
+    if vc.valid:
+        return vc.window
+    if view == "orthographic":
+        mx = ap.max_orthographic_angle_deg(
+            hologram.pitch,
+            hologram.wavelengths,
+            aperture_deg=float(aperture_deg),
+            v_angle_deg=v_angle_deg,
+        )
+        raise ApertureOutOfBounds(
+            f"orthographic view at h={h_angle_deg:g}°: {vc.reason}; "
+            f"largest horizontal angle that fits: ±{mx}°",
+            views=[(0, vc.reason)],
+            max_angle_deg=mx,
+        )
+    mx = None
+    if not ap.is_pixel_aperture(aperture_deg):
+        mx = ap.max_valid_angle_deg(
+            hologram.shape,
+            hologram.pitch,
+            distance_m=distance_m,
+            aperture_deg=aperture_deg,
+            v_angle_deg=v_angle_deg,
+        )
+    hint = (
+        f"; largest horizontal angle that fits: ±{mx:g}°"
+        if mx is not None
+        else "; no angle fits at this distance and aperture"
+    )
+    raise ApertureOutOfBounds(
+        f"view at h={h_angle_deg:g}°, v={v_angle_deg:g}° does not fit in the "
+        f"hologram: {vc.reason}{hint}",
+        views=[(0, vc.reason)],
+        max_angle_deg=mx,
+    )
 
 
 def render_view(
@@ -460,6 +459,7 @@ def render_view(
             aperture_deg=aperture_deg,
             view=view,
             cancel=cancel,
+            window=win,
         ),
         on_progress,
     )
@@ -513,6 +513,7 @@ __all__ = [
     "render_view",
     "run_sweep",
     "validate_sweep",
+    "view_check",
     "view_stems",
     "views_document",
     "write_sweep",

@@ -25,6 +25,11 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.optics.kernels import aperture as ap
+
+#: ``iter_view_image(window=COMPUTE)``: the engine computes the view's window itself;
+#: callers that checked the view already (``optics.sweep``) hand their window in.
+COMPUTE = object()
 
 #: Engine name → (module, class).
 ENGINE_CLASSES = {
@@ -230,6 +235,40 @@ class EngineBase:
             a,
             view,
             method,
+        )
+
+    def window(
+        self, *, h_angle_deg: float, v_angle_deg: float, aperture_deg, view: str = "perspective"
+    ) -> ap.Window | None:
+        """The NRSH aperture window of a view (``None``: no aperture, or the physical
+        orthographic model, which selects directions instead).
+
+        Parameters
+        ----------
+        h_angle_deg : float
+            θ, horizontal view angle, degrees (pixel mode: the position h in [−1, 1]).
+        v_angle_deg : float
+            φ, vertical view angle, degrees (pixel mode: the position v in [−1, 1]).
+        aperture_deg : float or (int, int)
+            ψ, the aperture half-angle in degrees (0: whole hologram), or NRSH's pixel-mode
+            window size.
+        view : str
+            "perspective", "orthographic" or "nrsh-orthographic".
+
+        Returns
+        -------
+        Window or None
+            The window.
+        """
+        if view == "orthographic":
+            return None
+        return ap.aperture_window(
+            self.hologram.shape,
+            self.hologram.pitch,
+            distance_m=self.distance_m,
+            h_angle_deg=h_angle_deg,
+            v_angle_deg=v_angle_deg,
+            aperture_deg=aperture_deg,
         )
 
     def view_image(

@@ -24,7 +24,7 @@ import math
 from hol2lfd_qt.errors import ApertureOutOfBounds, ParameterError
 from hol2lfd_qt.hologram import Hologram
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
-from hol2lfd_qt.optics.engines import EngineBase
+from hol2lfd_qt.optics.engines import COMPUTE, EngineBase
 from hol2lfd_qt.optics.engines.orthographic import OrthographicViews
 from hol2lfd_qt.optics.engines.perspective import PerspectiveViews, residual_transfer
 from hol2lfd_qt.optics.engines.sampling import bin_to_grid
@@ -120,40 +120,6 @@ class FastEngine(EngineBase):
     def padded_shape(self) -> tuple[int, int]:
         """(Ny, Nx) of the zero-padded grid (the hologram's with ``zero_pad`` off)."""
         return prop.asm_padded_shape(self.hologram.shape, self.config.zero_pad)
-
-    def window(
-        self, *, h_angle_deg: float, v_angle_deg: float, aperture_deg, view: str = "perspective"
-    ) -> ap.Window | None:
-        """The NRSH aperture window of a perspective view (``None`` for orthographic
-        views, which select directions, or without an aperture).
-
-        Parameters
-        ----------
-        h_angle_deg : float
-            θ, horizontal view angle, degrees.
-        v_angle_deg : float
-            φ, vertical view angle, degrees.
-        aperture_deg : float or (int, int)
-            ψ, the aperture half-angle in degrees (0: whole hologram), or NRSH's pixel-mode
-            window size.
-        view : str
-            "perspective", "orthographic" or "nrsh-orthographic".
-
-        Returns
-        -------
-        Window or None
-            The window.
-        """
-        if view == "orthographic":
-            return None
-        return ap.aperture_window(
-            self.hologram.shape,
-            self.hologram.pitch,
-            distance_m=self.distance_m,
-            h_angle_deg=h_angle_deg,
-            v_angle_deg=v_angle_deg,
-            aperture_deg=aperture_deg,
-        )
 
     def orthographic_grid(self, aperture_deg: float) -> tuple[int, int]:
         """(My, Mx): the orthographic sub-band array over the padded period for ψ (deg).
@@ -279,6 +245,7 @@ class FastEngine(EngineBase):
         aperture_deg=0.0,
         view: str = "perspective",
         cancel=None,
+        window=COMPUTE,
     ):
         """Generator: yields ``Progress("fft", …)`` between FFT steps (``cancel`` is
         checked there) and returns the :class:`~hol2lfd_qt.optics.engines.ViewImage`.
@@ -292,6 +259,9 @@ class FastEngine(EngineBase):
         view : str
             "perspective" or "orthographic".
         cancel : CancelToken or None
+        window : Window or None, optional
+            The view's window as the caller computed and checked it (default: computed
+            here, :meth:`window`).
 
         Raises
         ------
@@ -323,6 +293,7 @@ class FastEngine(EngineBase):
                     aperture_deg=aperture_deg,
                     view=view,
                     cancel=cancel,
+                    window=window,
                 )
             )
         if ap.is_pixel_aperture(aperture_deg):
@@ -338,7 +309,11 @@ class FastEngine(EngineBase):
                 return self.result(amp, pitch, method="full", **kw)
             amp, pitch = yield from self.ortho.render(h_angle_deg, v_angle_deg, a, check)
             return self.result(amp, pitch, method="orthographic-subband", **kw)
-        win = self.window(h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg, aperture_deg=a)
+        win = (
+            self.window(h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg, aperture_deg=a)
+            if window is COMPUTE
+            else window
+        )
         if win is None:
             amp, pitch = yield from self.ortho.render_full(check)
             return self.result(amp, pitch, method="full", **kw)

@@ -22,7 +22,7 @@ import numpy as np
 from hol2lfd_qt.errors import ApertureOutOfBounds, ParameterError
 from hol2lfd_qt.hologram import Hologram
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
-from hol2lfd_qt.optics.engines import EngineBase
+from hol2lfd_qt.optics.engines import COMPUTE, EngineBase
 from hol2lfd_qt.optics.engines.reference_ortho import OrthographicMixin
 from hol2lfd_qt.optics.kernels import aperture as ap
 from hol2lfd_qt.optics.kernels import fresnel as fres
@@ -125,40 +125,6 @@ class ReferenceEngine(OrthographicMixin, EngineBase):
             f * lam * abs(self.distance_m) / (shape[0] * py),
         )
 
-    def window(
-        self, *, h_angle_deg: float, v_angle_deg: float, aperture_deg, view: str = "perspective"
-    ) -> ap.Window | None:
-        """The NRSH window of a view (``None``: no aperture, or the physical orthographic
-        model, which selects frequencies instead).
-
-        Parameters
-        ----------
-        h_angle_deg : float
-            θ, horizontal view angle, degrees.
-        v_angle_deg : float
-            φ, vertical view angle, degrees.
-        aperture_deg : float or (int, int)
-            ψ, the aperture half-angle in degrees (0: whole hologram), or NRSH's pixel-mode
-            window size.
-        view : str
-            "perspective", "orthographic" or "nrsh-orthographic".
-
-        Returns
-        -------
-        Window or None
-            The window.
-        """
-        if view == "orthographic":
-            return None
-        return ap.aperture_window(
-            self.hologram.shape,
-            self.hologram.pitch,
-            distance_m=self.distance_m,
-            h_angle_deg=h_angle_deg,
-            v_angle_deg=v_angle_deg,
-            aperture_deg=aperture_deg,
-        )
-
     def steps_per_view(self, view: str = "perspective") -> int:
         """FFT steps (progress events) of one view of ``view``.
 
@@ -252,6 +218,7 @@ class ReferenceEngine(OrthographicMixin, EngineBase):
         aperture_deg=0.0,
         view: str = "perspective",
         cancel=None,
+        window=COMPUTE,
     ):
         """Generator: yields ``Progress("fft", …)`` after each FFT step (``cancel`` is
         checked between steps) and returns the :class:`~hol2lfd_qt.optics.engines.ViewImage`.
@@ -265,6 +232,9 @@ class ReferenceEngine(OrthographicMixin, EngineBase):
         view : str
             "perspective", "orthographic" or "nrsh-orthographic".
         cancel : CancelToken or None
+        window : Window or None, optional
+            The view's window as the caller computed and checked it (default: computed
+            here, :meth:`window`).
 
         Raises
         ------
@@ -281,7 +251,9 @@ class ReferenceEngine(OrthographicMixin, EngineBase):
         ViewImage
             The view with its sampling (the generator's return value).
         """
-        amp = yield from self._amplitude(h_angle_deg, v_angle_deg, aperture_deg, view, cancel)
+        amp = yield from self._amplitude(
+            h_angle_deg, v_angle_deg, aperture_deg, view, cancel, window
+        )
         return self.result(
             amp,
             self.output_pitch(amp.shape[:2]),
@@ -292,7 +264,7 @@ class ReferenceEngine(OrthographicMixin, EngineBase):
             method=self.method,
         )
 
-    def _amplitude(self, h_angle_deg, v_angle_deg, aperture_deg, view, cancel):
+    def _amplitude(self, h_angle_deg, v_angle_deg, aperture_deg, view, cancel, window=COMPUTE):
         """Generator behind :meth:`iter_view_image`: the (h, w, C) amplitude."""
         check = self.begin_view(view, VIEWS, cancel)
         self.check_memory(view)
@@ -302,9 +274,14 @@ class ReferenceEngine(OrthographicMixin, EngineBase):
         if view == "orthographic":
             gen = self._orthographic(h_angle_deg, v_angle_deg, float(aperture_deg), check)
             return (yield from self._wrap(gen, total))
-        win = self.window(
-            h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg, aperture_deg=aperture_deg, view=view
-        )
+        win = window
+        if window is COMPUTE:
+            win = self.window(
+                h_angle_deg=h_angle_deg,
+                v_angle_deg=v_angle_deg,
+                aperture_deg=aperture_deg,
+                view=view,
+            )
         if win is not None and not win.valid:
             raise ApertureOutOfBounds(
                 f"view at h={h_angle_deg:g}°, v={v_angle_deg:g}° (aperture "

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.optics.fields import FIELDS, check
 
 
 @dataclass(frozen=True)
@@ -222,8 +223,7 @@ def aperture_window(
     a = float(aperture_deg)
     if a == 0:
         return None
-    if not (0 < a < 90):
-        raise ParameterError(f"expected 0 <= aperture < 90 degrees, got {a}", field="aperture_deg")
+    a = check("aperture_deg", a)
     z = abs(float(distance_m))
     ta, th, tv = tand(a), tand(h_angle_deg), tand(v_angle_deg)
     x_lo, x_hi = z * (th - ta), z * (th + ta)
@@ -267,7 +267,7 @@ def pixel_window(
             f"pixel aperture must be positive, got {size_px}", field="aperture_deg"
         )
     for name, val in (("h_angle_deg", h_pos), ("v_angle_deg", v_pos)):
-        if not -1 <= val <= 1:
+        if not FIELDS["h_pos"].in_bounds(val):
             raise ParameterError(
                 f"pixel-mode position must be within [-1, 1], got {val}", field=name
             )
