@@ -395,7 +395,9 @@ def _quilt_stage(recipe: Recipe, sweep, layout, cancel, tiles: bool):
     return quilt
 
 
-def _send_stage(display, quilt, layout, cancel):
+def send(display, quilt: np.ndarray, layout: QuiltLayout, *, cancel: CancelToken | None = None):
+    """Show ``quilt`` on ``display`` (a Looking Glass display of ``hol2lfd_qt.lgp``), as a
+    generator of "send" events (``drive`` it)."""
     check(cancel)
     yield Progress("send", 0, 1, "sending the quilt")
     display.show(quilt, layout)
@@ -491,7 +493,7 @@ def run_recipe(
     files = yield from _write_stage(recipe, holo, sweep, q, layout, out_dir, vdir)
     t3 = time.perf_counter()
     if display is not None:
-        yield from _send_stage(display, quilt, layout, cancel)
+        yield from send(display, quilt, layout, cancel=cancel)
     timings = {"load_s": t1 - t0, "sweep_s": t2 - t1, "write_s": t3 - t2}
     timings["total_s"] = time.perf_counter() - t0
     return RecipeResult(recipe, holo, sweep, quilt, layout, files, timings, tiles)

@@ -25,12 +25,9 @@ import json
 import os
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from hol2lfd_qt.app.checks import (
-    check_keys,
-    expect_bool,
-    expect_int,
     expect_name,
     expect_number,
     expect_numbers,
@@ -38,6 +35,7 @@ from hol2lfd_qt.app.checks import (
     expect_table,
     join,
 )
+from hol2lfd_qt.app.fields import check, check_table
 from hol2lfd_qt.app.specs import (
     COLOURS,
     PORTRAIT_TILE,
@@ -47,10 +45,9 @@ from hol2lfd_qt.app.specs import (
 )
 from hol2lfd_qt.errors import Hol2LFDError, PresetError
 from hol2lfd_qt.io.nrsh_config import NRSHConfig, format_config, parse_config
-from hol2lfd_qt.optics.params import ENGINES, VIEW_MODELS, SweepParams
-
-if TYPE_CHECKING:
-    from hol2lfd_qt.quilt import QuiltLayout
+from hol2lfd_qt.lgp.models import model_keys, models
+from hol2lfd_qt.optics.params import SweepParams
+from hol2lfd_qt.quilt.layout import QuiltLayout
 
 #: Environment variable naming the folder of the datasets' files (after ``data_dir``).
 DATA_DIR_ENV = "HOL2LFD_DATA_DIR"
@@ -158,35 +155,20 @@ class Recipe:
         return self.output.name or self.hologram_name
 
     def layout(self) -> QuiltLayout:
-        """The quilt layout of this recipe -- the one layout rule.
-
-        ``cols`` x ``rows`` from the sweep; the size from ``quilt.width``/``height`` when
-        both are given and are multiples of cols/rows; else, with a ``device``, that
-        model's default quilt (its size when the sweep has the model's cols x rows, else
-        tiles of the model's tile size), shown at the model's panel aspect; else tiles of
-        the Portrait's 420 x 560 pixels (so 8 x 6 views make the Portrait's 3360 x 3360
-        quilt).
+        """The quilt layout of this recipe: :func:`layout_for` of the sweep's cols x rows,
+        the ``device`` and the quilt's width/height.
 
         Returns
         -------
         QuiltLayout
         """
-        from hol2lfd_qt.quilt import QuiltLayout
-
-        cols, rows = self.sweep.cols, self.sweep.rows
-        w, h = self.quilt.width, self.quilt.height
-        aspect = None
-        if self.device is not None:
-            model = device_model(self.device).quilt
-            aspect = model.aspect
-            if (cols, rows) == (model.cols, model.rows) and (w is None or h is None):
-                return model
-            tile = (model.tile_width, model.tile_height)
-        else:
-            tile = PORTRAIT_TILE
-        if w is not None and h is not None and w % cols == 0 and h % rows == 0:
-            return QuiltLayout(cols=cols, rows=rows, width=w, height=h, quilt_aspect=aspect)
-        return QuiltLayout(cols, rows, cols * tile[0], rows * tile[1], quilt_aspect=aspect)
+        return layout_for(
+            self.sweep.cols,
+            self.sweep.rows,
+            self.device,
+            width=self.quilt.width,
+            height=self.quilt.height,
+        )
 
     def hologram_files(self, data_dir: str | Path | None = None) -> tuple[Path, Path]:
         """The (real, imag) EXR paths this recipe reads.
@@ -313,6 +295,65 @@ class Recipe:
         return replace(self, sweep=self.sweep.replace(**changes))
 
 
+def layout_for(
+    cols: int,
+    rows: int,
+    device: str | None = None,
+    *,
+    width: int | None = None,
+    height: int | None = None,
+) -> QuiltLayout:
+    """The quilt layout of ``cols`` x ``rows`` views -- the one layout rule (a sweep's,
+    the SHT views', a folder of views').
+
+    The size from ``width``/``height`` when both are given and are multiples of
+    cols/rows; else, with a ``device``, that model's default quilt (its size when the
+    views are the model's cols x rows, else tiles of the model's tile size), shown at the
+    model's panel aspect; else tiles of the Portrait's 420 x 560 pixels (so 8 x 6 views
+    make the Portrait's 3360 x 3360 quilt).
+
+    Parameters
+    ----------
+    cols, rows : int
+        The views' grid (checked as the table's ``cols``/``rows``).
+    device : str or None
+        A Looking Glass model key or display name.
+    width, height : int or None
+        An explicit quilt size.
+
+    Returns
+    -------
+    QuiltLayout
+
+    Raises
+    ------
+    PresetError
+        Unknown device.
+    ParameterError
+        cols or rows outside the table's bounds.
+
+    Examples
+    --------
+    >>> layout_for(8, 6).width, layout_for(8, 6).height
+    (3360, 3360)
+    >>> layout_for(2, 1, width=100, height=50).tile_width
+    50
+    """
+    cols, rows = check("cols", cols), check("rows", rows)
+    aspect = None
+    if device is not None:
+        model = device_model(device).quilt
+        aspect = model.aspect
+        if (cols, rows) == (model.cols, model.rows) and (width is None or height is None):
+            return model
+        tile = (model.tile_width, model.tile_height)
+    else:
+        tile = PORTRAIT_TILE
+    if width is not None and height is not None and width % cols == 0 and height % rows == 0:
+        return QuiltLayout(cols=cols, rows=rows, width=width, height=height, quilt_aspect=aspect)
+    return QuiltLayout(cols, rows, cols * tile[0], rows * tile[1], quilt_aspect=aspect)
+
+
 def device_model(key: str, *, path: Path | None = None, field: str = "device"):
     """The Looking Glass model named ``key`` (``hol2lfd_qt.lgp.models``).
 
@@ -334,14 +375,16 @@ def device_model(key: str, *, path: Path | None = None, field: str = "device"):
     PresetError
         Not a string or not a known model (the message lists the keys).
     """
-    from hol2lfd_qt.errors import ParameterError
-    from hol2lfd_qt.lgp.models import get_model
-
     key = expect_str(key, path=path, field=field, max_chars=100)
-    try:
-        return get_model(key)
-    except ParameterError as err:
-        raise PresetError(str(err).split(": ", 1)[-1], path=path, field=field) from None
+    wanted = key.strip().lower()
+    for m in models():
+        if wanted in (m.key, m.name.lower()):
+            return m
+    raise PresetError(
+        f"unknown Looking Glass model {key!r}; expected one of {', '.join(model_keys())}",
+        path=path,
+        field=field,
+    )
 
 
 def device_sweep_defaults(device: str | None) -> dict:
@@ -395,36 +438,6 @@ def data_dir_for(data_dir: str | Path | None, recipe_path: Path | None) -> Path:
 
 # -- parsing ----------------------------------------------------------------------------------
 
-_SWEEP_NUMBER = {"distance_m": (-1e3, 1e3), "aperture_deg": (0.0, 89.0)}
-_SWEEP_BOOL = ("grid", "skip_out_of_bounds", "float64_phase")
-_SWEEP_CHOICE = {"view": VIEW_MODELS, "engine": (*ENGINES, "auto")}
-
-
-def _check_sweep_table(sw: dict, *, path, where: str) -> dict:
-    """Type-check a sweep table before :class:`SweepParams` sees it (names the field)."""
-    check_keys(sw, set(SweepParams.__dataclass_fields__), path=path, field=where)
-    out = {}
-    for k, v in sw.items():
-        f = join(where, k)
-        if k in _SWEEP_NUMBER:
-            lo, hi = _SWEEP_NUMBER[k]
-            out[k] = expect_number(v, path=path, field=f, lo=lo, hi=hi)
-        elif k in ("h_range_deg", "v_range_deg"):
-            out[k] = expect_numbers(v, path=path, field=f, length=2, lo=-89.0, hi=89.0)
-        elif k in ("cols", "rows"):
-            out[k] = expect_int(v, path=path, field=f, lo=1, hi=256)
-        elif k in _SWEEP_BOOL:
-            out[k] = expect_bool(v, path=path, field=f)
-        else:
-            if v not in _SWEEP_CHOICE[k]:
-                raise PresetError(
-                    f"expected one of {', '.join(_SWEEP_CHOICE[k])}, got {v!r:.60}",
-                    path=path,
-                    field=f,
-                )
-            out[k] = v
-    return out
-
 
 def sweep_from_table(sw, base: SweepParams | None, *, path, where: str = "sweep") -> SweepParams:
     """``base`` (or nothing) with the values of a sweep table, as :class:`SweepParams`.
@@ -450,14 +463,11 @@ def sweep_from_table(sw, base: SweepParams | None, *, path, where: str = "sweep"
         A wrong type, a value out of range, an unknown key or a missing distance; the
         dotted field is named.
     """
-    sw = _check_sweep_table(expect_table(sw, path=path, field=where), path=path, where=where)
+    sw = check_table(expect_table(sw, path=path, field=where), path=path, where=where)
     d = {**(base.to_dict() if base is not None else {}), **sw}
-    try:
-        return SweepParams.from_dict(d)
-    except Hol2LFDError as err:
-        fld = getattr(err, "field", None)
-        msg = str(err).split(": ", 1)[-1] if fld else str(err)
-        raise PresetError(msg, path=path, field=join(where, fld) if fld else where) from err
+    if "distance_m" not in d:
+        raise PresetError("missing", path=path, field=join(where, "distance_m"))
+    return SweepParams.from_dict(d)  # every value checked above, by the same fields
 
 
 def _nrsh_value(v: Any, *, path, field: str) -> str:

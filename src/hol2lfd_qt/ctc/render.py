@@ -17,12 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
+from hol2lfd_qt.app.nrsh import apply_clip, clip_levels, nrsh_view, pixel_window, quantise
+from hol2lfd_qt.app.views import AngleAperture, PixelAperture, PixelPosition
 from hol2lfd_qt.ctc.holograms import CTCHologram, Viewpoint
 from hol2lfd_qt.errors import ApertureOutOfBounds, HologramFileError, ParameterError
 from hol2lfd_qt.hologram import Hologram
 from hol2lfd_qt.io.naming import nrsh_name
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
-from hol2lfd_qt.progress import CancelToken, Progress, check
+from hol2lfd_qt.progress import CancelToken, Progress, check, relay
 
 VIEWS_JSON = "ctc_views.json"
 
@@ -47,40 +49,30 @@ class RenderResult:
     skipped: list[tuple[Viewpoint, str]] = field(default_factory=list)
 
 
-def _engine(hologram: Hologram, config: NRSHConfig, distance_m: float):
-    from hol2lfd_qt.optics.engines import get_engine
-
-    return get_engine("reference")(hologram, config, distance_m=distance_m)
+def _tagged(vp: Viewpoint):
+    """The tagged (position, aperture) of a CTC viewpoint."""
+    at = PixelPosition(vp.h_pos, vp.v_pos)
+    return at, AngleAperture(0.0) if vp.whole else PixelAperture(*vp.aperture)
 
 
 def _amplitude(hologram: Hologram, config: NRSHConfig, vp: Viewpoint, n: int, total: int, cancel):
     """The reference engine's amplitude of one view (a generator relaying "fft" events)."""
-    eng = _engine(hologram, config, vp.distance_m)
-    gen = eng.iter_view_image(
-        h_angle_deg=vp.h_pos,
-        v_angle_deg=vp.v_pos,
-        aperture_deg=0.0 if vp.whole else tuple(vp.aperture),
-        view="perspective",
-        cancel=cancel,
+    at, aperture = _tagged(vp)
+    gen = nrsh_view(
+        hologram, config, distance_m=vp.distance_m, at=at, aperture=aperture, cancel=cancel
     )
-    while True:
-        try:
-            ev = next(gen)
-        except StopIteration as stop:
-            return stop.value.image
-        check(cancel)
-        yield Progress("fft", n, total, f"{vp.label()}: {ev.message}")
+    vimg = yield from relay(
+        gen, lambda ev: Progress("fft", n, total, f"{vp.label()}: {ev.message}"), cancel=cancel
+    )
+    return vimg.image
 
 
 def view_window(hologram: Hologram, vp: Viewpoint):
     """NRSH's pixel-mode window of ``vp`` (``None`` without aperture)."""
-    from hol2lfd_qt.optics.kernels import aperture as ap
-
     if vp.whole:
         return None
-    return ap.pixel_window(
-        hologram.shape, h_pos=vp.h_pos, v_pos=vp.v_pos, size_px=tuple(vp.aperture)
-    )
+    at, aperture = _tagged(vp)
+    return pixel_window(hologram.shape, at, aperture)
 
 
 def view_stem(config: NRSHConfig, vp: Viewpoint, prefix: str = "") -> str:
@@ -148,8 +140,6 @@ def render_views(
     Cancelled
         When ``cancel`` is set (checked between FFT steps).
     """
-    from hol2lfd_qt.optics.kernels.postprocess import apply_clip, clip_levels, quantise
-
     todo, skipped = [], []
     for vp in views:
         vp = vp.resolved(hologram.shape)

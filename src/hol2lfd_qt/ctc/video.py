@@ -18,12 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
+from hol2lfd_qt.app.quilts import quilt_from_tiles, view_to_tile
+from hol2lfd_qt.app.views import sweep_views
 from hol2lfd_qt.ctc.holograms import Viewpoint
 from hol2lfd_qt.ctc.render import render_views
 from hol2lfd_qt.errors import Hol2LFDError, ParameterError
 from hol2lfd_qt.hologram import Hologram
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
-from hol2lfd_qt.progress import CancelToken, Progress, check
+from hol2lfd_qt.progress import CancelToken, Progress, check, relay
 
 GREY = 128
 
@@ -193,12 +195,12 @@ def write_scan_video(
 def _one(hologram, config, vp, clip, cancel):
     """One frame's render (its events are not relayed: a frame is the unit)."""
     gen = render_views(hologram, config, [vp], clip=clip, cancel=cancel)
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
-        yield from ()
+    return (yield from relay(gen, _quiet))
+
+
+def _quiet(ev: Progress) -> None:
+    """Swallow a sub-event (the frame is the unit of progress)."""
+    return None
 
 
 def write_quilt_video(
@@ -221,9 +223,6 @@ def write_quilt_video(
     distances_m : list of float
         One reconstruction distance per frame (m).
     """
-    from hol2lfd_qt.app.pipeline import quilt_from_tiles, view_to_tile
-    from hol2lfd_qt.optics.sweep import run_sweep
-
     if not distances_m:
         raise ParameterError("no frame (empty distance list)", field="distances_m")
     layout = recipe.layout()
@@ -234,14 +233,8 @@ def write_quilt_video(
         for i, z in enumerate(distances_m):
             check(cancel)
             sweep = recipe.sweep.replace(distance_m=float(z))
-            gen = run_sweep(hologram, config, sweep, cancel=cancel, reduce_image=to_tile)
-            while True:
-                try:
-                    next(gen)
-                except StopIteration as stop:
-                    result = stop.value
-                    break
-                yield from ()
+            gen = sweep_views(hologram, config, sweep, cancel=cancel, reduce_image=to_tile)
+            result = yield from relay(gen, _quiet)
             if i == 0:
                 lo, hi = result.clip
                 config = replace(config, extra={**config.extra, "clip_min": lo, "clip_max": hi})
