@@ -1,4 +1,4 @@
-"""The Hologram data model: a complex field that travels with its sampling."""
+"""The Hologram data model: a field (complex, real or binary) that travels with its sampling."""
 
 from __future__ import annotations
 
@@ -9,6 +9,12 @@ import numpy as np
 
 #: BCOM wavelengths (R, G, B) in metres.
 BCOM_WAVELENGTHS_M = (640e-9, 532e-9, 473e-9)
+
+#: What a hologram's samples are: ``complex`` (complex64, the default), ``real`` (float32 or
+#: float64, e.g. WUT intensity holograms, kept as read) or ``binary`` (bool, holograms stored
+#: as MATLAB logical).
+KINDS = ("complex", "real", "binary")
+_REAL_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
 
 
 @dataclass(frozen=True, eq=False)
@@ -28,6 +34,13 @@ class Hologram:
         Short name used in output file names (e.g. ``dices4k``).
     source : tuple of Path
         The files it was read from (real, imag), empty for synthetic holograms.
+    kind : str
+        ``complex`` (the field is complex64; any other dtype is converted), ``real``
+        (float32 or float64 kept; other numbers become float64) or ``binary`` (bool).
+        :meth:`as_complex` gives the complex64 hologram the renderers take.
+    family : str
+        The NRSH dataset tag (``bcom32``, ``interfere4``, ``wut_disp``, ``emergimg_bin``...;
+        NRSH_PORT_2.md section 3), '' when not known.
 
     Raises
     ------
@@ -47,6 +60,8 @@ class Hologram:
     wavelengths: tuple[float, ...]
     name: str = "hologram"
     source: tuple[Path, ...] = field(default=())
+    kind: str = "complex"
+    family: str = ""
 
     def __post_init__(self):
         f = self.field
@@ -57,8 +72,10 @@ class Hologram:
             object.__setattr__(self, "field", f)
         if f.ndim != 3:
             raise ValueError(f"Hologram.field must have shape (H, W, C), got {f.shape}")
-        if f.dtype != np.complex64:
-            object.__setattr__(self, "field", f.astype(np.complex64))
+        if self.kind not in KINDS:
+            raise ValueError(f"Hologram.kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
+        object.__setattr__(self, "field", _as_kind(f, self.kind))
+        object.__setattr__(self, "family", str(self.family))
         pitch = self.pitch
         if np.isscalar(pitch):
             pitch = (float(pitch), float(pitch))
@@ -94,13 +111,31 @@ class Hologram:
         return w * self.pitch[0], h * self.pitch[1]
 
     @property
+    def dtype(self) -> np.dtype:
+        """The samples' dtype (complex64, float32/float64 or bool, after ``kind``)."""
+        return self.field.dtype
+
+    @property
     def nbytes(self) -> int:
         """Bytes held by the field."""
         return self.field.nbytes
 
     def channel(self, c: int) -> np.ndarray:
-        """The 2-D complex64 field of channel ``c``."""
+        """The 2-D field of channel ``c`` (complex64 for a complex hologram)."""
         return self.field[:, :, c]
+
+    def as_complex(self) -> Hologram:
+        """This hologram with a complex64 field: itself when already complex; a real one
+        as re + 0i; a binary one as 0 and 1 (NRSH's ``double`` of a logical array). The
+        family tag, sampling, name and source stay.
+
+        Returns
+        -------
+        Hologram
+        """
+        if self.kind == "complex":
+            return self
+        return replace(self, field=self.field.astype(np.complex64), kind="complex")
 
     def with_field(self, field: np.ndarray, **changes) -> Hologram:
         """A hologram with another field (same sampling unless ``changes`` say otherwise).
@@ -119,7 +154,8 @@ class Hologram:
         return replace(self, field=field, **changes)
 
     def summary(self) -> dict:
-        """A JSON-friendly description (no field values)."""
+        """A JSON-friendly description (no field values; the keys views.json has always
+        carried: kind and family are the source's, see io.source.HologramSource.describe)."""
         h, w = self.shape
         return {
             "name": self.name,
@@ -139,6 +175,17 @@ class Hologram:
             f"Hologram({self.name!r}, {h}x{w}x{self.channels}, pitch={self.pitch[0] * 1e6:g} um,"
             f" wavelengths=[{wl}] nm)"
         )
+
+
+def _as_kind(f: np.ndarray, kind: str) -> np.ndarray:
+    """``f`` in the dtype of ``kind`` (no copy when it already is)."""
+    if kind == "complex":
+        return f if f.dtype == np.complex64 else f.astype(np.complex64)
+    if np.iscomplexobj(f):
+        raise ValueError(f"a {kind} hologram cannot hold complex values ({f.dtype})")
+    if kind == "binary":
+        return f if f.dtype == np.bool_ else f != 0
+    return f if f.dtype in _REAL_DTYPES else f.astype(np.float64)
 
 
 def memory_needed(

@@ -1,0 +1,100 @@
+"""Hologram families of the JPEG Pleno database: NRSH's dataset tags and the loader rules
+that give them (NRSH_PORT_2.md sections 3 and 12).
+
+========================  ===================================  ============================
+family tag                file                                 variable
+========================  ===================================  ============================
+``bcom8``                 ``*ampli*.bmp`` + ``*phase*.bmp``    (X = a/255 exp(i 2 pi p/255))
+``bcom32``                ``*real*.exr`` + ``*imag*.exr``;     ``data`` (Dice8K4K...)
+                          .mat
+``bcom32_bin``            .mat                                 ``Hbin`` (logical)
+``interfere``             .mat                                 ``Hol``, ``CGH.Hol``, ``H``
+``interfere4``            .mat                                 ``cghF`` (CGH), ``dh`` (optical)
+``emergimg``              .mat                                 ``u1``
+``wut_disp``              one mono .bmp or ``_R/_G/_B`` .bmp   (raw 0..255, real)
+``wut_disp_on_axis``      .mat                                 ``dh`` (real-valued)
+``*_bin``                 .mat                                 ``Hbin`` beside a family's hint
+========================  ===================================  ============================
+
+A ``dh`` array is an Interfere IV optical hologram when complex, a WUT on-axis (camera
+intensity) one when real, and WUT too when the file name says Warsaw or WUT.
+"""
+
+from __future__ import annotations
+
+from hol2lfd_qt.errors import ParameterError
+
+#: Every NRSH dataset tag (NRSH_PORT_2.md section 3) this package knows, '' = not given.
+FAMILIES = (
+    "bcom8",
+    "bcom32",
+    "bcom32_bin",
+    "interfere",
+    "interfere_bin",
+    "interfere4",
+    "interfere4_bin",
+    "emergimg",
+    "emergimg_bin",
+    "wut_disp",
+    "wut_disp_on_axis",
+    "wut_disp_on_axis_bin",
+)
+
+#: Variable names looked for, in this order, when none is given.
+VARIABLES = ("data", "Hol", "CGH.Hol", "H", "cghF", "dh", "u1", "Hbin")
+
+#: Pitch and wavelength variables a file may carry (first found wins).
+PITCH_VARIABLES = ("CGH.setup.pp", "setup.pp", "pp", "pitch", "pixel_pitch")
+WAVELENGTH_VARIABLES = ("CGH.setup.wlen", "setup.wlen", "wlen", "lambda", "wavelength")
+
+
+def check_family(tag: str, *, field: str = "--family") -> str:
+    """``tag`` if it is a known family ('' allowed).
+
+    Raises
+    ------
+    ParameterError
+        An unknown tag, with the known ones.
+    """
+    if tag in ("", *FAMILIES):
+        return tag
+    raise ParameterError(
+        f"unknown family {tag!r}; expected one of {', '.join(FAMILIES)}", field=field
+    )
+
+
+def _is_wut_name(name: str) -> bool:
+    low = name.lower()
+    return "warsaw" in low or "wut" in low
+
+
+def mat_family(variable: str, kind: str, names: set[str], file_name: str) -> str:
+    """The family tag of a .mat hologram from the variable read, its kind, the file's other
+    variables and the file name (the loader rules above)."""
+    base = variable.split(".")[-1]
+    if base == "Hbin":
+        others = names - {variable}
+        if {"u1"} & others or "pitch" in others:
+            return "emergimg_bin"
+        if {"cghF", "dh"} & others:
+            return "wut_disp_on_axis_bin" if _is_wut_name(file_name) else "interfere4_bin"
+        if any(n.startswith("CGH.") for n in others) or {"Hol", "H"} & others:
+            return "interfere_bin"
+        if _is_wut_name(file_name):
+            return "wut_disp_on_axis_bin"
+        return "bcom32_bin"
+    if base == "dh":
+        if _is_wut_name(file_name) or kind == "real":
+            return "wut_disp_on_axis"
+        return "interfere4"
+    if base == "data":
+        return "wut_disp_on_axis" if _is_wut_name(file_name) else "bcom32"
+    return {"Hol": "interfere", "H": "interfere", "cghF": "interfere4", "u1": "emergimg"}.get(
+        base, ""
+    )
+
+
+def default_variable(names: list[str]) -> str | None:
+    """The first of :data:`VARIABLES` among ``names``, or None."""
+    have = set(names)
+    return next((v for v in VARIABLES if v in have), None)
