@@ -40,8 +40,9 @@ FAMILIES = (
     "wut_disp_on_axis_bin",
 )
 
-#: Variable names looked for, in this order, when none is given.
-VARIABLES = ("data", "Hol", "CGH.Hol", "H", "cghF", "dh", "u1", "Hbin")
+#: Variable names looked for, in this order, when none is given (``Hbin`` first: a file
+#: "with Hbin" is the binary hologram of its family, NRSH_PORT_2.md section 12).
+VARIABLES = ("Hbin", "data", "Hol", "CGH.Hol", "H", "cghF", "dh", "u1")
 
 #: Pitch and wavelength variables a file may carry (first found wins).
 PITCH_VARIABLES = ("CGH.setup.pp", "setup.pp", "pp", "pitch", "pixel_pitch")

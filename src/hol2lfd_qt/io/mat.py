@@ -186,7 +186,7 @@ def _slabs(dset, itemsize: int) -> list[tuple[int, int, int]]:
     return [(ch, c0, min(ncol, c0 + step)) for ch in range(nch) for c0 in range(0, ncol, step)]
 
 
-def _read_h5(path: Path, dset, out: np.ndarray, threads: int) -> None:
+def _read_h5(path: Path, name: str, dset, out: np.ndarray, threads: int) -> None:
     """Fill ``out`` (H, W, C) from ``dset`` (C, W, H) slab by slab; worker threads convert
     and transpose while h5py (which serialises HDF5 calls) reads the next slab."""
     two_d = dset.ndim == 2
@@ -201,7 +201,7 @@ def _read_h5(path: Path, dset, out: np.ndarray, threads: int) -> None:
             dset.read_direct(buf, source_sel=sel)
         except (OSError, ValueError, RuntimeError, TypeError) as err:
             raise HologramFileError(
-                f"{path}: cannot read {dset.name} columns {c0}..{c1 - 1} (truncated or damaged"
+                f"{path}: cannot read {name} columns {c0}..{c1 - 1} (truncated or damaged"
                 f" file? {_short(err)})",
                 path,
             ) from None
@@ -209,12 +209,12 @@ def _read_h5(path: Path, dset, out: np.ndarray, threads: int) -> None:
         if cplx:
             re, im = buf["real"], buf["imag"]
             if not (np.isfinite(re).all() and np.isfinite(im).all()):
-                _non_finite(path, dset.name, c0, c1)
+                _non_finite(path, name, c0, c1)
             target.real = re.T
             target.imag = im.T
         else:
             if buf.dtype.kind == "f" and not np.isfinite(buf).all():
-                _non_finite(path, dset.name, c0, c1)
+                _non_finite(path, name, c0, c1)
             target[...] = (buf != 0).T if is_logical else buf.T
         return None
 
@@ -235,7 +235,7 @@ def _read_h5(path: Path, dset, out: np.ndarray, threads: int) -> None:
 
 def _non_finite(path: Path, name: str, c0: int, c1: int):
     raise HologramFileError(
-        f"{path}: {name} has non-finite values (NaN or Inf) in MATLAB columns {c0}..{c1 - 1}",
+        f"{path}: {name} has non-finite values (NaN or Inf) in columns {c0}..{c1 - 1}",
         path,
     )
 
@@ -283,7 +283,7 @@ def _read_v73(path: Path, name: str, threads: int) -> np.ndarray:
         _check_memory(path, name, shape, dtype)
         out = np.empty(shape if len(shape) == 3 else (*shape, 1), dtype=dtype)
         try:
-            _read_h5(path, dset, out, threads)
+            _read_h5(path, name, dset, out, threads)
         except (OSError, RuntimeError) as err:
             raise HologramFileError(f"{path}: cannot read {name} ({_short(err)})", path) from None
         return out if len(shape) == 3 else out[:, :, 0]

@@ -88,7 +88,8 @@ class HologramSource:
 
     def sampling(self, config=None, *, pitch=None, wavelengths=None) -> tuple[tuple, tuple]:
         """(pitch, wavelengths) for this hologram: the config's (or the ones given), checked
-        against the file's; the file's where nothing is given; else the BCOM defaults
+        against the file's; the file's where nothing is given (as many wavelengths as
+        channels); else the BCOM defaults
         (0.4 um; 640/532/473 nm for three channels, 532 nm for one).
 
         Raises
@@ -110,8 +111,10 @@ class HologramSource:
             _agree(self, "wavelengths", self.file_wavelengths[:n], given[:n], where, cfg_paths)
         if pitch is None:
             pitch = self.file_pitch or (0.4e-6,)
+        if wavelengths is None and self.file_wavelengths:  # one per channel the file has
+            wavelengths = self.file_wavelengths[: max(self.shape[2], 1)]
         if wavelengths is None:
-            wavelengths = self.file_wavelengths or _default_wavelengths(self.shape[2])
+            wavelengths = _default_wavelengths(self.shape[2])
         p = tuple(float(x) for x in np.atleast_1d(pitch))
         return (p * 2 if len(p) == 1 else p[:2]), tuple(
             float(x) for x in np.atleast_1d(wavelengths)
@@ -262,7 +265,7 @@ def open_source(
     elif suffix == ".mat":
         from hol2lfd_qt.io.source_mat import open_mat
 
-        src = open_mat(path, variable)
+        src = HologramSource(**open_mat(path, variable))
     else:
         src = _open_npy(path, variable)
     return replace(src, family=family) if family is not None else src
@@ -307,7 +310,12 @@ def _strip(stem: str, parts) -> str:
 def _open_exr(path: Path, imag: Path | None) -> HologramSource:
     from hol2lfd_qt.io.exr import check_pair
 
-    real, imag = (path, imag) if imag is not None else _exr_partner(path)
+    if imag is None:
+        real, imag = _exr_partner(path)
+    elif "imag" in path.name.lower() and "imag" not in imag.name.lower():
+        real, imag = imag, path
+    else:
+        real = path
     ri, _ = check_pair(real, imag)
     name = _strip(real.stem, ("_real", "_re", "_Real", "_REAL", "real"))
     return HologramSource(

@@ -1,4 +1,4 @@
-"""Resolve a .mat hologram into a :class:`~hol2lfd_qt.io.source.HologramSource`: the array
+"""Resolve a .mat hologram (the fields of a :class:`~hol2lfd_qt.io.source.HologramSource`): the array
 to read (the families' variable names, or the one given), its family tag and the sampling
 the file carries (``CGH.setup.pp``/``wlen``, ``pp``/``wlen``, ``pitch``/``lambda``)."""
 
@@ -25,16 +25,14 @@ def _file_numbers(path: Path, names, variables, low, high):
     return None
 
 
-def open_mat(path: Path, variable: str | None):
-    """The source of a .mat file (headers and small variables read only).
+def open_mat(path: Path, variable: str | None) -> dict:
+    """The source fields of a .mat file (headers and small variables read only).
 
     Raises
     ------
     HologramFileError
         Unreadable file, no such variable, no hologram-like array, not 2-D/3-D.
     """
-    from hol2lfd_qt.io.source import HologramSource
-
     version = mat.mat_version(path)
     variables = mat.list_variables(path)
     by_name = {v.name: v for v in variables}
@@ -64,7 +62,7 @@ def open_mat(path: Path, variable: str | None):
             mat.read_variable(path, variable).dtype.kind, "real"
         )
     shape = (var.shape[0], var.shape[1], var.shape[2] if len(var.shape) == 3 else 1)
-    return HologramSource(
+    return dict(
         paths=(path,),
         format="mat-v7.3" if version == "7.3" else "mat-v5",
         variable=variable,
