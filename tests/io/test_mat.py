@@ -164,3 +164,17 @@ def test_non_finite_values_are_refused(tmp_path):
     _save73(p, {"Hol": f})
     with pytest.raises(HologramFileError, match="nan.mat: Hol has non-finite"):
         mat.read_variable(p, "Hol")
+
+
+def test_damaged_v5_data_type_is_refused_not_a_crash(tmp_path):
+    """scipy's reader segfaults on an unknown data-type code in an array's data tag (found
+    by fuzzing); the structural check refuses the file first."""
+    p = tmp_path / "bad.mat"
+    scipy.io.savemat(p, {"pp": 2e-6})
+    data = bytearray(p.read_bytes())
+    # element at 128: tag (8), flags (16), dims (16), small name (8), then the data tag
+    assert data[128 + 8 + 40 : 128 + 8 + 44] == (9).to_bytes(4, "little")
+    data[128 + 8 + 40] = 231
+    p.write_bytes(bytes(data))
+    with pytest.raises(HologramFileError, match="bad.mat: damaged MATLAB v5/v7 file: unknown data"):
+        mat.list_variables(p)

@@ -29,6 +29,8 @@ def _bmp_size(path: Path) -> tuple[int, int, int]:
 
     if not path.is_file():
         raise HologramFileError(f"{path}: file not found", path)
+    old = Image.MAX_IMAGE_PIXELS
+    Image.MAX_IMAGE_PIXELS = None  # sizes are checked against memory before decoding
     try:
         with Image.open(path) as im:
             if im.format != "BMP":
@@ -39,6 +41,8 @@ def _bmp_size(path: Path) -> tuple[int, int, int]:
                 raise HologramFileError(f"{path}: unsupported BMP pixel mode {im.mode}", path)
     except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as err:
         raise HologramFileError(f"{path}: not a readable BMP file ({err})", path) from None
+    finally:
+        Image.MAX_IMAGE_PIXELS = old
     return h, w, nch
 
 

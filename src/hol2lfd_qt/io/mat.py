@@ -140,7 +140,7 @@ def _h5_variables(group, prefix: str, out: list[MatVariable]) -> None:
     import h5py
 
     for key in group:
-        if key.startswith("#"):  # MATLAB's #refs# and #subsystem#
+        if not isinstance(key, str) or key.startswith("#"):  # MATLAB's #refs# and #subsystem#
             continue
         try:
             obj = group[key]
@@ -150,7 +150,7 @@ def _h5_variables(group, prefix: str, out: list[MatVariable]) -> None:
         if isinstance(obj, h5py.Group):
             _h5_variables(obj, name + ".", out)
             continue
-        if "MATLAB_empty" in obj.attrs:
+        if not isinstance(obj, h5py.Dataset) or "MATLAB_empty" in obj.attrs:
             continue
         cls = _mclass(obj) or ("double" if obj.dtype.kind == "f" else str(obj.dtype))
         if cls not in _NUMERIC:
@@ -206,16 +206,14 @@ def _read_h5(path: Path, name: str, dset, out: np.ndarray, threads: int) -> None
                 path,
             ) from None
         target = out[:, c0:c1, ch]
-        if cplx:
-            re, im = buf["real"], buf["imag"]
-            if not (np.isfinite(re).all() and np.isfinite(im).all()):
-                _non_finite(path, name, c0, c1)
-            target.real = re.T
-            target.imag = im.T
-        else:
-            if buf.dtype.kind == "f" and not np.isfinite(buf).all():
-                _non_finite(path, name, c0, c1)
-            target[...] = (buf != 0).T if is_logical else buf.T
+        with np.errstate(over="ignore", invalid="ignore"):  # checked below
+            if cplx:
+                target.real = buf["real"].T
+                target.imag = buf["imag"].T
+            else:
+                target[...] = (buf != 0).T if is_logical else buf.T
+        if target.dtype.kind in "fc" and not np.isfinite(target).all():
+            _non_finite(path, name, c0, c1)
         return None
 
     blocks = _slabs(dset, dset.dtype.itemsize)
@@ -235,7 +233,8 @@ def _read_h5(path: Path, name: str, dset, out: np.ndarray, threads: int) -> None
 
 def _non_finite(path: Path, name: str, c0: int, c1: int):
     raise HologramFileError(
-        f"{path}: {name} has non-finite values (NaN or Inf) in columns {c0}..{c1 - 1}",
+        f"{path}: {name} has non-finite values (NaN, Inf or beyond float32) in columns"
+        f" {c0}..{c1 - 1}",
         path,
     )
 
@@ -292,6 +291,22 @@ def _read_v73(path: Path, name: str, threads: int) -> np.ndarray:
 # -- v5 / v7 ---------------------------------------------------------------------------
 
 
+_CHECKED: dict[tuple, bool] = {}
+
+
+def _v5_checked(path: Path) -> None:
+    """Run io.mat5_check on ``path`` once per (size, mtime) before scipy reads it."""
+    from hol2lfd_qt.io.mat5_check import check_v5
+
+    st = path.stat()
+    key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    if key not in _CHECKED:
+        check_v5(path)
+        if len(_CHECKED) > 64:
+            _CHECKED.clear()
+        _CHECKED[key] = True
+
+
 def _v5_complex_flags(path: Path) -> dict[str, bool]:
     """{name: complex} of a v5/v7 file's top-level arrays, from each array's flags (the
     first bytes of each element, decompressed where v7 compressed it); {} on any
@@ -339,6 +354,7 @@ def _v5_parse_header(body: bytes, order: str, out: dict[str, bool]) -> None:
 def _v5_variables(path: Path) -> list[MatVariable]:
     import scipy.io
 
+    _v5_checked(path)
     try:
         top = scipy.io.whosmat(str(path))
     except Exception as err:  # scipy raises many kinds on damaged files
@@ -372,6 +388,7 @@ def _v5_walk(data, prefix: str, out: list[MatVariable]) -> None:
 def _v5_load(path: Path, top: str):
     import scipy.io
 
+    _v5_checked(path)
     try:
         data = scipy.io.loadmat(str(path), variable_names=[top], simplify_cells=True)
     except Exception as err:  # scipy raises many kinds on damaged files
@@ -404,11 +421,14 @@ def _read_v5(path: Path, name: str) -> np.ndarray:
     if data.dtype.kind == "b" or (not rest and _v5_is_logical(path, top)):
         return data != 0
     if np.iscomplexobj(data):
-        out = data.astype(np.complex64)
+        with np.errstate(over="ignore", invalid="ignore"):  # checked below
+            out = data.astype(np.complex64)
     else:
         out = data if data.dtype in (np.float32, np.float64) else data.astype(np.float64)
     if out.dtype.kind in "fc" and not np.isfinite(out).all():
-        raise HologramFileError(f"{path}: {name} has non-finite values (NaN or Inf)", path)
+        raise HologramFileError(
+            f"{path}: {name} has non-finite values (NaN, Inf or beyond float32)", path
+        )
     return out
 
 
@@ -430,7 +450,7 @@ def list_variables(path: str | Path) -> list[MatVariable]:
     with contextlib.closing(_h5open(path)) as fh:
         try:
             _h5_variables(fh, "", out)
-        except (OSError, RuntimeError, ValueError) as err:
+        except Exception as err:  # h5py raises many kinds on damaged metadata
             raise HologramFileError(
                 f"{path}: damaged HDF5 structure ({_short(err)})", path
             ) from None

@@ -8,7 +8,6 @@ reads only its header. Pickled objects are refused. Every failure is one
 
 from __future__ import annotations
 
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -53,7 +52,7 @@ def npy_arrays(path: str | Path) -> dict[str, tuple[tuple[int, ...], str]]:
         for name in z.files:
             try:
                 arr = z[name]
-            except (ValueError, OSError, zipfile.BadZipFile, EOFError) as err:
+            except Exception as err:  # a damaged member: zlib, header, CRC errors
                 raise HologramFileError(f"{path}: cannot read {name} ({err})", path) from None
             out[name] = (arr.shape, _kind(arr.dtype))
     return out
@@ -62,7 +61,7 @@ def npy_arrays(path: str | Path) -> dict[str, tuple[tuple[int, ...], str]]:
 def _open_npy(path: Path) -> np.ndarray:
     try:
         arr = np.load(path, mmap_mode="r", allow_pickle=False)
-    except (OSError, ValueError, EOFError) as err:
+    except Exception as err:  # numpy's header parser raises SyntaxError, TokenError...
         raise HologramFileError(f"{path}: not a readable .npy file ({err})", path) from None
     if not isinstance(arr, np.ndarray):
         raise HologramFileError(f"{path}: not a .npy array", path)
@@ -72,7 +71,7 @@ def _open_npy(path: Path) -> np.ndarray:
 def _open_npz(path: Path):
     try:
         z = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
+    except Exception as err:  # numpy's header parser raises SyntaxError, TokenError...
         raise HologramFileError(f"{path}: not a readable .npz file ({err})", path) from None
     if not isinstance(z, np.lib.npyio.NpzFile):
         raise HologramFileError(f"{path}: not a .npz archive", path)
@@ -113,17 +112,22 @@ def read_npy(path: str | Path, variable: str | None = None) -> np.ndarray:
             name = variable
             try:
                 arr = _check(path, name, z[variable])
-            except (ValueError, OSError, zipfile.BadZipFile, EOFError) as err:
+            except HologramFileError:
+                raise
+            except Exception as err:  # a damaged member: zlib, header, CRC errors
                 raise HologramFileError(f"{path}: cannot read {name} ({err})", path) from None
     try:
-        if arr.dtype.kind == "c":
-            arr = np.asarray(arr, dtype=np.complex64)
-        elif arr.dtype.kind in "iu":
-            arr = np.asarray(arr, dtype=np.float64)
-        else:
-            arr = np.asarray(arr)
+        with np.errstate(over="ignore", invalid="ignore"):  # overflow is refused below
+            if arr.dtype.kind == "c":
+                arr = np.asarray(arr, dtype=np.complex64)
+            elif arr.dtype.kind in "iu":
+                arr = np.asarray(arr, dtype=np.float64)
+            else:
+                arr = np.array(arr)
     except (OSError, ValueError) as err:  # a truncated memory map
         raise HologramFileError(f"{path}: cannot read the array ({err})", path) from None
     if arr.dtype.kind in "fc" and not np.isfinite(arr).all():
-        raise HologramFileError(f"{path}: {name} has non-finite values (NaN or Inf)", path)
+        raise HologramFileError(
+            f"{path}: {name} has non-finite values (NaN, Inf or beyond float32)", path
+        )
     return arr
