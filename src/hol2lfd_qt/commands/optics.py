@@ -72,6 +72,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "-o", "--out", type=Path, help="output PNG, or a folder for the NRSH-named PNG (default: .)"
     )
+    from hol2lfd_qt.commands.nrsh13 import add_render_flags
+
+    add_render_flags(p)
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser(
@@ -269,6 +272,14 @@ def cmd_render(args) -> int:
     a = args.aperture if isinstance(args.aperture, tuple) else sw.aperture_deg
     engine = args.engine or (sw.engine if args.preset else "auto")
     holo = load_hologram(recipe)
+    from hol2lfd_qt.commands import nrsh13
+
+    done, holo, config = nrsh13.render(
+        args, config, holo, distance_m=sw.distance_m, h=h, v=v, aperture=a, engine=engine,
+        float64_phase=sw.float64_phase,
+    )  # fmt: skip
+    if done is not None:
+        return done
     view = render_view(
         holo,
         config,

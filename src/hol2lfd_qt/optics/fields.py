@@ -364,8 +364,54 @@ VIEW_FIELDS: tuple[Field, ...] = (
     ),
 )
 
+
+def _clip(name: str, which: str, flag: str, metavar: str) -> Field:
+    return Field(
+        name,
+        "float",
+        -1.0,
+        label=f"Clip {which}",
+        help=f"absolute {which} clip level (NRSH's {name}; both > -1 to apply, in the units "
+        "of the amplitude, or the intensity with save_intensity; default -1: the percentile)",
+        flag=flag,
+        metavar=metavar,
+        step=0.01,
+        decimals=4,
+    )
+
+
+#: NRSH 13's run options beyond the BCOM path (docs/nrsh_port.md part 2): the
+#: low-resolution mode and absolute clip levels. They are not SweepParams fields; the
+#: routes hand them to ``app.nrsh13``.
+NRSH13_FIELDS: tuple[Field, ...] = (
+    Field(
+        "resize_fun",
+        "choice",
+        None,
+        label="Resize (DR)",
+        help="NRSH's diffraction-limited resize (needs a pixel aperture or --target-res; "
+        "not for Fourier holograms)",
+        choices=("DR",),
+        flag="--resize-fun",
+    ),
+    Field(
+        "target_res",
+        "pair",
+        None,
+        label="Target resolution",
+        help="with --resize-fun DR: the output size (rows, cols); the aperture is computed",
+        unit="px",
+        lo=1,
+        hi=65536,
+        flag="--target-res",
+        metavar=("R", "C"),
+    ),
+    _clip("clip_min", "low", "--clip-min", "X"),
+    _clip("clip_max", "high", "--clip-max", "Y"),
+)
+
 #: Every field by name.
-FIELDS: dict[str, Field] = {f.name: f for f in (*SWEEP_FIELDS, *VIEW_FIELDS)}
+FIELDS: dict[str, Field] = {f.name: f for f in (*SWEEP_FIELDS, *VIEW_FIELDS, *NRSH13_FIELDS)}
 
 
 def field(name: str) -> Field:

@@ -48,6 +48,8 @@ class RunResult:
         The levels NRSH returns.
     images : list of ndarray
         The quantised images (not in complex mode).
+    names : list of str
+        Their NRSH file names.
     field : ndarray or None
         The last complex field (complex mode).
     """
@@ -57,6 +59,7 @@ class RunResult:
     clip_min: list = field(default_factory=list)
     clip_max: list = field(default_factory=list)
     images: list = field(default_factory=list)
+    names: list = field(default_factory=list)
     field: np.ndarray | None = None
 
 
@@ -197,7 +200,7 @@ def nrsh_run(
     h_pos=0.0,
     v_pos=0.0,
     options: RunOptions | None = None,
-    out_dir: str | Path = ".",
+    out_dir: str | Path | None = ".",
     float64_phase: bool = False,
 ) -> RunResult:
     """Run NRSH 13 on ``hologram`` with the reference engine and write what NRSH writes.
@@ -209,8 +212,9 @@ def nrsh_run(
     distances, apertures, h_pos, v_pos : value or list
         NRSH's rec_dists, ap_sizes (degrees or (rows, cols)), h_pos, v_pos.
     options : RunOptions, optional
-    out_dir : path
-        Where the files go (NRSH: ``<outfolderpath>/<cfg>/``).
+    out_dir : path or None
+        Where the files go (NRSH: ``<outfolderpath>/<cfg>/``); None: no PNG is written
+        (the images and their names are returned).
     float64_phase : bool
 
     Returns
@@ -225,7 +229,9 @@ def nrsh_run(
     o = options or RunOptions()
     steps = steps_for(hologram, config, o)
     check_steps(hologram, config, steps)
-    out = Path(out_dir)
+    out = Path(out_dir) if out_dir is not None else None
+    if out is None and steps.usagemode in ("complex", "dynamic"):
+        raise ParameterError(f"{steps.usagemode} mode needs an output folder", field="out")
     if steps.usagemode == "complex":
         return _complex_run(hologram, config, _as_list(distances), steps, o, out)
     views = view_table(steps.usagemode, distances, apertures, h_pos, v_pos)
@@ -239,7 +245,8 @@ def nrsh_run(
     )
     res = RunResult(views=views)
     lr = "_LR" if steps.lowresmode != "disable" else ""
-    out.mkdir(parents=True, exist_ok=True)
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
     for k, (z, h, v, a) in enumerate(views):
         img = engine(z).view_image(h_angle_deg=h, v_angle_deg=v, aperture_deg=a).image
         lv = levels.levels(k, img, config)
@@ -257,8 +264,10 @@ def nrsh_run(
                 prefix=o.name_prefix,
             )
             name = stem + lr + ".png"
-        res.paths.append(write_png(out / name, q))
+        res.names.append(name)
         res.images.append(q)
+        if out is not None:
+            res.paths.append(write_png(out / name, q))
     res.clip_min, res.clip_max = list(levels.clip_min), list(levels.clip_max)
     if ffmpeg:
         _video(res, config, o, out, ffmpeg, lr)

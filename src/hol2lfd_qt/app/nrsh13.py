@@ -1,0 +1,171 @@
+"""NRSH 13 beyond the BCOM path, for the routes (docs/nrsh_port.md part 2).
+
+:func:`options_from` turns the table's values (``resize_fun``, ``target_res``,
+``clip_min``, ``clip_max`` and the run options) into
+:class:`~hol2lfd_qt.optics.kernels.nrsh13.RunOptions`; :func:`plan` says which steps a
+render takes, whether the fast engine can run it (the binary pre-filter and the on-axis
+conversion change the hologram once and commute with its factorisation; absolute clip
+levels are post-processing) and, when it cannot, why the reference engine runs;
+:func:`render_one` renders one view as NRSH does; :func:`nrsh_run` runs NRSH's usage modes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.optics.engines.nrsh_run import RunResult, nrsh_run, view_table
+from hol2lfd_qt.optics.engines.reference_nrsh13 import prepare_hologram, steps_for
+from hol2lfd_qt.optics.kernels.nrsh13 import (
+    DIRECTIONS,
+    USAGE_MODES,
+    RunOptions,
+    Steps,
+    reference_reason,
+)
+
+__all__ = [
+    "DIRECTIONS",
+    "USAGE_MODES",
+    "Plan",
+    "RunOptions",
+    "RunResult",
+    "nrsh_run",
+    "options_from",
+    "plan",
+    "render_one",
+    "view_table",
+]
+
+
+def options_from(values: dict, *, family: str = "") -> RunOptions:
+    """RunOptions from table values (names of the field table; missing: NRSH's defaults).
+
+    Parameters
+    ----------
+    values : dict
+        ``resize_fun``, ``target_res``, ``clip_min``, ``clip_max``, ``usagemode``,
+        ``direction``, ``fps``, ``name_prefix``, ``use_first_frame_reference``.
+    family : str
+        The dataset (family) tag.
+
+    Returns
+    -------
+    RunOptions
+    """
+    v = {k: x for k, x in values.items() if x is not None}
+    tr = v.get("target_res")
+    kw = {
+        "dataset": family or "",
+        "resize_fun": v.get("resize_fun"),
+        "targetres": tuple(int(x) if float(x).is_integer() else x for x in tr) if tr else None,
+    }
+    for key in ("clip_min", "clip_max"):
+        if key in v:
+            x = v[key]
+            kw[key] = tuple(float(y) for y in x) if isinstance(x, list | tuple) else (float(x),)
+    for key in ("usagemode", "direction", "fps", "name_prefix", "use_first_frame_reference"):
+        if key in v:
+            kw[key] = v[key]
+    return RunOptions(**kw)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """How a render runs.
+
+    Attributes
+    ----------
+    steps : Steps
+    reason : str or None
+        Why the reference engine must run it (None: any engine).
+    hologram : Hologram
+        The hologram for the usual route (B1/B2 applied when no reference is needed).
+    config : NRSHConfig
+        The config with absolute clip levels for the usual route.
+    """
+
+    steps: Steps
+    reason: str | None
+    hologram: object
+    config: object
+
+
+def plan(hologram, config, options: RunOptions, *, engine: str = "auto") -> Plan:
+    """The steps of a render and the engine that runs them (errors before any work).
+
+    Parameters
+    ----------
+    hologram : Hologram
+    config : NRSHConfig
+    options : RunOptions
+    engine : str
+        The engine asked for (``fast`` with a step only the reference engine has is an
+        error).
+
+    Returns
+    -------
+    Plan
+
+    Raises
+    ------
+    ParameterError
+        NRSH's validation errors, or ``--engine fast`` for a reference-only step.
+    """
+    steps = steps_for(hologram, config, options)
+    reason = reference_reason(steps)
+    if reason is not None and engine == "fast":
+        raise ParameterError(
+            f"the fast engine does not run this: {reason.removeprefix('the reference engine runs ')}"
+            "; use --engine reference (or auto)",
+            field="engine",
+        )
+    holo = hologram
+    if reason is None:
+        holo = prepare_hologram(hologram, steps)
+    lo, hi = options.clip_min, options.clip_max
+    if len(lo) == 1 and len(hi) == 1 and lo[0] > -1 and hi[0] > -1:
+        config = replace(config, extra={**config.extra, "clip_min": lo, "clip_max": hi})
+    return Plan(steps, reason, holo, config)
+
+
+def render_one(
+    hologram,
+    config,
+    *,
+    distance_m: float,
+    h: float = 0.0,
+    v: float = 0.0,
+    aperture=0.0,
+    options: RunOptions | None = None,
+    float64_phase: bool = False,
+):
+    """One view as NRSH writes it, on the reference engine: (image, NRSH file name).
+
+    Parameters
+    ----------
+    hologram : Hologram
+    config : NRSHConfig
+    distance_m : float
+    h, v : float
+        Angles (degrees) or pixel positions in [−1, 1].
+    aperture : float or (int, int)
+    options : RunOptions, optional
+    float64_phase : bool
+
+    Returns
+    -------
+    (uint8 or uint16 ndarray, str)
+    """
+    res = nrsh_run(
+        hologram,
+        config,
+        distances=[distance_m],
+        apertures=[aperture],
+        h_pos=[h],
+        v_pos=[v],
+        options=options,
+        out_dir=None,
+        float64_phase=float64_phase,
+    )
+    return res.images[0], res.names[0]
