@@ -82,7 +82,7 @@ def test_target_res_render(files, tmp_path):
                 "render",
                 *args,
                 "--distance",
-                "0.002",
+                "0.001",
                 "--resize-fun",
                 "DR",
                 "--target-res",
