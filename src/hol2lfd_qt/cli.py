@@ -33,6 +33,7 @@ COMMAND_MODULES = [
     "hol2lfd_qt.commands.io",
     "hol2lfd_qt.commands.gui",
     "hol2lfd_qt.commands.optics",
+    "hol2lfd_qt.commands.nrsh13",
     "hol2lfd_qt.commands.presets",
     "hol2lfd_qt.commands.batch",
     "hol2lfd_qt.commands.sht",

@@ -236,8 +236,7 @@ def nrsh_run(
         return _complex_run(hologram, config, _as_list(distances), steps, o, out)
     views = view_table(steps.usagemode, distances, apertures, h_pos, v_pos)
     ffmpeg = _ffmpeg() if steps.usagemode == "dynamic" else None
-    views = _dr_apertures(views, hologram, steps)
-    views, ratio = _targetres(views, hologram, config, steps, o)
+    views, ratio = _targetres(_dr_apertures(views, hologram, steps), hologram, config, steps, o)
     engine = _engines(prepare_hologram(hologram, steps), config, steps, o, ratio, float64_phase)
     _check_views(engine, views, skip=steps.lowresmode == "targetres")
     levels = RunClipLevels(
