@@ -186,3 +186,25 @@ def test_on_axis_tag_converts_the_hologram():
     np.testing.assert_allclose(
         eng.hologram.channel(0), h.channel(0) * np.exp(2j * np.pi * 5 * j / 20), atol=1e-5
     )
+
+
+@pytest.mark.parametrize(
+    "shape, nch, method, needle",
+    [
+        ((15, 16), 1, "asm", "even-sized"),  # the wut notch on an odd field
+        ((16, 15), 3, "asm", "even-sized"),
+    ],
+)
+def test_wut_odd_sizes_are_refused_before_work(shape, nch, method, needle):
+    h = _holo(shape, nch=nch)
+    cfg = NRSHConfig(wlen=WLEN[:nch], pixel_pitch=(3.45e-6,), method=method)
+    with pytest.raises(ParameterError, match=needle):
+        ReferenceEngine(h, cfg, distance_m=0.01, steps=steps_for(h, cfg, RunOptions("wut_disp")))
+
+
+def test_wut_odd_sizes_pass_with_fourier_fresnel():
+    h = _holo((15, 17), nch=3)
+    cfg = NRSHConfig(wlen=WLEN, pixel_pitch=(3.45e-6,), method="fourier-fresnel",
+                     ref_wave_rad=1.0)  # fmt: skip
+    eng = ReferenceEngine(h, cfg, distance_m=0.5, steps=steps_for(h, cfg, RunOptions("wut_disp")))
+    assert eng.view_image().image.shape == (14, 16, 3)

@@ -152,3 +152,10 @@ def test_dr_with_the_default_aperture_is_refused_before_work(tmp_path):
             out_dir=tmp_path / "x",
         )
     assert not (tmp_path / "x").exists()
+
+
+def test_dynamic_fps_must_be_a_positive_integer(tmp_path):
+    with pytest.raises(ParameterError, match="fps must be a positive integer"):
+        nrsh_run(_holo(), _cfg(), distances=[1e-4], out_dir=tmp_path,
+                 options=RunOptions(usagemode="dynamic", fps=0))  # fmt: skip
+    assert not list(tmp_path.iterdir())

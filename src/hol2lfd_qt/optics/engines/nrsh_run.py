@@ -235,6 +235,10 @@ def nrsh_run(
     if steps.usagemode == "complex":
         return _complex_run(hologram, config, _as_list(distances), steps, o, out)
     views = view_table(steps.usagemode, distances, apertures, h_pos, v_pos)
+    if steps.usagemode == "dynamic" and (
+        isinstance(o.fps, bool) or not isinstance(o.fps, int) or o.fps <= 0
+    ):
+        raise ParameterError(f"fps must be a positive integer, got {o.fps!r}", field="fps")
     ffmpeg = _ffmpeg() if steps.usagemode == "dynamic" else None
     views, ratio = _targetres(_dr_apertures(views, hologram, steps), hologram, config, steps, o)
     engine = _engines(prepare_hologram(hologram, steps), config, steps, o, ratio, float64_phase)

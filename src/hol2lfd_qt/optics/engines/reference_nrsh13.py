@@ -136,6 +136,32 @@ def check_steps(hologram, config, steps: Steps) -> None:
             "(NRSH fails with a size mismatch)",
             field="pixel_pitch",
         )
+    if steps.wut:
+        _check_wut_sizes(shape, config, steps)
+
+
+def _field_shape(shape: tuple, config, steps: Steps) -> tuple[int, int]:
+    """(R, C) of the propagated field: halved by B1, even-cropped by Fourier-Fresnel."""
+    r, c = shape[:2]
+    if steps.binary:
+        r, c = (r, c // 2) if steps.offaxisfilter == "v" else (r // 2, c)
+    if config.method == "fourier-fresnel":
+        r, c = r - r % 2, c - c % 2
+    return r, c
+
+
+def _check_wut_sizes(shape: tuple, config, steps: Steps) -> None:
+    """The WUT DC filter and colour alignment on an odd-sized field fail in NRSH."""
+    from hol2lfd_qt.optics.kernels.dc_filter import dc_mask
+
+    r, c = _field_shape(shape, config, steps)
+    dc_mask((r, c), steps.dc_filter_type, steps.dc_filter_size)  # raises for odd sizes
+    if len(config.wlen) == 3 and (r % 2 or c % 2):
+        raise ParameterError(
+            f"colour alignment needs an even-sized field, got {r}x{c} (NRSH: padarray: "
+            "PADSIZE must be a vector of non-negative integers)",
+            field="shift_yx_r",
+        )
 
 
 class Nrsh13Mixin:
