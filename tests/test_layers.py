@@ -68,6 +68,12 @@ PROBES = {
     "layers": ("io/_layer_probe.py", "import hol2lfd_qt.gui\n", "hol2lfd_qt.io is not allowed"),
     "qt-wall": ("optics/_qt_probe.py", "import PySide6.QtCore\n", "hol2lfd_qt.optics._qt_probe"),
     "acyclic": ("quilt/_cycle_a.py", "from hol2lfd_qt.quilt import _cycle_b\n", "_cycle_"),
+    # a route reaching past app/ into a compute package
+    "front-door": (
+        "commands/_front_probe.py",
+        "from hol2lfd_qt.optics import sweep\n",
+        "hol2lfd_qt.commands._front_probe -> hol2lfd_qt.optics.sweep",
+    ),
 }
 
 

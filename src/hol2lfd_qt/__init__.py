@@ -4,7 +4,12 @@ The compute packages (``io``, ``optics``, ``sht``, ``quilt``, ``lgp`` except
 ``lgp.window``, ``synth``, ``batch``) never import Qt; ``gui`` never does numerics.
 """
 
+from importlib.metadata import PackageNotFoundError, version
+
 from hol2lfd_qt.hologram import Hologram
 
 __all__ = ["Hologram", "__version__"]
-__version__ = "0.1.0"
+try:
+    __version__ = version("hol2lfd_qt")  # pyproject.toml's, through the package metadata
+except PackageNotFoundError:  # a source tree that is not installed
+    __version__ = "unknown"

@@ -28,11 +28,14 @@ import time
 import traceback
 from contextlib import contextmanager
 
+import hol2lfd_qt
+
 #: Command groups, in the order they appear in ``--help``.
 COMMAND_MODULES = [
     "hol2lfd_qt.commands.io",
     "hol2lfd_qt.commands.gui",
     "hol2lfd_qt.commands.optics",
+    "hol2lfd_qt.commands.focus",
     "hol2lfd_qt.commands.presets",
     "hol2lfd_qt.commands.batch",
     "hol2lfd_qt.commands.sht",
@@ -49,7 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Render digital holograms (JPEG Pleno / BCOM) into light-field quilts "
         "for Looking Glass displays.",
     )
-    parser.add_argument("--version", action="version", version="%(prog)s 0.1.0")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {hol2lfd_qt.__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)

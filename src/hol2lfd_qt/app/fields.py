@@ -59,6 +59,17 @@ def flag_help(f: Field, extra: str = "") -> str:
 
     >>> flag_help(FIELDS["cols"])
     'quilt columns (1 <= x <= 256)'
+
+    Parameters
+    ----------
+    f : Field
+        The field.
+    extra : str
+        Appended after a semicolon.
+
+    Returns
+    -------
+    str
     """
     text = f.help
     bounds = f.bounds()
@@ -180,6 +191,16 @@ def spin_range(name: str) -> tuple[float, float, float, int]:
 
     >>> spin_range("aperture_deg")
     (0.0, 88.99, 0.5, 2)
+
+    Parameters
+    ----------
+    name : str
+        The field.
+
+    Returns
+    -------
+    (float, float, float, int)
+        lo, hi, step, decimals.
     """
     f = field(name)
     eps = 10.0**-f.decimals if f.kind != "int" else 1

@@ -32,6 +32,15 @@ def focus_range(distance_m: float) -> tuple[float, float]:
 
     >>> focus_range(-2.0)
     (-3.0, -1.0)
+
+    Parameters
+    ----------
+    distance_m : float
+        The recipe's distance, metres.
+
+    Returns
+    -------
+    (float, float)
     """
     a, b = (distance_m * f for f in FOCUS_RANGE)
     return (min(a, b), max(a, b))
@@ -68,6 +77,11 @@ def find_focus(
     roi : (x0, y0, x1, y1), optional
         Region of the image the metric looks at (fractions, y down).
     cancel : CancelToken, optional
+
+    Returns
+    -------
+    generator
+        Of Progress events (stage "focus"); returns the FocusResult.
     """
     z = z_range_m if z_range_m is not None else focus_range(recipe.sweep.distance_m)
     kwargs = {"roi": tuple(roi)} if roi is not None else {}

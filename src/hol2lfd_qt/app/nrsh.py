@@ -28,7 +28,21 @@ __all__ = [
 
 def pixel_window(shape: tuple[int, int], at: PixelPosition, aperture: PixelAperture) -> Window:
     """NRSH's pixel-mode window of ``aperture`` at ``at`` in an array of ``shape``
-    (``valid`` False with a reason when it does not fit)."""
+    (``valid`` False with a reason when it does not fit).
+
+    Parameters
+    ----------
+    shape : (int, int)
+        The hologram's (rows, cols).
+    at : PixelPosition
+        h, v in [−1, 1].
+    aperture : PixelAperture
+        The window's rows x cols.
+
+    Returns
+    -------
+    Window
+    """
     return _pixel_window(shape, h_pos=at.h, v_pos=at.v, size_px=aperture.engine_value)
 
 
@@ -48,6 +62,28 @@ def nrsh_view(
     ``aperture`` is a :class:`PixelAperture`, or ``AngleAperture(0)`` for the whole
     hologram; ``window`` the view's window when the caller checked it already
     (:func:`pixel_window`).
+
+    Parameters
+    ----------
+    hologram : Hologram
+        The field.
+    config : NRSHConfig
+        The CTC config.
+    distance_m : float
+        Reconstruction distance, metres.
+    at : PixelPosition
+        The window's position.
+    aperture : PixelAperture or AngleAperture
+        The window, or ``AngleAperture(0)``.
+    window : Window, optional
+        The checked window.
+    cancel : CancelToken, optional
+        Checked between FFT steps.
+
+    Yields
+    ------
+    Progress
+        The engine's "fft" events; the generator returns the ViewImage.
     """
     if isinstance(aperture, AngleAperture) and not aperture.whole:
         raise ValueError("the CTC views use pixel-mode apertures (or the whole hologram)")

@@ -32,7 +32,8 @@ import numpy as np
 
 from hol2lfd_qt.app.recipe import Recipe
 from hol2lfd_qt.errors import ParameterError
-from hol2lfd_qt.progress import CancelToken, Progress, check
+from hol2lfd_qt.io.exr import read_pair
+from hol2lfd_qt.progress import CancelToken, Progress, check, relay
 
 if TYPE_CHECKING:
     from hol2lfd_qt.hologram import Hologram
@@ -130,16 +131,33 @@ def load_hologram(recipe: Recipe, data_dir: str | Path | None = None) -> Hologra
     HologramFileError
         A file is missing, unreadable or the pair is inconsistent.
     """
-    from hol2lfd_qt.io.exr import read_pair
-
     real, imag = recipe.hologram_files(data_dir)
-    return read_pair(
-        real,
-        imag,
-        pitch=recipe.config.pixel_pitch,
-        wavelengths=recipe.config.wlen,
-        name=recipe.hologram_name,
-    )
+    return read_hologram(real, imag, recipe.config, name=recipe.hologram_name)
+
+
+def read_hologram(
+    real: str | Path, imag: str | Path, config: NRSHConfig | None = None, *, name=None
+) -> Hologram:
+    """An EXR pair read with ``config``'s pitch and wavelengths (BCOM's without one): the
+    one place a config's sampling goes into a Hologram, which carries it from then on.
+
+    Parameters
+    ----------
+    real, imag : path
+    config : NRSHConfig, optional
+    name : str, optional
+        The hologram's name (default: from the file names).
+
+    Returns
+    -------
+    Hologram
+
+    Raises
+    ------
+    HologramFileError
+    """
+    kw = {} if config is None else {"pitch": config.pixel_pitch, "wavelengths": config.wlen}
+    return read_pair(real, imag, name=name, **kw)
 
 
 def tile_views(images: dict[int, np.ndarray], n_views: int) -> list[np.ndarray]:
@@ -339,15 +357,13 @@ def _sweep_stage(holo, config, recipe: Recipe, cancel, views_dir=None, reduce_im
         reduce_image=reduce_image,
         png_compression=recipe.output.png_compression,
     )
-    while True:
-        try:
-            ev = next(gen)
-        except StopIteration as stop:
-            return stop.value
-        if ev.stage == "view":
-            yield Progress("views", ev.done, ev.total, ev.message, payload=ev.payload)
-        else:
-            yield Progress("views", ev.done, ev.total, ev.message)
+    return (yield from relay(gen, _as_views_event))
+
+
+def _as_views_event(ev: Progress) -> Progress:
+    """A sweep event as the recipe's "views" event (a finished view keeps its payload)."""
+    payload = ev.payload if ev.stage == "view" else None
+    return Progress("views", ev.done, ev.total, ev.message, payload=payload)
 
 
 def _views_folder(out_dir, views_dir) -> Path | None:
@@ -397,7 +413,24 @@ def _quilt_stage(recipe: Recipe, sweep, layout, cancel, tiles: bool):
 
 def send(display, quilt: np.ndarray, layout: QuiltLayout, *, cancel: CancelToken | None = None):
     """Show ``quilt`` on ``display`` (a Looking Glass display of ``hol2lfd_qt.lgp``), as a
-    generator of "send" events (``drive`` it)."""
+    generator of "send" events (``drive`` it).
+
+    Parameters
+    ----------
+    display : Display
+        A Looking Glass display (``hol2lfd_qt.lgp``).
+    quilt : ndarray
+        uint8 (H, W, 3).
+    layout : QuiltLayout
+        Its layout.
+    cancel : CancelToken, optional
+        Checked first.
+
+    Yields
+    ------
+    Progress
+        "send" 0/1 then 1/1.
+    """
     check(cancel)
     yield Progress("send", 0, 1, "sending the quilt")
     display.show(quilt, layout)

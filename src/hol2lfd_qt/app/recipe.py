@@ -354,7 +354,9 @@ def layout_for(
     return QuiltLayout(cols, rows, cols * tile[0], rows * tile[1], quilt_aspect=aspect)
 
 
-def device_model(key: str, *, path: Path | None = None, field: str = "device"):
+def device_model(
+    key: str, *, path: Path | None = None, field: str = "device", error: type = PresetError
+):
     """The Looking Glass model named ``key`` (``hol2lfd_qt.lgp.models``).
 
     Parameters
@@ -365,6 +367,8 @@ def device_model(key: str, *, path: Path | None = None, field: str = "device"):
         The file named in the error.
     field : str
         The field named in the error.
+    error : type
+        ``PresetError`` (documents) or ``ParameterError`` (a flag, no path).
 
     Returns
     -------
@@ -372,7 +376,7 @@ def device_model(key: str, *, path: Path | None = None, field: str = "device"):
 
     Raises
     ------
-    PresetError
+    PresetError or error
         Not a string or not a known model (the message lists the keys).
     """
     key = expect_str(key, path=path, field=field, max_chars=100)
@@ -380,11 +384,10 @@ def device_model(key: str, *, path: Path | None = None, field: str = "device"):
     for m in models():
         if wanted in (m.key, m.name.lower()):
             return m
-    raise PresetError(
-        f"unknown Looking Glass model {key!r}; expected one of {', '.join(model_keys())}",
-        path=path,
-        field=field,
-    )
+    msg = f"unknown Looking Glass model {key!r}; expected one of {', '.join(model_keys())}"
+    if issubclass(error, PresetError):
+        raise error(msg, path=path, field=field)
+    raise error(msg, field=field)
 
 
 def device_sweep_defaults(device: str | None) -> dict:

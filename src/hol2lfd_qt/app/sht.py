@@ -112,7 +112,12 @@ class SHTSpec:
             raise SHTError(f"--radius: must be > 0 m, got {self.radius_m}")
 
     def kwargs(self) -> dict:
-        """The keywords of :func:`hol2lfd_qt.sht.plan` / ``spherical_field``."""
+        """The keywords of :func:`hol2lfd_qt.sht.plan` / ``spherical_field``.
+
+        Returns
+        -------
+        dict
+        """
         return dict(
             wavelength_m=self.wavelength_m,
             radius_m=self.radius_m,
@@ -124,7 +129,19 @@ class SHTSpec:
 
 def sht_plan(spec: SHTSpec, points: PointCloud) -> tuple[Plan, list[str]]:
     """The plan (degree, grid, cost) of ``points`` under ``spec``, and the accuracy
-    warnings it raises (as text, for the route to show)."""
+    warnings it raises (as text, for the route to show).
+
+    Parameters
+    ----------
+    spec : SHTSpec
+        What to compute.
+    points : PointCloud
+        The object.
+
+    Returns
+    -------
+    (Plan, list of str)
+    """
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SHTAccuracyWarning)
         pl = plan(points, **spec.kwargs())
@@ -133,7 +150,20 @@ def sht_plan(spec: SHTSpec, points: PointCloud) -> tuple[Plan, list[str]]:
 
 def sht_field(spec: SHTSpec, points: PointCloud):
     """The field of ``points`` on the sphere (a generator; ``drive`` it; returns the
-    :class:`SphericalField`). Accuracy warnings are left to :func:`sht_plan`."""
+    :class:`SphericalField`). Accuracy warnings are left to :func:`sht_plan`.
+
+    Parameters
+    ----------
+    spec : SHTSpec
+        What to compute.
+    points : PointCloud
+        The object.
+
+    Yields
+    ------
+    Progress
+        The transform's events; the generator returns the SphericalField.
+    """
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SHTAccuracyWarning)  # reported by sht_plan
         gen = spherical_field(points, **spec.kwargs())
@@ -156,6 +186,26 @@ def sht_views(
     ------
     SHTError
         ψ not in (0, 90) degrees.
+
+    Parameters
+    ----------
+    sph : SphericalField
+        The field on the sphere.
+    h_angles_deg : sequence of float
+        One view per angle, degrees.
+    aperture : AngleAperture
+        ψ of each view's cap.
+    fov_m : float
+        Image side, metres.
+    n_pixels : int, optional
+        Image side, pixels.
+    focus_depth_m : float
+        Depth of the plane in focus along each view direction, metres.
+
+    Yields
+    ------
+    Progress
+        The decoder's events; the generator returns the list of views.
     """
     if not 0 < aperture.deg < 90:
         raise SHTError(f"--aperture: must be in (0, 90) degrees, got {aperture.deg:g}")
@@ -174,7 +224,23 @@ def sht_views(
 
 
 def write_sht_views(views, h_angles_deg, out: str | Path, stem: str) -> list[Path]:
-    """Write each view as a 16-bit grey PNG ``<stem>_view<i>_h<angle>.png`` (atomic)."""
+    """Write each view as a 16-bit grey PNG ``<stem>_view<i>_h<angle>.png`` (atomic).
+
+    Parameters
+    ----------
+    views : list of ndarray
+        Float images in [0, 1].
+    h_angles_deg : sequence of float
+        Their angles.
+    out : path
+        The folder.
+    stem : str
+        The file-name stem.
+
+    Returns
+    -------
+    list of Path
+    """
     paths = []
     for i, (ang, v) in enumerate(zip(h_angles_deg, views, strict=True)):
         path = Path(out) / f"{stem}_view{i:03d}_h{ang:+07.2f}.png"
@@ -188,13 +254,45 @@ def sht_layout(
     cols: int, rows: int, *, size: tuple[int, int] | None = None, device: str | None = None
 ) -> QuiltLayout:
     """The SHT views' quilt layout: ``size`` (W, H) when given, else the one layout rule
-    (:func:`hol2lfd_qt.app.recipe.layout_for`, following ``device``)."""
+    (:func:`hol2lfd_qt.app.recipe.layout_for`, following ``device``).
+
+    Parameters
+    ----------
+    cols, rows : int
+        The views' grid.
+    size : (int, int), optional
+        Quilt width and height.
+    device : str, optional
+        A Looking Glass model.
+
+    Returns
+    -------
+    QuiltLayout
+    """
     if size:
         return QuiltLayout(cols, rows, *size)
     return layout_for(cols, rows, device)
 
 
 def sht_quilt(views, layout: QuiltLayout, out: str | Path, stem: str, metadata: dict) -> Path:
-    """Assemble the views into ``layout`` and save the quilt in ``out``; its path."""
+    """Assemble the views into ``layout`` and save the quilt in ``out``; its path.
+
+    Parameters
+    ----------
+    views : list of ndarray
+        In tile order.
+    layout : QuiltLayout
+        Its layout.
+    out : path
+        The folder.
+    stem : str
+        The name stem.
+    metadata : dict
+        Stored with the quilt.
+
+    Returns
+    -------
+    Path
+    """
     quilt = assemble(views, layout)
     return save_quilt(Path(out) / quilt_filename(stem, layout), quilt, layout, metadata)

@@ -57,13 +57,16 @@ __all__ = [
     "ViewResult",
     "Viewpoint",
     "aperture_of",
+    "check_sweep",
     "check_views",
     "render_one",
     "sweep_views",
+    "validate_sweep",
     "validate_views",
     "view_file",
     "write_one",
     "write_sweep",
+    "write_view",
 ]
 
 
@@ -152,6 +155,21 @@ def view_file(
 ) -> Path:
     """Where :func:`write_one` writes: ``out`` when it is a ``.png``, else NRSH's name
     (``<prefix><config>_<h>_<v>_<aperture>_<z>.png``) in the folder ``out`` (default .).
+
+    Parameters
+    ----------
+    recipe : Recipe
+        Its config name, prefix and distance.
+    at : ViewAngles or PixelPosition
+        Where the view is.
+    aperture : AngleAperture or PixelAperture
+        Its aperture.
+    out : path, optional
+        A .png file, or a folder.
+
+    Returns
+    -------
+    Path
     """
     out = Path(out) if out is not None else Path(".")
     if out.suffix.lower() == ".png":
@@ -171,7 +189,21 @@ def view_file(
 
 def write_one(recipe: Recipe, view: ViewResult, path: str | Path) -> list[Path]:
     """Write one view as the recipe's outputs say: the PNG, and with ``output.npy`` the
-    float image beside it (``.npy``). Returns the paths written."""
+    float image beside it (``.npy``). Returns the paths written.
+
+    Parameters
+    ----------
+    recipe : Recipe
+        Its config (bit depth) and outputs.
+    view : ViewResult
+        The view.
+    path : path
+        The PNG.
+
+    Returns
+    -------
+    list of Path
+    """
     path = Path(path)
     png = write_view(view, recipe.config, path, npy=recipe.output.npy)
     return [png, path.with_suffix(".npy")] if recipe.output.npy else [png]
@@ -189,7 +221,28 @@ def sweep_views(
     """Every view of ``sweep`` (a generator; ``drive`` it; returns the SweepResult):
     :func:`hol2lfd_qt.optics.sweep.run_sweep`, for the routes that render a sweep of
     their own making (the CTC video's frames); recipes run through
-    :func:`hol2lfd_qt.app.pipeline.run_recipe`."""
+    :func:`hol2lfd_qt.app.pipeline.run_recipe`.
+
+    Parameters
+    ----------
+    hologram : Hologram
+        The field.
+    config : NRSHConfig
+        The reconstruction settings.
+    sweep : SweepParams
+        The views.
+    cancel : CancelToken, optional
+        Checked between FFT steps.
+    reduce_image : callable, optional
+        See ``run_sweep``.
+    **kwargs
+        Further ``run_sweep`` keywords.
+
+    Yields
+    ------
+    Progress
+        The sweep's events; the generator returns the SweepResult.
+    """
     return (
         yield from run_sweep(
             hologram, config, sweep, cancel=cancel, reduce_image=reduce_image, **kwargs
@@ -199,10 +252,36 @@ def sweep_views(
 
 def check_views(recipe: Recipe, hologram: Hologram, sweep: SweepParams | None = None):
     """Whether each view of the recipe's sweep (or ``sweep``) fits, without any work
-    (:func:`hol2lfd_qt.optics.sweep.check_sweep`): the GUI's live check."""
+    (:func:`hol2lfd_qt.optics.sweep.check_sweep`): the GUI's live check.
+
+    Parameters
+    ----------
+    recipe : Recipe
+        Its sweep.
+    hologram : Hologram
+        Shape, pitch, wavelengths.
+    sweep : SweepParams, optional
+        Instead of the recipe's.
+
+    Returns
+    -------
+    SweepCheck
+    """
     return check_sweep(hologram, sweep if sweep is not None else recipe.sweep)
 
 
 def validate_views(recipe: Recipe, hologram: Hologram) -> SweepCheck:
-    """:func:`check_views`, raising ApertureOutOfBounds as the sweep itself would."""
+    """:func:`check_views`, raising ApertureOutOfBounds as the sweep itself would.
+
+    Parameters
+    ----------
+    recipe : Recipe
+        Its sweep.
+    hologram : Hologram
+        Shape, pitch, wavelengths.
+
+    Returns
+    -------
+    SweepCheck
+    """
     return validate_sweep(hologram, recipe.sweep)

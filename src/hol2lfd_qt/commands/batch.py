@@ -20,6 +20,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from hol2lfd_qt.progress import drive
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -88,14 +90,11 @@ def _job_line(rep) -> str:
 
 def _drive(gen, bar, cancel):
     """Run the batch generator, printing each finished job; returns the report."""
-    noticed = False
-    while True:
-        try:
-            ev = next(gen)
-        except StopIteration as stop:
-            return stop.value
+    noticed = []
+
+    def on_event(ev) -> None:
         if cancel.cancelled and not noticed:
-            noticed = True
+            noticed.append(True)
             print("batch: cancelling (a second signal stops at once)...", file=sys.stderr)
         rep = ev.payload if ev.stage == "job" else None
         if rep is not None and rep.state in ("rendered", "skipped", "failed", "cancelled"):
@@ -105,6 +104,8 @@ def _drive(gen, bar, cancel):
             print(_job_line(rep), file=out, flush=True)
         else:
             bar(ev)
+
+    return drive(gen, on_event)
 
 
 def cmd_batch(args) -> int:

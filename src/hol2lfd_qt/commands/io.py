@@ -1,4 +1,8 @@
-"""CLI commands on hologram files: ``info``, ``synth``, ``demo``."""
+"""CLI commands on hologram files: ``info``, ``synth``, ``demo``.
+
+``info`` takes the pair as ``--real/--imag`` like ``render``/``sweep`` (``REAL IMAG`` as two
+positional paths is the old spelling, still read).
+"""
 
 from __future__ import annotations
 
@@ -7,11 +11,31 @@ import json
 import sys
 from pathlib import Path
 
+from hol2lfd_qt.app.pipeline import read_hologram
+from hol2lfd_qt.app.synth import (
+    PointSource,
+    demo_config,
+    demo_files,
+    demo_geometry,
+    make_demo_hologram,
+    point_cloud_hologram,
+)
+from hol2lfd_qt.commands.inputs import pair_of
+from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.io.nrsh_config import load_config
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("info", help="describe an EXR hologram pair (size, pitch, ranges, memory)")
-    p.add_argument("real", type=Path, help="real-part EXR")
-    p.add_argument("imag", type=Path, help="imaginary-part EXR")
+    p.add_argument(
+        "pair",
+        nargs="*",
+        type=Path,
+        metavar="REAL IMAG",
+        help="the EXR pair as two paths (old spelling of --real REAL --imag IMAG)",
+    )
+    p.add_argument("--real", type=Path, help="real-part EXR")
+    p.add_argument("--imag", type=Path, help="imaginary-part EXR")
     p.add_argument("--config", type=Path, help="NRSH config (pitch, wavelengths)")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.set_defaults(func=cmd_info)
@@ -97,16 +121,13 @@ def print_report(d: dict, out=None) -> None:
 
 
 def cmd_info(args) -> int:
-    from hol2lfd_qt.io.exr import read_pair
-    from hol2lfd_qt.io.nrsh_config import load_config
-
-    kw = {}
-    zero_pad = True
-    if args.config:
-        cfg = load_config(args.config)
-        kw = {"pitch": cfg.pixel_pitch, "wavelengths": cfg.wlen}
-        zero_pad = cfg.zero_pad
-    holo = read_pair(args.real, args.imag, **kw)
+    pair_of(args)
+    missing = [f"--{n}" for n in ("real", "imag") if getattr(args, n) is None]
+    if missing:
+        raise ParameterError(f"missing {', '.join(missing)} (or give REAL IMAG)", field=missing[0])
+    cfg = load_config(args.config) if args.config else None
+    holo = read_hologram(args.real, args.imag, cfg)
+    zero_pad = cfg.zero_pad if cfg is not None else True
     d = hologram_report(holo, zero_pad=zero_pad)
     if args.json:
         print(json.dumps(d, indent=2))
@@ -116,10 +137,8 @@ def cmd_info(args) -> int:
 
 
 def cmd_synth(args) -> int:
-    from hol2lfd_qt.errors import ParameterError
     from hol2lfd_qt.io.exr import write_pair
     from hol2lfd_qt.io.nrsh_config import save_config
-    from hol2lfd_qt.synth.demo import demo_config, demo_geometry, make_demo_hologram
 
     if not 16 <= args.size <= 16384 or args.size % 2:
         raise ParameterError(
@@ -131,8 +150,6 @@ def cmd_synth(args) -> int:
         name = holo.name
     else:
         import numpy as np
-
-        from hol2lfd_qt.synth import PointSource, point_cloud_hologram
 
         rng = np.random.default_rng(args.seed)
         z = geo["distance_m"]
@@ -167,7 +184,6 @@ def demo_recipe(size: int):
     from dataclasses import replace
 
     from hol2lfd_qt.app.presets import load_preset
-    from hol2lfd_qt.synth.demo import demo_files, demo_geometry
 
     real, imag, _ = demo_files(size)
     name = real.name[: -len("_real.exr")]
@@ -191,7 +207,6 @@ def cmd_demo(args) -> int:
     """
     from hol2lfd_qt.app.pipeline import load_hologram, run_recipe_staged
     from hol2lfd_qt.progress import TerminalBar, drive
-    from hol2lfd_qt.synth.demo import demo_files, demo_geometry
 
     recipe = demo_recipe(args.size)
     holo = load_hologram(recipe)

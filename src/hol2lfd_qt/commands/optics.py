@@ -1,8 +1,12 @@
 """CLI commands of the NRSH port: ``render`` (one view) and ``sweep`` (all views).
 
 Input is an EXR pair with an NRSH config (``--real --imag --config``) or a preset
-(``--preset NAME|FILE``, whose values the flags override). Heavy imports happen inside
-the command functions.
+(``--preset NAME|FILE``, whose values the flags override); the flags come from the
+parameter table (:mod:`hol2lfd_qt.app.fields`) and everything runs through the
+application layer (:mod:`hol2lfd_qt.app`). ``render`` places a view by angles
+(``--h-angle/--v-angle``, θ and φ in degrees) or, with a pixel aperture
+(``--aperture RxC``), by NRSH's window position (``--h-pos/--v-pos`` in [−1, 1]; the old
+spelling ``--h-angle/--v-angle`` for positions is still read).
 """
 
 from __future__ import annotations
@@ -12,53 +16,48 @@ import sys
 import time
 from pathlib import Path
 
+from hol2lfd_qt.app.fields import SWEEP_FIELDS, add_flag
+from hol2lfd_qt.app.outputs import files_under, owned_files
+from hol2lfd_qt.app.pipeline import load_hologram, run_recipe_staged
+from hol2lfd_qt.app.views import (
+    PixelAperture,
+    PixelPosition,
+    ViewAngles,
+    render_one,
+    view_file,
+    write_one,
+)
+from hol2lfd_qt.commands.inputs import (
+    add_aperture_flag,
+    add_input_flags,
+    angle_aperture_value,
+    recipe_from_args,
+    sweep_flags,
+)
+from hol2lfd_qt.errors import Cancelled, ParameterError
+from hol2lfd_qt.progress import TerminalBar, drive
 
-def _aperture(text: str):
-    """``6`` (degrees) or NRSH's pixel mode ``2048x2048``."""
-    t = text.strip().lower().strip("[]")
-    if "x" in t:
-        try:
-            a, b = (int(s) for s in t.split("x"))
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected DEG or HxW pixels, got {text!r}") from None
-        return (a, b)
-    try:
-        return float(t)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected DEG or HxW pixels, got {text!r}") from None
+#: The sweep parameters both commands take; ``sweep`` adds every other flagged field of
+#: the table (SWEEP_FIELDS), so a field added there gets its flag here.
+_COMMON = ("distance_m", "engine", "view", "float64_phase")
 
 
-def _common(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("input (an EXR pair with its NRSH config, or a preset)")
-    g.add_argument("--real", type=Path, help="real-part EXR")
-    g.add_argument("--imag", type=Path, help="imaginary-part EXR")
-    g.add_argument("--config", type=Path, help="NRSH config (.txt)")
-    g.add_argument("--preset", help="preset name or .toml file (flags override its values)")
-    g.add_argument("--data-dir", type=Path, help="folder holding the preset's EXR pair")
-    p.add_argument("--distance", type=float, metavar="M", help="reconstruction distance z (m)")
-    p.add_argument(
-        "--aperture",
-        type=_aperture,
-        metavar="DEG",
-        help="aperture half-angle in degrees (0 = whole hologram) or HxW pixels "
-        "(default: the preset's, else 0 for render and 6 for sweep)",
+def _common(p: argparse.ArgumentParser, *, render: bool) -> None:
+    add_input_flags(p)
+    add_flag(p, "distance_m")
+    add_aperture_flag(
+        p,
+        pixel=render,
+        default_text="the preset's, else " + ("0 (the whole hologram)" if render else "6"),
     )
-    p.add_argument(
-        "--engine",
-        choices=["auto", "reference", "fast"],
+    add_flag(
+        p,
+        "engine",
         help="default: the preset's, else auto = fast (reference for "
         "nrsh-orthographic and pixel-mode apertures)",
     )
-    p.add_argument(
-        "--view",
-        choices=["perspective", "orthographic", "nrsh-orthographic"],
-        help="view model (default perspective)",
-    )
-    p.add_argument(
-        "--float64-phase",
-        action="store_true",
-        help="ASM phase in float64 instead of NRSH's float32",
-    )
+    add_flag(p, "view")
+    add_flag(p, "float64_phase")
     p.add_argument(
         "--npy", action="store_true", help="also save the float image before quantisation (.npy)"
     )
@@ -66,9 +65,9 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("render", help="reconstruct one view (NRSH semantics) to a PNG")
-    _common(p)
-    p.add_argument("--h-angle", type=float, metavar="DEG", help="horizontal angle (default 0)")
-    p.add_argument("--v-angle", type=float, metavar="DEG", help="vertical angle (default 0)")
+    _common(p, render=True)
+    for name in ("h_angle_deg", "v_angle_deg", "h_pos", "v_pos"):
+        add_flag(p, name)
     p.add_argument(
         "-o", "--out", type=Path, help="output PNG, or a folder for the NRSH-named PNG (default: .)"
     )
@@ -77,33 +76,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "sweep", help="render the views of an angle sweep (NRSH-named PNGs + views.json)"
     )
-    _common(p)
-    p.add_argument(
-        "--h-range",
-        type=float,
-        nargs=2,
-        metavar=("MIN", "MAX"),
-        help="horizontal angle range in degrees",
-    )
-    p.add_argument(
-        "--v-range",
-        type=float,
-        nargs=2,
-        metavar=("MIN", "MAX"),
-        help="vertical angle range in degrees",
-    )
-    p.add_argument("--cols", type=int, metavar="N_h", help="quilt columns")
-    p.add_argument("--rows", type=int, metavar="N_v", help="quilt rows")
-    p.add_argument(
-        "--grid",
-        action="store_true",
-        help="2D grid: θ over columns, φ over rows (default: one sweep)",
-    )
-    p.add_argument(
-        "--skip-out-of-bounds",
-        action="store_true",
-        help="skip views whose aperture leaves the hologram instead of failing",
-    )
+    _common(p, render=False)
+    for f in SWEEP_FIELDS:
+        if f.flag and f.name not in (*_COMMON, "aperture_deg"):
+            add_flag(p, f.name)
     quilt = p.add_mutually_exclusive_group()
     quilt.add_argument(
         "--quilt",
@@ -115,7 +91,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--quilt-only",
         action="store_true",
         help="write only the quilt: the views go straight into its tiles in memory, no "
-        "full-size view files",
+        "full-size view files (a preset whose [output] has views = false does the same)",
     )
     p.add_argument(
         "--device",
@@ -132,7 +108,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     _file_flags(p)
     p.add_argument("-o", "--out", type=Path, required=True, help="output folder")
     p.set_defaults(func=cmd_sweep)
-    register_focus(sub)
 
 
 def _file_flags(p: argparse.ArgumentParser) -> None:
@@ -152,148 +127,55 @@ def _file_flags(p: argparse.ArgumentParser) -> None:
     )
 
 
-#: Recipe fields and the flags that set them (errors name the flag).
-_FLAGS = {
-    "sweep.distance_m": "--distance",
-    "sweep.aperture_deg": "--aperture",
-    "sweep.h_range_deg": "--h-range",
-    "sweep.v_range_deg": "--v-range",
-    "sweep.cols": "--cols",
-    "sweep.rows": "--rows",
-    "sweep.view": "--view",
-    "sweep.engine": "--engine",
-    "preset": "--preset",
-    "device": "--device",
-    "real": "--real",
-    "imag": "--imag",
-}
+def render_recipe(args):
+    """The recipe of the ``render`` flags: the render's aperture defaults to 0 (the whole
+    hologram) without a preset; a pixel aperture stays out of the sweep table."""
+    sweep = sweep_flags(args, _COMMON) | angle_aperture_value(args, pixel=True)
+    if args.aperture is None and not args.preset:
+        sweep["aperture_deg"] = 0.0  # render: the whole hologram; sweep: SweepParams' 6
+    return recipe_from_args(args, sweep)
 
 
-def _input_table(args) -> dict:
-    """The recipe table of the input flags (a preset, or an EXR pair with its config)."""
-    from hol2lfd_qt.errors import ParameterError
-
-    table: dict = {}
-    if args.preset:
-        if args.real or args.imag:
-            raise ParameterError("give either --preset or --real/--imag, not both", field="preset")
-        table["preset"] = str(args.preset)
-    else:
-        missing = [f"--{n}" for n in ("real", "imag", "config") if getattr(args, n) is None]
-        if missing:
-            raise ParameterError(
-                f"missing {', '.join(missing)} (or give --preset)", field=missing[0].lstrip("-")
-            )
-        table["real"], table["imag"] = str(args.real), str(args.imag)
-    if args.config:
-        table["config"] = {"file": str(args.config)}
-    return table
+def sweep_recipe(args):
+    """The recipe of the ``sweep`` flags (the preset's values where a flag is not given)."""
+    names = [f.name for f in SWEEP_FIELDS if f.flag and f.name != "aperture_deg"]
+    sweep = sweep_flags(args, names) | angle_aperture_value(args)
+    return recipe_from_args(args, sweep, device=args.device)
 
 
-def _sweep_table(args, *, single: bool, has_base: bool) -> dict:
-    """The sweep overrides given as flags."""
-    from hol2lfd_qt.errors import ParameterError
-
-    d: dict = {}
-    if args.distance is not None:
-        d["distance_m"] = args.distance
-    if isinstance(args.aperture, float):
-        d["aperture_deg"] = args.aperture
-    elif args.aperture is None and not has_base and single:
-        d["aperture_deg"] = 0.0  # render: the whole hologram; sweep: SweepParams' 6 degrees
-    elif args.aperture is not None and not single:
+def _viewpoint(args, aperture):
+    """The render's tagged viewpoint: (h, v) positions for a pixel aperture, else angles."""
+    pos = args.h_pos is not None or args.v_pos is not None
+    if isinstance(aperture, PixelAperture):
+        if args.h_angle_deg is not None or args.v_angle_deg is not None:
+            if pos:
+                raise ParameterError(
+                    "give --h-pos/--v-pos or --h-angle/--v-angle, not both", field="--h-pos"
+                )
+            # the old spelling: a pixel aperture placed by --h-angle/--v-angle
+            return PixelPosition(args.h_angle_deg or 0.0, args.v_angle_deg or 0.0)
+        return PixelPosition(args.h_pos or 0.0, args.v_pos or 0.0)
+    if pos:
         raise ParameterError(
-            "pixel-mode apertures are for single views (render); the sweep "
-            "takes an angle in degrees",
-            field="aperture",
+            "--h-pos/--v-pos place a pixel-mode aperture (--aperture RxC); "
+            "use --h-angle/--v-angle for angles",
+            field="--h-pos",
         )
-    for flag in ("engine", "view"):
-        if getattr(args, flag) is not None:
-            d[flag] = getattr(args, flag)
-    if args.float64_phase:
-        d["float64_phase"] = True
-    if single:
-        return d
-    for flag, key in (("h_range", "h_range_deg"), ("v_range", "v_range_deg")):
-        if getattr(args, flag) is not None:
-            d[key] = list(getattr(args, flag))
-    for key in ("cols", "rows"):
-        if getattr(args, key) is not None:
-            d[key] = getattr(args, key)
-    if args.grid:
-        d["grid"] = True
-    if args.skip_out_of_bounds:
-        d["skip_out_of_bounds"] = True
-    return d
-
-
-def recipe_from_args(args, *, single: bool = False):
-    """The :class:`~hol2lfd_qt.app.recipe.Recipe` the ``render``/``sweep`` flags describe
-    (through the one recipe parser; errors name the flag)."""
-    from dataclasses import replace
-
-    from hol2lfd_qt.app.parse import recipe_from_dict
-    from hol2lfd_qt.errors import ParameterError, PresetError
-
-    table = _input_table(args)
-    table["sweep"] = _sweep_table(args, single=single, has_base="preset" in table)
-    if getattr(args, "device", None):
-        table["device"] = args.device
-    try:
-        recipe = recipe_from_dict(table, base_dir=Path.cwd(), data_dir=args.data_dir)
-    except PresetError as err:
-        flag = _FLAGS.get(err.field or "")
-        if flag is None:
-            raise
-        raise ParameterError(str(err).split(": ", 1)[-1], field=flag) from err
-    if "real" in table:  # explicit files: the hologram is named after its config
-        recipe = recipe.replace(hologram_name=recipe.config.name)
-    if getattr(args, "npy", False):
-        recipe = recipe.replace(output=replace(recipe.output, npy=True))
-    if getattr(args, "png_compression", None):
-        recipe = recipe.replace(output=replace(recipe.output, png_compression=args.png_compression))
-    return recipe
+    return ViewAngles(args.h_angle_deg or 0.0, args.v_angle_deg or 0.0)
 
 
 def cmd_render(args) -> int:
-    from hol2lfd_qt.app.pipeline import load_hologram
-    from hol2lfd_qt.io.naming import nrsh_name
-    from hol2lfd_qt.optics.params import resolve_engine
-    from hol2lfd_qt.optics.sweep import render_view, write_view
-    from hol2lfd_qt.progress import TerminalBar
-
-    recipe = recipe_from_args(args, single=True)
-    config, sw = recipe.config, recipe.sweep
-    h = args.h_angle if args.h_angle is not None else 0.0
-    v = args.v_angle if args.v_angle is not None else 0.0
-    a = args.aperture if isinstance(args.aperture, tuple) else sw.aperture_deg
+    recipe = render_recipe(args)
+    sw = recipe.sweep
+    aperture = args.aperture if isinstance(args.aperture, PixelAperture) else sw.aperture
+    at = _viewpoint(args, aperture)
     engine = args.engine or (sw.engine if args.preset else "auto")
     holo = load_hologram(recipe)
-    view = render_view(
-        holo,
-        config,
-        distance_m=sw.distance_m,
-        h_angle_deg=h,
-        v_angle_deg=v,
-        aperture_deg=a,
-        view=sw.view,
-        engine=resolve_engine(engine, sw.view, a),
-        float64_phase=sw.float64_phase,
-        on_progress=TerminalBar("render"),
+    view = render_one(
+        recipe, holo, at, aperture=aperture, engine=engine, on_progress=TerminalBar("render")
     )
-    out = args.out if args.out is not None else Path(".")
-    if out.suffix.lower() != ".png":
-        prefix = str(config.extra.get("name_prefix", "") or "")
-        stem = nrsh_name(
-            config.name,
-            h_angle_deg=h,
-            v_angle_deg=v,
-            aperture=a,
-            distance_m=sw.distance_m,
-            prefix=prefix,
-        )
-        out = out / f"{stem}.png"
-    write_view(view, config, out, npy=args.npy)
+    out = view_file(recipe, at, aperture, args.out)
+    write_one(recipe, view, out)
     print(out)
     return 0
 
@@ -336,12 +218,7 @@ class SweepClock:
 
 
 def cmd_sweep(args) -> int:
-    from hol2lfd_qt.app.outputs import files_under, owned_files
-    from hol2lfd_qt.app.pipeline import run_recipe_staged
-    from hol2lfd_qt.errors import Cancelled
-    from hol2lfd_qt.progress import TerminalBar, drive
-
-    recipe = recipe_from_args(args)
+    recipe = sweep_recipe(args)
     signals = getattr(args, "cancel", None)  # the CLI's SIGINT/SIGTERM token
     if signals is not None:
         signals.cooperative = True
@@ -358,8 +235,8 @@ def cmd_sweep(args) -> int:
         recipe,
         args.out,
         overwrite=args.overwrite,
-        write_views=not args.quilt_only,
-        write_quilt=args.quilt or args.quilt_only,
+        write_views=recipe.output.views and not args.quilt_only,
+        write_quilt=args.quilt or args.quilt_only or not recipe.output.views,
         data_dir=args.data_dir,
         cancel=signals.token if signals is not None else None,
     )
@@ -386,84 +263,4 @@ def cmd_sweep(args) -> int:
         print(result.files["views"])
     if "quilt" in result.files:
         print(result.files["quilt"])
-    return 0
-
-
-# -- focus (fast-engine autofocus) --------------------------------------------------------
-
-
-def register_focus(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "focus", help="find the reconstruction distance of best focus (autofocus over a z range)"
-    )
-    p.add_argument("real", type=Path, help="real-part EXR")
-    p.add_argument("imag", type=Path, help="imaginary-part EXR")
-    p.add_argument("--config", type=Path, required=True, help="NRSH config (.txt)")
-    p.add_argument(
-        "--z-range",
-        type=float,
-        nargs=2,
-        required=True,
-        metavar=("MIN", "MAX"),
-        help="search range in metres",
-    )
-    p.add_argument(
-        "--h-angle",
-        type=float,
-        default=0.0,
-        metavar="DEG",
-        help="direction of the band used (default 0)",
-    )
-    p.add_argument(
-        "--aperture",
-        type=float,
-        default=0.0,
-        metavar="DEG",
-        help="half-angle of the band (default 0: the whole hologram)",
-    )
-    p.add_argument(
-        "--metric", default="tenengrad", choices=["tenengrad", "variance", "concentration"]
-    )
-    p.add_argument(
-        "--roi",
-        type=float,
-        nargs=4,
-        metavar=("X0", "Y0", "X1", "Y1"),
-        help="region the metric looks at, fractions of width/height (y down)",
-    )
-    p.add_argument("-o", "--out", type=Path, help="write a plot of the metric (PNG)")
-    p.set_defaults(func=cmd_focus)
-
-
-def cmd_focus(args) -> int:
-    from hol2lfd_qt.errors import ParameterError
-    from hol2lfd_qt.io.exr import read_pair
-    from hol2lfd_qt.io.nrsh_config import load_config
-    from hol2lfd_qt.optics.focus import autofocus, plot_focus
-    from hol2lfd_qt.progress import TerminalBar, drive
-
-    if args.out is not None and args.out.suffix.lower() != ".png":
-        raise ParameterError(f"the plot is a PNG file, got {args.out}", field="out")
-    config = load_config(args.config)
-    holo = read_pair(
-        args.real, args.imag, pitch=config.pixel_pitch, wavelengths=config.wlen, name=config.name
-    )
-    res = drive(
-        autofocus(
-            holo,
-            config,
-            z_range_m=tuple(args.z_range),
-            h_angle_deg=args.h_angle,
-            aperture_deg=args.aperture,
-            metric=args.metric,
-            roi=tuple(args.roi) if args.roi else None,
-        ),
-        TerminalBar("focus"),
-    )
-    if args.out is not None:
-        plot_focus(res, args.out, title=f"{holo.name}: {args.metric}")
-    print(
-        f"best distance: {res.best_m:.6g} m (depth of focus {res.depth_of_focus_m:.3g} m, "
-        f"{len(res.distances_m)} distances)"
-    )
     return 0

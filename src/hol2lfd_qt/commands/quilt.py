@@ -6,6 +6,19 @@ import argparse
 import re
 from pathlib import Path
 
+from hol2lfd_qt.app.quilts import (
+    export_go,
+    layout_for,
+    load_quilt,
+    native_image,
+    quilt_filename,
+    quilt_from_views,
+    save_quilt,
+    virtual_lens_view,
+)
+from hol2lfd_qt.app.recipe import device_model
+from hol2lfd_qt.errors import ParameterError
+
 PLAYLIST_NAME = "playlist.m3u"
 _IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".npy")
 
@@ -80,7 +93,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("quilts", type=Path, nargs="+", metavar="QUILT", help="quilt files, in order")
     p.add_argument("--duration", type=float, default=10.0, help="seconds per quilt (default 10)")
     p.add_argument("--zoom", type=float, default=1.0, help="zoom (default 1)")
-    p.add_argument("--focus", type=float, default=0.0, help="focus offset (default 0)")
+    p.add_argument(
+        "--display-focus",
+        "--focus",
+        dest="display_focus",
+        type=float,
+        default=0.0,
+        help="the display's focus offset in the sidecars (default 0; --focus is the old spelling)",
+    )
     p.add_argument(
         "--overwrite",
         action="store_true",
@@ -108,8 +128,6 @@ def _read_view(path: Path):
 
     import numpy as np
 
-    from hol2lfd_qt.errors import ParameterError
-
     if not path.is_file():
         raise ParameterError(f"{path}: view file not found", field="views")
     try:
@@ -134,7 +152,6 @@ def _read_view(path: Path):
 
 def collect_views(views_dir: Path) -> tuple[list[Path], dict]:
     """View files in quilt order, and the views.json document (``{}`` without one)."""
-    from hol2lfd_qt.errors import ParameterError
 
     if not views_dir.is_dir():
         raise ParameterError(f"{views_dir}: not a folder", field="views_dir")
@@ -163,7 +180,6 @@ def _view_images(files: list[Path], doc: dict, layout, views_dir: Path) -> dict:
     """View index -> image. With views.json the indices are its own (skipped views
     missing, padded by :func:`~hol2lfd_qt.app.pipeline.tile_views`); without, the files
     in natural order must fill the quilt."""
-    from hol2lfd_qt.errors import ParameterError
 
     if doc.get("views"):
         indices = [int(v.get("index", 0)) for v in doc["views"]]
@@ -182,26 +198,14 @@ def _view_images(files: list[Path], doc: dict, layout, views_dir: Path) -> dict:
 
 
 def _layout(args, doc: dict):
-    """The quilt layout from ``--device``, else ``--cols/--rows`` (views.json, 8 × 6)
-    and ``--tile``/``--thesis`` (420 × 560)."""
-    from hol2lfd_qt.errors import ParameterError
-    from hol2lfd_qt.quilt import QuiltLayout
-
-    if args.device:  # the recipe's layout rule (app.recipe.Recipe.layout) for a device
-        from hol2lfd_qt.lgp.models import get_model
-
-        model = get_model(args.device).quilt
+    """The quilt layout (:func:`hol2lfd_qt.app.quilts.layout_for`, the one rule): from
+    ``--device``, else ``--cols/--rows`` (views.json, 8 × 6) and ``--tile``/``--thesis``
+    (420 × 560)."""
+    if args.device:
+        model = device_model(args.device, field="--device", error=ParameterError).quilt
         cols = args.cols or int(doc.get("cols") or model.cols)
         rows = args.rows or int(doc.get("rows") or model.rows)
-        if (cols, rows) == (model.cols, model.rows):
-            return model
-        return QuiltLayout(
-            cols,
-            rows,
-            cols * model.tile_width,
-            rows * model.tile_height,
-            quilt_aspect=model.aspect,
-        )
+        return layout_for(cols, rows, args.device)
     cols = args.cols or int(doc.get("cols") or 8)
     rows = args.rows or int(doc.get("rows") or 6)
     if args.thesis:
@@ -213,17 +217,14 @@ def _layout(args, doc: dict):
         tile = (int(match[1]), int(match[2]))
     else:
         tile = (420, 560)
-    return QuiltLayout.from_tiles(cols, rows, *tile)
+    return layout_for(cols, rows, width=cols * tile[0], height=rows * tile[1])
 
 
 def cmd_quilt(args) -> int:
-    from hol2lfd_qt.app.pipeline import tile_views
-    from hol2lfd_qt.quilt import assemble, quilt_filename, save_quilt
-
     files, doc = collect_views(args.views_dir)
     layout = _layout(args, doc)
-    views = tile_views(_view_images(files, doc, layout, args.views_dir), layout.n_views)
-    quilt = assemble(views, layout, fit=args.fit, tone=args.tone)
+    images = _view_images(files, doc, layout, args.views_dir)
+    quilt = quilt_from_views(images, layout, fit=args.fit, tone=args.tone)
     name = args.name or (doc.get("hologram") or {}).get("name") or args.views_dir.resolve().name
     out = args.out or args.views_dir / quilt_filename(name, layout)
     metadata = {
@@ -253,7 +254,6 @@ def cmd_interleave(args) -> int:
     from hol2lfd_qt.io.atomic import atomic_path
     from hol2lfd_qt.lgp.calibration import Calibration
     from hol2lfd_qt.lgp.discovery import find_calibration
-    from hol2lfd_qt.quilt import load_quilt, native_image, virtual_lens_view
 
     quilt, layout, _ = load_quilt(args.quilt)
     if args.calibration == "mock":
@@ -281,14 +281,12 @@ def cmd_interleave(args) -> int:
 
 
 def cmd_export_go(args) -> int:
-    from hol2lfd_qt.quilt import export_go
-
     result = export_go(
         args.out,
         args.quilts,
         duration_s=args.duration,
         zoom=args.zoom,
-        focus=args.focus,
+        focus=args.display_focus,
         overwrite=args.overwrite,
     )
     print(f"wrote {result.folder}: {len(result.quilts)} quilts, sidecars and {PLAYLIST_NAME}")

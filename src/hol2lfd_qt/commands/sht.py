@@ -6,6 +6,25 @@ import argparse
 import sys
 from pathlib import Path
 
+from hol2lfd_qt.app.fields import FIELDS
+from hol2lfd_qt.app.sht import (
+    SHTSpec,
+    default_view_pixels,
+    direct_field,
+    load_points_csv,
+    save_field_maps,
+    save_field_npz,
+    sht_field,
+    sht_layout,
+    sht_plan,
+    sht_quilt,
+    sht_views,
+    write_sht_views,
+)
+from hol2lfd_qt.app.views import AngleAperture
+from hol2lfd_qt.errors import SHTError
+from hol2lfd_qt.progress import TerminalBar, drive
+
 
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
@@ -107,11 +126,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="image side in pixels (default: at least 256 and 2x the aperture samples)",
     )
     p.add_argument(
+        "--focus-depth",
         "--focus",
+        dest="focus_depth",
         type=float,
         default=0.0,
         metavar="M",
-        help="depth of the plane in focus along each view direction (m)",
+        help="depth of the plane in focus along each view direction (m); --focus is the "
+        "old spelling",
     )
     p.add_argument("--quilt", action="store_true", help="also assemble and save a quilt")
     p.add_argument(
@@ -120,56 +142,37 @@ def register(sub: argparse._SubParsersAction) -> None:
         nargs=2,
         default=None,
         metavar=("W", "H"),
-        help="quilt size in pixels (default: 420x560 tiles)",
+        help="quilt size in pixels (default: the layout rule: 420x560 tiles, or --device's)",
+    )
+    p.add_argument(
+        "--device",
+        metavar="MODEL",
+        help="a Looking Glass model (go, portrait, ...): the quilt follows its default "
+        "quilt, as the sweep's does",
     )
     p.add_argument("-o", "--out", type=Path, required=True, metavar="DIR")
     p.set_defaults(func=cmd_views)
 
 
 def _compute(args):
-    import warnings
-
-    from hol2lfd_qt.errors import SHTError
-    from hol2lfd_qt.progress import TerminalBar, drive
-    from hol2lfd_qt.sht import (
-        DEFAULT_BACKEND,
-        SHTAccuracyWarning,
-        load_points_csv,
-        plan,
-        spherical_field,
-    )
-
-    if not args.wavelength > 0:
-        raise SHTError(f"--wavelength: must be > 0 m, got {args.wavelength}")
-    if not args.radius > 0:
-        raise SHTError(f"--radius: must be > 0 m, got {args.radius}")
-    pc = load_points_csv(args.points)
-    backend = args.backend or DEFAULT_BACKEND
-    kw = dict(
+    spec = SHTSpec(
         wavelength_m=args.wavelength,
         radius_m=args.radius,
         lmax=args.lmax,
         kernel=args.kernel,
-        backend=backend,
+        backend=args.backend,
     )
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", SHTAccuracyWarning)
-        pl = plan(pc, **kw)
+    pc = load_points_csv(args.points)
+    pl, warned = sht_plan(spec, pc)
     print(f"{args.points.name}: {pc.n} points; {pl.describe()}", file=sys.stderr)
-    for w in caught:
-        print(f"hol2lfd sht: warning: {w.message}", file=sys.stderr)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", SHTAccuracyWarning)  # reported above
-        gen = spherical_field(pc, **kw)
-    sph = drive(gen, TerminalBar("sht field"))
+    for w in warned:
+        print(f"hol2lfd sht: warning: {w}", file=sys.stderr)
+    sph = drive(sht_field(spec, pc), TerminalBar("sht field"))
     return pc, pl, sph
 
 
 def cmd_field(args) -> int:
     import numpy as np
-
-    from hol2lfd_qt.errors import SHTError
-    from hol2lfd_qt.sht import direct_field, save_field_maps, save_field_npz
 
     if args.out.suffix != ".npz":
         raise SHTError(f"{args.out}: the output must be an .npz file")
@@ -193,61 +196,46 @@ def cmd_field(args) -> int:
 
 
 def cmd_views(args) -> int:
-    import math
-
     import numpy as np
-
-    from hol2lfd_qt.errors import SHTError
-    from hol2lfd_qt.progress import TerminalBar, drive
-    from hol2lfd_qt.sht import iter_views
 
     if args.cols < 1 or args.rows < 1:
         raise SHTError(f"--cols/--rows: must be >= 1, got {args.cols} x {args.rows}")
-    if not 0 < args.aperture < 90:
-        raise SHTError(f"--aperture: must be in (0, 90) degrees, got {args.aperture}")
+    if not 0 < args.aperture < FIELDS["aperture_deg"].hi:  # ψ of the table, and not 0
+        raise SHTError(
+            f"--aperture: must be in (0, {FIELDS['aperture_deg'].hi:g}) degrees, "
+            f"got {args.aperture}"
+        )
+    aperture = AngleAperture(args.aperture)
+    # check the quilt before any work
+    layout = None
+    if args.quilt:
+        layout = sht_layout(args.cols, args.rows, size=args.quilt_size, device=args.device)
     pc, pl, sph = _compute(args)
     n = args.cols * args.rows
     angles = np.linspace(args.h_range[0], args.h_range[1], n)
     fov = args.fov or 2.2 * pl.object_radius_m
-    need = 2 * int(math.floor(math.sin(math.radians(args.aperture)) * fov / sph.wavelength_m)) + 1
-    pixels = args.pixels or max(256, 2 * need + (2 * need) % 2)
+    pixels = args.pixels or default_view_pixels(
+        aperture_deg=args.aperture, fov_m=fov, wavelength_m=sph.wavelength_m
+    )
     views = drive(
-        iter_views(
+        sht_views(
             sph,
             h_angles_deg=angles,
-            aperture_deg=args.aperture,
+            aperture=aperture,
             fov_m=fov,
             n_pixels=pixels,
-            focus_m=args.focus,
+            focus_depth_m=args.focus_depth,
         ),
         TerminalBar("sht views"),
     )
-    # check the quilt before writing anything
-    layout = None
-    if args.quilt:
-        from hol2lfd_qt.app.specs import PORTRAIT_TILE
-        from hol2lfd_qt.quilt import QuiltLayout, assemble, quilt_filename, save_quilt
-
-        if args.quilt_size:
-            layout = QuiltLayout(args.cols, args.rows, *args.quilt_size)
-        else:
-            layout = QuiltLayout.from_tiles(args.cols, args.rows, *PORTRAIT_TILE)
     out = args.out
-    from PIL import Image
-
-    from hol2lfd_qt.io.atomic import atomic_path
-
     stem = args.points.stem
-    for i, (ang, v) in enumerate(zip(angles, views, strict=True)):
-        path = out / f"{stem}_view{i:03d}_h{ang:+07.2f}.png"
-        with atomic_path(path) as tmp:
-            Image.fromarray(np.clip(np.rint(v * 65535), 0, 65535).astype(np.uint16)).save(tmp)
+    write_sht_views(views, angles, out, stem)
     print(
         f"{n} views ({pixels}x{pixels}, fov {fov * 1e6:.3g} um, aperture "
         f"{args.aperture:g} deg) in {out}"
     )
     if layout is not None:
-        quilt = assemble(views, layout)
         meta = {
             "source": str(args.points),
             "method": "sht",
@@ -259,6 +247,5 @@ def cmd_views(args) -> int:
             "aperture_deg": args.aperture,
             "fov_m": fov,
         }
-        qpath = save_quilt(out / quilt_filename(stem, layout), quilt, layout, meta)
-        print(qpath)
+        print(sht_quilt(views, layout, out, stem, meta))
     return 0

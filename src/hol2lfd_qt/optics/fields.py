@@ -108,6 +108,10 @@ class Field:
 
         >>> FIELDS["cols"].bounds()
         '1 <= x <= 256'
+
+        Returns
+        -------
+        str
         """
         parts = []
         if self.lo is not None:
@@ -118,7 +122,13 @@ class Field:
         return "".join(parts) if len(parts) > 1 else ""
 
     def expected(self) -> str:
-        """What a valid value is, in words (the start of every error about this field)."""
+        """What a valid value is, in words (the start of every error about this field).
+
+        Returns
+        -------
+        str
+            e.g. ``a number of degrees, 0 <= x < 89``.
+        """
         if self.kind == "bool":
             return "true or false"
         if self.kind == "choice":
@@ -132,7 +142,17 @@ class Field:
 
     # -- checks -------------------------------------------------------------------------
     def in_bounds(self, x: float) -> bool:
-        """Whether the number ``x`` is within the bounds."""
+        """Whether the number ``x`` is within the bounds.
+
+        Parameters
+        ----------
+        x : float
+            The number.
+
+        Returns
+        -------
+        bool
+        """
         if self.lo is not None and (x < self.lo or (self.lo_open and x == self.lo)):
             return False
         return not (self.hi is not None and (x > self.hi or (self.hi_open and x == self.hi)))
@@ -369,7 +389,17 @@ FIELDS: dict[str, Field] = {f.name: f for f in (*SWEEP_FIELDS, *VIEW_FIELDS)}
 
 
 def field(name: str) -> Field:
-    """The field called ``name`` (KeyError naming the known ones otherwise)."""
+    """The field called ``name`` (KeyError naming the known ones otherwise).
+
+    Parameters
+    ----------
+    name : str
+        A field of :data:`FIELDS`.
+
+    Returns
+    -------
+    Field
+    """
     try:
         return FIELDS[name]
     except KeyError:
@@ -383,5 +413,19 @@ def check(name: str, value: Any, **kw):
     Traceback (most recent call last):
     ...
     hol2lfd_qt.errors.ParameterError: cols: expected an integer, 1 <= x <= 256, got 300
+
+    Parameters
+    ----------
+    name : str
+        A field of :data:`FIELDS`.
+    value : object
+        The value.
+    **kw
+        ``where``, ``path``, ``error`` of :meth:`Field.check`.
+
+    Returns
+    -------
+    object
+        The normalised value.
     """
     return field(name).check(value, **kw)

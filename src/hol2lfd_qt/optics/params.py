@@ -119,6 +119,15 @@ def aperture_of(value) -> Aperture:
 
     >>> aperture_of(6), aperture_of((8, 16))
     (AngleAperture(deg=6.0), PixelAperture(rows=8, cols=16))
+
+    Parameters
+    ----------
+    value : float, (int, int), AngleAperture or PixelAperture
+        ψ in degrees, or NRSH's ``(rows, cols)``.
+
+    Returns
+    -------
+    AngleAperture or PixelAperture
     """
     if isinstance(value, AngleAperture | PixelAperture):
         return value

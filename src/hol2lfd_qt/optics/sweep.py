@@ -328,6 +328,21 @@ def view_check(hologram, index, distance_m, h_angle_deg, v_angle_deg, aperture_d
     Returns
     -------
     ViewCheck
+
+    Parameters
+    ----------
+    hologram : Hologram
+        Its shape, pitch and wavelengths.
+    index : int
+        The view's tile index.
+    distance_m : float
+        Reconstruction distance z, metres.
+    h_angle_deg, v_angle_deg : float
+        θ, φ in degrees (pixel mode: the position h, v in [−1, 1]).
+    aperture_deg : float or (int, int)
+        ψ in degrees, or NRSH's pixel window.
+    view : str
+        The view model.
     """
     if view == "orthographic":
         a = float(aperture_deg)

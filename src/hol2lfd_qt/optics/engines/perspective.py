@@ -15,6 +15,7 @@ docs/fast_engine.md gives the derivation and the measured error.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -28,7 +29,7 @@ from hol2lfd_qt.optics.engines.perspective_plan import (  # noqa: F401  (re-expo
 from hol2lfd_qt.optics.kernels import aperture as ap
 from hol2lfd_qt.optics.kernels import propagation as prop
 from hol2lfd_qt.optics.kernels.backend import map_threads, workers
-from hol2lfd_qt.progress import Progress
+from hol2lfd_qt.progress import Progress, relay
 from hol2lfd_qt.progress import drive as _drive
 
 
@@ -362,15 +363,10 @@ class PerspectiveViews:
                 apod=cfg.apod,
                 check=check,
             )
-            n = 0
-            while True:
-                try:
-                    step = next(gen)
-                except StopIteration as stop:
-                    u = stop.value
-                    break
-                n += 1
-                yield Progress("fft", n, 3, str(step))
+            steps = itertools.count(1)
+            u = yield from relay(
+                gen, lambda step, steps=steps: Progress("fft", next(steps), 3, str(step))
+            )
             inten = (np.abs(u) ** 2).astype(np.float64)
             binned = sm.bin_to_grid(inten, (n_out_y, n_out_x)).astype(np.float32)
             out.append(self._amp_from_intensity(binned))
