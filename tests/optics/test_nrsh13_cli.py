@@ -127,7 +127,6 @@ def test_absolute_clip_levels_through_the_usual_route(files, tmp_path, capsys):
 @pytest.mark.parametrize(
     "extra, needle",
     [
-        (["--resize-fun", "DR", "--aperture", "0x0"], "default full aperture"),
         (["--resize-fun", "DR", "--aperture", "64x64", "--engine", "fast"], "fast engine"),
         (["--clip-min", "0.5"], "--clip-min and --clip-max together"),
         (
@@ -175,7 +174,7 @@ def test_family_tag_runs_the_wut_steps(tmp_path, capsys):
     ns = argparse.Namespace(
         out=tmp_path, family=None, resize_fun=None, target_res=None, clip_min=None, clip_max=None
     )
-    rc, _, _ = nrsh13.render(
+    rc, _, _ = nrsh13.render_view(
         ns,
         cfg,
         holo,

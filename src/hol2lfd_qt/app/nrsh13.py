@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 from hol2lfd_qt.errors import ParameterError
 from hol2lfd_qt.optics.engines.nrsh_run import RunResult, nrsh_run, view_table
 from hol2lfd_qt.optics.engines.reference_nrsh13 import prepare_hologram, steps_for
+from hol2lfd_qt.optics.fields import FIELDS, NRSH13_FIELDS
 from hol2lfd_qt.optics.kernels.nrsh13 import (
     DIRECTIONS,
     USAGE_MODES,
@@ -23,9 +24,12 @@ from hol2lfd_qt.optics.kernels.nrsh13 import (
     Steps,
     reference_reason,
 )
+from hol2lfd_qt.optics.kernels.postprocess import write_png
 
 __all__ = [
     "DIRECTIONS",
+    "FIELDS",
+    "NRSH13_FIELDS",
     "USAGE_MODES",
     "Plan",
     "RunOptions",
@@ -35,6 +39,7 @@ __all__ = [
     "plan",
     "render_one",
     "view_table",
+    "write_png",
 ]
 
 

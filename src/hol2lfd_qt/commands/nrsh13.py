@@ -32,7 +32,7 @@ def add_render_flags(p) -> None:
     p : argparse.ArgumentParser
     """
     from hol2lfd_qt.app.fields import add_flag
-    from hol2lfd_qt.optics.fields import NRSH13_FIELDS
+    from hol2lfd_qt.app.nrsh13 import NRSH13_FIELDS
 
     g = p.add_argument_group("NRSH 13 (low resolution, absolute clip levels)")
     for f in NRSH13_FIELDS:
@@ -44,8 +44,8 @@ def add_render_flags(p) -> None:
 
 def _values(args) -> dict:
     from hol2lfd_qt.app.fields import flag_values
+    from hol2lfd_qt.app.nrsh13 import NRSH13_FIELDS
     from hol2lfd_qt.errors import ParameterError
-    from hol2lfd_qt.optics.fields import NRSH13_FIELDS
 
     v = flag_values(args, NRSH13_FIELDS)
     if ("clip_min" in v) != ("clip_max" in v):
@@ -53,12 +53,42 @@ def _values(args) -> dict:
     return v
 
 
-def render(args, config, holo, *, distance_m, h, v, aperture, engine, float64_phase):
+def render(args, recipe, holo, at, aperture, engine):
+    """``render``'s hook: NRSH 13's steps when a flag or the family needs them.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+    recipe : Recipe
+    holo : Hologram
+    at : ViewAngles or PixelPosition
+    aperture : AngleAperture or PixelAperture
+    engine : str
+
+    Returns
+    -------
+    (int or None, Hologram, Recipe)
+        The exit code when the view was written here (reference-only steps), else None
+        with the hologram and recipe for the usual route.
+    """
+    h, v = at.engine_value
+    done, holo, config = render_view(
+        args, recipe.config, holo, distance_m=recipe.sweep.distance_m, h=h, v=v,
+        aperture=aperture.engine_value, engine=engine,
+        float64_phase=recipe.sweep.float64_phase,
+    )  # fmt: skip
+    if config is not recipe.config:
+        recipe = recipe.replace(config=config)
+    return done, holo, recipe
+
+
+def render_view(args, config, holo, *, distance_m, h, v, aperture, engine, float64_phase):
     """Render through NRSH 13's steps when a flag or the family needs them.
 
     Parameters
     ----------
     args : argparse.Namespace
+        ``out``, ``family`` and the NRSH 13 flags.
     config : NRSHConfig
     holo : Hologram
     distance_m, h, v : float
@@ -73,7 +103,6 @@ def render(args, config, holo, *, distance_m, h, v, aperture, engine, float64_ph
         with the hologram and config for the usual route.
     """
     from hol2lfd_qt.app import nrsh13
-    from hol2lfd_qt.optics.kernels.postprocess import write_png
 
     family = getattr(args, "family", None) or getattr(holo, "family", "") or ""
     opts = nrsh13.options_from(_values(args), family=family)
@@ -94,7 +123,7 @@ def render(args, config, holo, *, distance_m, h, v, aperture, engine, float64_ph
     out = args.out if args.out is not None else Path(".")
     if out.suffix.lower() != ".png":
         out = out / name
-    write_png(out, image)
+    nrsh13.write_png(out, image)
     print(out)
     return 0, holo, config
 
@@ -163,9 +192,9 @@ def cmd_nrsh_run(args) -> int:
 
     from hol2lfd_qt.app import nrsh13
     from hol2lfd_qt.app.fields import flag_values
+    from hol2lfd_qt.app.nrsh13 import FIELDS, NRSH13_FIELDS
     from hol2lfd_qt.io.nrsh_config import load_config
     from hol2lfd_qt.io.source import open_source
-    from hol2lfd_qt.optics.fields import FIELDS, NRSH13_FIELDS
 
     config = load_config(args.config)
     values = flag_values(args, [f for f in NRSH13_FIELDS if f.name in ("resize_fun", "target_res")])

@@ -104,6 +104,15 @@ def view_table(mode: str, distances, apertures, h_pos, v_pos) -> list[tuple]:
     return [(pick[0][k], pick[2][k], pick[3][k], pick[1][k]) for k in range(n)]
 
 
+def _dynamic(steps, o: RunOptions) -> str | None:
+    """The ffmpeg of a dynamic run (its fps checked), None for other modes."""
+    if steps.usagemode != "dynamic":
+        return None
+    if isinstance(o.fps, bool) or not isinstance(o.fps, int) or o.fps <= 0:
+        raise ParameterError(f"fps must be a positive integer, got {o.fps!r}", field="fps")
+    return _ffmpeg()
+
+
 def _ffmpeg() -> str:
     exe = shutil.which("ffmpeg")
     if exe:
@@ -235,11 +244,7 @@ def nrsh_run(
     if steps.usagemode == "complex":
         return _complex_run(hologram, config, _as_list(distances), steps, o, out)
     views = view_table(steps.usagemode, distances, apertures, h_pos, v_pos)
-    if steps.usagemode == "dynamic" and (
-        isinstance(o.fps, bool) or not isinstance(o.fps, int) or o.fps <= 0
-    ):
-        raise ParameterError(f"fps must be a positive integer, got {o.fps!r}", field="fps")
-    ffmpeg = _ffmpeg() if steps.usagemode == "dynamic" else None
+    ffmpeg = _dynamic(steps, o)
     views, ratio = _targetres(_dr_apertures(views, hologram, steps), hologram, config, steps, o)
     engine = _engines(prepare_hologram(hologram, steps), config, steps, o, ratio, float64_phase)
     _check_views(engine, views, skip=steps.lowresmode == "targetres")
