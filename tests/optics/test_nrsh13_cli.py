@@ -199,10 +199,6 @@ def test_family_tag_runs_the_wut_steps(tmp_path, capsys):
         )
         amp.append(np.abs(dc_filter.apply_dc_filter(u.astype(np.complex128), "wut", 0.15)))
     a = np.stack(amp, axis=2)
-    from hol2lfd_qt.optics.engines.reference import ReferenceEngine
-
-    eng = ReferenceEngine(holo.as_complex(), cfg, distance_m=0.5)
-    a = np.stack([eng._to_common_grid(c, a[:, :, c].astype(np.float32)) for c in range(3)], 2)
     a = wut.twin_filter(
         wut.colour_align(a, wlen=holo.wavelengths, ref_wave_rad=1.06, pixel_pitch=3.45e-6), "L"
     )

@@ -65,9 +65,7 @@ def test_wut_view_is_dc_filter_alignment_and_twin_filter():
         )
         amp.append(np.abs(dc_filter.apply_dc_filter(u.astype(np.complex128), "wut", 0.3)))
     a = np.stack(amp, axis=2)
-    # the engine resamples Fourier-Fresnel colours onto one grid (the port's choice, before
-    # 3a): compare with that resampling applied
-    a = np.stack([eng._to_common_grid(c, a[:, :, c].astype(np.float32)) for c in range(3)], 2)
+    # NRSH keeps each colour on its own Fresnel grid: the alignment rescales red and green
     a = wut.colour_align(
         a,
         wlen=WLEN,

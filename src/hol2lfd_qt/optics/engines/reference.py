@@ -354,7 +354,8 @@ class ReferenceEngine(Nrsh13Mixin, OrthographicMixin, EngineBase):
                 if square:
                     np.multiply(dst, dst, out=dst)
                 continue
-            channels.append(self._to_common_grid(c, amplitude(u, intensity=square)))
+            a = amplitude(u, intensity=square)
+            channels.append(a if self.keeps_colour_grids else self._to_common_grid(c, a))
         return out if out is not None else np.stack(channels, axis=2)
 
     def _wrap(self, gen, total):

@@ -176,6 +176,13 @@ class Nrsh13Mixin:
     resize_ratio = None
 
     @property
+    def keeps_colour_grids(self) -> bool:
+        """Whether the colours stay on their own Fresnel grids (``wut_disp``): NRSH's colour
+        alignment magnifies red and green onto blue's grid itself, so the port's common-grid
+        resampling would do it twice."""
+        return self.steps is not None and self.steps.wut
+
+    @property
     def defers_square(self) -> bool:
         """Whether |U|² waits for step 3c (NRSH 13 steps are on)."""
         return self.steps is not None
