@@ -206,3 +206,25 @@ def test_wut_odd_sizes_pass_with_fourier_fresnel():
                      ref_wave_rad=1.0)  # fmt: skip
     eng = ReferenceEngine(h, cfg, distance_m=0.5, steps=steps_for(h, cfg, RunOptions("wut_disp")))
     assert eng.view_image().image.shape == (14, 16, 3)
+
+
+def test_colour_alignment_brings_the_colours_of_a_point_together():
+    """A Fourier hologram of one off-axis point: each colour reconstructs it at
+    N·x0·p/(λ_c·r) pixels from the centre (its own Fresnel grid); after NRSH's alignment
+    red and green land where blue does (physics, not a restatement)."""
+    n, p, r = 64, 10e-6, 0.5
+    x0 = 12 * WLEN[2] * r / (n * p)  # 12 pixels on blue's grid
+    x = (np.arange(n) - n / 2) * p
+    f = np.stack([np.repeat(np.exp(2j * np.pi * x0 * x / (lam * r))[None, :], n, 0)
+                  for lam in WLEN], axis=2).astype(np.complex64)  # fmt: skip
+    h = Hologram(f, (p, p), WLEN)
+    cfg = NRSHConfig(wlen=WLEN, pixel_pitch=(p,), method="fourier-fresnel", ref_wave_rad=r,
+                     extra={"dc_filter_size": (0.0,)})  # fmt: skip
+    own = [np.abs(fres.fourier_fresnel(h.channel(c), pitch=(p, p), wavelength_m=WLEN[c],
+                                       distance_m=r, ref_wave_rad=r)) for c in range(3)]  # fmt: skip
+    peaks_before = [int(np.argmax(a[n // 2])) - n // 2 for a in own]
+    assert peaks_before == [9, 10, 12]  # 12·λ2/λ0 = 8.72, 12·λ2/λ1 = 10.38
+    eng = ReferenceEngine(h, cfg, distance_m=r, steps=steps_for(h, cfg, RunOptions("wut_disp")))
+    img = _view(eng)
+    peaks = [int(np.argmax(img[n // 2, :, c])) - n // 2 for c in range(3)]
+    assert all(abs(k - 12) <= 1 for k in peaks), peaks
