@@ -228,3 +228,20 @@ def test_colour_alignment_brings_the_colours_of_a_point_together():
     img = _view(eng)
     peaks = [int(np.argmax(img[n // 2, :, c])) - n // 2 for c in range(3)]
     assert all(abs(k - 12) <= 1 for k in peaks), peaks
+
+
+def test_wut_dc_filter_removes_the_zero_order_and_keeps_the_image():
+    """A Fourier hologram of a bias (the zero order, reconstructed at the centre) plus an
+    off-axis point: the wut notch of size 0.3 zeroes the centre, the point stays."""
+    n, p, r = 64, 10e-6, 0.5
+    j = np.arange(n)
+    f = (1 + np.exp(2j * np.pi * 20 * j / n))[None, :, None].repeat(n, 0).astype(np.complex64)
+    h = Hologram(f, (p, p), WLEN[:1])
+    cfg = NRSHConfig(wlen=WLEN[:1], pixel_pitch=(p,), method="fourier-fresnel", ref_wave_rad=r,
+                     extra={"dc_filter_size": (0.3,)})  # fmt: skip
+    plain = _view(ReferenceEngine(h, cfg, distance_m=r))[:, :, 0]
+    img = _view(ReferenceEngine(h, cfg, distance_m=r,
+                                steps=steps_for(h, cfg, RunOptions("wut_disp"))))[:, :, 0]  # fmt: skip
+    assert plain[32, 32] == pytest.approx(n * n, rel=1e-5)  # the zero order
+    assert img[32, 32] == 0
+    assert img[32, 52] == pytest.approx(plain[32, 52], rel=1e-6) == pytest.approx(n * n, rel=1e-5)
