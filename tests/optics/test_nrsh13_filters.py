@@ -200,3 +200,20 @@ def test_twin_filter_halves():
     assert wut.twin_filter(a, "") is a
     with pytest.raises(ParameterError, match="expected img_flt to be R or L"):
         wut.twin_filter(a, "x")
+
+
+def test_prefilter_recovers_the_object_wave_of_an_off_axis_hologram():
+    """H = |R + O|² with a reference R = exp(iπk/2) (a quarter-band tilt along the rows):
+    the pre-filter keeps R*·O's sideband, so its output is the object wave O on every other
+    row (normalised), its phase ramp along the columns included."""
+    n = 64
+    k = np.arange(n)[:, None]
+    j = np.arange(32)[None, :]
+    obj = 0.05 * np.exp(-((k - 32) ** 2) / (2 * 10**2)) * np.exp(2j * np.pi * 3 * j / 32)
+    holo = np.abs(np.exp(1j * np.pi / 2 * k) + obj) ** 2
+    out = binary.prefilter(holo, offaxisfilter="h")
+    expect = np.abs(obj[::2]) / np.linalg.norm(obj[::2])
+    assert np.abs(np.abs(out) - expect).max() < 0.03 * expect.max()
+    ramp = np.angle(out[16, 1:] / out[16, :-1])
+    assert abs(ramp.mean() - 2 * np.pi * 3 / 32) < 2e-3
+    assert np.abs(ramp - 2 * np.pi * 3 / 32).max() < 0.05
