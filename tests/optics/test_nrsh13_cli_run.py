@@ -99,3 +99,35 @@ def test_wut_display_bmp_with_the_family(tmp_path):
     expect = quantise(a.astype(np.float32), 8).astype(np.int64)
     assert got.shape == expect.shape == (32, 24)
     assert np.mean(np.abs(got - expect) <= 2) >= 0.99
+
+
+def test_nrsh_table_of_a_preset_is_checked_and_runs(pair, tmp_path):
+    """A preset's [nrsh] table (TOML, as presets and job files carry it) → RunOptions."""
+    import tomllib
+
+    from hol2lfd_qt.app.nrsh13 import check_nrsh_table, nrsh_run, options_from
+    from hol2lfd_qt.errors import PresetError
+    from hol2lfd_qt.io.nrsh_config import load_config
+
+    doc = tomllib.loads(
+        '[nrsh]\nusagemode = "individual"\nclip_min = [0.5, 0.2]\nclip_max = [2.0, 3.0]\n'
+        'use_first_frame_reference = false\nresize_fun = "dr"\nname_prefix = "p_"\n'
+    )
+    values = check_nrsh_table(doc["nrsh"], path="x.toml")
+    opts = options_from(values)
+    assert (opts.usagemode, opts.clip_min, opts.resize_fun) == ("individual", (0.5, 0.2), "DR")
+    holo, args = pair
+    cfg = load_config(args[3])
+    res = nrsh_run(holo, cfg, distances=[1e-3, 2e-3], apertures=[(32, 32)], options=opts,
+                   out_dir=tmp_path)  # fmt: skip
+    assert [p.name for p in res.paths] == [
+        "p_rnd_000_0_0_[32x32]_0.001_LR.png",
+        "p_rnd_000_0_0_[32x32]_0.002_LR.png",
+    ]
+    assert res.clip_min == [0.5, 0.2]
+    with pytest.raises(PresetError, match=r"x.toml.*nrsh.usagemode.*expected one of"):
+        check_nrsh_table({"usagemode": "sweep"}, path="x.toml")
+    with pytest.raises(PresetError, match=r"nrsh.clip_max"):
+        check_nrsh_table({"clip_max": "high"}, path="x.toml")
+    with pytest.raises(PresetError, match="cues"):
+        check_nrsh_table({"cues": 1}, path="x.toml")

@@ -35,6 +35,7 @@ __all__ = [
     "RunOptions",
     "RunResult",
     "nrsh_run",
+    "check_nrsh_table",
     "options_from",
     "plan",
     "render_one",
@@ -174,3 +175,76 @@ def render_one(
         float64_phase=float64_phase,
     )
     return res.images[0], res.names[0]
+
+
+#: Keys of a preset's or job file's ``[nrsh]`` table besides the field table's.
+_RUN_KEYS = {
+    "usagemode": ("choice", USAGE_MODES),
+    "direction": ("choice", DIRECTIONS),
+    "fps": ("int", None),
+    "name_prefix": ("str", None),
+    "use_first_frame_reference": ("bool", None),
+    "family": ("str", None),
+}
+
+
+def _run_value(key: str, v, *, path, where: str):
+    from hol2lfd_qt.errors import PresetError
+
+    kind, choices = _RUN_KEYS[key]
+    ok = {
+        "choice": isinstance(v, str) and choices is not None and v.lower() in choices,
+        "int": isinstance(v, int) and not isinstance(v, bool) and v > 0,
+        "str": isinstance(v, str) and len(v) <= 200,
+        "bool": isinstance(v, bool),
+    }[kind]
+    if not ok:
+        what = {"choice": f"one of {', '.join(choices or ())}", "int": "a positive integer",
+                "str": "a word", "bool": "true or false"}[kind]  # fmt: skip
+        raise PresetError(f"expected {what}, got {v!r:.60}", path=path, field=where)
+    return v.lower() if kind == "choice" else v
+
+
+def check_nrsh_table(table: dict, *, path=None, where: str = "nrsh") -> dict:
+    """A preset's or job file's ``[nrsh]`` table, checked key by key.
+
+    Keys: the field table's ``resize_fun``, ``target_res``, ``clip_min``, ``clip_max``
+    (a number or, for a run, a list of numbers) and ``usagemode``, ``direction``, ``fps``,
+    ``name_prefix``, ``use_first_frame_reference``, ``family``. The result goes to
+    :func:`options_from` (``family`` as its keyword).
+
+    Parameters
+    ----------
+    table : dict
+    path : path, optional
+        The document, for the messages.
+    where : str
+        The dotted name of the table.
+
+    Returns
+    -------
+    dict
+        The checked values.
+
+    Raises
+    ------
+    PresetError
+        An unknown key or a bad value: ``"<path>, field '<where>.<key>': expected …"``.
+    """
+    from hol2lfd_qt.app.checks import check_keys, join
+    from hol2lfd_qt.errors import PresetError
+
+    fields = {f.name: f for f in NRSH13_FIELDS}
+    check_keys(table, set(fields) | set(_RUN_KEYS), path=path, field=where)
+    out = {}
+    for key, v in table.items():
+        at = join(where, key)
+        if key in _RUN_KEYS:
+            out[key] = _run_value(key, v, path=path, where=at)
+        elif key in ("clip_min", "clip_max") and isinstance(v, list):
+            out[key] = [fields[key].check(x, where=at, path=path, error=PresetError) for x in v]
+        elif key == "resize_fun" and isinstance(v, str):
+            out[key] = fields[key].check(v.upper(), where=at, path=path, error=PresetError)
+        else:
+            out[key] = fields[key].check(v, where=at, path=path, error=PresetError)
+    return out
