@@ -245,3 +245,21 @@ def test_wut_dc_filter_removes_the_zero_order_and_keeps_the_image():
     assert plain[32, 32] == pytest.approx(n * n, rel=1e-5)  # the zero order
     assert img[32, 32] == 0
     assert img[32, 52] == pytest.approx(plain[32, 52], rel=1e-6) == pytest.approx(n * n, rel=1e-5)
+
+
+def test_custom_resize_sees_the_amplitude_and_3c_squares_after_it():
+    h = _holo((32, 32), nch=1, wlen=(532e-9,), pitch=1e-6)
+    cfg = NRSHConfig(wlen=(532e-9,), pixel_pitch=(1e-6,), method="asm", save_intensity=True)
+    seen = []
+
+    def halve(a):
+        seen.append(float(a.max()))
+        return a[::2, ::2]
+
+    opts = RunOptions(resize_fun=halve)
+    eng = ReferenceEngine(h, cfg, distance_m=1e-4, steps=steps_for(h, cfg, opts), options=opts)
+    v = eng.view_image()
+    amp = np.abs(prop.asm(h.channel(0), pitch=(1e-6, 1e-6), wavelength_m=532e-9, distance_m=1e-4))
+    assert seen[0] == pytest.approx(amp.max(), rel=1e-5)  # the amplitude, not |U|²
+    np.testing.assert_allclose(v.image[:, :, 0], amp[::2, ::2] ** 2, rtol=1e-4)
+    assert v.pitch_m == (2e-6, 2e-6)

@@ -159,3 +159,12 @@ def test_dynamic_fps_must_be_a_positive_integer(tmp_path):
         nrsh_run(_holo(), _cfg(), distances=[1e-4], out_dir=tmp_path,
                  options=RunOptions(usagemode="dynamic", fps=0))  # fmt: skip
     assert not list(tmp_path.iterdir())
+
+
+def test_video_log_repeats_nrsh_linear_indexing(tmp_path):
+    zs = [1e-4, 2e-4, 3e-4, 4e-4, 5e-4]
+    res = nrsh_run(_holo(16), _cfg(bit_depth=8), distances=zs, out_dir=tmp_path,
+                   options=RunOptions(usagemode="dynamic"))  # fmt: skip
+    lines = res.paths[1].read_text().splitlines()
+    assert len(lines) == 5
+    assert lines[3] == "fID0004_cfg_0_0_0_0.0001" and lines[4] == "fID0005_cfg_0_0_0_0.0002"
