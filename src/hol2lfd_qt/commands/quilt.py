@@ -83,7 +83,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("-o", "--out", type=Path, required=True, help="output PNG")
     p.set_defaults(func=cmd_interleave)
+    _register_export_go(sub)
 
+
+def _register_export_go(sub) -> None:
     p = sub.add_parser(
         "export-go",
         help="write a folder Looking Glass Go plays without a computer (quilts, sidecars, "

@@ -89,7 +89,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="compare N random grid points with direct summation and print the relative L2 error",
     )
     p.set_defaults(func=cmd_field)
+    _register_views(ssub)
 
+
+def _register_views(ssub) -> None:
     p = ssub.add_parser(
         "views", help="views of a point cloud decoded from its spherical hologram (and a quilt)"
     )

@@ -309,17 +309,18 @@ class FastEngine(EngineBase):
                 return self.result(amp, pitch, method="full", **kw)
             amp, pitch = yield from self.ortho.render(h_angle_deg, v_angle_deg, a, check)
             return self.result(amp, pitch, method="orthographic-subband", **kw)
-        win = (
-            self.window(h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg, aperture_deg=a)
-            if window is COMPUTE
-            else window
-        )
+        if window is COMPUTE:
+            window = self.window(h_angle_deg=h_angle_deg, v_angle_deg=v_angle_deg, aperture_deg=a)
+        return (yield from self._perspective(window, a, check, kw))
+
+    def _perspective(self, win, a: float, check, kw: dict):
+        """Generator: a perspective view through its window (the whole band without)."""
         if win is None:
             amp, pitch = yield from self.ortho.render_full(check)
             return self.result(amp, pitch, method="full", **kw)
         if not win.valid:
             raise ApertureOutOfBounds(
-                f"view at h={h_angle_deg:g}°, v={v_angle_deg:g}° (aperture {a:g}°) does not "
+                f"view at h={kw['h']:g}°, v={kw['v']:g}° (aperture {a:g}°) does not "
                 f"fit in the hologram: {win.reason}",
                 views=[(0, win.reason)],
             )
