@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import signal
 import sys
 import time
@@ -159,7 +160,7 @@ def _run(args) -> int:
 
 
 def _one_line(err: BaseException, limit: int = 2000) -> str:
-    text = " ".join(str(err).split()) or type(err).__name__
+    text = re.sub(r"\s+", " ", str(err)).strip() or type(err).__name__
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 

@@ -19,6 +19,7 @@ and job files its key and check (``check_table``), the GUI its spin box (``spin_
 from __future__ import annotations
 
 import argparse
+import math
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -185,9 +186,10 @@ def check_table(table: dict, *, path: str | Path | None, where: str) -> dict:
 
 
 def spin_range(name: str) -> tuple[float, float, float, int]:
-    """``(lo, hi, step, decimals)`` of a GUI spin box for field ``name``: the field's
-    bounds, an open bound brought in by one shown decimal (``hi_open`` 89 with 2
-    decimals → 88.99), unbounded sides as ±1e9.
+    """``(lo, hi, step, decimals)`` of a GUI spin box for field ``name``: the smallest
+    and largest values with ``decimals`` shown decimals that the field accepts (an open
+    bound brought in by one shown decimal: ``hi_open`` 89 with 2 decimals → 88.99; a
+    bound between two shown values rounded inwards), unbounded sides as ±1e9.
 
     >>> spin_range("aperture_deg")
     (0.0, 88.99, 0.5, 2)
@@ -203,7 +205,12 @@ def spin_range(name: str) -> tuple[float, float, float, int]:
         lo, hi, step, decimals.
     """
     f = field(name)
-    eps = 10.0**-f.decimals if f.kind != "int" else 1
-    lo = -1e9 if f.lo is None else f.lo + (eps if f.lo_open else 0)
-    hi = 1e9 if f.hi is None else f.hi - (eps if f.hi_open else 0)
+    scale = 10.0**f.decimals if f.kind != "int" else 1.0
+    lo, hi = -1e9, 1e9
+    if f.lo is not None:  # the smallest shown value the field accepts
+        lo = math.ceil(f.lo * scale) / scale
+        lo += 1 / scale if f.lo_open and lo == f.lo else 0
+    if f.hi is not None:  # the largest
+        hi = math.floor(f.hi * scale) / scale
+        hi -= 1 / scale if f.hi_open and hi == f.hi else 0
     return (round(lo, f.decimals), round(hi, f.decimals), f.step, f.decimals)

@@ -196,26 +196,25 @@ def recipe_from_dict(
     device = _device(d, base, path=path, where=where)
     config, _, _ = _config(d, base, path=path, base_dir=base_dir, where=where, name=name)
     sweep, quilt, output, colour = _parts(d, base, path=path, where=where)
-    try:
-        return Recipe(
-            name=name,
-            config=config,
-            sweep=sweep,
-            real=real,
-            imag=imag,
-            quilt=quilt,
-            output=output,
-            colour=colour,
-            hologram_name=holo_name,
-            dataset=dataset,
-            source=f"{path or '<dict>'}" + (f":{where}" if where else ""),
-            path=path if base is None or "dataset" in d or real is not None else base.path,
-            device=device,
-        )
-    except PresetError as err:
+    if colour != "rgb" and len(config.wlen) != 3:  # Recipe refuses it: name the field here
         raise PresetError(
-            str(err).split(": ", 1)[-1], path=path, field=join(where, err.field or "name")
-        ) from err
+            "a single colour needs an RGB config", path=path, field=join(where, "colour")
+        )
+    return Recipe(
+        name=name,
+        config=config,
+        sweep=sweep,
+        real=real,
+        imag=imag,
+        quilt=quilt,
+        output=output,
+        colour=colour,
+        hologram_name=holo_name,
+        dataset=dataset,
+        source=f"{path or '<dict>'}" + (f":{where}" if where else ""),
+        path=path if base is None or "dataset" in d or real is not None else base.path,
+        device=device,
+    )
 
 
 @dataclass(frozen=True)
