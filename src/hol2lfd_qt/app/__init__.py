@@ -7,6 +7,7 @@ and never ``optics/``, ``sht/``, ``synth/`` or ``quilt/`` (an import-linter cont
 User actions::
 
     load_hologram(recipe, data_dir=) -> Hologram                     app.pipeline
+    read_hologram(real, imag, config=) / load_pair(real, imag, config=) -> (holo, config)
     render_one(recipe, hologram, at=, aperture=, engine=) -> ViewResult    app.views
     view_file(recipe, at, aperture, out) -> Path; write_one(recipe, view, path)
     run_recipe(recipe, ...) / run_recipe_staged(recipe, out_dir, ...)  (the sweep)
@@ -31,7 +32,9 @@ from hol2lfd_qt.app.parse import recipe_from_dict
 from hol2lfd_qt.app.pipeline import (
     RecipeResult,
     load_hologram,
+    load_pair,
     quilt_from_sweep,
+    read_hologram,
     run_recipe,
     run_recipe_staged,
     send,
@@ -85,9 +88,11 @@ __all__ = [
     "layout_for",
     "list_presets",
     "load_hologram",
+    "load_pair",
     "load_preset",
     "quilt_from_sweep",
     "quilt_from_views",
+    "read_hologram",
     "recipe_from_dict",
     "render_one",
     "run_recipe",

@@ -33,11 +33,11 @@ import numpy as np
 from hol2lfd_qt.app.recipe import Recipe
 from hol2lfd_qt.errors import ParameterError
 from hol2lfd_qt.io.exr import read_pair
+from hol2lfd_qt.io.nrsh_config import NRSHConfig
 from hol2lfd_qt.progress import CancelToken, Progress, check, relay
 
 if TYPE_CHECKING:
     from hol2lfd_qt.hologram import Hologram
-    from hol2lfd_qt.io.nrsh_config import NRSHConfig
     from hol2lfd_qt.optics.sweep import SweepResult
     from hol2lfd_qt.quilt import QuiltLayout
 
@@ -158,6 +158,30 @@ def read_hologram(
     """
     kw = {} if config is None else {"pitch": config.pixel_pitch, "wavelengths": config.wlen}
     return read_pair(real, imag, name=name, **kw)
+
+
+def load_pair(
+    real: str | Path, imag: str | Path, config: NRSHConfig | None = None, *, name=None
+) -> tuple[Hologram, NRSHConfig]:
+    """``(hologram, config)`` of an EXR pair: :func:`read_hologram`; without ``config``,
+    NRSH's defaults around the hologram's own sampling (the one place a config is made
+    from a hologram's, so nothing keeps the two in step by hand).
+
+    Parameters
+    ----------
+    real, imag : path
+    config : NRSHConfig, optional
+    name : str, optional
+        The hologram's name.
+
+    Returns
+    -------
+    (Hologram, NRSHConfig)
+    """
+    holo = read_hologram(real, imag, config, name=name)
+    if config is None:
+        config = NRSHConfig(wlen=holo.wavelengths, pixel_pitch=holo.pitch, name=holo.name)
+    return holo, config
 
 
 def tile_views(images: dict[int, np.ndarray], n_views: int) -> list[np.ndarray]:
