@@ -44,7 +44,9 @@ def test_a_window_moved_by_h_pos_shows_another_part(pair_args, tmp_path, capsys)
     "extra, needle",
     [
         (["--h-pos", "0.5"], "--h-pos: --h-pos/--v-pos place a pixel-mode aperture"),
-        (["--aperture", "64x64", "--h-pos", "2"], "h_pos: expected a number, -1 <= x <= 1"),
+        (["--aperture", "64x64", "--h-pos", "2"], "--h-pos: expected a number, -1 <= x <= 1"),
+        (["--aperture", "64x64", "--h-angle", "2"], "--h-angle: expected a number, -1 <= x <= 1"),
+        (["--h-angle", "100"], "--h-angle: expected a number of degrees, -89 < x < 89"),
         (["--aperture", "six"], "--aperture: expected DEG or RxC samples"),
         (["--aperture", "95"], "--aperture: expected a number of degrees, 0 <= x < 89"),
         (["--distance", "5000"], "--distance: expected a number of metres, -1000 <= x <= 1000"),

@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from hol2lfd_qt.app.fields import SWEEP_FIELDS, add_flag
+from hol2lfd_qt.app.fields import FIELDS, SWEEP_FIELDS, add_flag
 from hol2lfd_qt.app.outputs import files_under, owned_files
 from hol2lfd_qt.app.pipeline import load_hologram, run_recipe_staged
 from hol2lfd_qt.app.views import (
@@ -66,7 +66,9 @@ def _common(p: argparse.ArgumentParser, *, render: bool) -> None:
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("render", help="reconstruct one view (NRSH semantics) to a PNG")
     _common(p, render=True)
-    for name in ("h_angle_deg", "v_angle_deg", "h_pos", "v_pos"):
+    for name in ("h_angle_deg", "v_angle_deg"):
+        add_flag(p, name, help_extra="with --aperture RxC: the old spelling of --h-pos/--v-pos")
+    for name in ("h_pos", "v_pos"):
         add_flag(p, name)
     p.add_argument(
         "-o", "--out", type=Path, help="output PNG, or a folder for the NRSH-named PNG (default: .)"
@@ -143,25 +145,34 @@ def sweep_recipe(args):
     return recipe_from_args(args, sweep, device=args.device)
 
 
+def _flag(args, name: str, *, field: str | None = None) -> float:
+    """The value of one view flag (0 when not given), checked by ``field``'s table entry
+    (default ``name``'s) and named by the flag given."""
+    v = getattr(args, name)
+    return 0.0 if v is None else FIELDS[field or name].check(v, where=FIELDS[name].flag)
+
+
 def _viewpoint(args, aperture):
     """The render's tagged viewpoint: (h, v) positions for a pixel aperture, else angles."""
     pos = args.h_pos is not None or args.v_pos is not None
+    angles = args.h_angle_deg is not None or args.v_angle_deg is not None
     if isinstance(aperture, PixelAperture):
-        if args.h_angle_deg is not None or args.v_angle_deg is not None:
-            if pos:
-                raise ParameterError(
-                    "give --h-pos/--v-pos or --h-angle/--v-angle, not both", field="--h-pos"
-                )
-            # the old spelling: a pixel aperture placed by --h-angle/--v-angle
-            return PixelPosition(args.h_angle_deg or 0.0, args.v_angle_deg or 0.0)
-        return PixelPosition(args.h_pos or 0.0, args.v_pos or 0.0)
+        if angles and pos:
+            raise ParameterError(
+                "give --h-pos/--v-pos or --h-angle/--v-angle, not both", field="--h-pos"
+            )
+        if angles:  # the old spelling: a pixel aperture placed by --h-angle/--v-angle
+            return PixelPosition(
+                _flag(args, "h_angle_deg", field="h_pos"), _flag(args, "v_angle_deg", field="v_pos")
+            )
+        return PixelPosition(_flag(args, "h_pos"), _flag(args, "v_pos"))
     if pos:
         raise ParameterError(
             "--h-pos/--v-pos place a pixel-mode aperture (--aperture RxC); "
             "use --h-angle/--v-angle for angles",
             field="--h-pos",
         )
-    return ViewAngles(args.h_angle_deg or 0.0, args.v_angle_deg or 0.0)
+    return ViewAngles(_flag(args, "h_angle_deg"), _flag(args, "v_angle_deg"))
 
 
 def cmd_render(args) -> int:
