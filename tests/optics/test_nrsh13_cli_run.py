@@ -131,3 +131,41 @@ def test_nrsh_table_of_a_preset_is_checked_and_runs(pair, tmp_path):
         check_nrsh_table({"clip_max": "high"}, path="x.toml")
     with pytest.raises(PresetError, match="cues"):
         check_nrsh_table({"cues": 1}, path="x.toml")
+
+
+def test_binary_mat_hologram_is_prefiltered(tmp_path):
+    """A logical ``Hbin`` .mat (scipy as the independent writer): the reader's kind and
+    family (bcom32_bin) switch on NRSH's pre-filter; the PNG is the filtered field's view."""
+    from scipy.io import savemat
+
+    from hol2lfd_qt.optics.kernels import binary
+
+    bits = np.random.default_rng(4).random((32, 24)) > 0.5
+    savemat(tmp_path / "dices_bin.mat", {"Hbin": bits})
+    cfg = tmp_path / "dices_bin_000.txt"
+    cfg.write_text(
+        "wlen : 532e-9\npixel_pitch : 1e-6\nmethod : ASM\nbit_depth : 16\noffaxisfilter : h\n"
+    )
+    out = tmp_path / "out"
+    rc = main(["nrsh-run", "--hologram", str(tmp_path / "dices_bin.mat"), "--config", str(cfg),
+               "--distance", "1e-4", "-o", str(out)])  # fmt: skip
+    assert rc == 0
+    got = read_png(out / "dices_bin_000_0_0_0_0.0001.png").astype(np.int64)
+    f = binary.prefilter(bits, offaxisfilter="h")
+    a = np.abs(prop.asm(f, pitch=(P, P), wavelength_m=LAM, distance_m=1e-4))
+    expect = quantise(a.astype(np.float32), 16).astype(np.int64)
+    assert got.shape == expect.shape == (16, 24)
+    assert np.mean(np.abs(got - expect) <= 2) >= 0.99
+
+
+def test_binary_mat_with_a_bad_offaxisfilter_is_one_line(tmp_path, capsys):
+    from scipy.io import savemat
+
+    savemat(tmp_path / "h.mat", {"Hbin": np.zeros((8, 8), bool)})
+    cfg = tmp_path / "h_000.txt"
+    cfg.write_text("wlen : 532e-9\npixel_pitch : 1e-6\nmethod : ASM\noffaxisfilter : x\n")
+    rc = main(["nrsh-run", "--hologram", str(tmp_path / "h.mat"), "--config", str(cfg),
+               "--distance", "1e-4", "-o", str(tmp_path / "o")])  # fmt: skip
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and "expected offaxisfilter to be one of the following char. array" in err
+    assert len(err.splitlines()) == 1 and not (tmp_path / "o").exists()
