@@ -205,3 +205,17 @@ def test_family_tag_runs_the_wut_steps(tmp_path, capsys):
     expect = quantise(a.astype(np.float32), 8).astype(np.int64)
     assert got.shape == expect.shape == (32, 20, 3)
     assert np.mean(np.abs(got - expect) <= 2) >= 0.99
+
+
+def test_binary_hologram_takes_the_usual_route_with_the_fast_engine(tmp_path, capsys):
+    from hol2lfd_qt.commands import nrsh13
+
+    bits = np.random.default_rng(1).random((32, 32, 1)) > 0.5
+    holo = Hologram(bits, (P, P), (LAM,), kind="binary", family="bcom32_bin")
+    cfg = NRSHConfig(wlen=(LAM,), pixel_pitch=(P,), extra={"offaxisfilter": "h"})
+    ns = argparse.Namespace(out=tmp_path, family=None, resize_fun=None, target_res=None,
+                            clip_min=None, clip_max=None)  # fmt: skip
+    rc, h2, _ = nrsh13.render_view(ns, cfg, holo, distance_m=Z, h=0.0, v=0.0, aperture=0.0,
+                                   engine="fast", float64_phase=False)  # fmt: skip
+    assert rc is None and h2.kind == "complex" and h2.shape == (16, 32)
+    assert "binary pre-filter applied to the hologram (any engine)" in capsys.readouterr().err

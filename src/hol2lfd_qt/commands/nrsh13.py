@@ -108,6 +108,11 @@ def render_view(args, config, holo, *, distance_m, h, v, aperture, engine, float
     opts = nrsh13.options_from(_values(args), family=family)
     pl = nrsh13.plan(holo, config, opts, engine=engine)
     if pl.reason is None:
+        done = [w for w, on in (("binary pre-filter", pl.steps.binary),
+                                ("on-axis conversion", pl.steps.on_axis)) if on]  # fmt: skip
+        if done:
+            print(f"NRSH 13: {' and '.join(done)} applied to the hologram (any engine)",
+                  file=sys.stderr)  # fmt: skip
         return None, pl.hologram, pl.config
     print(f"engine: reference ({pl.reason})", file=sys.stderr)
     image, name = nrsh13.render_one(
