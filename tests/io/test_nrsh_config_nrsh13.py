@@ -196,3 +196,11 @@ def test_fuzz_any_lines_give_a_config_or_a_config_error(lines):
             parse_config(text)
         except ConfigError as err:
             assert "\n" not in str(err) and err.field is not None or err.line is not None
+
+
+@pytest.mark.parametrize("case, text, count", SHAPES, ids=[s[0] for s in SHAPES])
+def test_every_shape_writes_back_equal(case, text, count):
+    from hol2lfd_qt.io.nrsh_config import format_config
+
+    c = _quiet_parse(text)
+    assert _quiet_parse(format_config(c)) == c

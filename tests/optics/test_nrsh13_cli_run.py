@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from PIL import Image
 from scipy.io import loadmat
 
@@ -169,3 +171,24 @@ def test_binary_mat_with_a_bad_offaxisfilter_is_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert rc == 2 and "expected offaxisfilter to be one of the following char. array" in err
     assert len(err.splitlines()) == 1 and not (tmp_path / "o").exists()
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.dictionaries(
+    st.sampled_from(["usagemode", "direction", "fps", "name_prefix", "clip_min", "clip_max",
+                     "resize_fun", "target_res", "family", "use_first_frame_reference", "x"]),
+    st.one_of(st.none(), st.booleans(), st.integers(-5, 5), st.floats(allow_nan=True),
+              st.text(max_size=8), st.lists(st.floats(-2, 5), max_size=3)),
+    max_size=5,
+))  # fmt: skip
+def test_fuzz_nrsh_table_gives_values_or_one_preset_error(table):
+    from hol2lfd_qt.app.nrsh13 import check_nrsh_table, options_from
+    from hol2lfd_qt.errors import PresetError
+
+    try:
+        values = check_nrsh_table(table, path="f.toml")
+    except PresetError as err:
+        assert "\n" not in str(err) and "f.toml" in str(err)
+        return
+    fam = values.pop("family", "")
+    options_from(values, family=fam)
