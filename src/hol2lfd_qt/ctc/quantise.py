@@ -159,16 +159,95 @@ def save_quantised(q: Quantised, path) -> None:
         )
 
 
-def load_quantised(path) -> Quantised:
-    """Read an ``.npz`` written by :func:`save_quantised` (KeyError/ValueError on bad
-    content; :func:`hol2lfd_qt.ctc.files.load_field` turns those into one-line errors)."""
-    with np.load(path) as z:
-        q = Quantised(
-            np.asarray(z["real"]),
-            np.asarray(z["imag"]),
-            np.asarray(z["clip_points"]),
-            int(z["bits"]),
+MEMBERS = ("real", "imag", "clip_points", "bits")
+
+
+def _read_member(zf, name: str, size_limit: int) -> np.ndarray:
+    """One ``.npy`` member of the archive, its header checked before any data is read
+    (a header promising more bytes than the member holds is refused, not allocated)."""
+    from numpy.lib import format as npf
+
+    info = zf.getinfo(name + ".npy")
+    with zf.open(info) as fh:
+        version = npf.read_magic(fh)
+        if version == (1, 0):
+            shape, fortran, dtype = npf.read_array_header_1_0(fh)
+        elif version == (2, 0):
+            shape, fortran, dtype = npf.read_array_header_2_0(fh)
+        else:
+            raise ValueError(f"member {name!r}: .npy format version {version} is not read")
+        if any(d < 0 for d in shape):
+            raise ValueError(f"member {name!r}: negative dimension in shape {shape}")
+        if dtype.hasobject:
+            raise ValueError(f"member {name!r}: holds Python objects, not numbers")
+        count = math.prod(shape)
+        nbytes = count * dtype.itemsize
+        if nbytes > min(info.file_size, size_limit):
+            raise ValueError(
+                f"member {name!r}: header promises {shape} {dtype} ({nbytes} bytes), "
+                f"the member holds {info.file_size}"
+            )
+        data = fh.read(nbytes)
+        if len(data) != nbytes:
+            raise ValueError(f"member {name!r}: cut short ({len(data)} of {nbytes} bytes)")
+    arr = np.frombuffer(data, dtype=dtype, count=count)
+    return arr.reshape(shape[::-1]).T if fortran else arr.reshape(shape)
+
+
+def _check_members(m: dict[str, np.ndarray]) -> Quantised:
+    """Type, shape and range of every member; a ValueError names the one at fault."""
+    real, imag, points, bits = (m[k] for k in MEMBERS)
+    if bits.shape != () or bits.dtype.kind not in "iu":
+        raise ValueError(f"member 'bits': expected one integer, got {bits.dtype} {bits.shape}")
+    nbits = int(bits)
+    if not 1 <= nbits <= 16:
+        raise ValueError(f"member 'bits': expected 1..16, got {nbits}")
+    for k, a in (("real", real), ("imag", imag)):
+        if a.dtype != np.uint16 or a.ndim != 3 or min(a.shape) < 1:
+            raise ValueError(f"member {k!r}: expected uint16 codes (H, W, C), got {a.dtype} {a.shape}")
+        if nbits < 16 and a.size and int(a.max()) >= 2**nbits:
+            raise ValueError(f"member {k!r}: code {int(a.max())} exceeds {nbits} bits")
+    if real.shape != imag.shape:
+        raise ValueError(f"members 'real' {real.shape} and 'imag' {imag.shape} differ in shape")
+    nc = real.shape[2]
+    if points.ndim != 1 or points.shape[0] != nc or points.dtype.kind not in "fc":
+        raise ValueError(
+            f"member 'clip_points': expected {nc} complex value(s) (one per colour), "
+            f"got {points.dtype} {points.shape}"
         )
-    if q.real.shape != q.imag.shape or q.real.ndim != 3 or len(q.clip_points) != q.real.shape[2]:
-        raise ValueError("real, imag and clip_points do not match")
-    return q
+    points = points.astype(np.complex128)
+    if not (np.all(np.isfinite(points)) and np.all(points.real >= 0) and np.all(points.imag >= 0)):
+        raise ValueError("member 'clip_points': expected finite clip points >= 0")
+    return Quantised(real, imag, points, nbits)
+
+
+def load_quantised(path, *, size_limit: int = 1 << 40) -> Quantised:
+    """Read an ``.npz`` written by :func:`save_quantised`, checking every member's type,
+    shape and dtype (and each member's header before its data is read).
+
+    Raises
+    ------
+    OSError
+        The file cannot be read.
+    ValueError
+        Anything wrong with its content, saying what (not a zip archive, a damaged or
+        missing member, a wrong type or shape); :func:`hol2lfd_qt.ctc.files.load_field`
+        turns it into a one-line error naming the file.
+    """
+    import zipfile
+    import zlib
+
+    try:
+        with zipfile.ZipFile(path) as zf:
+            names = set(zf.namelist())
+            missing = [k for k in MEMBERS if k + ".npy" not in names]
+            if missing:
+                raise ValueError(f"no member {', '.join(map(repr, missing))}")
+            members = {k: _read_member(zf, k, size_limit) for k in MEMBERS}
+    except zipfile.BadZipFile as err:
+        raise ValueError(f"damaged zip archive: {err}") from None
+    except (zlib.error, EOFError) as err:
+        raise ValueError(f"damaged compressed member: {err}") from None
+    except (NotImplementedError, RuntimeError) as err:  # zip features not supported
+        raise ValueError(f"unsupported zip archive: {err}") from None
+    return _check_members(members)
