@@ -6,7 +6,8 @@
     hol2lfd ctc show dices16k
     hol2lfd ctc views dices16k --data-dir ~/holograms -o out/
     hol2lfd ctc compare ORIGINAL DECODED... --preset dices16k [--rates 0.3 1.5 6]
-            [--codec NAME...] [--anchor anchor.json] [--csv F] [--json F] [--plot F]
+            [--rates-file F] [--codec NAME...] [--anchor anchor.json] [--csv F]
+            [--bd-csv F] [--json F] [--plot F] [--save-views DIR]
     hol2lfd ctc quantise HOLOGRAM --preset dices16k -o gt16.npz [--bits 16]
     hol2lfd ctc video dices16k --data-dir ~/holograms -o out/ [--decoded FILE]
             [--quilt PRESET]
@@ -46,7 +47,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("decoded", type=Path, nargs="+", help="decoded hologram files or folders")
     s.add_argument("-p", "--preset", required=True, help="CTC hologram name or .toml path")
     s.add_argument(
-        "--rates", type=float, nargs="+", metavar="BPP", help="rate of each decoded file"
+        "--rates",
+        nargs="+",
+        metavar="BPP",
+        help="rate of each decoded file (bpp summed over colours), or each colour's own "
+        "rate as R,G,B (e.g. 0.1,0.1,0.12)",
+    )
+    s.add_argument(
+        "--rates-file",
+        type=Path,
+        metavar="CSV",
+        help="rates per file: a CSV with a 'file' column and 'rate_bpp' or one column per "
+        "colour (R,G,B)",
     )
     s.add_argument(
         "--codec",
@@ -58,6 +70,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--subjective", action="store_true", help="the subjective test's views")
     s.add_argument("--variable", help="variable to read from .mat files")
     s.add_argument("--csv", type=Path, help="write the per-view table as CSV")
+    s.add_argument("--bd-csv", type=Path, help="write the Bjontegaard tables as CSV")
     s.add_argument("--json", type=Path, help="write everything as JSON")
     s.add_argument("--plot", type=Path, help="write the RD plot (PNG, SVG, PDF)")
     s.add_argument("--save-views", type=Path, help="also write the rendered PNGs here")
@@ -228,94 +241,66 @@ def cmd_views(args) -> int:
 def _decoded_items(args, ctc, files):
     from hol2lfd_qt.ctc.compare import Decoded
     from hol2lfd_qt.ctc.files import default_codecs, rate_from_name
+    from hol2lfd_qt.ctc.rates import parse_rates, read_rates_file
     from hol2lfd_qt.errors import ParameterError
 
-    n = len(files)
-    if args.rates is not None and len(args.rates) != n:
-        raise ParameterError(f"{len(args.rates)} rate(s) for {n} decoded file(s)", field="--rates")
+    n, nc = len(files), len(ctc.config.wlen)
+    if args.rates is not None and args.rates_file is not None:
+        raise ParameterError("give --rates or --rates-file, not both", field="--rates-file")
+    rates = parse_rates(args.rates, n, nc) if args.rates is not None else None
+    table = read_rates_file(args.rates_file, ctc.config) if args.rates_file else {}
     if args.codec is not None and len(args.codec) not in (1, n):
         raise ParameterError(
             f"{len(args.codec)} codec name(s) for {n} decoded file(s)", field="--codec"
         )
-    if args.rates is not None and not all(0 < r < float("inf") for r in args.rates):
-        raise ParameterError("rates must be positive", field="--rates")
     items = []
     series = default_codecs(files)
     for i, f in enumerate(files):
-        rate = args.rates[i] if args.rates is not None else rate_from_name(f.name)
+        total, per = rates[i] if rates is not None else table.get(f.name, (None, None))
+        if total is None and rates is None:
+            total = rate_from_name(f.name)
         codec = (
             (args.codec[i] if len(args.codec) > 1 else args.codec[0]) if args.codec else series[i]
         )
-        items.append(Decoded(f.name, lambda f=f: _load(ctc, f, args.variable), rate, codec))
+        items.append(Decoded(f.name, lambda f=f: _load(ctc, f, args.variable), total, codec, per))
     return items
 
 
-def _print_summary(res, bds) -> None:
-    for d in res.decoded:
-        rate = f"{d.rate_bpp:g} bpp" if d.rate_bpp is not None else "rate ?"
-        print(f"{d.label} ({d.codec}, {rate}):")
-        for k, col in enumerate(res.colours):
-            print(f"  {col}: PSNR {d.mean['psnr'][k]:.3f} dB  SSIM {d.mean['ssim'][k]:.5f}  "
-                  f"VIFp {d.mean['vifp'][k]:.5f}  | hologram SNR {d.hologram['snr_hol'][k]:.3f} dB  "
-                  f"SSIM {d.hologram['ssim_hol'][k]:.5f}")  # fmt: skip
-    for b in bds:
-        print(f"BD {b['metric']} {b['colour']}: {b['test']} vs {b['anchor']}: {b['bd']:+.4f}")
+def _outputs(args) -> dict:
+    return {
+        "--json": (args.json, False),
+        "--csv": (args.csv, False),
+        "--bd-csv": (args.bd_csv, False),
+        "--plot": (args.plot, False),
+        "--save-views": (args.save_views, True),
+    }
 
 
-def bd_rows(res, anchor_curves: dict | None) -> list[dict]:
-    """BD deltas: every codec against every anchor curve (``--anchor``), else every
-    further codec against the first."""
-    from hol2lfd_qt.ctc.compare import bd_table
-
-    curves = res.curves()
-    names = list(curves)
-    pairs = []
-    if anchor_curves:
-        pairs = [(a, ac, t, curves[t]) for a, ac in anchor_curves.items() for t in names]
-    elif len(names) > 1:
-        pairs = [(names[0], curves[names[0]], t, curves[t]) for t in names[1:]]
-    rows = []
-    for a, ac, t, tc in pairs:
-        for r in bd_table(ac, tc, res.colours):
-            rows.append({"anchor": a, "test": t, **r})
-    return rows
-
-
-def cmd_compare(args) -> int:
+def _write_results(args, ctc, res, anchor, sink) -> tuple[dict, list[str]]:
+    """Write every output asked for from ``res`` (also a partial one); returns the BD
+    report and the flags written."""
     import json
 
-    from hol2lfd_qt.ctc.compare import compare, load_curves
-    from hol2lfd_qt.ctc.render import RenderResult, check_supported, write_views
+    from hol2lfd_qt.ctc.compare import _finite
+    from hol2lfd_qt.ctc.outputs import bd_csv, bd_report
     from hol2lfd_qt.io.atomic import write_text
-    from hol2lfd_qt.progress import drive
 
-    ctc = _ctc(args.preset)
-    check_supported(ctc)
-    from hol2lfd_qt.ctc.files import expand_paths
-
-    files = expand_paths(args.decoded)
-    items = _decoded_items(args, ctc, files)
-    anchor = load_curves(args.anchor) if args.anchor else None
-    original = _load(ctc, args.original, args.variable)
-    views = ctc.subjective_views() if args.subjective else ctc.objective_views()
-    res = drive(
-        compare(original, items, ctc.config, views, keep_images=args.save_views is not None),
-        _bar("compare"),
-    )
-    bds = bd_rows(res, anchor)
-    if args.save_views:
-        write_views(res.original, ctc.config, args.save_views / "GT", source=args.original.name)
-        for d in res.decoded:
-            r = RenderResult(d.render.views, res.clip)
-            write_views(r, ctc.config, args.save_views / Path(d.label).stem, source=d.label)
+    report = bd_report(res, anchor)
+    done = []
+    if sink is not None:
+        sink.finish(res.clip, res.skipped)
+        done.append("--save-views")
     if args.csv:
         write_text(args.csv, res.to_csv())
+        done.append("--csv")
+    if args.bd_csv:
+        write_text(args.bd_csv, bd_csv(report))
+        done.append("--bd-csv")
     if args.json:
         doc = res.to_dict()
-        doc["bd"] = bds
-        from hol2lfd_qt.ctc.compare import _finite
-
+        doc.update(report)
         write_text(args.json, json.dumps(_finite(doc), indent=2) + "\n")
+        done.append("--json")
     if args.plot:
         from hol2lfd_qt.ctc.rdplot import save_rd_plot
 
@@ -327,7 +312,53 @@ def cmd_compare(args) -> int:
             print("no RD plot: no decoded file has a rate (give --rates)", file=sys.stderr)
         else:
             save_rd_plot(args.plot, curves, res.colours, title=ctc.title)
-    _print_summary(res, bds)
+            done.append("--plot")
+    return report, done
+
+
+def _partial_error(err, res, written: list[str]):
+    """``err`` with what was written before it (the decoded files rated so far)."""
+    from hol2lfd_qt.errors import HologramFileError, ParameterError
+
+    where = f" ({', '.join(written)})" if written else " (no output was asked for)"
+    msg = f"{err}; the {len(res.decoded)} decoded file(s) rated before it are written{where}"
+    if isinstance(err, HologramFileError):
+        return HologramFileError(msg, *err.paths)
+    return ParameterError(msg)
+
+
+def cmd_compare(args) -> int:
+    from hol2lfd_qt.ctc.compare import compare, load_curves
+    from hol2lfd_qt.ctc.files import expand_paths
+    from hol2lfd_qt.ctc.outputs import ViewWriter, summary_lines
+    from hol2lfd_qt.ctc.probe import check_inputs, check_outputs
+    from hol2lfd_qt.ctc.render import check_supported
+    from hol2lfd_qt.errors import Hol2LFDError
+    from hol2lfd_qt.progress import drive
+
+    ctc = _ctc(args.preset)
+    check_supported(ctc)
+    check_outputs(_outputs(args))
+    files = expand_paths(args.decoded)
+    items = _decoded_items(args, ctc, files)
+    anchor = load_curves(args.anchor) if args.anchor else None
+    check_inputs(args.original, files, ctc.config, variable=args.variable)
+    original = _load(ctc, args.original, args.variable)
+    views = ctc.subjective_views() if args.subjective else ctc.objective_views()
+    sink = ViewWriter(ctc.config, args.save_views, args.original.name) if args.save_views else None
+    partial: list = []
+    try:
+        res = drive(
+            compare(original, items, ctc.config, views, sink=sink, partial=partial),
+            _bar("compare"),
+        )
+    except Hol2LFDError as err:
+        if not partial or not partial[0].decoded:
+            raise
+        _report, done = _write_results(args, ctc, partial[0], anchor, sink)
+        raise _partial_error(err, partial[0], done) from None
+    report, _done = _write_results(args, ctc, res, anchor, sink)
+    print("\n".join(summary_lines(res, report)))
     return 0
 
 

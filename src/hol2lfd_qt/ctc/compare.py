@@ -30,7 +30,10 @@ from hol2lfd_qt.io.nrsh_config import NRSHConfig
 from hol2lfd_qt.progress import CancelToken, Progress, check
 
 VIEW_METRICS = ("psnr", "ssim", "vifp")
-HOLO_METRICS = ("snr_hol", "ssim_hol")
+HOLO_METRICS = ("snr_hol", "ssim_hol", "ussim_hol")
+#: Binary holograms (boolean, or fewer than 3 distinct values) also get ``hamming_hol``;
+#: their SSIM metrics are NaN, as the CTC computes only the Hamming distance for them.
+BINARY_METRIC = "hamming_hol"
 
 
 def colour_names(n: int) -> list[str]:
@@ -47,6 +50,9 @@ class Decoded:
     load: Callable[[], Hologram]
     rate_bpp: float | None = None
     codec: str = "decoded"
+    #: Each colour's own rate (bits per pixel of that channel), when known; the CTC's
+    #: per-colour curves use them. ``rate_bpp`` is then their sum.
+    colour_rates_bpp: tuple[float, ...] | None = None
 
 
 @dataclass(eq=False)
@@ -62,6 +68,7 @@ class DecodedResult:
     mean: dict[str, list[float]]
     hologram: dict[str, list[float]]
     render: RenderResult | None = None
+    colour_rates_bpp: tuple[float, ...] | None = None
 
 
 @dataclass(eq=False)
@@ -74,22 +81,43 @@ class Comparison:
     clip: tuple[float, float]
     decoded: list[DecodedResult] = field(default_factory=list)
     original: RenderResult | None = None
+    #: The views NRSH would drop (aperture outside the hologram), with the reason.
+    skipped: list = field(default_factory=list)
 
     def curves(self, codec: str | None = None) -> dict[str, dict]:
-        """Per codec: rates (sorted) and per metric and colour the values along them."""
-        out: dict[str, dict] = {}
+        """Per codec: rates (sorted by the total), per metric and colour the means along
+        them, each colour's own rates (``rates_bpp_colour``, ``None`` unless every point
+        has them), and per view the view metrics (``views[metric][view][colour]``)."""
+        out: dict[str, list] = {}
         for d in self.decoded:
             if d.rate_bpp is None or (codec is not None and d.codec != codec):
                 continue
             out.setdefault(d.codec, []).append(d)
+        nc = len(self.colours)
         curves = {}
         for name, items in out.items():
             items.sort(key=lambda d: d.rate_bpp)
-            c = {"rates_bpp": [d.rate_bpp for d in items]}
+            c: dict = {"rates_bpp": [d.rate_bpp for d in items]}
             for m in VIEW_METRICS:
-                c[m] = [[d.mean[m][k] for d in items] for k in range(len(self.colours))]
+                c[m] = [[d.mean[m][k] for d in items] for k in range(nc)]
             for m in HOLO_METRICS:
-                c[m] = [[d.hologram[m][k] for d in items] for k in range(len(self.colours))]
+                c[m] = [[d.hologram[m][k] for d in items] for k in range(nc)]
+            if all(BINARY_METRIC in d.hologram for d in items):
+                c[BINARY_METRIC] = [
+                    [d.hologram[BINARY_METRIC][k] for d in items] for k in range(nc)
+                ]
+            per = [d.colour_rates_bpp for d in items]
+            c["rates_bpp_colour"] = (
+                [[p[k] for p in per] for k in range(nc)]
+                if all(p is not None for p in per)
+                else None
+            )
+            c["view_labels"] = [v.label() for v in self.viewpoints]
+            c["views"] = {
+                m: [[[d.views[i][m][k] for d in items] for k in range(nc)]
+                    for i in range(len(self.viewpoints))]
+                for m in VIEW_METRICS
+            }  # fmt: skip
             curves[name] = c
         return curves
 
@@ -105,6 +133,9 @@ class Comparison:
                     "label": d.label,
                     "codec": d.codec,
                     "rate_bpp": d.rate_bpp,
+                    "rates_bpp_colour": (
+                        None if d.colour_rates_bpp is None else list(d.colour_rates_bpp)
+                    ),
                     "views": d.views,
                     "mean": d.mean,
                     "hologram": d.hologram,
@@ -120,28 +151,32 @@ class Comparison:
     def to_csv(self) -> str:
         """One row per decoded hologram, view and colour, then a ``mean`` row per
         decoded hologram and colour (the CTC's extra last row); the hologram-plane
-        metrics are repeated on each row of their colour."""
+        metrics are repeated on each row of their colour (``hamming_hol`` empty unless
+        the holograms are binary)."""
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(
             ["decoded", "codec", "rate_bpp", "view", "distance_m", "h_pos", "v_pos",
-             "aperture", "colour", "psnr_db", "ssim", "vifp", "snr_hol_db", "ssim_hol"]
+             "aperture", "colour", "psnr_db", "ssim", "vifp", "snr_hol_db", "ssim_hol",
+             "ussim_hol", "hamming_hol"]
         )  # fmt: skip
         for d in self.decoded:
             for k, col in enumerate(self.colours):
-                hol = [d.hologram["snr_hol"][k], d.hologram["ssim_hol"][k]]
+                hol = [_fmt(d.hologram[m][k]) for m in HOLO_METRICS]
+                ham = d.hologram.get(BINARY_METRIC)
+                hol.append("" if ham is None else str(ham[k]))
                 rate = "" if d.rate_bpp is None else f"{d.rate_bpp:g}"
                 for i, (vp, v) in enumerate(zip(self.viewpoints, d.views, strict=True)):
                     ap = "x".join(str(a) for a in vp.aperture)
                     w.writerow(
                         [d.label, d.codec, rate, i, f"{vp.distance_m:g}", f"{vp.h_pos:g}",
                          f"{vp.v_pos:g}", ap, col] + [_fmt(v[m][k]) for m in VIEW_METRICS]
-                        + [_fmt(x) for x in hol]
+                        + hol
                     )  # fmt: skip
                 w.writerow(
                     [d.label, d.codec, rate, "mean", "", "", "", "", col]
                     + [_fmt(d.mean[m][k]) for m in VIEW_METRICS]
-                    + [_fmt(x) for x in hol]
+                    + hol
                 )
         return buf.getvalue()
 
@@ -193,6 +228,21 @@ def _mean(values: list[float]) -> float:
     return float(np.mean(values)) if values else math.nan
 
 
+def hologram_metrics(original: np.ndarray, decoded: np.ndarray) -> dict[str, list]:
+    """The CTC's hologram-plane metrics per colour (``rateDistMetrics_Hol_PL``): SNR
+    always; for binary holograms the Hamming distance (SSIMs NaN), else the SSIM of the
+    real/imaginary parts and the uSSIM."""
+    out: dict[str, list] = {"snr_hol": M.snr_hologram(original, decoded)}
+    nc = original.shape[2] if original.ndim == 3 else 1
+    if M.is_binary(original) and M.is_binary(decoded):
+        out["ssim_hol"] = out["ussim_hol"] = [math.nan] * nc
+        out[BINARY_METRIC] = M.hamming_hologram(original, decoded)
+    else:
+        out["ssim_hol"] = M.ssim_hologram(original, decoded)
+        out["ussim_hol"] = M.ussim_hologram(original, decoded)
+    return out
+
+
 def rate_decoded(
     original: Hologram,
     ref_views: RenderResult,
@@ -204,8 +254,13 @@ def rate_decoded(
     total: int,
     keep_images: bool,
     cancel: CancelToken | None,
+    sink: Callable | None = None,
 ):
-    """Render and rate one decoded hologram (generator; returns a DecodedResult)."""
+    """Render and rate one decoded hologram (generator; returns a DecodedResult).
+
+    The views are rendered one at a time with the original's clip limits, rated and
+    handed to ``sink(label, RenderedView)`` (when given), so only one decoded view is in
+    memory unless ``keep_images``."""
     holo = item.load()
     if holo.field.shape != original.field.shape:
         raise ParameterError(
@@ -213,27 +268,31 @@ def rate_decoded(
             f"{original.field.shape}",
             field="decoded",
         )
-    hol = {
-        "snr_hol": M.snr_hologram(original.field, holo.field),
-        "ssim_hol": M.ssim_hologram(original.field, holo.field),
-    }
+    hol = hologram_metrics(original.field, holo.field)
     check(cancel)
-    res = yield from _relay(
-        render_views(holo, config, viewpoints, clip=ref_views.clip, cancel=cancel),
-        "decoded",
-        base,
-        total,
-        item.label,
-    )
-    del holo
-    per_view = []
-    for rv, ref in zip(res.views, ref_views.views, strict=True):
+    per_view, kept = [], []
+    for i, (vp, ref) in enumerate(zip(viewpoints, ref_views.views, strict=True)):
+        one = yield from _relay(
+            render_views(holo, config, [vp], clip=ref_views.clip, cancel=cancel),
+            "decoded",
+            base + i,
+            total,
+            item.label,
+        )
+        rv = one.views[0]
         check(cancel)
         per_view.append(M.image_metrics(ref.image, rv.image))
+        if sink is not None:
+            sink(item.label, rv)
+        if keep_images:
+            kept.append(rv)
+        del one, rv
+    del holo
     nc = original.channels
     mean = {m: [_mean([v[m][k] for v in per_view]) for k in range(nc)] for m in VIEW_METRICS}
+    render = RenderResult(kept, ref_views.clip) if keep_images else None
     return DecodedResult(
-        item.label, item.codec, item.rate_bpp, per_view, mean, hol, res if keep_images else None
+        item.label, item.codec, item.rate_bpp, per_view, mean, hol, render, item.colour_rates_bpp
     )
 
 
@@ -272,6 +331,8 @@ def compare(
     *,
     keep_images: bool = False,
     cancel: CancelToken | None = None,
+    sink: Callable | None = None,
+    partial: list | None = None,
 ):
     """Rate each decoded hologram against the original (a generator; ``drive`` it).
 
@@ -287,6 +348,12 @@ def compare(
         The views to render (the objective test's, in NRSH's order).
     keep_images : bool
         Keep the rendered uint16 views in the result (for display; memory!).
+    sink : callable, optional
+        ``sink(label, RenderedView)`` for every view rendered (``label`` ``None`` for
+        the original's), as it is rendered: ``--save-views`` writes them there.
+    partial : list, optional
+        The Comparison is appended to it as soon as it exists, so that a caller still
+        has the decoded holograms rated before a later one fails.
 
     Yields
     ------
@@ -312,8 +379,15 @@ def compare(
         render_views(original, config, viewpoints, cancel=cancel), "original", 0, total, "original"
     )
     vps = [rv.viewpoint for rv in ref.views]
-    out = Comparison(config.name, colour_names(original.channels), vps, ref.clip)
+    out = Comparison(
+        config.name, colour_names(original.channels), vps, ref.clip, skipped=list(ref.skipped)
+    )
     out.original = ref if keep_images else None
+    if partial is not None:
+        partial.append(out)
+    if sink is not None:
+        for rv in ref.views:
+            sink(None, rv)
     for i, item in enumerate(decoded):
         check(cancel)
         res = yield from rate_decoded(
@@ -326,24 +400,20 @@ def compare(
             total=total,
             keep_images=keep_images,
             cancel=cancel,
+            sink=sink,
         )
         out.decoded.append(res)
     return out
 
 
 def bd_table(anchor: dict, test: dict, colours: list[str], *, metrics=None) -> list[dict]:
-    """Bjontegaard deltas (test minus anchor) per metric and colour of two curves from
-    :meth:`Comparison.curves`; entries whose curves have under 2 points or no overlap are
-    left out."""
-    rows = []
-    for m in metrics or (*VIEW_METRICS, "snr_hol"):
-        for k, col in enumerate(colours):
-            try:
-                d = M.bd_delta(anchor["rates_bpp"], anchor[m][k], test["rates_bpp"], test[m][k])
-            except (ParameterError, KeyError, IndexError, np.linalg.LinAlgError):
-                continue
-            rows.append({"metric": m, "colour": col, "bd": d})
-    return rows
+    """Bjontegaard deltas (test minus anchor) of the mean-over-views curves per metric and
+    colour of two curves from :meth:`Comparison.curves` (:func:`hol2lfd_qt.ctc.bd.bd_tables`
+    gives the per-view table and the reasons of the refused entries too); entries where
+    neither delta could be computed are left out."""
+    from hol2lfd_qt.ctc.bd import bd_tables
+
+    return bd_tables(anchor, test, colours, metrics=metrics)["mean"]
 
 
 def load_curves(path: str | Path) -> dict[str, dict]:

@@ -22,9 +22,11 @@ over the overlapping rate interval) and :func:`bd_rate`.
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
+from hol2lfd_qt.ctc.bd import bd_delta, bd_rate  # noqa: F401 (their first home)
 from hol2lfd_qt.errors import ParameterError
 
 PEAK_16 = 65535.0
@@ -57,8 +59,43 @@ def psnr(ref, test, *, peak: float = PEAK_16) -> float:
     return math.inf if m == 0 else 10 * math.log10(peak**2 / m)
 
 
-def ssim(ref, test, *, data_range: float = PEAK_16, sigma: float = SSIM_SIGMA) -> float:
+def _workers(workers: int | None) -> int:
+    return max(1, int(workers)) if workers is not None else min(8, os.cpu_count() or 1)
+
+
+STRIP_ROWS = 128  # rows per strip: SciPy's filter along the rows is ~2x faster on strips
+
+
+def _strips(n: int) -> list[tuple[int, int]]:
+    """Row ranges [s, e) of :data:`STRIP_ROWS` rows covering ``n`` rows."""
+    return [(s, min(n, s + STRIP_ROWS)) for s in range(0, n, STRIP_ROWS)]
+
+
+def _run(fn, items, workers: int) -> list:
+    """``fn`` over ``items`` in order, on ``workers`` threads (SciPy's filters and NumPy's
+    arithmetic release the GIL)."""
+    if workers == 1 or len(items) == 1:
+        return [fn(i) for i in items]
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=min(workers, len(items))) as pool:
+        return list(pool.map(fn, items))
+
+
+def _gauss_taps(sigma: float, radius: int) -> np.ndarray:
+    x = np.arange(-radius, radius + 1, dtype=np.float64)
+    g = np.exp(-(x**2) / (2 * sigma**2))
+    return g / g.sum()
+
+
+def ssim(
+    ref, test, *, data_range: float = PEAK_16, sigma: float = SSIM_SIGMA, workers: int | None = None
+) -> float:
     """MATLAB-compatible SSIM of two 2-D images (see the module docstring).
+
+    Separable Gaussian filters with replicate ("nearest") borders, computed in strips of
+    rows (each strip reads its window's halo, so every map value is the full-image one)
+    on ``workers`` threads.
 
     Parameters
     ----------
@@ -68,30 +105,45 @@ def ssim(ref, test, *, data_range: float = PEAK_16, sigma: float = SSIM_SIGMA) -
         L in C1 = (0.01 L)², C2 = (0.03 L)² (65535 for uint16 images).
     sigma : float
         Gaussian window σ in samples.
+    workers : int, optional
+        Threads (default: the CPU count, at most 8).
 
     Returns
     -------
     float
         The mean of the SSIM map over the whole image (1 for identical images).
     """
-    from skimage.metrics import structural_similarity
+    from scipy.ndimage import correlate1d
 
     a, b = _pair(ref, test)
     if a.ndim != 2:
         raise ParameterError(f"expected a 2-D image, got shape {a.shape}", field="image")
     r = int(math.ceil(3 * sigma))
-    pa, pb = np.pad(a, r, mode="edge"), np.pad(b, r, mode="edge")
-    _, smap = structural_similarity(
-        pa,
-        pb,
-        data_range=float(data_range),
-        gaussian_weights=True,
-        sigma=sigma,
-        truncate=r / sigma,
-        use_sample_covariance=False,
-        full=True,
-    )
-    return float(np.mean(smap[r:-r, r:-r]))
+    w = _gauss_taps(sigma, r)
+    c1, c2 = (0.01 * data_range) ** 2, (0.03 * data_range) ** 2
+    n = a.shape[0]
+
+    def strip(span: tuple[int, int]) -> float:
+        s, e = span
+        lo, hi = max(0, s - r), min(n, e + r)
+        sa, sb = a[lo:hi], b[lo:hi]
+
+        def f(x):  # the strip's map, transposed (the means do not mind)
+            cols = np.ascontiguousarray(correlate1d(x, w, axis=1, mode="nearest").T)
+            return correlate1d(cols, w, axis=1, mode="nearest")[:, s - lo : e - lo]
+
+        mu1, mu2 = f(sa), f(sb)
+        s11, s22, s12 = f(sa * sa), f(sb * sb), f(sa * sb)
+        m12 = mu1 * mu2
+        s11 -= mu1 * mu1
+        s22 -= mu2 * mu2
+        s12 -= m12
+        num = (2 * m12 + c1) * (2 * s12 + c2)
+        den = (mu1 * mu1 + mu2 * mu2 + c1) * (s11 + s22 + c2)
+        return float(np.sum(num / den))
+
+    total = sum(_run(strip, _strips(n), _workers(workers)))
+    return total / a.size
 
 
 def _gauss1d(n: int) -> np.ndarray:
@@ -102,21 +154,59 @@ def _gauss1d(n: int) -> np.ndarray:
     return g / g.sum()
 
 
-def _filter_valid(img: np.ndarray, g: np.ndarray) -> np.ndarray:
-    """2-D "valid" correlation with the separable kernel g ⊗ g (odd length)."""
+def _filter_valid(img: np.ndarray, g: np.ndarray, step: int = 1) -> np.ndarray:
+    """2-D "valid" correlation with the separable kernel g ⊗ g (odd length), every
+    ``step``-th row and column of it from the first (only those are computed)."""
     from scipy.ndimage import correlate1d
 
     r = g.size // 2
-    rows = correlate1d(img, g, axis=0, mode="constant")[r : img.shape[0] - r]
-    return correlate1d(rows, g, axis=1, mode="constant")[:, r : img.shape[1] - r]
+    rows = correlate1d(img, g, axis=0, mode="constant")[r : img.shape[0] - r : step]
+    return correlate1d(rows, g, axis=1, mode="constant")[:, r : img.shape[1] - r : step]
 
 
-def vifp(ref, test, *, noise_var: float = VIF_NOISE_VAR) -> float:
+def _filter_valid_t(img: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """:func:`_filter_valid`, transposed: along the rows first, then along the columns
+    of a transposed copy (both passes on contiguous lines, about 1.5x faster; equal to
+    the other order to rounding)."""
+    from scipy.ndimage import correlate1d
+
+    r = g.size // 2
+    cols = correlate1d(img, g, axis=1, mode="constant")[:, r : img.shape[1] - r]
+    t = correlate1d(np.ascontiguousarray(cols.T), g, axis=1, mode="constant")
+    return t[:, r : img.shape[0] - r]
+
+
+def _vif_terms(a, b, g, noise_var: float) -> tuple[float, float]:
+    """Σ log10(1 + g²σ1²/(σv² + σn²)) and Σ log10(1 + σ1²/σn²) over one block's "valid"
+    region (``vifp_mscale``'s corrections, in its order; the maps are transposed, which
+    the sums do not mind)."""
+    f = _filter_valid_t
+    mu1, mu2 = f(a, g), f(b, g)
+    s1 = np.maximum(f(a * a, g) - mu1 * mu1, 0)
+    s2 = np.maximum(f(b * b, g) - mu2 * mu2, 0)
+    s12 = f(a * b, g) - mu1 * mu2
+    del mu1, mu2
+    gain = s12 / (s1 + VIF_EPS)
+    sv = s2 - gain * s12
+    low1 = s1 < VIF_EPS
+    gain[low1], sv[low1], s1[low1] = 0, s2[low1], 0
+    low2 = s2 < VIF_EPS
+    gain[low2], sv[low2] = 0, 0
+    neg = gain < 0
+    sv[neg], gain[neg] = s2[neg], 0
+    np.maximum(sv, VIF_EPS, out=sv)
+    num = float(np.sum(np.log10(1 + gain**2 * s1 / (sv + noise_var))))
+    den = float(np.sum(np.log10(1 + s1 / noise_var)))
+    return num, den
+
+
+def vifp(ref, test, *, noise_var: float = VIF_NOISE_VAR, workers: int | None = None) -> float:
     """Multi-scale pixel-domain VIF of ``test`` against the reference ``ref`` (2-D).
 
     The reference comes first (the order matters). 1 for identical images and for a
     constant offset, 0 when ``test`` is constant, above 1 for a contrast gain; NaN for a
-    constant reference (0/0, as in MATLAB).
+    constant reference (0/0, as in MATLAB). Each scale's statistics are computed in strips
+    of rows (with the window's halo) on ``workers`` threads.
 
     Raises
     ------
@@ -128,27 +218,23 @@ def vifp(ref, test, *, noise_var: float = VIF_NOISE_VAR) -> float:
         raise ParameterError(
             f"expected a 2-D image of at least 41 x 41, got {a.shape}", field="image"
         )
+    nw = _workers(workers)
     num = den = 0.0
     for scale in range(1, 5):
         g = _gauss1d(2 ** (5 - scale) + 1)
         if scale > 1:
-            a = _filter_valid(a, g)[::2, ::2]
-            b = _filter_valid(b, g)[::2, ::2]
-        mu1, mu2 = _filter_valid(a, g), _filter_valid(b, g)
-        s1 = np.maximum(_filter_valid(a * a, g) - mu1 * mu1, 0)
-        s2 = np.maximum(_filter_valid(b * b, g) - mu2 * mu2, 0)
-        s12 = _filter_valid(a * b, g) - mu1 * mu2
-        gain = s12 / (s1 + VIF_EPS)
-        sv = s2 - gain * s12
-        low1 = s1 < VIF_EPS
-        gain[low1], sv[low1], s1[low1] = 0, s2[low1], 0
-        low2 = s2 < VIF_EPS
-        gain[low2], sv[low2] = 0, 0
-        neg = gain < 0
-        sv[neg], gain[neg] = s2[neg], 0
-        sv = np.maximum(sv, VIF_EPS)
-        num += float(np.sum(np.log10(1 + gain**2 * s1 / (sv + noise_var))))
-        den += float(np.sum(np.log10(1 + s1 / noise_var)))
+            a, b = _run(lambda x, g=g: _filter_valid(x, g, 2), [a, b], nw)
+        k = g.size - 1  # the valid region of rows [s, e) needs input rows [s, e + k)
+        spans = _strips(a.shape[0] - k)
+        parts = _run(
+            lambda sp, a=a, b=b, g=g, k=k: _vif_terms(
+                a[sp[0] : sp[1] + k], b[sp[0] : sp[1] + k], g, noise_var
+            ),
+            spans,
+            nw,
+        )
+        num += sum(p[0] for p in parts)
+        den += sum(p[1] for p in parts)
     return num / den if den > 0 else math.nan
 
 
@@ -202,57 +288,59 @@ def ssim_hologram(ref: np.ndarray, test: np.ndarray, *, data_range: float = 1.0)
     ]
 
 
-# -- Bjontegaard -------------------------------------------------------------------------
+def _planes(ref, test) -> tuple[np.ndarray, np.ndarray]:
+    x, y = np.asarray(ref), np.asarray(test)
+    if x.shape != y.shape:
+        raise ParameterError(f"holograms differ in shape: {x.shape} vs {y.shape}", field="hologram")
+    return (x[:, :, None], y[:, :, None]) if x.ndim == 2 else (x, y)
 
 
-def _curve(rate, metric, what: str) -> tuple[np.ndarray, np.ndarray]:
-    r, d = np.asarray(rate, dtype=np.float64), np.asarray(metric, dtype=np.float64)
-    if r.shape != d.shape or r.ndim != 1 or r.size < 2:
-        raise ParameterError(
-            f"expected matching 1-D rate and metric lists, got {r.shape} and {d.shape}", field=what
-        )
-    if not (np.all(r > 0) and np.all(np.isfinite(r)) and np.all(np.isfinite(d))):
-        raise ParameterError("rates must be positive and metrics finite", field=what)
-    return np.log(r), d
+def ussim_hologram(ref: np.ndarray, test: np.ndarray) -> list[float]:
+    """The CTC's ``ussim_hol`` per colour: the real/imaginary SSIM average after mapping
+    both parts to [0, 1] with m = max|ref| of that colour — the decoded part as
+    clip(t/m, −1, 1)/2 + ½, the reference's as ref/m/2 + ½ (data range 1). NaN for an
+    all-zero reference."""
+    x, y = _planes(ref, test)
+    out = []
+    for c in range(x.shape[2]):
+        xc, yc = x[:, :, c].astype(np.complex128), y[:, :, c].astype(np.complex128)
+        m = float(np.max(np.abs(xc))) if xc.size else 0.0
+        if m == 0:
+            out.append(math.nan)
+            continue
+        vals = []
+        for part in (np.real, np.imag):
+            r = part(xc) / m / 2 + 0.5
+            t = np.clip(part(yc) / m, -1, 1) / 2 + 0.5
+            vals.append(ssim(t, r, data_range=1.0))
+        out.append(0.5 * (vals[0] + vals[1]))
+    return out
 
 
-def _mean_between(p: np.ndarray, lo: float, hi: float) -> float:
-    P = np.polyint(p)
-    return (np.polyval(P, hi) - np.polyval(P, lo)) / (hi - lo)
+def is_binary(field: np.ndarray) -> bool:
+    """The CTC's test for a binary hologram: boolean, or fewer than 3 distinct values."""
+    f = np.asarray(field)
+    if f.dtype == np.bool_:
+        return True
+    flat = f.reshape(-1)
+    if flat.size > 4096 and np.unique(flat[:4096]).size >= 3:  # the usual case, cheaply
+        return False
+    return np.unique(flat).size < 3
 
 
-def bd_delta(rate1, metric1, rate2, metric2, *, degree: int = 3) -> float:
-    """Bjontegaard delta of the metric (curve 2 minus curve 1, e.g. BD-PSNR in dB).
-
-    Each curve is fitted by a least-squares polynomial (cubic by default) of the metric
-    against ln(rate); the difference of the exact integrals over the overlapping ln(rate)
-    interval is divided by its length. Positive means curve 2 is better.
+def hamming_hologram(ref: np.ndarray, test: np.ndarray) -> list[int]:
+    """The CTC's ``hamming_hol`` of binary holograms per colour: the number of samples
+    where the two differ (``nnz(xor(X, X̂))``, a sample being "set" when non-zero).
 
     Raises
     ------
     ParameterError
-        Fewer than two points, non-positive rates, or rate ranges that do not overlap.
+        When either hologram is not binary (:func:`is_binary`).
     """
-    x1, d1 = _curve(rate1, metric1, "rate1")
-    x2, d2 = _curve(rate2, metric2, "rate2")
-    lo, hi = max(x1.min(), x2.min()), min(x1.max(), x2.max())
-    if not hi > lo:
-        raise ParameterError("the two rate ranges do not overlap", field="rates")
-    deg1, deg2 = min(degree, x1.size - 1), min(degree, x2.size - 1)
-    p1, p2 = np.polyfit(x1, d1, deg1), np.polyfit(x2, d2, deg2)
-    return float(_mean_between(p2, lo, hi) - _mean_between(p1, lo, hi))
-
-
-def bd_rate(rate1, metric1, rate2, metric2, *, degree: int = 3) -> float:
-    """Bjontegaard rate difference in percent (curve 2 against curve 1): ln(rate) fitted
-    against the metric, averaged over the overlapping metric interval, (e^Δ − 1)·100.
-    Negative means curve 2 needs less rate for the same quality."""
-    x1, d1 = _curve(rate1, metric1, "rate1")
-    x2, d2 = _curve(rate2, metric2, "rate2")
-    lo, hi = max(d1.min(), d2.min()), min(d1.max(), d2.max())
-    if not hi > lo:
-        raise ParameterError("the two metric ranges do not overlap", field="metrics")
-    p1 = np.polyfit(d1, x1, min(degree, d1.size - 1))
-    p2 = np.polyfit(d2, x2, min(degree, d2.size - 1))
-    delta = _mean_between(p2, lo, hi) - _mean_between(p1, lo, hi)
-    return float((math.exp(delta) - 1) * 100)
+    x, y = _planes(ref, test)
+    for name, f in (("reference", x), ("decoded", y)):
+        if not is_binary(f):
+            raise ParameterError(
+                f"the {name} hologram is not binary (3 or more distinct values)", field="hamming"
+            )
+    return [int(np.count_nonzero((x[:, :, c] != 0) ^ (y[:, :, c] != 0))) for c in range(x.shape[2])]

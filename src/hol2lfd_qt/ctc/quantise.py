@@ -162,24 +162,31 @@ def save_quantised(q: Quantised, path) -> None:
 MEMBERS = ("real", "imag", "clip_points", "bits")
 
 
-def _read_member(zf, name: str, size_limit: int) -> np.ndarray:
-    """One ``.npy`` member of the archive, its header checked before any data is read
-    (a header promising more bytes than the member holds is refused, not allocated)."""
+def _member_header(zf, name: str, fh):
+    """(shape, fortran, dtype) of an ``.npy`` member from its header, checked."""
     from numpy.lib import format as npf
 
+    version = npf.read_magic(fh)
+    if version == (1, 0):
+        shape, fortran, dtype = npf.read_array_header_1_0(fh)
+    elif version == (2, 0):
+        shape, fortran, dtype = npf.read_array_header_2_0(fh)
+    else:
+        raise ValueError(f"member {name!r}: .npy format version {version} is not read")
+    if any(d < 0 for d in shape):
+        raise ValueError(f"member {name!r}: negative dimension in shape {shape}")
+    if dtype.hasobject:
+        raise ValueError(f"member {name!r}: holds Python objects, not numbers")
+    return shape, fortran, dtype
+
+
+def _read_member(zf, name: str, size_limit: int, *, header_only: bool = False):
+    """One ``.npy`` member of the archive, its header checked before any data is read
+    (a header promising more bytes than the member holds is refused, not allocated);
+    with ``header_only`` an empty array of the member's dtype, and its shape."""
     info = zf.getinfo(name + ".npy")
     with zf.open(info) as fh:
-        version = npf.read_magic(fh)
-        if version == (1, 0):
-            shape, fortran, dtype = npf.read_array_header_1_0(fh)
-        elif version == (2, 0):
-            shape, fortran, dtype = npf.read_array_header_2_0(fh)
-        else:
-            raise ValueError(f"member {name!r}: .npy format version {version} is not read")
-        if any(d < 0 for d in shape):
-            raise ValueError(f"member {name!r}: negative dimension in shape {shape}")
-        if dtype.hasobject:
-            raise ValueError(f"member {name!r}: holds Python objects, not numbers")
+        shape, fortran, dtype = _member_header(zf, name, fh)
         count = math.prod(shape)
         nbytes = count * dtype.itemsize
         if nbytes > min(info.file_size, size_limit):
@@ -187,6 +194,8 @@ def _read_member(zf, name: str, size_limit: int) -> np.ndarray:
                 f"member {name!r}: header promises {shape} {dtype} ({nbytes} bytes), "
                 f"the member holds {info.file_size}"
             )
+        if header_only:
+            return np.empty(0, dtype=dtype), shape
         data = fh.read(nbytes)
         if len(data) != nbytes:
             raise ValueError(f"member {name!r}: cut short ({len(data)} of {nbytes} bytes)")
@@ -204,7 +213,9 @@ def _check_members(m: dict[str, np.ndarray]) -> Quantised:
         raise ValueError(f"member 'bits': expected 1..16, got {nbits}")
     for k, a in (("real", real), ("imag", imag)):
         if a.dtype != np.uint16 or a.ndim != 3 or min(a.shape) < 1:
-            raise ValueError(f"member {k!r}: expected uint16 codes (H, W, C), got {a.dtype} {a.shape}")
+            raise ValueError(
+                f"member {k!r}: expected uint16 codes (H, W, C), got {a.dtype} {a.shape}"
+            )
         if nbits < 16 and a.size and int(a.max()) >= 2**nbits:
             raise ValueError(f"member {k!r}: code {int(a.max())} exceeds {nbits} bits")
     if real.shape != imag.shape:
@@ -221,6 +232,26 @@ def _check_members(m: dict[str, np.ndarray]) -> Quantised:
     return Quantised(real, imag, points, nbits)
 
 
+def _open_members(path, fn):
+    """``fn(zipfile)`` on the archive, its failures as ValueError saying what."""
+    import zipfile
+    import zlib
+
+    try:
+        with zipfile.ZipFile(path) as zf:
+            names = set(zf.namelist())
+            missing = [k for k in MEMBERS if k + ".npy" not in names]
+            if missing:
+                raise ValueError(f"no member {', '.join(map(repr, missing))}")
+            return fn(zf)
+    except zipfile.BadZipFile as err:
+        raise ValueError(f"damaged zip archive: {err}") from None
+    except (zlib.error, EOFError) as err:
+        raise ValueError(f"damaged compressed member: {err}") from None
+    except (NotImplementedError, RuntimeError) as err:  # zip features not supported
+        raise ValueError(f"unsupported zip archive: {err}") from None
+
+
 def load_quantised(path, *, size_limit: int = 1 << 40) -> Quantised:
     """Read an ``.npz`` written by :func:`save_quantised`, checking every member's type,
     shape and dtype (and each member's header before its data is read).
@@ -234,20 +265,37 @@ def load_quantised(path, *, size_limit: int = 1 << 40) -> Quantised:
         missing member, a wrong type or shape); :func:`hol2lfd_qt.ctc.files.load_field`
         turns it into a one-line error naming the file.
     """
-    import zipfile
-    import zlib
-
-    try:
-        with zipfile.ZipFile(path) as zf:
-            names = set(zf.namelist())
-            missing = [k for k in MEMBERS if k + ".npy" not in names]
-            if missing:
-                raise ValueError(f"no member {', '.join(map(repr, missing))}")
-            members = {k: _read_member(zf, k, size_limit) for k in MEMBERS}
-    except zipfile.BadZipFile as err:
-        raise ValueError(f"damaged zip archive: {err}") from None
-    except (zlib.error, EOFError) as err:
-        raise ValueError(f"damaged compressed member: {err}") from None
-    except (NotImplementedError, RuntimeError) as err:  # zip features not supported
-        raise ValueError(f"unsupported zip archive: {err}") from None
+    members = _open_members(path, lambda zf: {k: _read_member(zf, k, size_limit) for k in MEMBERS})
     return _check_members(members)
+
+
+def probe_quantised(path) -> tuple[tuple[int, int, int], int]:
+    """The (H, W, C) and the bit depth of a quantised ``.npz`` from its members' headers
+    (the code arrays are not decompressed; the small members are read and checked).
+
+    Raises
+    ------
+    OSError, ValueError
+        As :func:`load_quantised`.
+    """
+
+    def heads(zf):
+        out = {}
+        for k in MEMBERS:
+            if k in ("real", "imag"):
+                empty, shape = _read_member(zf, k, 1 << 62, header_only=True)
+                out[k] = (empty.dtype, tuple(shape))
+            else:
+                out[k] = _read_member(zf, k, 1 << 20)
+        return out
+
+    m = _open_members(path, heads)
+    (rdt, shape), (idt, ishape) = m["real"], m["imag"]
+    for k, dt, sh in (("real", rdt, shape), ("imag", idt, ishape)):
+        if dt != np.uint16 or len(sh) != 3 or min(sh) < 1:
+            raise ValueError(f"member {k!r}: expected uint16 codes (H, W, C), got {dt} {sh}")
+    if ishape != shape:
+        raise ValueError(f"members 'real' {shape} and 'imag' {ishape} differ in shape")
+    one = np.zeros((1, 1, shape[2]), np.uint16)
+    q = _check_members({**m, "real": one, "imag": one})
+    return (shape[0], shape[1], shape[2]), q.bits
