@@ -42,39 +42,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--prefix", default="", help="NRSH name prefix (e.g. ObjTest_holo_GT_)")
     s.set_defaults(func=cmd_views)
 
-    s = ps.add_parser("compare", help="rate decoded holograms against the original")
-    s.add_argument("original", type=Path, help="the original hologram file")
-    s.add_argument("decoded", type=Path, nargs="+", help="decoded hologram files or folders")
-    s.add_argument("-p", "--preset", required=True, help="CTC hologram name or .toml path")
-    s.add_argument(
-        "--rates",
-        nargs="+",
-        metavar="BPP",
-        help="rate of each decoded file (bpp summed over colours), or each colour's own "
-        "rate as R,G,B (e.g. 0.1,0.1,0.12)",
-    )
-    s.add_argument(
-        "--rates-file",
-        type=Path,
-        metavar="CSV",
-        help="rates per file: a CSV with a 'file' column and 'rate_bpp' or one column per "
-        "colour (R,G,B)",
-    )
-    s.add_argument(
-        "--codec",
-        nargs="+",
-        metavar="NAME",
-        help="codec of each decoded file, or one for all (default: the file names' series)",
-    )
-    s.add_argument("--anchor", type=Path, help="a previous --json result: BD deltas against it")
-    s.add_argument("--subjective", action="store_true", help="the subjective test's views")
-    s.add_argument("--variable", help="variable to read from .mat files")
-    s.add_argument("--csv", type=Path, help="write the per-view table as CSV")
-    s.add_argument("--bd-csv", type=Path, help="write the Bjontegaard tables as CSV")
-    s.add_argument("--json", type=Path, help="write everything as JSON")
-    s.add_argument("--plot", type=Path, help="write the RD plot (PNG, SVG, PDF)")
-    s.add_argument("--save-views", type=Path, help="also write the rendered PNGs here")
-    s.set_defaults(func=cmd_compare)
+    _compare_args(ps)
 
     s = ps.add_parser("quantise", help="the CTC anchors' 16-bit quantiser (mid-rise)")
     s.add_argument("hologram", type=Path, help="hologram file")
@@ -110,6 +78,42 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--method", nargs="+", default=["hybrid", "noclip"],
                    choices=("hybrid", "gss", "noclip"), help="quantiser clip points")  # fmt: skip
     s.set_defaults(func=cmd_example)
+
+
+def _compare_args(ps) -> None:
+    s = ps.add_parser("compare", help="rate decoded holograms against the original")
+    s.add_argument("original", type=Path, help="the original hologram file")
+    s.add_argument("decoded", type=Path, nargs="+", help="decoded hologram files or folders")
+    s.add_argument("-p", "--preset", required=True, help="CTC hologram name or .toml path")
+    s.add_argument(
+        "--rates",
+        nargs="+",
+        metavar="BPP",
+        help="rate of each decoded file (bpp summed over colours), or each colour's own "
+        "rate as R,G,B (e.g. 0.1,0.1,0.12)",
+    )
+    s.add_argument(
+        "--rates-file",
+        type=Path,
+        metavar="CSV",
+        help="rates per file: a CSV with a 'file' column and 'rate_bpp' or one column per "
+        "colour (R,G,B)",
+    )
+    s.add_argument(
+        "--codec",
+        nargs="+",
+        metavar="NAME",
+        help="codec of each decoded file, or one for all (default: the file names' series)",
+    )
+    s.add_argument("--anchor", type=Path, help="a previous --json result: BD deltas against it")
+    s.add_argument("--subjective", action="store_true", help="the subjective test's views")
+    s.add_argument("--variable", help="variable to read from .mat files")
+    s.add_argument("--csv", type=Path, help="write the per-view table as CSV")
+    s.add_argument("--bd-csv", type=Path, help="write the Bjontegaard tables as CSV")
+    s.add_argument("--json", type=Path, help="write everything as JSON")
+    s.add_argument("--plot", type=Path, help="write the RD plot (PNG, SVG, PDF)")
+    s.add_argument("--save-views", type=Path, help="also write the rendered PNGs here")
+    s.set_defaults(func=cmd_compare)
 
 
 def _source_args(s) -> None:

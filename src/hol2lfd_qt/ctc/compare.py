@@ -349,11 +349,10 @@ def compare(
     keep_images : bool
         Keep the rendered uint16 views in the result (for display; memory!).
     sink : callable, optional
-        ``sink(label, RenderedView)`` for every view rendered (``label`` ``None`` for
-        the original's), as it is rendered: ``--save-views`` writes them there.
+        ``sink(label, RenderedView)`` for every view as it is rendered (label ``None``
+        for the original's): ``--save-views`` writes them there.
     partial : list, optional
-        The Comparison is appended to it as soon as it exists, so that a caller still
-        has the decoded holograms rated before a later one fails.
+        Gets the Comparison as soon as it exists (what was rated before a failure).
 
     Yields
     ------
