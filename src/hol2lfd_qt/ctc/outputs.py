@@ -151,10 +151,17 @@ def summary_lines(res, report: dict) -> list[str]:
                      f"{_num(b['bd'], '+.4f') or 'refused'}{unit}, BD-rate "
                      f"{rate + ' %' if rate else 'refused'}")  # fmt: skip
     lines += _view_table(res, report)
+    per_view: dict[tuple, int] = {}
     for r in report["bd_refused"]:
-        where = f" view {r['view']}" if "view" in r else ""
-        lines.append(f"BD {r['what']} {r['metric']} {r['colour']}{where}: {r['test']} vs "
+        if "view" in r:
+            key = (r["anchor"], r["test"], r["what"], r["reason"])
+            per_view[key] = per_view.get(key, 0) + 1
+            continue
+        lines.append(f"BD {r['what']} {r['metric']} {r['colour']}: {r['test']} vs "
                      f"{r['anchor']}: refused: {r['reason']}")  # fmt: skip
+    for (a, t, what, reason), n in per_view.items():
+        lines.append(f"BD {what} per view: {t} vs {a}: {n} entr{'y' if n == 1 else 'ies'} "
+                     f"of the table refused: {reason}")  # fmt: skip
     return lines
 
 
