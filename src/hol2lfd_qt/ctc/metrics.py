@@ -330,7 +330,9 @@ def is_binary(field: np.ndarray) -> bool:
 
 def hamming_hologram(ref: np.ndarray, test: np.ndarray) -> list[int]:
     """The CTC's ``hamming_hol`` of binary holograms per colour: the number of samples
-    where the two differ (``nnz(xor(X, X̂))``, a sample being "set" when non-zero).
+    where the two differ. For 0/1 data this is the CTC's ``nnz(xor(X, X̂))``; for other
+    two-valued data (±1) MATLAB's ``xor`` would see both values as "true" and count
+    nothing, so the samples that differ are counted instead (docs/ctc.md).
 
     Raises
     ------
@@ -343,4 +345,4 @@ def hamming_hologram(ref: np.ndarray, test: np.ndarray) -> list[int]:
             raise ParameterError(
                 f"the {name} hologram is not binary (3 or more distinct values)", field="hamming"
             )
-    return [int(np.count_nonzero((x[:, :, c] != 0) ^ (y[:, :, c] != 0))) for c in range(x.shape[2])]
+    return [int(np.count_nonzero(x[:, :, c] != y[:, :, c])) for c in range(x.shape[2])]

@@ -11,6 +11,7 @@ wanted, a parent that is a file), naming the flag.
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 
@@ -35,18 +36,32 @@ def _exr_header(path: Path) -> tuple[tuple[int, ...], str]:
 
 
 def _npy_header(path: Path) -> tuple[tuple[int, ...], str]:
-    import numpy as np
+    from numpy.lib import format as npf
 
     try:
-        arr = np.load(path, mmap_mode="r", allow_pickle=False)
-    except ValueError as err:
-        why = "holds Python objects, not numbers" if "pickle" in str(err) else str(err)
-        raise HologramFileError(f"{path}: not a readable .npy file ({why})", path) from None
+        with open(path, "rb") as fh:
+            version = npf.read_magic(fh)
+            read = npf.read_array_header_1_0 if version == (1, 0) else npf.read_array_header_2_0
+            shape, _fortran, dtype = read(fh)
+            offset = fh.tell()
     except OSError as err:
         raise HologramFileError(f"{path}: not a readable .npy file ({err})", path) from None
-    if not np.iscomplexobj(arr):
-        raise HologramFileError(f"{path}: expected complex values, got {arr.dtype}", path)
-    return tuple(arr.shape), str(arr.dtype)
+    except (ValueError, SyntaxError, TypeError) as err:
+        raise HologramFileError(
+            f"{path}: not a .npy file, or its header is damaged ({err})", path
+        ) from None
+    if dtype.hasobject:
+        raise HologramFileError(
+            f"{path}: not a readable .npy file (holds Python objects, not numbers)", path
+        )
+    if dtype.kind != "c":
+        raise HologramFileError(f"{path}: expected complex values, got {dtype}", path)
+    need = offset + math.prod(shape) * dtype.itemsize
+    if path.stat().st_size < need:
+        raise HologramFileError(
+            f"{path}: cut short ({path.stat().st_size} bytes, its header needs {need})", path
+        )
+    return tuple(shape), str(dtype)
 
 
 def _npz_header(path: Path) -> tuple[tuple[int, ...], str]:
