@@ -4,19 +4,21 @@ Reconstruction (object-plane) metrics, per view and colour on the 16-bit images:
 
 * :func:`psnr` — 10·log10(peak²/MSE), peak 65535 (MATLAB ``psnr`` for uint16);
 * :func:`ssim` — MATLAB's ``ssim`` defaults: Gaussian weights σ = 1.5 (11 × 11),
-  replicate padding, K = (0.01, 0.03), data range 65535, mean of the full-size map. The
-  map is scikit-image's ``structural_similarity`` on the image padded by the window radius
-  with edge values, so that it equals MATLAB's replicate-padded map;
+  replicate padding, K = (0.01, 0.03), data range 65535, mean of the full-size map
+  (separable filters with "nearest" borders, which is MATLAB's replicate padding);
 * :func:`vifp` — LIVE's multi-scale pixel-domain VIF (``vifp_mscale``): 4 scales, σ_n² = 2,
   Gaussian kernels of 17, 9, 5, 3 taps (σ = N/5), "valid" filtering, subsampling by 2 from
   the first sample. Separable filters (the kernels are separable), so 16K views stay cheap.
 
-Hologram-plane metrics per colour: :func:`snr_hologram` (Frobenius SNR) and
-:func:`ssim_hologram` (mean of the SSIM of the real and of the imaginary parts, data range
-1 as MATLAB's default for floating-point input).
+Both are computed in strips of rows (each with its window's halo, so every map value is
+the whole-image one) on threads: SciPy's filters and NumPy's arithmetic release the GIL.
 
-Bjontegaard: :func:`bd_delta` (cubic fit of the metric against ln(rate), mean difference
-over the overlapping rate interval) and :func:`bd_rate`.
+Hologram-plane metrics per colour: :func:`snr_hologram` (Frobenius SNR),
+:func:`ssim_hologram` (mean of the SSIM of the real and of the imaginary parts, data range
+1 as MATLAB's default for floating-point input), :func:`ussim_hologram` (the same after
+mapping both to [0, 1]) and, for binary holograms, :func:`hamming_hologram`.
+
+Bjontegaard: :func:`bd_delta` and :func:`bd_rate` (:mod:`hol2lfd_qt.ctc.bd`).
 """
 
 from __future__ import annotations
@@ -164,23 +166,12 @@ def _filter_valid(img: np.ndarray, g: np.ndarray, step: int = 1) -> np.ndarray:
     return correlate1d(rows, g, axis=1, mode="constant")[:, r : img.shape[1] - r : step]
 
 
-def _filter_valid_t(img: np.ndarray, g: np.ndarray) -> np.ndarray:
-    """:func:`_filter_valid`, transposed: along the rows first, then along the columns
-    of a transposed copy (both passes on contiguous lines, about 1.5x faster; equal to
-    the other order to rounding)."""
-    from scipy.ndimage import correlate1d
-
-    r = g.size // 2
-    cols = correlate1d(img, g, axis=1, mode="constant")[:, r : img.shape[1] - r]
-    t = correlate1d(np.ascontiguousarray(cols.T), g, axis=1, mode="constant")
-    return t[:, r : img.shape[0] - r]
-
-
 def _vif_terms(a, b, g, noise_var: float) -> tuple[float, float]:
     """Σ log10(1 + g²σ1²/(σv² + σn²)) and Σ log10(1 + σ1²/σn²) over one block's "valid"
-    region (``vifp_mscale``'s corrections, in its order; the maps are transposed, which
-    the sums do not mind)."""
-    f = _filter_valid_t
+    region (``vifp_mscale``'s corrections, in its order). The filters run in the former
+    order (along the columns first): VIFp's thresholds at 1e-10 are below the rounding of
+    16-bit variances, so another order would move flat-region pixels across them."""
+    f = _filter_valid
     mu1, mu2 = f(a, g), f(b, g)
     s1 = np.maximum(f(a * a, g) - mu1 * mu1, 0)
     s2 = np.maximum(f(b * b, g) - mu2 * mu2, 0)

@@ -1,0 +1,83 @@
+"""The CTC's SSIM and VIFp on one 16-bit channel: the former implementation against the
+strip-and-thread one, measured in one run.
+
+    .venv/bin/python benchmarks/bench_ctc_metrics.py              # 2048² channel
+    .venv/bin/python benchmarks/bench_ctc_metrics.py --size 1024 --repeat 3
+
+The former implementation is kept verbatim in tests/ctc/reference_metrics.py (SSIM through
+scikit-image on the edge-padded image, VIFp with whole-image filters). The new one
+(hol2lfd_qt.ctc.metrics) filters in strips of 128 rows and runs the strips on threads
+(SciPy's filters release the GIL). Printed: the best of ``--repeat`` runs per variant, in
+seconds, the ratios to the former one, and the largest difference of the values (they
+must agree to 1e-12). ``--workers`` lists the thread counts to try (default 1 and the CPU
+count, at most 8). Times depend on the machine and on what else runs on it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src"))
+sys.path.insert(0, str(ROOT / "tests" / "ctc"))
+
+from hol2lfd_qt.ctc import metrics as M  # noqa: E402
+from reference_metrics import ssim_reference, vifp_reference  # noqa: E402
+
+
+def pair(n: int, rng) -> tuple[np.ndarray, np.ndarray]:
+    """A 16-bit speckled reconstruction stand-in and a noisy, slightly blurred copy."""
+    env = np.outer(np.hanning(n) + 0.2, np.hanning(n) + 0.2)
+    a = np.sqrt(rng.exponential(size=(n, n))) * env
+    a = np.round(np.clip(a / np.percentile(a, 99), 0, 1) * 65535)
+    b = 0.5 * (a + np.roll(a, 1, axis=1)) + rng.normal(0, 900, a.shape)
+    return a.astype(np.uint16), np.clip(np.round(b), 0, 65535).astype(np.uint16)
+
+
+def best(fn, repeat: int) -> tuple[float, float]:
+    times, value = [], None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        value = fn()
+        times.append(time.perf_counter() - t)
+    return min(times), value
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", type=int, default=2048)
+    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--workers", type=int, nargs="+")
+    ap.add_argument("--json", type=Path, help="also write the figures here")
+    args = ap.parse_args(argv)
+    workers = args.workers or sorted({1, min(8, os.cpu_count() or 1)})
+    a, b = pair(args.size, np.random.default_rng(0))
+    out = {"size": args.size, "cpus": os.cpu_count(), "metrics": {}}
+    print(f"{args.size}² uint16 channel, {os.cpu_count()} CPU(s), best of {args.repeat}")
+    for name, old, new in (("ssim", ssim_reference, M.ssim), ("vifp", vifp_reference, M.vifp)):
+        t_old, v_old = best(lambda old=old: old(a, b), args.repeat)
+        row = {"former_s": t_old, "value": v_old, "new": {}}
+        print(f"{name}: former {t_old:.3f} s")
+        for w in workers:
+            t_new, v_new = best(lambda new=new, w=w: new(a, b, workers=w), args.repeat)
+            diff = abs(v_new - v_old)
+            row["new"][w] = {"s": t_new, "ratio": t_old / t_new, "abs_diff": diff}
+            print(f"  {w} thread(s): {t_new:.3f} s, {t_old / t_new:.2f}x faster, |diff| {diff:.1e}")
+            if diff > 1e-12:
+                print(f"  DIFFERENCE above 1e-12: {v_new!r} vs {v_old!r}")
+                return 1
+        out["metrics"][name] = row
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
