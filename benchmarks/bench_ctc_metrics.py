@@ -28,8 +28,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 sys.path.insert(0, str(ROOT / "tests" / "ctc"))
 
-from hol2lfd_qt.ctc import metrics as M  # noqa: E402
 from reference_metrics import ssim_reference, vifp_reference  # noqa: E402
+
+from hol2lfd_qt.ctc import metrics as M  # noqa: E402
 
 
 def pair(n: int, rng) -> tuple[np.ndarray, np.ndarray]:

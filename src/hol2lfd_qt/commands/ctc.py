@@ -398,7 +398,7 @@ def cmd_video(args) -> int:
     fps = args.fps or (ctc.scan.fps if ctc.scan else 10.0)
     if args.quilt:
         from hol2lfd_qt.app.presets import load_preset
-        from hol2lfd_qt.quilt import quilt_filename
+        from hol2lfd_qt.app.quilts import quilt_filename
 
         recipe = load_preset(args.quilt)
         if args.focus:

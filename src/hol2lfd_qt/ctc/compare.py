@@ -27,7 +27,7 @@ from hol2lfd_qt.ctc.render import RenderResult, check_supported, render_views
 from hol2lfd_qt.errors import ParameterError
 from hol2lfd_qt.hologram import Hologram
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
-from hol2lfd_qt.progress import CancelToken, Progress, check
+from hol2lfd_qt.progress import CancelToken, Progress, check, relay
 
 VIEW_METRICS = ("psnr", "ssim", "vifp")
 HOLO_METRICS = ("snr_hol", "ssim_hol", "ussim_hol")
@@ -215,13 +215,13 @@ def _finite(obj):
 
 def _relay(gen, stage: str, base: int, total: int, label: str):
     """Run a render generator, re-labelling its events into one job-wide count."""
-    while True:
-        try:
-            ev = next(gen)
-        except StopIteration as stop:
-            return stop.value
+
+    def event(ev):
         if ev.stage in ("fft", "view"):
-            yield Progress(stage, base + ev.done, total, f"{label}: {ev.message}", ev.payload)
+            return Progress(stage, base + ev.done, total, f"{label}: {ev.message}", ev.payload)
+        return None
+
+    return relay(gen, event)
 
 
 def _mean(values: list[float]) -> float:
