@@ -213,3 +213,24 @@ def test_bd_of_identical_curves_is_zero_for_both_deltas(tiny, series, tmp_path):
     for b in doc["bd"] + doc["bd_views"]:
         assert abs(b["bd"]) < 1e-9 and abs(b["bd_rate_percent"]) < 1e-7
     assert not math.isnan(doc["bd_views_summary"][0]["bd_mean"])
+
+
+def test_each_decoded_result_carries_its_codecs_bd_for_the_compare_page(tiny, series, two_codecs):
+    from hol2lfd_qt.ctc.compare import compare_files
+    from hol2lfd_qt.progress import drive
+
+    ctc, _toml, npy = tiny
+    specs = [(p, None, "hybrid") for p in series["hybrid"]]
+    specs += [(p, None, "noclip") for p in series["noclip"]]
+    specs = [(p, 6.0 * b, c) for (p, _r, c), b in zip(specs, BITS * 2, strict=True)]
+    res = drive(compare_files(ctc, npy, specs, keep_images=False))
+    doc, _rows, _text = two_codecs
+    want = {b["colour"]: b for b in doc["bd"] if b["metric"] == "psnr"}
+    for d in res.decoded:
+        if d.codec == "hybrid":
+            assert d.bd is None
+            continue
+        assert d.bd["anchor"] == "hybrid"
+        for k, c in enumerate(res.colours):
+            assert d.bd["psnr_db"][k] == pytest.approx(want[c]["bd"], abs=1e-12)
+            assert d.bd["rate_percent"][k] == pytest.approx(want[c]["bd_rate_percent"], abs=1e-9)

@@ -69,6 +69,9 @@ class DecodedResult:
     hologram: dict[str, list[float]]
     render: RenderResult | None = None
     colour_rates_bpp: tuple[float, ...] | None = None
+    #: Its codec's BD-PSNR (dB) and BD-rate (%) per colour against the first codec
+    #: (:func:`annotate_bd`; ``None`` for the first codec or without rates).
+    bd: dict | None = None
 
 
 @dataclass(eq=False)
@@ -402,7 +405,31 @@ def compare(
             sink=sink,
         )
         out.decoded.append(res)
+    annotate_bd(out)
     return out
+
+
+def annotate_bd(res: Comparison) -> None:
+    """Set each decoded result's ``bd``: its codec's BD-PSNR and BD-rate of the
+    mean-over-views PSNR per colour against the first codec (what the Compare page
+    shows; ``ctc compare`` writes the full tables), ``None`` where refused."""
+    from hol2lfd_qt.ctc.bd import bd_tables
+
+    curves = res.curves()
+    names = list(curves)
+    for name in names[1:]:
+        rows = {r["colour"]: r for r in bd_tables(curves[names[0]], curves[name], res.colours,
+                                                   metrics=("psnr",))["mean"]}  # fmt: skip
+        bd = {
+            "anchor": names[0],
+            "psnr_db": [rows[c]["bd"] if c in rows else None for c in res.colours],
+            "rate_percent": [
+                rows[c]["bd_rate_percent"] if c in rows else None for c in res.colours
+            ],
+        }
+        for d in res.decoded:
+            if d.codec == name and d.rate_bpp is not None:
+                d.bd = bd
 
 
 def bd_table(anchor: dict, test: dict, colours: list[str], *, metrics=None) -> list[dict]:
