@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 
 from hol2lfd_qt.cli import main
 from hol2lfd_qt.ctc.files import load_field
+from hol2lfd_qt.ctc.probe import probe_field
 from hol2lfd_qt.ctc.quantise import Quantised, quantise_field, save_quantised
 from hol2lfd_qt.errors import HologramFileError
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
@@ -106,8 +107,17 @@ def write_case(case, path) -> None:
 
 
 def check_case(case, folder) -> str:
+    """Load the case (and read its header as ``ctc compare`` does first): a field, or
+    one HologramFileError line naming the file; a file that loads passes the header
+    check with its shape."""
     path = folder / "fz.npz"
     write_case(case, path)
+    try:
+        shape = probe_field(path, CONFIG)
+    except HologramFileError as err:
+        msg = str(err)
+        assert "\n" not in msg and str(path) in msg, msg
+        shape = None
     try:
         h = load_field(path, CONFIG)
     except HologramFileError as err:
@@ -117,6 +127,7 @@ def check_case(case, folder) -> str:
         return "refused"
     assert h.field.dtype == np.complex64 and h.field.shape == (12, 10, 3)
     assert np.all(np.isfinite(h.field))
+    assert shape == (12, 10, 3)
     return "loaded"
 
 
