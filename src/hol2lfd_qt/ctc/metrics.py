@@ -166,6 +166,17 @@ def _filter_valid(img: np.ndarray, g: np.ndarray, step: int = 1) -> np.ndarray:
     return correlate1d(rows, g, axis=1, mode="constant")[:, r : img.shape[1] - r : step]
 
 
+def _downsample(img: np.ndarray, g: np.ndarray, workers: int) -> np.ndarray:
+    """``_filter_valid(img, g)[::2, ::2]`` computed in strips of output rows (output row
+    j is centred on input row r + 2j and needs input rows 2j .. 2j + 2r)."""
+    r = g.size // 2
+    n = (img.shape[0] - 2 * r + 1) // 2
+    parts = _run(
+        lambda sp: _filter_valid(img[2 * sp[0] : 2 * sp[1] - 1 + 2 * r], g, 2), _strips(n), workers
+    )
+    return np.concatenate(parts, axis=0)
+
+
 def _vif_terms(a, b, g, noise_var: float) -> tuple[float, float]:
     """Σ log10(1 + g²σ1²/(σv² + σn²)) and Σ log10(1 + σ1²/σn²) over one block's "valid"
     region (``vifp_mscale``'s corrections, in its order). The filters run in the former
@@ -214,7 +225,7 @@ def vifp(ref, test, *, noise_var: float = VIF_NOISE_VAR, workers: int | None = N
     for scale in range(1, 5):
         g = _gauss1d(2 ** (5 - scale) + 1)
         if scale > 1:
-            a, b = _run(lambda x, g=g: _filter_valid(x, g, 2), [a, b], nw)
+            a, b = _downsample(a, g, nw), _downsample(b, g, nw)
         k = g.size - 1  # the valid region of rows [s, e) needs input rows [s, e + k)
         spans = _strips(a.shape[0] - k)
         parts = _run(
