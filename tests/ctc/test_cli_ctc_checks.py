@@ -193,3 +193,17 @@ def test_binary_holograms_are_rated_by_the_hamming_distance(tiny, tmp_path, caps
 
     rows = list(csv.DictReader(csv_out.open()))
     assert {r["hamming_hol"] for r in rows if r["colour"] == "R"} == {"35"}
+
+
+def test_the_compare_page_route_checks_every_header_before_rendering(tiny, two, tmp_path):
+    from hol2lfd_qt.ctc.compare import compare_files
+    from hol2lfd_qt.errors import HologramFileError
+
+    ctc, _toml, npy = tiny
+    bad = _bad_last(tmp_path, tiny, "channels")
+    gen = compare_files(ctc, npy, [(two[0], 30.0, "q"), (bad, 48.0, "q")])
+    stages = []
+    with pytest.raises(HologramFileError, match="2 channel") as info:
+        for ev in gen:
+            stages.append(ev.stage)
+    assert stages == [] and str(bad) in str(info.value)

@@ -471,9 +471,10 @@ def compare_files(
     keep_images: bool = True,
     cancel: CancelToken | None = None,
 ):
-    """:func:`compare` from files (a generator; ``drive`` it): the original is loaded
-    first ("load" event), each decoded file ``(path, rate_bpp, codec)`` when its turn
-    comes. The views are the CTC hologram's objective views (or subjective ones).
+    """:func:`compare` from files (a generator; ``drive`` it): every file's header is
+    checked first (:func:`hol2lfd_qt.ctc.probe.check_inputs`), the original is loaded
+    ("load" event), each decoded file ``(path, rate_bpp, codec)`` when its turn comes.
+    The views are the CTC hologram's objective views (or subjective ones).
 
     Raises
     ------
@@ -493,6 +494,9 @@ def compare_files(
         for p, rate, codec in decoded
     ]
     check_rates(items)
+    from hol2lfd_qt.ctc.probe import check_inputs
+
+    check_inputs(Path(original), [Path(p) for p, _r, _c in decoded], ctc.config, variable=variable)
     yield Progress("load", 0, 1, f"reading {Path(original).name}")
     holo = load_field(original, ctc.config, variable=variable)
     check(cancel)
