@@ -234,3 +234,19 @@ def test_each_decoded_result_carries_its_codecs_bd_for_the_compare_page(tiny, se
         for k, c in enumerate(res.colours):
             assert d.bd["psnr_db"][k] == pytest.approx(want[c]["bd"], abs=1e-12)
             assert d.bd["rate_percent"][k] == pytest.approx(want[c]["bd_rate_percent"], abs=1e-9)
+
+
+def test_an_older_anchor_without_per_view_values_still_gives_the_mean_bd(
+    tiny, series, tmp_path, capsys
+):
+    first = _run(tiny, series["hybrid"], tmp_path, "--codec", "old", name="first")
+    for c in first["curves"].values():  # as written before the per-view table existed
+        for key in ("views", "view_labels", "rates_bpp_colour", "ussim_hol"):
+            del c[key]
+    old = tmp_path / "old.json"
+    old.write_text(json.dumps(first))
+    doc = _run(tiny, series["noclip"], tmp_path, "--anchor", old)
+    assert {b["metric"] for b in doc["bd"]} == {"psnr", "ssim", "vifp", "snr_hol"}
+    assert doc["bd_views"] == []
+    assert any("no per-view values" in r["reason"] for r in doc["bd_refused"])
+    assert "refused: a curve has no per-view values" in capsys.readouterr().out
