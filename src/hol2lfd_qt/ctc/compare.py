@@ -346,7 +346,6 @@ def compare(
     decoded : list of Decoded
         Loaded one at a time; each must have the original's shape.
     config : NRSHConfig
-        The CTC cfg values of the hologram.
     viewpoints : list of Viewpoint
         The views to render (the objective test's, in NRSH's order).
     keep_images : bool
@@ -364,7 +363,7 @@ def compare(
 
     Returns
     -------
-    Comparison
+    Comparison (each decoded result's ``bd`` set by :func:`annotate_bd`)
 
     Raises
     ------
