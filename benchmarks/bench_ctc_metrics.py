@@ -8,8 +8,9 @@ The former implementation is kept verbatim in tests/ctc/reference_metrics.py (SS
 scikit-image on the edge-padded image, VIFp with whole-image filters). The new one
 (hol2lfd_qt.ctc.metrics) filters in strips of 128 rows and runs the strips on threads
 (SciPy's filters release the GIL). Printed: the best of ``--repeat`` runs per variant, in
-seconds, the ratios to the former one, and the largest difference of the values (they
-must agree to 1e-12). ``--workers`` lists the thread counts to try (default 1 and the CPU
+wall-clock and in CPU seconds of the process (the CPU time is less disturbed by other
+work on a shared machine; with threads it adds up the threads), the ratios to the former
+one, and the difference of the values (they must agree to 1e-12). ``--workers`` lists the thread counts to try (default 1 and the CPU
 count, at most 8). Times depend on the machine and on what else runs on it.
 """
 
@@ -42,13 +43,15 @@ def pair(n: int, rng) -> tuple[np.ndarray, np.ndarray]:
     return a.astype(np.uint16), np.clip(np.round(b), 0, 65535).astype(np.uint16)
 
 
-def best(fn, repeat: int) -> tuple[float, float]:
-    times, value = [], None
+def best(fn, repeat: int) -> tuple[float, float, float]:
+    """(best wall seconds, best CPU seconds of this process, the value)."""
+    times, cpus, value = [], [], None
     for _ in range(repeat):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         value = fn()
         times.append(time.perf_counter() - t)
-    return min(times), value
+        cpus.append(time.process_time() - c)
+    return min(times), min(cpus), value
 
 
 def main(argv=None) -> int:
@@ -63,14 +66,16 @@ def main(argv=None) -> int:
     out = {"size": args.size, "cpus": os.cpu_count(), "metrics": {}}
     print(f"{args.size}² uint16 channel, {os.cpu_count()} CPU(s), best of {args.repeat}")
     for name, old, new in (("ssim", ssim_reference, M.ssim), ("vifp", vifp_reference, M.vifp)):
-        t_old, v_old = best(lambda old=old: old(a, b), args.repeat)
-        row = {"former_s": t_old, "value": v_old, "new": {}}
-        print(f"{name}: former {t_old:.3f} s")
+        t_old, c_old, v_old = best(lambda old=old: old(a, b), args.repeat)
+        row = {"former_s": t_old, "former_cpu_s": c_old, "value": v_old, "new": {}}
+        print(f"{name}: former {t_old:.3f} s wall, {c_old:.3f} s CPU")
         for w in workers:
-            t_new, v_new = best(lambda new=new, w=w: new(a, b, workers=w), args.repeat)
+            t_new, c_new, v_new = best(lambda new=new, w=w: new(a, b, workers=w), args.repeat)
             diff = abs(v_new - v_old)
-            row["new"][w] = {"s": t_new, "ratio": t_old / t_new, "abs_diff": diff}
-            print(f"  {w} thread(s): {t_new:.3f} s, {t_old / t_new:.2f}x faster, |diff| {diff:.1e}")
+            row["new"][w] = {"s": t_new, "cpu_s": c_new, "ratio": t_old / t_new,
+                             "cpu_ratio": c_old / c_new, "abs_diff": diff}  # fmt: skip
+            print(f"  {w} thread(s): {t_new:.3f} s wall ({t_old / t_new:.2f}x faster), "
+                  f"{c_new:.3f} s CPU ({c_old / c_new:.2f}x less), |diff| {diff:.1e}")  # fmt: skip
             if diff > 1e-12:
                 print(f"  DIFFERENCE above 1e-12: {v_new!r} vs {v_old!r}")
                 return 1

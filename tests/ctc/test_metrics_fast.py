@@ -109,3 +109,16 @@ def test_hamming_distance_of_binary_holograms():
     assert M.is_binary(pm) and not M.is_binary(pm + np.arange(30)[None, :, None])
     with pytest.raises(ParameterError, match="not binary"):
         M.hamming_hologram(pm, pm * np.arange(30)[None, :, None])
+
+
+def test_the_transposed_strip_filters_give_the_former_filters_numbers_exactly():
+    """Same 1-D filters in the same order on contiguous lines: bit for bit the former
+    whole-image "valid" filter, also down-sampled, for odd sizes."""
+    from . import reference_metrics as R
+
+    rng = np.random.default_rng(12)
+    img = rng.normal(30000, 9000, size=(301, 263))
+    for n in (17, 9, 5, 3):
+        g = R._gauss1d(n)
+        assert np.array_equal(M._filter_valid(img, g), R._filter_valid(img, g))
+        assert np.array_equal(M._downsample(img, g, 2), R._filter_valid(img, g)[::2, ::2])

@@ -85,9 +85,23 @@ def _run(fn, items, workers: int) -> list:
 
 
 def _gauss_taps(sigma: float, radius: int) -> np.ndarray:
+    """SciPy's ``gaussian_filter`` weights (the same expression, so the same numbers)."""
     x = np.arange(-radius, radius + 1, dtype=np.float64)
-    g = np.exp(-(x**2) / (2 * sigma**2))
+    g = np.exp(-0.5 / (sigma * sigma) * x**2)
     return g / g.sum()
+
+
+def _sep_t(xt: np.ndarray, g: np.ndarray, mode: str, rows: slice, cols: slice) -> np.ndarray:
+    """The separable filter g ⊗ g of a strip given TRANSPOSED (``xt`` = strip.T,
+    contiguous): along the strip's columns first (contiguous lines of ``xt``), the rows
+    ``rows`` of that kept and transposed back, then along the rows, columns ``cols`` kept.
+    The same 1-D filters in the same order as filtering the strip along axis 0, then
+    axis 1 — the same numbers — but on contiguous lines (~2x faster than SciPy's strided
+    axis-0 pass)."""
+    from scipy.ndimage import correlate1d
+
+    down = correlate1d(xt, g, axis=1, mode=mode)[:, rows]
+    return correlate1d(np.ascontiguousarray(down.T), g, axis=1, mode=mode)[:, cols]
 
 
 def ssim(
@@ -115,8 +129,6 @@ def ssim(
     float
         The mean of the SSIM map over the whole image (1 for identical images).
     """
-    from scipy.ndimage import correlate1d
-
     a, b = _pair(ref, test)
     if a.ndim != 2:
         raise ParameterError(f"expected a 2-D image, got shape {a.shape}", field="image")
@@ -128,20 +140,19 @@ def ssim(
     def strip(span: tuple[int, int]) -> float:
         s, e = span
         lo, hi = max(0, s - r), min(n, e + r)
-        sa, sb = a[lo:hi], b[lo:hi]
+        at, bt = np.ascontiguousarray(a[lo:hi].T), np.ascontiguousarray(b[lo:hi].T)
+        keep, every = slice(s - lo, e - lo), slice(None)
 
-        def f(x):  # the strip's map, transposed (the means do not mind)
-            cols = np.ascontiguousarray(correlate1d(x, w, axis=1, mode="nearest").T)
-            return correlate1d(cols, w, axis=1, mode="nearest")[:, s - lo : e - lo]
+        def f(xt):
+            return _sep_t(xt, w, "nearest", keep, every)
 
-        mu1, mu2 = f(sa), f(sb)
-        s11, s22, s12 = f(sa * sa), f(sb * sb), f(sa * sb)
-        m12 = mu1 * mu2
-        s11 -= mu1 * mu1
-        s22 -= mu2 * mu2
+        # σ1² + σ2² only appear summed: one filter of a² + b² instead of two
+        mu1, mu2 = f(at), f(bt)
+        both, s12 = f(at * at + bt * bt), f(at * bt)
+        m12, msq = mu1 * mu2, mu1 * mu1 + mu2 * mu2
         s12 -= m12
         num = (2 * m12 + c1) * (2 * s12 + c2)
-        den = (mu1 * mu1 + mu2 * mu2 + c1) * (s11 + s22 + c2)
+        den = (msq + c1) * (both - msq + c2)
         return float(np.sum(num / den))
 
     total = sum(_run(strip, _strips(n), _workers(workers)))
@@ -159,11 +170,14 @@ def _gauss1d(n: int) -> np.ndarray:
 def _filter_valid(img: np.ndarray, g: np.ndarray, step: int = 1) -> np.ndarray:
     """2-D "valid" correlation with the separable kernel g ⊗ g (odd length), every
     ``step``-th row and column of it from the first (only those are computed)."""
-    from scipy.ndimage import correlate1d
+    return _filter_valid_t(np.ascontiguousarray(img.T), g, step)
 
+
+def _filter_valid_t(xt: np.ndarray, g: np.ndarray, step: int = 1) -> np.ndarray:
+    """:func:`_filter_valid` of the image whose transpose is ``xt`` (contiguous)."""
     r = g.size // 2
-    rows = correlate1d(img, g, axis=0, mode="constant")[r : img.shape[0] - r : step]
-    return correlate1d(rows, g, axis=1, mode="constant")[:, r : img.shape[1] - r : step]
+    n, m = xt.shape[1], xt.shape[0]
+    return _sep_t(xt, g, "constant", slice(r, n - r, step), slice(r, m - r, step))
 
 
 def _downsample(img: np.ndarray, g: np.ndarray, workers: int) -> np.ndarray:
@@ -182,23 +196,36 @@ def _vif_terms(a, b, g, noise_var: float) -> tuple[float, float]:
     region (``vifp_mscale``'s corrections, in its order). The filters run in the former
     order (along the columns first): VIFp's thresholds at 1e-10 are below the rounding of
     16-bit variances, so another order would move flat-region pixels across them."""
-    f = _filter_valid
-    mu1, mu2 = f(a, g), f(b, g)
-    s1 = np.maximum(f(a * a, g) - mu1 * mu1, 0)
-    s2 = np.maximum(f(b * b, g) - mu2 * mu2, 0)
-    s12 = f(a * b, g) - mu1 * mu2
+    f = _filter_valid_t
+    at, bt = np.ascontiguousarray(a.T), np.ascontiguousarray(b.T)
+    mu1, mu2 = f(at, g), f(bt, g)
+    s1 = np.maximum(f(at * at, g) - mu1 * mu1, 0)
+    s2 = np.maximum(f(bt * bt, g) - mu2 * mu2, 0)
+    s12 = f(at * bt, g) - mu1 * mu2
     del mu1, mu2
     gain = s12 / (s1 + VIF_EPS)
     sv = s2 - gain * s12
-    low1 = s1 < VIF_EPS
-    gain[low1], sv[low1], s1[low1] = 0, s2[low1], 0
+    low1 = s1 < VIF_EPS  # the corrections in vifp_mscale's order, without fancy indexing
+    np.copyto(gain, 0.0, where=low1)
+    np.copyto(sv, s2, where=low1)
+    np.copyto(s1, 0.0, where=low1)
     low2 = s2 < VIF_EPS
-    gain[low2], sv[low2] = 0, 0
+    np.copyto(gain, 0.0, where=low2)
+    np.copyto(sv, 0.0, where=low2)
     neg = gain < 0
-    sv[neg], gain[neg] = s2[neg], 0
+    np.copyto(sv, s2, where=neg)
+    np.copyto(gain, 0.0, where=neg)
     np.maximum(sv, VIF_EPS, out=sv)
-    num = float(np.sum(np.log10(1 + gain**2 * s1 / (sv + noise_var))))
-    den = float(np.sum(np.log10(1 + s1 / noise_var)))
+    # log10(1 + g²·σ1²/(σv² + σn²)) and log10(1 + σ1²/σn²), in place
+    gain *= gain
+    gain *= s1
+    sv += noise_var
+    gain /= sv
+    gain += 1
+    num = float(np.sum(np.log10(gain, out=gain)))
+    s1 /= noise_var
+    s1 += 1
+    den = float(np.sum(np.log10(s1, out=s1)))
     return num, den
 
 
