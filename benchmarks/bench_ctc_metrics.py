@@ -7,7 +7,7 @@ strip-and-thread one, measured in one run.
 The former implementation is kept verbatim in tests/ctc/reference_metrics.py (SSIM through
 scikit-image on the edge-padded image, VIFp with whole-image filters). The new one
 (hol2lfd_qt.ctc.metrics) filters in strips of 128 rows and runs the strips on threads
-(SciPy's filters release the GIL). Printed: the best of ``--repeat`` runs per variant, in
+(SciPy's filters release the GIL). Printed: the best of ``--repeat`` interleaved runs per variant, in
 wall-clock and in CPU seconds of the process (the CPU time is less disturbed by other
 work on a shared machine; with threads it adds up the threads), the ratios to the former
 one, and the difference of the values (they must agree to 1e-12). ``--workers`` lists the thread counts to try (default 1 and the CPU
@@ -43,21 +43,30 @@ def pair(n: int, rng) -> tuple[np.ndarray, np.ndarray]:
     return a.astype(np.uint16), np.clip(np.round(b), 0, 65535).astype(np.uint16)
 
 
-def best(fn, repeat: int) -> tuple[float, float, float]:
-    """(best wall seconds, best CPU seconds of this process, the value)."""
-    times, cpus, value = [], [], None
+def timed(fn) -> tuple[float, float, float]:
+    """(wall seconds, CPU seconds of this process, the value) of one call."""
+    t, c = time.perf_counter(), time.process_time()
+    value = fn()
+    return time.perf_counter() - t, time.process_time() - c, value
+
+
+def rounds(fns: dict, repeat: int) -> dict:
+    """Each function ``repeat`` times, interleaved (former, new, former, new…) so that all
+    see the same load; per function the best wall and CPU times and the value."""
+    got: dict = {k: ([], [], None) for k in fns}
     for _ in range(repeat):
-        t, c = time.perf_counter(), time.process_time()
-        value = fn()
-        times.append(time.perf_counter() - t)
-        cpus.append(time.process_time() - c)
-    return min(times), min(cpus), value
+        for k, fn in fns.items():
+            w, c, v = timed(fn)
+            got[k][0].append(w)
+            got[k][1].append(c)
+            got[k] = (got[k][0], got[k][1], v)
+    return {k: (min(w), min(c), v) for k, (w, c, v) in got.items()}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=2048)
-    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--workers", type=int, nargs="+")
     ap.add_argument("--json", type=Path, help="also write the figures here")
     args = ap.parse_args(argv)
@@ -66,11 +75,16 @@ def main(argv=None) -> int:
     out = {"size": args.size, "cpus": os.cpu_count(), "metrics": {}}
     print(f"{args.size}² uint16 channel, {os.cpu_count()} CPU(s), best of {args.repeat}")
     for name, old, new in (("ssim", ssim_reference, M.ssim), ("vifp", vifp_reference, M.vifp)):
-        t_old, c_old, v_old = best(lambda old=old: old(a, b), args.repeat)
+        old(a[:64, :64], b[:64, :64])  # imports (scikit-image) outside the timing
+        new(a[:64, :64], b[:64, :64])
+        fns = {"former": lambda old=old: old(a, b)}
+        fns.update({w: (lambda new=new, w=w: new(a, b, workers=w)) for w in workers})
+        got = rounds(fns, args.repeat)
+        t_old, c_old, v_old = got["former"]
         row = {"former_s": t_old, "former_cpu_s": c_old, "value": v_old, "new": {}}
         print(f"{name}: former {t_old:.3f} s wall, {c_old:.3f} s CPU")
         for w in workers:
-            t_new, c_new, v_new = best(lambda new=new, w=w: new(a, b, workers=w), args.repeat)
+            t_new, c_new, v_new = got[w]
             diff = abs(v_new - v_old)
             row["new"][w] = {"s": t_new, "cpu_s": c_new, "ratio": t_old / t_new,
                              "cpu_ratio": c_old / c_new, "abs_diff": diff}  # fmt: skip
