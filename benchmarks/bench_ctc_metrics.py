@@ -7,11 +7,15 @@ strip-and-thread one, measured in one run.
 The former implementation is kept verbatim in tests/ctc/reference_metrics.py (SSIM through
 scikit-image on the edge-padded image, VIFp with whole-image filters). The new one
 (hol2lfd_qt.ctc.metrics) filters in strips of 128 rows and runs the strips on threads
-(SciPy's filters release the GIL). Printed: the best of ``--repeat`` interleaved runs per variant, in
-wall-clock and in CPU seconds of the process (the CPU time is less disturbed by other
-work on a shared machine; with threads it adds up the threads), the ratios to the former
-one, and the difference of the values (they must agree to 1e-12). ``--workers`` lists the thread counts to try (default 1 and the CPU
-count, at most 8). Times depend on the machine and on what else runs on it.
+(SciPy's filters release the GIL). Printed: the best of ``--repeat`` interleaved runs per
+variant, in wall-clock and in CPU seconds of the process (the CPU time is less disturbed
+by other work on a shared machine; with threads it adds up the threads), the ratios to
+the former one, and the difference of the values (they must agree to 1e-12).
+``ssim+vifp`` is one channel rated as ``ctc compare`` rates it (both metrics in turn): the
+allocator's state after the other metric changes how fast the strips' buffers come (glibc
+raises its mmap threshold after large frees), which this row includes and the single rows
+do not. ``--workers`` lists the thread counts to try (default 1 and the CPU count, at most
+8). Times depend on the machine and on what else runs on it.
 """
 
 from __future__ import annotations
@@ -74,7 +78,16 @@ def main(argv=None) -> int:
     a, b = pair(args.size, np.random.default_rng(0))
     out = {"size": args.size, "cpus": os.cpu_count(), "metrics": {}}
     print(f"{args.size}² uint16 channel, {os.cpu_count()} CPU(s), best of {args.repeat}")
-    for name, old, new in (("ssim", ssim_reference, M.ssim), ("vifp", vifp_reference, M.vifp)):
+
+    def both_old(a, b):
+        return ssim_reference(a, b) + vifp_reference(a, b)
+
+    def both_new(a, b, workers=None):
+        return M.ssim(a, b, workers=workers) + M.vifp(a, b, workers=workers)
+
+    cases = (("ssim", ssim_reference, M.ssim), ("vifp", vifp_reference, M.vifp),
+             ("ssim+vifp", both_old, both_new))  # fmt: skip
+    for name, old, new in cases:
         old(a[:64, :64], b[:64, :64])  # imports (scikit-image) outside the timing
         new(a[:64, :64], b[:64, :64])
         fns = {"former": lambda old=old: old(a, b)}
