@@ -207,3 +207,15 @@ def test_the_compare_page_route_checks_every_header_before_rendering(tiny, two, 
         for ev in gen:
             stages.append(ev.stage)
     assert stages == [] and str(bad) in str(info.value)
+
+
+def test_save_views_refuses_two_files_that_would_share_a_folder(tiny, two, tmp_path, capsys):
+    other = tmp_path / "elsewhere"
+    other.mkdir()
+    twin = other / two[0].name
+    twin.write_bytes(two[0].read_bytes())
+    sv = tmp_path / "sv"
+    assert _compare(tiny, [two[0], twin], "--save-views", sv, "--codec", "a", "b") == 2
+    err = capsys.readouterr().err.strip()
+    assert f"--save-views: {twin} and {two[0]} would share the folder" in err, err
+    assert not sv.exists()

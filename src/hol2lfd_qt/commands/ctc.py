@@ -331,6 +331,22 @@ def _partial_error(err, res, written: list[str]):
     return ParameterError(msg)
 
 
+def _check_view_folders(files: list[Path]) -> None:
+    """``--save-views`` puts each file's views in a folder named by its stem (the
+    original's in ``GT``): refuse two files that would share one."""
+    from hol2lfd_qt.errors import ParameterError
+
+    seen: dict[str, Path] = {}
+    for f in files:
+        stem = Path(f.name).stem
+        if stem == "GT" or stem in seen:
+            other = "the original's views" if stem == "GT" else str(seen[stem])
+            raise ParameterError(
+                f"{f} and {other} would share the folder {stem}/; rename one", field="--save-views"
+            )
+        seen[stem] = f
+
+
 def cmd_compare(args) -> int:
     from hol2lfd_qt.ctc.compare import compare, load_curves
     from hol2lfd_qt.ctc.files import expand_paths
@@ -344,6 +360,8 @@ def cmd_compare(args) -> int:
     check_supported(ctc)
     check_outputs(_outputs(args))
     files = expand_paths(args.decoded)
+    if args.save_views:
+        _check_view_folders(files)
     items = _decoded_items(args, ctc, files)
     anchor = load_curves(args.anchor) if args.anchor else None
     check_inputs(args.original, files, ctc.config, variable=args.variable)
