@@ -33,10 +33,34 @@ CTC_DEGREE = 3
 def ctc_polyfit(x, y, degree: int = CTC_DEGREE) -> np.ndarray:
     """Polynomial coefficients (highest power first) of ``y`` against ``x``, as MATLAB's
     ``polyfit(x, y, degree)``: the least-squares fit when ``len(x) > degree``, else the
-    basic solution (see the module docstring)."""
+    basic solution (see the module docstring).
+
+    Raises
+    ------
+    ParameterError
+        A repeated ``x`` (for the BD-rate: a metric value reached at two rates), or a fit
+        NumPy finds ill-conditioned; MATLAB would warn and return something, the tables
+        say "refused" with this reason instead.
+    """
     x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    if np.unique(x).size < x.size:
+        raise ParameterError(
+            "a value repeats along the curve, so the other is not a function of it "
+            f"({', '.join(f'{v:g}' for v in x)})",
+            field="fit",
+        )
     if x.size > degree:
-        return np.polyfit(x, y, degree)
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", np.exceptions.RankWarning)
+            try:
+                return np.polyfit(x, y, degree)
+            except np.exceptions.RankWarning:
+                raise ParameterError(
+                    "the cubic is ill-conditioned (nearly equal values along the curve)",
+                    field="fit",
+                ) from None
     from scipy.linalg import qr, solve_triangular
 
     v = np.vander(x, degree + 1)
