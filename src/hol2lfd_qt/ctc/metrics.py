@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 
 import numpy as np
 
@@ -91,6 +92,17 @@ def _gauss_taps(sigma: float, radius: int) -> np.ndarray:
     return g / g.sum()
 
 
+def _buf(ws: dict, key: str, shape: tuple[int, int]) -> np.ndarray:
+    """A float64 work array of ``shape`` kept in ``ws`` (allocated again when the shape
+    changes): the strips reuse their buffers instead of asking the allocator for
+    megabytes each time (which glibc serves by mmap, with page faults, until a large free
+    raises its threshold)."""
+    arr = ws.get(key)
+    if arr is None or arr.shape != shape:
+        arr = ws[key] = np.empty(shape)
+    return arr
+
+
 def _sep_t(xt: np.ndarray, g: np.ndarray, mode: str, rows: slice, cols: slice) -> np.ndarray:
     """The separable filter g ⊗ g of a strip given TRANSPOSED (``xt`` = strip.T,
     contiguous): along the strip's columns first (contiguous lines of ``xt``), the rows
@@ -129,6 +141,8 @@ def ssim(
     float
         The mean of the SSIM map over the whole image (1 for identical images).
     """
+    from scipy.ndimage import correlate1d
+
     a, b = _pair(ref, test)
     if a.ndim != 2:
         raise ParameterError(f"expected a 2-D image, got shape {a.shape}", field="image")
@@ -137,23 +151,50 @@ def ssim(
     c1, c2 = (0.01 * data_range) ** 2, (0.03 * data_range) ** 2
     n = a.shape[0]
 
+    local = threading.local()
+
     def strip(span: tuple[int, int]) -> float:
         s, e = span
         lo, hi = max(0, s - r), min(n, e + r)
-        at, bt = np.ascontiguousarray(a[lo:hi].T), np.ascontiguousarray(b[lo:hi].T)
-        keep, every = slice(s - lo, e - lo), slice(None)
+        ws = local.__dict__  # this thread's buffers, reused from strip to strip
+        full, part = (a.shape[1], hi - lo), (e - s, a.shape[1])
+        at, bt = _buf(ws, "at", full), _buf(ws, "bt", full)
+        np.copyto(at, a[lo:hi].T)
+        np.copyto(bt, b[lo:hi].T)
+        sq, ab = _buf(ws, "sq", full), _buf(ws, "ab", full)
+        np.multiply(at, at, out=sq)
+        np.multiply(bt, bt, out=ab)
+        sq += ab  # σ1² + σ2² only appear summed: one filter of a² + b² instead of two
+        np.multiply(at, bt, out=ab)
+        keep = slice(s - lo, e - lo)
 
-        def f(xt):
-            return _sep_t(xt, w, "nearest", keep, every)
+        def f(xt, key):
+            down = _buf(ws, "down", full)
+            correlate1d(xt, w, axis=1, mode="nearest", output=down)
+            t = _buf(ws, "t", part)
+            np.copyto(t, down[:, keep].T)
+            out = _buf(ws, key, part)
+            correlate1d(t, w, axis=1, mode="nearest", output=out)
+            return out
 
-        # σ1² + σ2² only appear summed: one filter of a² + b² instead of two
-        mu1, mu2 = f(at), f(bt)
-        both, s12 = f(at * at + bt * bt), f(at * bt)
-        m12, msq = mu1 * mu2, mu1 * mu1 + mu2 * mu2
+        mu1, mu2, both, s12 = f(at, "mu1"), f(bt, "mu2"), f(sq, "both"), f(ab, "s12")
+        m12, msq = _buf(ws, "m12", part), _buf(ws, "msq", part)
+        np.multiply(mu1, mu2, out=m12)
+        np.multiply(mu1, mu1, out=msq)
+        mu2 *= mu2
+        msq += mu2
         s12 -= m12
-        num = (2 * m12 + c1) * (2 * s12 + c2)
-        den = (msq + c1) * (both - msq + c2)
-        return float(np.sum(num / den))
+        m12 *= 2  # num = (2 m12 + c1)(2 s12 + c2), in m12
+        m12 += c1
+        s12 *= 2
+        s12 += c2
+        m12 *= s12
+        both -= msq  # den = (msq + c1)(both - msq + c2), in msq
+        both += c2
+        msq += c1
+        msq *= both
+        m12 /= msq
+        return float(np.sum(m12))
 
     total = sum(_run(strip, _strips(n), _workers(workers)))
     return total / a.size
