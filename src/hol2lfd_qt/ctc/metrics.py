@@ -116,6 +116,55 @@ def _sep_t(xt: np.ndarray, g: np.ndarray, mode: str, rows: slice, cols: slice) -
     return correlate1d(np.ascontiguousarray(down.T), g, axis=1, mode=mode)[:, cols]
 
 
+def _ssim_strip(a, b, span: tuple[int, int], w: np.ndarray, cs: tuple[float, float], ws: dict):
+    """The sum of the SSIM map over the rows [s, e) of ``span`` (the strip read with its
+    window's halo), in the thread's reused buffers ``ws``."""
+    from scipy.ndimage import correlate1d
+
+    c1, c2 = cs
+    r, n = w.size // 2, a.shape[0]
+    s, e = span
+    lo, hi = max(0, s - r), min(n, e + r)
+    full, part = (a.shape[1], hi - lo), (e - s, a.shape[1])
+    at, bt = _buf(ws, "at", full), _buf(ws, "bt", full)
+    np.copyto(at, a[lo:hi].T)
+    np.copyto(bt, b[lo:hi].T)
+    sq, ab = _buf(ws, "sq", full), _buf(ws, "ab", full)
+    np.multiply(at, at, out=sq)
+    np.multiply(bt, bt, out=ab)
+    sq += ab  # σ1² + σ2² only appear summed: one filter of a² + b² instead of two
+    np.multiply(at, bt, out=ab)
+    keep = slice(s - lo, e - lo)
+
+    def f(xt, key):
+        down = _buf(ws, "down", full)
+        correlate1d(xt, w, axis=1, mode="nearest", output=down)
+        t = _buf(ws, "t", part)
+        np.copyto(t, down[:, keep].T)
+        out = _buf(ws, key, part)
+        correlate1d(t, w, axis=1, mode="nearest", output=out)
+        return out
+
+    mu1, mu2, both, s12 = f(at, "mu1"), f(bt, "mu2"), f(sq, "both"), f(ab, "s12")
+    m12, msq = _buf(ws, "m12", part), _buf(ws, "msq", part)
+    np.multiply(mu1, mu2, out=m12)
+    np.multiply(mu1, mu1, out=msq)
+    mu2 *= mu2
+    msq += mu2
+    s12 -= m12
+    m12 *= 2  # num = (2 m12 + c1)(2 s12 + c2), in m12
+    m12 += c1
+    s12 *= 2
+    s12 += c2
+    m12 *= s12
+    both -= msq  # den = (msq + c1)(both - msq + c2), in msq
+    both += c2
+    msq += c1
+    msq *= both
+    m12 /= msq
+    return float(np.sum(m12))
+
+
 def ssim(
     ref, test, *, data_range: float = PEAK_16, sigma: float = SSIM_SIGMA, workers: int | None = None
 ) -> float:
@@ -141,8 +190,6 @@ def ssim(
     float
         The mean of the SSIM map over the whole image (1 for identical images).
     """
-    from scipy.ndimage import correlate1d
-
     a, b = _pair(ref, test)
     if a.ndim != 2:
         raise ParameterError(f"expected a 2-D image, got shape {a.shape}", field="image")
@@ -154,47 +201,7 @@ def ssim(
     local = threading.local()
 
     def strip(span: tuple[int, int]) -> float:
-        s, e = span
-        lo, hi = max(0, s - r), min(n, e + r)
-        ws = local.__dict__  # this thread's buffers, reused from strip to strip
-        full, part = (a.shape[1], hi - lo), (e - s, a.shape[1])
-        at, bt = _buf(ws, "at", full), _buf(ws, "bt", full)
-        np.copyto(at, a[lo:hi].T)
-        np.copyto(bt, b[lo:hi].T)
-        sq, ab = _buf(ws, "sq", full), _buf(ws, "ab", full)
-        np.multiply(at, at, out=sq)
-        np.multiply(bt, bt, out=ab)
-        sq += ab  # σ1² + σ2² only appear summed: one filter of a² + b² instead of two
-        np.multiply(at, bt, out=ab)
-        keep = slice(s - lo, e - lo)
-
-        def f(xt, key):
-            down = _buf(ws, "down", full)
-            correlate1d(xt, w, axis=1, mode="nearest", output=down)
-            t = _buf(ws, "t", part)
-            np.copyto(t, down[:, keep].T)
-            out = _buf(ws, key, part)
-            correlate1d(t, w, axis=1, mode="nearest", output=out)
-            return out
-
-        mu1, mu2, both, s12 = f(at, "mu1"), f(bt, "mu2"), f(sq, "both"), f(ab, "s12")
-        m12, msq = _buf(ws, "m12", part), _buf(ws, "msq", part)
-        np.multiply(mu1, mu2, out=m12)
-        np.multiply(mu1, mu1, out=msq)
-        mu2 *= mu2
-        msq += mu2
-        s12 -= m12
-        m12 *= 2  # num = (2 m12 + c1)(2 s12 + c2), in m12
-        m12 += c1
-        s12 *= 2
-        s12 += c2
-        m12 *= s12
-        both -= msq  # den = (msq + c1)(both - msq + c2), in msq
-        both += c2
-        msq += c1
-        msq *= both
-        m12 /= msq
-        return float(np.sum(m12))
+        return _ssim_strip(a, b, span, w, (c1, c2), local.__dict__)
 
     total = sum(_run(strip, _strips(n), _workers(workers)))
     return total / a.size
