@@ -250,3 +250,18 @@ def test_an_older_anchor_without_per_view_values_still_gives_the_mean_bd(
     assert doc["bd_views"] == []
     assert any("no per-view values" in r["reason"] for r in doc["bd_refused"])
     assert "refused: a curve has no per-view values" in capsys.readouterr().out
+
+
+def test_the_rd_plot_draws_each_colour_against_its_own_rates():
+    from hol2lfd_qt.ctc.rdplot import rd_figure
+
+    curve = {"rates_bpp": [3.0, 6.0], "rates_bpp_colour": [[1.0, 2.0], [1.0, 2.0], [1.0, 2.0]],
+             "psnr": [[30, 31], [32, 33], [34, 35]]}  # fmt: skip
+    curve["rates_bpp_colour"][0] = [0.5, 3.0]
+    ax = rd_figure({"c": curve}, ["R", "G", "B"], metrics=["psnr"]).axes[0]
+    assert [list(line.get_xdata()) for line in ax.lines] == [[0.5, 3.0], [1.0, 2.0], [1.0, 2.0]]
+    assert ax.get_xlabel() == "rate [bpp] (each colour's own)"
+    total = dict(curve, rates_bpp_colour=None)
+    ax = rd_figure({"c": total}, ["R", "G", "B"], metrics=["psnr"]).axes[0]
+    assert [list(line.get_xdata()) for line in ax.lines] == [[3.0, 6.0]] * 3
+    assert ax.get_xlabel() == "rate [bpp]"

@@ -19,10 +19,16 @@ COLOURS = {"R": "tab:red", "G": "tab:green", "B": "tab:blue", "Y": "0.2"}
 MARKERS = "osD^v<>ph"
 
 
+def _rates(curve: dict, k: int) -> list:
+    """Colour ``k``'s rates: its own when the curve has them (the CTC's), else the totals."""
+    per = curve.get("rates_bpp_colour")
+    return per[k] if per else curve["rates_bpp"]
+
+
 def rd_figure(curves: dict[str, dict], colours: list[str], *, metrics=None, figure=None, title=""):
     """Plot ``curves`` (from :meth:`Comparison.curves`) against the rate, one panel per
-    metric, one line per codec and colour; returns the Figure (``figure`` is cleared and
-    reused when given)."""
+    metric, one line per codec and colour (against that colour's own rates when the curve
+    has them); returns the Figure (``figure`` is cleared and reused when given)."""
     from matplotlib.figure import Figure
 
     metrics = list(metrics or ("psnr", "ssim", "vifp", "snr_hol"))
@@ -36,7 +42,7 @@ def rd_figure(curves: dict[str, dict], colours: list[str], *, metrics=None, figu
             for k, col in enumerate(colours):
                 ys = [float(y) if y is not None else float("nan") for y in c[m][k]]
                 ax.plot(
-                    c["rates_bpp"],
+                    _rates(c, k),
                     ys,
                     marker=MARKERS[j % len(MARKERS)],
                     color=COLOURS.get(col, None),
@@ -44,14 +50,17 @@ def rd_figure(curves: dict[str, dict], colours: list[str], *, metrics=None, figu
                     label=f"{codec} {col}",
                 )
         ax.set_xscale("log")
-        rates = sorted({float(r) for c in curves.values() for r in c["rates_bpp"]})
+        rates = sorted(
+            {float(r) for c in curves.values() for k in range(len(colours)) for r in _rates(c, k)}
+        )
         if rates:
             from matplotlib.ticker import FixedLocator, NullLocator
 
             ax.xaxis.set_major_locator(FixedLocator(rates))
             ax.xaxis.set_minor_locator(NullLocator())
             ax.set_xticklabels([f"{r:g}" for r in rates])
-        ax.set_xlabel("rate [bpp]")
+        per = any(c.get("rates_bpp_colour") for c in curves.values())
+        ax.set_xlabel("rate [bpp] (each colour's own)" if per else "rate [bpp]")
         ax.set_ylabel(LABELS.get(m, m))
         ax.grid(True, which="both", alpha=0.3)
         if i == 0:
