@@ -9,9 +9,19 @@ from pathlib import Path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("info", help="describe an EXR hologram pair (size, pitch, ranges, memory)")
-    p.add_argument("real", type=Path, help="real-part EXR")
-    p.add_argument("imag", type=Path, help="imaginary-part EXR")
+    p = sub.add_parser(
+        "info",
+        help="describe a hologram file or EXR pair (family, format, size, pitch, ranges, memory)",
+    )
+    p.add_argument(
+        "real",
+        type=Path,
+        metavar="FILE",
+        help="a hologram file (.mat v5-v7.3, .npy/.npz, BMP, either EXR of a pair) or the "
+        "real-part EXR",
+    )
+    p.add_argument("imag", type=Path, nargs="?", help="imaginary-part EXR (of a pair)")
+    add_source_flags(p, hologram=False)
     p.add_argument("--config", type=Path, help="NRSH config (pitch, wavelengths)")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.set_defaults(func=cmd_info)
@@ -19,9 +29,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("synth", help="write a synthetic hologram pair and its NRSH config")
     p.add_argument("out_dir", type=Path)
     p.add_argument("--scene", choices=["demo", "points"], default="demo")
-    p.add_argument("--size", type=int, default=2048, help="samples per side (default 2048)")
+    p.add_argument("--size", type=int, help="samples per side (default 2048; 256 with --family)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--half", action="store_true", help="store half floats instead of float32")
+    p.add_argument(
+        "--family",
+        choices=["bcom", "interfere", "emergimg", "wut", "binary"],
+        help="write a small hologram in that JPEG Pleno family's file layout instead (v7.3 "
+        ".mat, EXR pair or WUT BMPs) with its config; --size defaults to 256 then",
+    )
     p.set_defaults(func=cmd_synth)
 
     p = sub.add_parser(
@@ -35,6 +51,31 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--size", type=int, default=2048)
     p.set_defaults(func=cmd_demo)
+
+
+def add_source_flags(p: argparse.ArgumentParser, *, hologram: bool = True) -> None:
+    """The hologram-file options: ``--hologram FILE`` (when ``hologram``), ``--variable
+    NAME``, ``--family TAG`` (app.sources)."""
+    if hologram:
+        p.add_argument(
+            "--hologram",
+            type=Path,
+            metavar="FILE",
+            help="one hologram file: .mat (v5-v7.3), .npy/.npz, BMP (b<>com ampli/phase, WUT "
+            "_R/_G/_B), or either EXR of a pair (instead of --real/--imag)",
+        )
+    p.add_argument(
+        "--variable",
+        metavar="NAME",
+        help="the array of a .mat/.npz file (e.g. CGH.Hol; default: the families' names "
+        "Hbin, data, Hol, CGH.Hol, H, cghF, dh, u1)",
+    )
+    p.add_argument(
+        "--family",
+        metavar="TAG",
+        help="NRSH dataset tag (bcom8, bcom32, bcom32_bin, interfere, interfere4, emergimg, "
+        "wut_disp, wut_disp_on_axis, ... with _bin); default from the file",
+    )
 
 
 def _fmt_bytes(n: float) -> str:
@@ -97,21 +138,37 @@ def print_report(d: dict, out=None) -> None:
 
 
 def cmd_info(args) -> int:
-    from hol2lfd_qt.io.exr import read_pair
     from hol2lfd_qt.io.nrsh_config import load_config
 
     kw = {}
     zero_pad = True
+    cfg = None
     if args.config:
         cfg = load_config(args.config)
         kw = {"pitch": cfg.pixel_pitch, "wavelengths": cfg.wlen}
         zero_pad = cfg.zero_pad
-    holo = read_pair(args.real, args.imag, **kw)
-    d = hologram_report(holo, zero_pad=zero_pad)
+    if args.imag is not None and args.variable is None and args.family is None:
+        from hol2lfd_qt.io.exr import read_pair
+
+        holo = read_pair(args.real, args.imag, **kw)
+        card = None
+    else:
+        from hol2lfd_qt.app.sources import open_source
+
+        src = open_source(args.real, args.imag, variable=args.variable, family=args.family)
+        holo = src.load(cfg)
+        card = src.describe()
+    d = hologram_report(holo.as_complex(), zero_pad=zero_pad)
+    if card is not None:
+        d["dataset"] = card
     if args.json:
         print(json.dumps(d, indent=2))
     else:
         print_report(d)
+        if card is not None:
+            from hol2lfd_qt.app.sources import describe_lines
+
+            print("\n".join(describe_lines(card)))
     return 0
 
 
@@ -121,6 +178,10 @@ def cmd_synth(args) -> int:
     from hol2lfd_qt.io.nrsh_config import save_config
     from hol2lfd_qt.synth.demo import demo_config, demo_geometry, make_demo_hologram
 
+    if getattr(args, "family", None):
+        return _synth_family(args)
+    if args.size is None:
+        args.size = 2048
     if not 16 <= args.size <= 16384 or args.size % 2:
         raise ParameterError(
             f"expected an even number of samples 16..16384, got {args.size}", field="--size"
@@ -158,6 +219,25 @@ def cmd_synth(args) -> int:
         f"(hol2lfd synth --seed {args.seed}); scaled focus distance {geo['distance_m']:.6g} m",
     )
     print(f"wrote {real}\nwrote {imag}\nwrote {cfg}\nsuggested distance: {geo['distance_m']:.6g} m")
+    return 0
+
+
+def _synth_family(args) -> int:
+    """``synth --family``: a small hologram in the family's layout, with its config."""
+    from hol2lfd_qt.app.sources import write_family
+    from hol2lfd_qt.errors import ParameterError
+
+    size = 256 if args.size is None else args.size
+    if not 16 <= size <= 4096 or size % 4:
+        raise ParameterError(
+            f"expected a multiple of 4 samples 16..4096 for a family hologram, got {size}",
+            field="--size",
+        )
+    res = write_family(args.family, args.out_dir, size=size, seed=args.seed)
+    for f in res["files"]:
+        print(f"wrote {f}")
+    print(f"wrote {res['config']}")
+    print(f"family tag: {res['tag']}\nsuggested distance: {res['distance_m']:.6g} m")
     return 0
 
 
