@@ -178,3 +178,25 @@ def test_damaged_v5_data_type_is_refused_not_a_crash(tmp_path):
     p.write_bytes(bytes(data))
     with pytest.raises(HologramFileError, match="bad.mat: damaged MATLAB v5/v7 file: unknown data"):
         mat.list_variables(p)
+
+
+def test_ctc_load_field_reads_v73(tmp_path):
+    """ctc's hologram files take MATLAB v7.3 (the 16K CTC holograms can only be v7.3)."""
+    from hol2lfd_qt.ctc.files import load_field
+    from hol2lfd_qt.io.nrsh_config import NRSHConfig
+
+    f = _field((8, 6, 3))
+    p = tmp_path / "DeepChess.mat"
+    _save73(p, {"cghF": f[:, :, 0], "pp": np.array(3.45e-6), "wlen": np.array(532e-9)})
+    cfg = NRSHConfig(wlen=(532e-9,), pixel_pitch=(3.45e-6, 3.45e-6), name="deepchess2_000")
+    holo = load_field(p, cfg)
+    assert holo.channels == 1 and np.array_equal(
+        holo.field[:, :, 0], f[:, :, 0].astype(np.complex64)
+    )
+    p = tmp_path / "two.mat"
+    _save73(p, {"a": f, "b": f})
+    with pytest.raises(HologramFileError, match="2 candidate arrays .*--variable"):
+        load_field(p, cfg)
+    assert np.array_equal(
+        load_field(p, cfg, variable="b").field[:, :, 0], f[:, :, 0].astype(np.complex64)
+    )

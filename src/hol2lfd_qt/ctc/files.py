@@ -4,7 +4,9 @@
 * ``.npy`` — a complex array (H, W) or (H, W, C);
 * ``.npz`` — a quantised hologram written by ``hol2lfd ctc quantise`` (dequantised on
   reading);
-* ``.mat`` — a MATLAB v5/v7 file holding one complex array (``variable`` picks one).
+* ``.mat`` — a MATLAB v5/v6/v7 or v7.3 (HDF5) file (``variable`` picks the array; by
+  default the JPEG Pleno families' names ``Hbin``, ``data``, ``Hol``, ``CGH.Hol``, ``H``,
+  ``cghF``, ``dh``, ``u1``, else the file's only 2-D/3-D array).
 
 Sampling (pitch, wavelengths) comes from the CTC cfg values, as in NRSH.
 """
@@ -104,32 +106,12 @@ def _imag_partner(real: Path) -> Path:
 
 
 def _from_mat(path: Path, variable: str | None) -> np.ndarray:
-    import scipy.io
+    """The hologram array of a MATLAB v5/v6/v7 or v7.3 (HDF5) file: ``variable``, else the
+    JPEG Pleno families' names (io.families.VARIABLES), else its only 2-D/3-D array."""
+    from hol2lfd_qt.io.mat import read_variable
+    from hol2lfd_qt.io.source_mat import open_mat
 
-    try:
-        data = scipy.io.loadmat(str(path))
-    except NotImplementedError:
-        raise HologramFileError(
-            f"{path}: MATLAB v7.3 (HDF5) files are not read; save with -v7 or as .npy", path
-        ) from None
-    except (OSError, ValueError) as err:
-        raise HologramFileError(f"{path}: not a readable MATLAB file ({err})", path) from None
-    arrays = {k: v for k, v in data.items() if not k.startswith("__") and isinstance(v, np.ndarray)}
-    if variable is not None:
-        if variable not in arrays:
-            raise HologramFileError(
-                f"{path}: no variable {variable!r} (has {', '.join(sorted(arrays)) or 'none'})",
-                path,
-            )
-        return arrays[variable]
-    numeric = {k: v for k, v in arrays.items() if v.ndim in (2, 3) and v.size > 1}
-    if len(numeric) != 1:
-        raise HologramFileError(
-            f"{path}: expected one 2-D or 3-D array, found {sorted(numeric) or 'none'}; "
-            "name one with --variable",
-            path,
-        )
-    return next(iter(numeric.values()))
+    return read_variable(path, open_mat(path, variable)["variable"])
 
 
 def _read_array(path: Path, variable: str | None) -> np.ndarray:
