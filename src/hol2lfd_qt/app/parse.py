@@ -188,9 +188,20 @@ def recipe_from_dict(
     dataset = base.dataset if base is not None else None
     if "dataset" in d:
         dataset = dataset_from_table(d["dataset"], path=path, where=join(where, "dataset"))
-    real, imag, holo_name = _files(
-        d, base, dataset, path=path, base_dir=base_dir, data_dir=data_dir, where=where
-    )
+    from hol2lfd_qt.app.sources import source_from_table
+
+    single = source_from_table(d, path=path, base_dir=base_dir, data_dir=data_dir, where=where)
+    if "hologram" in single:
+        real, imag, holo_name = None, None, single["hologram"].stem
+    else:
+        real, imag, holo_name = _files(
+            d, base, dataset, path=path, base_dir=base_dir, data_dir=data_dir, where=where
+        )
+        if base is not None and "dataset" not in d and real == base.real:
+            single.setdefault("hologram", base.hologram)
+    for key in ("variable", "family"):
+        if base is not None:
+            single.setdefault(key, getattr(base, key))
     name = d.get("name") or (base.name if base is not None else holo_name)
     name = expect_name(name, path=path, field=join(where, "name"))
     device = _device(d, base, path=path, where=where)
@@ -211,6 +222,7 @@ def recipe_from_dict(
             source=f"{path or '<dict>'}" + (f":{where}" if where else ""),
             path=path if base is None or "dataset" in d or real is not None else base.path,
             device=device,
+            **single,
         )
     except PresetError as err:
         raise PresetError(

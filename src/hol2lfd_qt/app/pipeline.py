@@ -132,14 +132,20 @@ def load_hologram(recipe: Recipe, data_dir: str | Path | None = None) -> Hologra
     """
     from hol2lfd_qt.io.exr import read_pair
 
-    real, imag = recipe.hologram_files(data_dir)
-    return read_pair(
+    files = recipe.hologram_files(data_dir)
+    if len(files) == 1:  # one hologram file: .mat, .npy/.npz, BMP families
+        from hol2lfd_qt.app.sources import load_recipe_source
+
+        return load_recipe_source(recipe, data_dir)
+    real, imag = files
+    holo = read_pair(
         real,
         imag,
         pitch=recipe.config.pixel_pitch,
         wavelengths=recipe.config.wlen,
         name=recipe.hologram_name,
     )
+    return holo if not recipe.family else holo.with_field(holo.field, family=recipe.family)
 
 
 def tile_views(images: dict[int, np.ndarray], n_views: int) -> list[np.ndarray]:

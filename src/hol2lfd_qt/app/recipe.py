@@ -10,6 +10,9 @@ job-file entry (the schema is in docs/batch.md)::
     data_dir = "/data/bcom"            # where the dataset's files are
     real = "mine_real.exr"             # explicit files (relative to data_dir)
     imag = "mine_imag.exr"
+    hologram = "DeepChess.mat"         # or one hologram file (.mat, .npy/.npz, BMP)
+    variable = "cghF"                  # its array (default: the families' names)
+    family = "interfere4"              # NRSH dataset tag (default: the loader rules)
     colour = "rgb"                     # rgb | R | G | B (one channel shown grey)
     [dataset]  ...                     # what the files are (presets)
     [config]   file = "x.txt", perc_value = 98     # an NRSH .txt and/or key overrides
@@ -59,6 +62,9 @@ RECIPE_KEYS = frozenset(
         "data_dir",
         "real",
         "imag",
+        "hologram",
+        "variable",
+        "family",
         "dataset",
         "config",
         "sweep",
@@ -97,6 +103,12 @@ class Recipe:
         Where the recipe came from (preset, job file, CLI), for reports.
     path : Path or None
         The file the recipe was read from (its dataset files are looked for beside it).
+    hologram : Path or None
+        One hologram file instead of an EXR pair (app.sources; ``.mat`` v5-v7.3,
+        ``.npy``/``.npz``, BMP families); None: the pair, or the dataset's ``file``.
+    variable, family : str
+        The array of a ``.mat``/``.npz`` and the NRSH dataset tag ('' : the dataset's,
+        else the loader rules).
     device : str or None
         A Looking Glass model key (``hol2lfd_qt.lgp.models``, e.g. ``"go"``; the display
         name works too and is stored as the key): the quilt layout is that model's
@@ -123,9 +135,14 @@ class Recipe:
     source: str = field(default="", compare=False)
     path: Path | None = field(default=None, compare=False)
     device: str | None = None
+    hologram: Path | None = None
+    variable: str = ""
+    family: str = ""
 
     def __post_init__(self):
         expect_name(self.name, path=self.path, field="name")
+        if self.hologram is not None:
+            object.__setattr__(self, "hologram", Path(self.hologram))
         if self.device is not None:
             model = device_model(self.device, path=self.path, field="device")
             object.__setattr__(self, "device", model.key)
@@ -170,10 +187,11 @@ class Recipe:
             height=self.quilt.height,
         )
 
-    def hologram_files(self, data_dir: str | Path | None = None) -> tuple[Path, Path]:
-        """The (real, imag) EXR paths this recipe reads.
+    def hologram_files(self, data_dir: str | Path | None = None) -> tuple[Path, ...]:
+        """The (real, imag) EXR paths this recipe reads, or ``(file,)`` for a single-file
+        source (``hologram``, or the dataset's ``file``; app.sources reads it).
 
-        Explicit ``real``/``imag`` win (``data_dir`` does not move them). Otherwise the
+        Explicit ``hologram`` or ``real``/``imag`` win (``data_dir`` does not move them). Otherwise the
         dataset's file names, looked up in ``data_dir``, else ``$HOL2LFD_DATA_DIR``, else
         beside the recipe's file (else the current folder). A synthetic dataset makes its
         hologram on first use (cached).
@@ -192,6 +210,8 @@ class Recipe:
         PresetError
             Neither files nor a dataset.
         """
+        if self.hologram is not None:
+            return (self.hologram,)
         if self.real is not None and self.imag is not None:
             return self.real, self.imag
         ds = self.dataset
@@ -203,6 +223,8 @@ class Recipe:
             real, imag, _ = demo_files(ds.size, ds.seed)
             return real, imag
         base = data_dir_for(data_dir, self.path)
+        if ds.file:
+            return (base / ds.file,)
         return base / ds.real, base / ds.imag
 
     def with_files(self, data_dir: str | Path | None = None) -> Recipe:
@@ -223,7 +245,10 @@ class Recipe:
         PresetError
             Neither files nor a dataset.
         """
-        real, imag = self.hologram_files(data_dir)
+        files = self.hologram_files(data_dir)
+        if len(files) == 1:
+            return replace(self, hologram=files[0])
+        real, imag = files
         return replace(self, real=real, imag=imag)
 
     def parameters(self) -> dict:
@@ -248,6 +273,15 @@ class Recipe:
             "output": {f.name: getattr(self.output, f.name) for f in fields(OutputSpec)},
             "colour": self.colour,
             **({"device": self.device} if self.device is not None else {}),
+            **{k: v for k, v in self._source_parameters().items() if v},
+        }
+
+    def _source_parameters(self) -> dict:
+        """The variable and family read (they change the views); empty for EXR pairs."""
+        ds = self.dataset
+        return {
+            "variable": self.variable or (ds.variable if ds is not None else ""),
+            "family": self.family or (ds.family if ds is not None else ""),
         }
 
     def key(self) -> str:
@@ -316,6 +350,12 @@ def layout_for(
     ----------
     cols, rows : int
         The views' grid (checked as the table's ``cols``/``rows``).
+    hologram : Path or None
+        One hologram file instead of an EXR pair (app.sources; ``.mat`` v5-v7.3,
+        ``.npy``/``.npz``, BMP families); None: the pair, or the dataset's ``file``.
+    variable, family : str
+        The array of a ``.mat``/``.npz`` and the NRSH dataset tag ('' : the dataset's,
+        else the loader rules).
     device : str or None
         A Looking Glass model key or display name.
     width, height : int or None

@@ -66,3 +66,75 @@ def describe_lines(card: dict) -> list[str]:
     if others:
         out.append(f"  variables    {', '.join(others)} (also in the file; --variable)")
     return out
+
+
+# -- recipes -------------------------------------------------------------------------------
+
+
+def check_source_text(key: str, value, *, path, field: str) -> str:
+    """A recipe's or dataset's ``variable`` (a dotted MATLAB name) or ``family`` (a known
+    tag), checked.
+
+    Raises
+    ------
+    PresetError
+        Naming the file and field.
+    """
+    import re
+
+    from hol2lfd_qt.errors import ParameterError, PresetError
+
+    if not isinstance(value, str):
+        raise PresetError(f"expected a string, got {value!r:.60}", path=path, field=field)
+    if key == "family":
+        try:
+            return check_family(value, field=field)
+        except ParameterError as err:
+            raise PresetError(str(err).split(": ", 1)[-1], path=path, field=field) from None
+    if value and not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*", value):
+        raise PresetError(
+            f"expected a variable name such as CGH.Hol, got {value!r:.60}", path=path, field=field
+        )
+    return value
+
+
+def source_from_table(d: dict, *, path, base_dir: Path, data_dir, where: str) -> dict:
+    """The ``hologram``, ``variable`` and ``family`` keys of a recipe table (only those
+    given), the file resolved against ``data_dir`` else ``base_dir``.
+
+    Raises
+    ------
+    PresetError
+        ``hologram`` beside ``real``/``imag``; a bad variable name or family tag.
+    """
+    from hol2lfd_qt.app.checks import expect_str, join
+    from hol2lfd_qt.errors import PresetError
+
+    out: dict = {}
+    if d.get("hologram"):
+        f = join(where, "hologram")
+        if d.get("real") or d.get("imag"):
+            raise PresetError("give either 'hologram' or 'real' and 'imag'", path=path, field=f)
+        ref = expect_str(d["hologram"], path=path, field=f, max_chars=4096)
+        p = Path(ref).expanduser()  # as app.recipe.resolve_path
+        out["hologram"] = p if p.is_absolute() else Path(data_dir or base_dir) / p
+    for key in ("variable", "family"):
+        if key in d:
+            out[key] = check_source_text(key, d[key], path=path, field=join(where, key))
+    return out
+
+
+def recipe_source(recipe, data_dir=None) -> HologramSource:
+    """The :class:`HologramSource` a single-file recipe reads (its ``hologram``, else its
+    dataset's ``file``), with the recipe's (else the dataset's) variable and family."""
+    (path,) = recipe.hologram_files(data_dir)
+    ds = recipe.dataset
+    variable = recipe.variable or (ds.variable if ds is not None else "") or None
+    family = recipe.family or (ds.family if ds is not None else "") or None
+    return open_source(path, variable=variable, family=family)
+
+
+def load_recipe_source(recipe, data_dir=None) -> Hologram:
+    """The hologram of a single-file recipe with its config's sampling (checked against
+    the file's), named ``recipe.hologram_name``; kind and family as the file has them."""
+    return recipe_source(recipe, data_dir).load(recipe.config, name=recipe.hologram_name)

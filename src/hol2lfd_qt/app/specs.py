@@ -41,6 +41,14 @@ class DatasetSpec:
         Where to obtain it, its licence, where the parameters come from, free notes.
     real, imag : str
         Expected file names of the EXR pair.
+    file : str
+        Instead of a pair: the one hologram file (``.mat`` v5-v7.3, ``.npy``/``.npz``, a
+        BMP of a b<>com or WUT set; io.source.open_source).
+    variable, family : str
+        The array of a ``.mat``/``.npz`` file (default: the families' names) and the NRSH
+        dataset tag (default: the loader rules); io.families.
+    bytes_file, sha256_file : int or str
+        Expected size and SHA-256 of ``file`` (or ``"unknown"``).
     width, height, channels : int or "unknown"
         Expected size (samples) and colour channels.
     sha256_real, sha256_imag : str
@@ -75,6 +83,11 @@ class DatasetSpec:
     notes: str = ""
     test_distances_m: tuple[float, ...] | str = UNKNOWN
     unknown: tuple[str, ...] = ()
+    file: str = ""
+    variable: str = ""
+    family: str = ""
+    bytes_file: int | str = UNKNOWN
+    sha256_file: str = UNKNOWN
 
 
 @dataclass(frozen=True)
@@ -127,7 +140,7 @@ def _names(cls) -> set[str]:
     return {f.name for f in fields(cls)}
 
 
-_INT_OR_UNKNOWN = ("width", "height", "channels", "bytes_real", "bytes_imag")
+_INT_OR_UNKNOWN = ("width", "height", "channels", "bytes_real", "bytes_imag", "bytes_file")
 _TEXT = ("url", "licence", "parameters_source", "notes")
 
 
@@ -135,8 +148,12 @@ def _dataset_value(key: str, v, *, path, where: str):
     f = join(where, key)
     if key == "name":
         return expect_name(v, path=path, field=f)
-    if key in ("real", "imag"):
+    if key in ("real", "imag", "file"):
         return expect_name(v, path=path, field=f) if v != "" else v
+    if key in ("variable", "family"):
+        from hol2lfd_qt.app.sources import check_source_text
+
+        return check_source_text(key, v, path=path, field=f)
     if key in _INT_OR_UNKNOWN:
         if v == UNKNOWN:
             return v
@@ -145,7 +162,7 @@ def _dataset_value(key: str, v, *, path, where: str):
                 f'expected an integer or "unknown", got {v!r:.60}', path=path, field=f
             )
         return expect_int(v, path=path, field=f, lo=0, hi=2**62)
-    if key in ("sha256_real", "sha256_imag"):
+    if key in ("sha256_real", "sha256_imag", "sha256_file"):
         s = expect_str(v, path=path, field=f, max_chars=64)
         if s != UNKNOWN and not (len(s) == 64 and all(c in "0123456789abcdefABCDEF" for c in s)):
             raise PresetError(f'expected 64 hex digits or "unknown", got {s!r}', path=path, field=f)
@@ -212,7 +229,13 @@ def dataset_from_table(table, *, path, where: str = "dataset") -> DatasetSpec:
     if "name" not in values:
         raise PresetError("missing", path=path, field=join(where, "name"))
     ds = DatasetSpec(**values)
-    if not ds.synthetic and not (ds.real and ds.imag):
+    if ds.file and (ds.real or ds.imag):
+        raise PresetError(
+            "give either 'file' or 'real' and 'imag', not both",
+            path=path,
+            field=join(where, "file"),
+        )
+    if not ds.synthetic and not ds.file and not (ds.real and ds.imag):
         raise PresetError(
             "a file dataset needs 'real' and 'imag' file names",
             path=path,

@@ -1,6 +1,8 @@
 """CLI commands of the NRSH port: ``render`` (one view) and ``sweep`` (all views).
 
-Input is an EXR pair with an NRSH config (``--real --imag --config``) or a preset
+Input is an EXR pair with an NRSH config (``--real --imag --config``), one hologram file
+(``--hologram FILE [--variable NAME] [--family TAG] --config``: .mat v5-v7.3, .npy/.npz,
+the BMP families; app.sources) or a preset
 (``--preset NAME|FILE``, whose values the flags override). Heavy imports happen inside
 the command functions.
 """
@@ -11,6 +13,8 @@ import argparse
 import sys
 import time
 from pathlib import Path
+
+from hol2lfd_qt.commands.io import add_source_flags
 
 
 def _aperture(text: str):
@@ -32,6 +36,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("input (an EXR pair with its NRSH config, or a preset)")
     g.add_argument("--real", type=Path, help="real-part EXR")
     g.add_argument("--imag", type=Path, help="imaginary-part EXR")
+    add_source_flags(g)
     g.add_argument("--config", type=Path, help="NRSH config (.txt)")
     g.add_argument("--preset", help="preset name or .toml file (flags override its values)")
     g.add_argument("--data-dir", type=Path, help="folder holding the preset's EXR pair")
@@ -166,6 +171,9 @@ _FLAGS = {
     "device": "--device",
     "real": "--real",
     "imag": "--imag",
+    "hologram": "--hologram",
+    "variable": "--variable",
+    "family": "--family",
 }
 
 
@@ -174,10 +182,22 @@ def _input_table(args) -> dict:
     from hol2lfd_qt.errors import ParameterError
 
     table: dict = {}
+    hologram = getattr(args, "hologram", None)
+    if hologram is not None and (args.real or args.imag):
+        raise ParameterError("give either --hologram or --real/--imag, not both", field="hologram")
+    for key in ("variable", "family"):
+        if getattr(args, key, None) is not None:
+            table[key] = getattr(args, key)
     if args.preset:
         if args.real or args.imag:
             raise ParameterError("give either --preset or --real/--imag, not both", field="preset")
         table["preset"] = str(args.preset)
+        if hologram is not None:
+            table["hologram"] = str(hologram)
+    elif hologram is not None:
+        if args.config is None:
+            raise ParameterError("missing --config (or give --preset)", field="config")
+        table["hologram"] = str(hologram)
     else:
         missing = [f"--{n}" for n in ("real", "imag", "config") if getattr(args, n) is None]
         if missing:
@@ -246,7 +266,8 @@ def recipe_from_args(args, *, single: bool = False):
         if flag is None:
             raise
         raise ParameterError(str(err).split(": ", 1)[-1], field=flag) from err
-    if "real" in table:  # explicit files: the hologram is named after its config
+    if "real" in table or ("hologram" in table and "preset" not in table):
+        # explicit files: the hologram is named after its config
         recipe = recipe.replace(hologram_name=recipe.config.name)
     if getattr(args, "npy", False):
         recipe = recipe.replace(output=replace(recipe.output, npy=True))
@@ -396,8 +417,9 @@ def register_focus(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "focus", help="find the reconstruction distance of best focus (autofocus over a z range)"
     )
-    p.add_argument("real", type=Path, help="real-part EXR")
-    p.add_argument("imag", type=Path, help="imaginary-part EXR")
+    p.add_argument("real", type=Path, nargs="?", help="real-part EXR")
+    p.add_argument("imag", type=Path, nargs="?", help="imaginary-part EXR")
+    add_source_flags(p)
     p.add_argument("--config", type=Path, required=True, help="NRSH config (.txt)")
     p.add_argument(
         "--z-range",
@@ -445,9 +467,16 @@ def cmd_focus(args) -> int:
     if args.out is not None and args.out.suffix.lower() != ".png":
         raise ParameterError(f"the plot is a PNG file, got {args.out}", field="out")
     config = load_config(args.config)
-    holo = read_pair(
-        args.real, args.imag, pitch=config.pixel_pitch, wavelengths=config.wlen, name=config.name
-    )
+    if args.hologram is not None or args.imag is None:
+        holo = _focus_source(args, config)
+    else:
+        holo = read_pair(
+            args.real,
+            args.imag,
+            pitch=config.pixel_pitch,
+            wavelengths=config.wlen,
+            name=config.name,
+        )
     res = drive(
         autofocus(
             holo,
@@ -467,3 +496,19 @@ def cmd_focus(args) -> int:
         f"{len(res.distances_m)} distances)"
     )
     return 0
+
+
+def _focus_source(args, config):
+    """``focus`` on one hologram file (``--hologram``, or a lone positional file)."""
+    from hol2lfd_qt.app.sources import load_source
+    from hol2lfd_qt.errors import ParameterError
+
+    path = args.hologram if args.hologram is not None else args.real
+    if path is None:
+        raise ParameterError("give REAL IMAG or --hologram FILE", field="hologram")
+    if args.hologram is not None and args.real is not None:
+        raise ParameterError("give either REAL IMAG or --hologram, not both", field="hologram")
+    holo = load_source(
+        path, variable=args.variable, family=args.family, config=config, name=config.name
+    )
+    return holo.as_complex()
