@@ -26,7 +26,8 @@ from hol2lfd_qt.paths import presets_dir
 from hol2lfd_qt.progress import drive
 
 SHIPPED = list_presets()
-BCOM = [p for p in SHIPPED if p.stem != "demo"]
+#: The b<>com EXR-pair presets (the CTC presets read .mat files: tests/io/test_source_presets.py)
+BCOM = [p for p in SHIPPED if "real" in tomllib.loads(p.read_text())["dataset"]]
 
 #: NRSH_PORT.md "BCOM data": pitch (µm) and the JPEG Pleno test distances (mm) as listed
 #: there (a transcription check of the presets against the document they cite).

@@ -82,7 +82,7 @@ def _files(d: dict, base: Recipe | None, dataset, *, path, base_dir: Path, data_
         stem = real.name[: -len("_real.exr")] if real.name.endswith("_real.exr") else real.stem
         return real, imag, stem
     if dataset is not None:
-        if data_dir is not None and not dataset.synthetic:
+        if data_dir is not None and not dataset.synthetic and not dataset.file:
             return Path(data_dir) / dataset.real, Path(data_dir) / dataset.imag, dataset.name
         return None, None, dataset.name
     if base is not None:
@@ -197,7 +197,9 @@ def recipe_from_dict(
         real, imag, holo_name = _files(
             d, base, dataset, path=path, base_dir=base_dir, data_dir=data_dir, where=where
         )
-        if base is not None and "dataset" not in d and real == base.real:
+        if dataset is not None and dataset.file and data_dir is not None and real is None:
+            single["hologram"] = Path(data_dir) / dataset.file  # the dataset's one file
+        elif base is not None and "dataset" not in d and real == base.real:
             single.setdefault("hologram", base.hologram)
     for key in ("variable", "family"):
         if base is not None:

@@ -252,7 +252,13 @@ def check_dataset(preset: Preset, data_dir: str | Path | None = None, *, checksu
     from hol2lfd_qt.progress import Progress
 
     ds = preset.dataset
-    real, imag = preset.hologram_files(data_dir)
+    files = preset.hologram_files(data_dir)
+    if len(files) == 1:  # one hologram file (.mat, .npy/.npz, BMP): app.sources
+        from hol2lfd_qt.app.sources import check_file_dataset
+
+        found = yield from check_file_dataset(ds, files[0], checksums=checksums)
+        return [FileCheck(*c) for c in found]
+    real, imag = files
     out: list[FileCheck] = []
     total = 3 + 2 * int(checksums)
     yield Progress("check", 0, total, f"looking for {real.name}, {imag.name}")

@@ -138,3 +138,60 @@ def load_recipe_source(recipe, data_dir=None) -> Hologram:
     """The hologram of a single-file recipe with its config's sampling (checked against
     the file's), named ``recipe.hologram_name``; kind and family as the file has them."""
     return recipe_source(recipe, data_dir).load(recipe.config, name=recipe.hologram_name)
+
+
+#: A dataset value the preset could not establish (the same text as app.specs.UNKNOWN).
+UNKNOWN = "unknown"
+
+
+def check_file_dataset(ds, path: Path, *, checksums: bool = True):
+    """``hol2lfd presets check`` for a single-file dataset (a generator of Progress): the
+    file exists and opens, its variable, family, width, height, channels, byte size and
+    SHA-256 are as the preset says.
+
+    Returns
+    -------
+    list of (item, ok, message, path)
+        ``ok`` is None where the preset marks the value unknown (app.presets makes them
+        FileCheck records).
+    """
+    import hashlib
+
+    from hol2lfd_qt.errors import Hol2LFDError
+    from hol2lfd_qt.progress import Progress
+
+    def compare(item, want, got, what=""):
+        if want in (UNKNOWN, ""):
+            return (item, None, f"{got}{what} (expected value unknown)", path)
+        return (item, got == want, f"{got}{what}, expected {want}", path)
+
+    total = 3 + int(checksums)
+    yield Progress("check", 0, total, f"looking for {path.name}")
+    found = path.is_file()
+    out = [("file.exists", found, f"{path} {'found' if found else 'not found'}", path)]
+    if not found:
+        return out
+    yield Progress("check", 1, total, "reading the file's header")
+    try:
+        src = open_source(path, variable=ds.variable or None)
+    except Hol2LFDError as err:
+        return [*out, ("file.opens", False, str(err), path)]
+    h, w, c = src.shape
+    what = f"{src.format}, {src.variable or 'no variable'}, {w}x{h}, {c} channel(s), {src.kind}"
+    out.append(("file.opens", True, what, path))
+    out.append(compare("file.variable", ds.variable, src.variable))
+    out.append(compare("file.family", ds.family, src.family))
+    for item, want, got in (("file.width", ds.width, w), ("file.height", ds.height, h)):
+        out.append(compare(item, want, got))
+    out.append(compare("file.channels", ds.channels, c))
+    yield Progress("check", 2, total, "file size")
+    out.append(compare("file.bytes", ds.bytes_file, path.stat().st_size, " bytes"))
+    if checksums:
+        digest = hashlib.sha256()
+        with open(path, "rb") as fh:
+            while block := fh.read(1 << 22):
+                digest.update(block)
+        want = ds.sha256_file.lower() if ds.sha256_file != UNKNOWN else UNKNOWN
+        out.append(compare("file.sha256", want, digest.hexdigest()))
+        yield Progress("check", 3, total, f"sha256 {path.name}")
+    return out
