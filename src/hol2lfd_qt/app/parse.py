@@ -94,6 +94,30 @@ def _files(d: dict, base: Recipe | None, dataset, *, path, base_dir: Path, data_
     )
 
 
+def _inputs(d: dict, base: Recipe | None, dataset, *, path, base_dir: Path, data_dir, where):
+    """(real, imag, hologram name, single-file fields) of a recipe table: an EXR pair
+    (:func:`_files`) or one hologram file with its variable and family
+    (:func:`hol2lfd_qt.app.sources.source_from_table`; a dataset's ``file`` is looked for
+    in ``data_dir``)."""
+    from hol2lfd_qt.app.sources import source_from_table
+
+    single = source_from_table(d, path=path, base_dir=base_dir, data_dir=data_dir, where=where)
+    if "hologram" in single:
+        real, imag, holo_name = None, None, single["hologram"].stem
+    else:
+        real, imag, holo_name = _files(
+            d, base, dataset, path=path, base_dir=base_dir, data_dir=data_dir, where=where
+        )
+        if dataset is not None and dataset.file and data_dir is not None and real is None:
+            single["hologram"] = Path(data_dir) / dataset.file  # the dataset's one file
+        elif base is not None and "dataset" not in d and real == base.real:
+            single.setdefault("hologram", base.hologram)
+    for key in ("variable", "family"):
+        if base is not None:
+            single.setdefault(key, getattr(base, key))
+    return real, imag, holo_name, single
+
+
 def _base(d: dict, *, path, base_dir: Path, where: str) -> Recipe | None:
     if not d.get("preset"):
         return None
@@ -188,22 +212,9 @@ def recipe_from_dict(
     dataset = base.dataset if base is not None else None
     if "dataset" in d:
         dataset = dataset_from_table(d["dataset"], path=path, where=join(where, "dataset"))
-    from hol2lfd_qt.app.sources import source_from_table
-
-    single = source_from_table(d, path=path, base_dir=base_dir, data_dir=data_dir, where=where)
-    if "hologram" in single:
-        real, imag, holo_name = None, None, single["hologram"].stem
-    else:
-        real, imag, holo_name = _files(
-            d, base, dataset, path=path, base_dir=base_dir, data_dir=data_dir, where=where
-        )
-        if dataset is not None and dataset.file and data_dir is not None and real is None:
-            single["hologram"] = Path(data_dir) / dataset.file  # the dataset's one file
-        elif base is not None and "dataset" not in d and real == base.real:
-            single.setdefault("hologram", base.hologram)
-    for key in ("variable", "family"):
-        if base is not None:
-            single.setdefault(key, getattr(base, key))
+    real, imag, holo_name, single = _inputs(
+        d, base, dataset, path=path, base_dir=base_dir, data_dir=data_dir, where=where
+    )
     name = d.get("name") or (base.name if base is not None else holo_name)
     name = expect_name(name, path=path, field=join(where, "name"))
     device = _device(d, base, path=path, where=where)

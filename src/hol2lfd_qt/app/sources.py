@@ -41,6 +41,17 @@ def load_source(
     """Open and read a hologram file (or pair) with ``config``'s sampling (checked against
     the file's own); see :func:`hol2lfd_qt.io.source.open_source`.
 
+    Parameters
+    ----------
+    path, imag : path
+        The file (or the pair's first file, and its second).
+    variable, family : str, optional
+        See :func:`open_source`.
+    config : NRSHConfig, optional
+        Sampling (checked against the file's).
+    name : str, optional
+        Hologram name.
+
     Returns
     -------
     Hologram
@@ -51,7 +62,16 @@ def load_source(
 
 
 def describe_lines(card: dict) -> list[str]:
-    """The dataset card (:meth:`HologramSource.describe`) as text lines for ``info``."""
+    """The dataset card (:meth:`HologramSource.describe`) as text lines for ``info``.
+
+    Parameters
+    ----------
+    card : dict
+
+    Returns
+    -------
+    list of str
+    """
     out = [
         f"  family       {card['family'] or '(not known; give --family)'}",
         f"  format       {card['format']}"
@@ -74,6 +94,19 @@ def describe_lines(card: dict) -> list[str]:
 def check_source_text(key: str, value, *, path, field: str) -> str:
     """A recipe's or dataset's ``variable`` (a dotted MATLAB name) or ``family`` (a known
     tag), checked.
+
+    Parameters
+    ----------
+    key : str
+        ``variable`` or ``family``.
+    value : object
+    path : Path or None
+    field : str
+        Dotted field, for the messages.
+
+    Returns
+    -------
+    str
 
     Raises
     ------
@@ -102,6 +135,21 @@ def source_from_table(d: dict, *, path, base_dir: Path, data_dir, where: str) ->
     """The ``hologram``, ``variable`` and ``family`` keys of a recipe table (only those
     given), the file resolved against ``data_dir`` else ``base_dir``.
 
+    Parameters
+    ----------
+    d : dict
+        The recipe table.
+    path : Path or None
+    base_dir : Path
+    data_dir : path or None
+    where : str
+        Prefix of the field names.
+
+    Returns
+    -------
+    dict
+        ``hologram`` (Path), ``variable``, ``family``: those given.
+
     Raises
     ------
     PresetError
@@ -126,7 +174,17 @@ def source_from_table(d: dict, *, path, base_dir: Path, data_dir, where: str) ->
 
 def recipe_source(recipe, data_dir=None) -> HologramSource:
     """The :class:`HologramSource` a single-file recipe reads (its ``hologram``, else its
-    dataset's ``file``), with the recipe's (else the dataset's) variable and family."""
+    dataset's ``file``), with the recipe's (else the dataset's) variable and family.
+
+    Parameters
+    ----------
+    recipe : Recipe
+    data_dir : path, optional
+
+    Returns
+    -------
+    HologramSource
+    """
     (path,) = recipe.hologram_files(data_dir)
     ds = recipe.dataset
     variable = recipe.variable or (ds.variable if ds is not None else "") or None
@@ -136,7 +194,17 @@ def recipe_source(recipe, data_dir=None) -> HologramSource:
 
 def load_recipe_source(recipe, data_dir=None) -> Hologram:
     """The hologram of a single-file recipe with its config's sampling (checked against
-    the file's), named ``recipe.hologram_name``; kind and family as the file has them."""
+    the file's), named ``recipe.hologram_name``; kind and family as the file has them.
+
+    Parameters
+    ----------
+    recipe : Recipe
+    data_dir : path, optional
+
+    Returns
+    -------
+    Hologram
+    """
     return recipe_source(recipe, data_dir).load(recipe.config, name=recipe.hologram_name)
 
 
@@ -148,6 +216,14 @@ def check_file_dataset(ds, path: Path, *, checksums: bool = True):
     """``hol2lfd presets check`` for a single-file dataset (a generator of Progress): the
     file exists and opens, its variable, family, width, height, channels, byte size and
     SHA-256 are as the preset says.
+
+    Parameters
+    ----------
+    ds : DatasetSpec
+    path : Path
+        The dataset's file in the data folder.
+    checksums : bool
+        Also compare the SHA-256.
 
     Returns
     -------

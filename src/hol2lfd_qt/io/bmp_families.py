@@ -78,14 +78,33 @@ def _read_bmp(path: Path) -> np.ndarray:
 
 
 def is_bcom8_pair(a: Path, b: Path) -> bool:
-    """``a`` and ``b`` are an ``*ampli*`` / ``*phase*`` BMP pair (either order)."""
+    """``a`` and ``b`` are an ``*ampli*`` / ``*phase*`` BMP pair (either order).
+
+    Parameters
+    ----------
+    a, b : Path
+
+    Returns
+    -------
+    bool
+    """
     names = sorted((Path(a).name.lower(), Path(b).name.lower()))
     bmp = all(n.endswith(".bmp") for n in names)
     return bmp and "ampli" in names[0] and "phase" in names[1]
 
 
 def bcom8_partner(path: Path) -> Path | None:
-    """The ``phase`` file beside an ``ampli`` BMP (or the reverse), if it exists."""
+    """The ``phase`` file beside an ``ampli`` BMP (or the reverse), if it exists.
+
+    Parameters
+    ----------
+    path : Path
+        One file of the pair.
+
+    Returns
+    -------
+    Path or None
+    """
     name = path.name
     for a, b in (("ampli", "phase"), ("phase", "ampli"), ("Ampli", "Phase"), ("Phase", "Ampli")):
         if a in name:
@@ -97,6 +116,16 @@ def bcom8_partner(path: Path) -> Path | None:
 
 def read_bcom8(ampli: str | Path, phase: str | Path) -> np.ndarray:
     """The complex64 field of a b<>com 8-bit ampli/phase BMP pair (H, W, C).
+
+    Parameters
+    ----------
+    ampli, phase : path
+        The two BMPs (either order: the names say which is which).
+
+    Returns
+    -------
+    ndarray
+        complex64, (H, W, C).
 
     Raises
     ------
@@ -119,7 +148,22 @@ def read_bcom8(ampli: str | Path, phase: str | Path) -> np.ndarray:
 
 def wut_set(path: Path) -> list[Path]:
     """The ``_R``, ``_G``, ``_B`` files of a WUT display set that ``path`` belongs to, in
-    that order; ``[path]`` for a mono file."""
+    that order; ``[path]`` for a mono file.
+
+    Parameters
+    ----------
+    path : Path
+        A mono BMP or one file of an ``_R/_G/_B`` set.
+
+    Returns
+    -------
+    list of Path
+
+    Raises
+    ------
+    HologramFileError
+        A file of the set is missing.
+    """
     m = _WUT_RE.search(path.stem)
     if m is None:
         return [path]
@@ -138,6 +182,16 @@ def wut_set(path: Path) -> list[Path]:
 def read_wut(paths: list[Path]) -> np.ndarray:
     """The real (float64) field of a WUT display hologram: one mono BMP or the R, G, B
     files, (H, W, C) raw 0..255 values.
+
+    Parameters
+    ----------
+    paths : list of Path
+        One mono BMP, or the R, G, B files in that order.
+
+    Returns
+    -------
+    ndarray
+        float64, (H, W, C).
 
     Raises
     ------
@@ -161,6 +215,16 @@ def read_wut(paths: list[Path]) -> np.ndarray:
 
 
 def bmp_shape(paths: list[Path]) -> tuple[int, int, int]:
-    """(H, W, C) of a BMP hologram (a pair or set counts its planes once per colour)."""
+    """(H, W, C) of a BMP hologram (a pair or set counts its planes once per colour).
+
+    Parameters
+    ----------
+    paths : list of Path
+        The hologram's BMP files.
+
+    Returns
+    -------
+    (int, int, int)
+    """
     h, w, nch = _bmp_size(Path(paths[0]))
     return h, w, nch if len(paths) != 3 else 3

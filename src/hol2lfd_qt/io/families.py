@@ -52,6 +52,16 @@ WAVELENGTH_VARIABLES = ("CGH.setup.wlen", "setup.wlen", "wlen", "lambda", "wavel
 def check_family(tag: str, *, field: str = "--family") -> str:
     """``tag`` if it is a known family ('' allowed).
 
+    Parameters
+    ----------
+    tag : str
+    field : str
+        The option or field named in the error.
+
+    Returns
+    -------
+    str
+
     Raises
     ------
     ParameterError
@@ -71,7 +81,24 @@ def _is_wut_name(name: str) -> bool:
 
 def mat_family(variable: str, kind: str, names: set[str], file_name: str) -> str:
     """The family tag of a .mat hologram from the variable read, its kind, the file's other
-    variables and the file name (the loader rules above)."""
+    variables and the file name (the loader rules above).
+
+    Parameters
+    ----------
+    variable : str
+        The array read (dotted for struct fields).
+    kind : str
+        ``complex``, ``real``, ``binary`` or ``numeric``.
+    names : set of str
+        All array names of the file.
+    file_name : str
+        The file's name.
+
+    Returns
+    -------
+    str
+        The tag, '' when no rule applies.
+    """
     base = variable.split(".")[-1]
     if base == "Hbin":
         others = names - {variable}
@@ -96,6 +123,16 @@ def mat_family(variable: str, kind: str, names: set[str], file_name: str) -> str
 
 
 def default_variable(names: list[str]) -> str | None:
-    """The first of :data:`VARIABLES` among ``names``, or None."""
+    """The first of :data:`VARIABLES` among ``names``, or None.
+
+    Parameters
+    ----------
+    names : list of str
+        The arrays of a file.
+
+    Returns
+    -------
+    str or None
+    """
     have = set(names)
     return next((v for v in VARIABLES if v in have), None)

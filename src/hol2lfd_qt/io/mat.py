@@ -83,6 +83,14 @@ def mat_version(path: str | Path) -> str:
     """The MAT-file version of ``path`` from its header: ``"7.3"`` (HDF5) or ``"5"``
     (v5, v6 and v7 share this layout).
 
+    Parameters
+    ----------
+    path : path
+
+    Returns
+    -------
+    str
+
     Raises
     ------
     HologramFileError
@@ -438,6 +446,14 @@ def _read_v5(path: Path, name: str) -> np.ndarray:
 def list_variables(path: str | Path) -> list[MatVariable]:
     """The numeric arrays of a .mat file (struct fields with dotted names), not read.
 
+    Parameters
+    ----------
+    path : path
+
+    Returns
+    -------
+    list of MatVariable
+
     Raises
     ------
     HologramFileError
@@ -495,7 +511,21 @@ def read_numbers(
 ) -> tuple[float, ...] | None:
     """The values of a small real variable (``CGH.setup.pp``, ``wlen``), or None when the
     file has no such variable (looked up in ``variables`` when given) or it is not a small
-    real array."""
+    real array.
+
+    Parameters
+    ----------
+    path : path
+    name : str
+        Dotted variable name.
+    variables : list of MatVariable, optional
+        The file's listing (saves reading it again).
+
+    Returns
+    -------
+    tuple of float or None
+        The values in MATLAB's (column-major) order.
+    """
     path = Path(path)
     if variables is not None:
         match = [v for v in variables if v.name == name]

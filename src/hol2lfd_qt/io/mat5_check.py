@@ -101,6 +101,10 @@ def _matrix(buf: memoryview, order: str, depth: int) -> None:
 def check_v5(path: str | Path) -> None:
     """Walk every element of a MAT v5/v6/v7 file (see the module docstring).
 
+    Parameters
+    ----------
+    path : path
+
     Raises
     ------
     HologramFileError

@@ -30,7 +30,13 @@ _CLASS = {
 
 def mat_header() -> bytes:
     """The 128-byte MAT-file header of a v7.3 file (text, subsystem offset, version
-    0x0200, 'IM'), padded with zeros to the 512-byte user block."""
+    0x0200, 'IM'), padded with zeros to the 512-byte user block.
+
+    Returns
+    -------
+    bytes
+        512 bytes.
+    """
     text = (
         "MATLAB 7.3 MAT-file, Platform: hol2lfd_qt, Created on: "
         + time.strftime("%a %b %d %H:%M:%S %Y", time.gmtime(0))

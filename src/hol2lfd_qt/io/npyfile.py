@@ -37,6 +37,14 @@ def _check(path: Path, name: str, arr: np.ndarray) -> np.ndarray:
 def npy_arrays(path: str | Path) -> dict[str, tuple[tuple[int, ...], str]]:
     """The arrays of a ``.npy``/``.npz`` file as {name: (shape, kind)}, values not read.
 
+    Parameters
+    ----------
+    path : path
+
+    Returns
+    -------
+    dict of str to ((int, ...), str)
+
     Raises
     ------
     HologramFileError
@@ -81,6 +89,16 @@ def _open_npz(path: Path):
 def read_npy(path: str | Path, variable: str | None = None) -> np.ndarray:
     """The hologram array of a ``.npy`` file, or array ``variable`` of a ``.npz`` (its only
     array when None): complex64 for complex data, float32/float64 or bool as stored.
+
+    Parameters
+    ----------
+    path : path
+    variable : str, optional
+        The array of a ``.npz``.
+
+    Returns
+    -------
+    ndarray
 
     Raises
     ------

@@ -69,7 +69,12 @@ class HologramSource:
 
     def describe(self) -> dict:
         """The dataset card: family, format, variable, size, kind and the file's sampling
-        (JSON-ready; absent values are None)."""
+        (JSON-ready; absent values are None).
+
+        Returns
+        -------
+        dict
+        """
         h, w, c = self.shape
         return {
             "name": self.name,
@@ -91,6 +96,18 @@ class HologramSource:
         against the file's; the file's where nothing is given (as many wavelengths as
         channels); else the BCOM defaults
         (0.4 um; 640/532/473 nm for three channels, 532 nm for one).
+
+        Parameters
+        ----------
+        config : NRSHConfig, optional
+        pitch : float or (float, float), optional
+            Overrides the config's (m).
+        wavelengths : tuple of float, optional
+            Overrides the config's (m).
+
+        Returns
+        -------
+        ((float, float), tuple of float)
 
         Raises
         ------
@@ -127,6 +144,17 @@ class HologramSource:
 
         A file with more channels than wavelengths keeps the first ones (the CTC's
         Piano16KR keeps the red channel of Piano16K); fewer is an error.
+
+        Parameters
+        ----------
+        config : NRSHConfig, optional
+            Sampling (see :meth:`sampling`).
+        pitch, wavelengths : optional
+            Overrides of the config's.
+        name : str, optional
+            Hologram name (default the source's).
+        threads : int, optional
+            v7.3 reader threads.
 
         Returns
         -------
@@ -238,6 +266,10 @@ def open_source(
         (io.families.VARIABLES), else the file's only 2-D/3-D array.
     family : str, optional
         The family tag; default from the loader rules.
+
+    Returns
+    -------
+    HologramSource
 
     Raises
     ------

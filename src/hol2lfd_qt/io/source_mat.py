@@ -28,6 +28,17 @@ def _file_numbers(path: Path, names, variables, low, high):
 def open_mat(path: Path, variable: str | None) -> dict:
     """The source fields of a .mat file (headers and small variables read only).
 
+    Parameters
+    ----------
+    path : Path
+    variable : str or None
+        The array to read; None: the families' names, else the only 2-D/3-D array.
+
+    Returns
+    -------
+    dict
+        Keyword arguments of :class:`~hol2lfd_qt.io.source.HologramSource`.
+
     Raises
     ------
     HologramFileError
