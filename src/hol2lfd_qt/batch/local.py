@@ -68,13 +68,20 @@ def job_memory_bytes(job) -> int:
     from hol2lfd_qt.hologram import memory_needed
     from hol2lfd_qt.io.exr import read_exr_info
 
+    files = job.hologram_files()
     try:
-        info = read_exr_info(job.hologram_files()[0])
+        if len(files) == 1:  # one hologram file: its header through app.sources
+            from hol2lfd_qt.app.sources import open_source
+
+            h, w, c = open_source(files[0], variable=job.variable or None).shape
+        else:
+            info = read_exr_info(files[0])
+            h, w, c = info.height, info.width, len(info.channels)
     except HologramFileError:  # reported as that job's failure when it runs
         return 0
     m = memory_needed(
-        (info.height, info.width),
-        len(info.channels),
+        (h, w),
+        c,
         zero_pad=job.config.zero_pad,
         n_views=job.n_views,
     )

@@ -36,11 +36,17 @@ from hol2lfd_qt.progress import Progress
 def _inputs_of(job, manifest: Manifest) -> tuple[dict | None, str]:
     """Input checksums of ``job`` (or None with the reason when a file is missing)."""
     out = {}
-    for part, p in zip(("real", "imag"), job.hologram_files(), strict=True):
+    for part, p in _named_inputs(job).items():
         if not Path(p).is_file():
             return None, f"input file not found: {p}"
         out[part] = manifest.input_sha256(p)
     return out, ""
+
+
+def _named_inputs(job) -> dict:
+    """{"real": ..., "imag": ...} of an EXR-pair job, {"file": ...} of a single-file one."""
+    files = job.hologram_files()
+    return dict(zip(("real", "imag") if len(files) == 2 else ("file",), files, strict=True))
 
 
 class _Run:
@@ -90,7 +96,7 @@ class _Run:
                 self.finished += 1
                 yield self.job_event(rep, f"{job.name}: failed ({why})")
                 continue
-            files = dict(zip(("real", "imag"), job.hologram_files(), strict=True))
+            files = _named_inputs(job)
             rep.inputs = {k: {"path": str(files[k]), "sha256": v} for k, v in inputs.items()}
             self.inputs[job.name] = inputs
             current, why = self.manifest.status(job, inputs)

@@ -140,7 +140,7 @@ def read_bcom8(ampli: str | Path, phase: str | Path) -> np.ndarray:
         raise HologramFileError(
             f"{ampli} is {a.shape} but {phase} is {p.shape}; expected the same size", ampli, phase
         )
-    amp = a.astype(np.float32) / np.float32(255)
+    amp = a.astype(np.float64) / 255  # in double as NRSH, then complex64
     ph = p.astype(np.float64) * (2 * np.pi / 255)
     field = (amp * np.exp(1j * ph)).astype(np.complex64)
     return field if field.ndim == 3 else field[:, :, None]
