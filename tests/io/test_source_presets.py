@@ -6,13 +6,13 @@ preset route from file to quilt for every family."""
 from __future__ import annotations
 
 import json
+import tomllib
 
 import hdf5storage
 import numpy as np
 import pytest
 import scipy.io
 import tomli_w
-import tomllib
 
 from hol2lfd_qt.app.presets import list_presets, load_preset
 from hol2lfd_qt.cli import main
