@@ -40,7 +40,7 @@ class Hologram:
         :meth:`as_complex` gives the complex64 hologram the renderers take.
     family : str
         The NRSH dataset tag (``bcom32``, ``interfere4``, ``wut_disp``, ``emergimg_bin``...;
-        NRSH_PORT_2.md section 3), '' when not known.
+        docs/user_guide.md), "" when not known.
 
     Raises
     ------

@@ -1,4 +1,4 @@
-"""The BMP hologram families of the JPEG Pleno database (NRSH_PORT_2.md section 12).
+"""The BMP hologram families of the JPEG Pleno database (docs/user_guide.md, "Hologram files and families").
 
 * **b<>com 8-bit** (tag ``bcom8``): a pair ``*ampli*.bmp`` / ``*phase*.bmp``;
   X = (ampli / 255) exp(i 2 pi phase / 255), one channel per colour plane (RGB BMPs give

@@ -1,5 +1,5 @@
 """Hologram families of the JPEG Pleno database: NRSH's dataset tags and the loader rules
-that give them (NRSH_PORT_2.md sections 3 and 12).
+that give them (docs/user_guide.md, "Hologram files and families").
 
 ========================  ===================================  ============================
 family tag                file                                 variable
@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from hol2lfd_qt.errors import ParameterError
 
-#: Every NRSH dataset tag (NRSH_PORT_2.md section 3) this package knows, '' = not given.
+#: Every NRSH dataset tag this package knows, '' = not given.
 FAMILIES = (
     "bcom8",
     "bcom32",
@@ -41,7 +41,7 @@ FAMILIES = (
 )
 
 #: Variable names looked for, in this order, when none is given (``Hbin`` first: a file
-#: "with Hbin" is the binary hologram of its family, NRSH_PORT_2.md section 12).
+#: "with Hbin" is the binary hologram of its family; docs/user_guide.md).
 VARIABLES = ("Hbin", "data", "Hol", "CGH.Hol", "H", "cghF", "dh", "u1")
 
 #: Pitch and wavelength variables a file may carry (first found wins).
