@@ -146,7 +146,9 @@ def test_npy_and_npz(tmp_path):
     assert src.variable == "Hbin" and src.kind == "binary"
     assert np.array_equal(src.load().field, f.real > 0)
     np.save(tmp_path / "obj.npy", np.array([{"a": 1}], dtype=object))
-    with pytest.raises(HologramFileError, match="obj.npy: not a readable .npy"):
+    with pytest.raises(
+        HologramFileError, match=r"obj.npy: not a readable .npy file \(holds Python objects"
+    ):
         open_source(tmp_path / "obj.npy")
 
 
@@ -261,3 +263,24 @@ def test_hologram_kinds():
         Hologram(field=f, pitch=1e-6, wavelengths=(5e-7,), kind="phase")
     with pytest.raises(ValueError, match="cannot hold complex"):
         Hologram(field=f + 1j, pitch=1e-6, wavelengths=(5e-7,), kind="real")
+
+
+def test_damaged_npy_says_what_is_wrong(tmp_path):
+    f = _cfield((6, 7)).astype(np.complex64)
+    p = tmp_path / "h.npy"
+    np.save(p, f)
+    data = p.read_bytes()
+    p.write_bytes(data[: len(data) - 10])
+    with pytest.raises(
+        HologramFileError,
+        match=r"h.npy: not a readable .npy file \(cut short: \d+ bytes, its header needs",
+    ):
+        open_source(p)
+    p.write_bytes(b"\x93NUMPY\x01\x00" + data[8:20] + b"{{{" + data[23:])
+    with pytest.raises(
+        HologramFileError, match=r"h.npy: not a readable .npy file \(the .npy header is damaged"
+    ):
+        open_source(p)
+    p.write_bytes(b"PK" + data[2:])
+    with pytest.raises(HologramFileError, match=r"h.npy: not a readable .npy file \(no NPY magic"):
+        open_source(p)

@@ -117,10 +117,9 @@ def _from_mat(path: Path, variable: str | None) -> np.ndarray:
 def _read_array(path: Path, variable: str | None) -> np.ndarray:
     suffix = path.suffix.lower()
     if suffix == ".npy":
-        try:
-            return np.load(path, mmap_mode="r", allow_pickle=False)
-        except (OSError, ValueError) as err:
-            raise HologramFileError(f"{path}: not a readable .npy file ({err})", path) from None
+        from hol2lfd_qt.io.npyfile import read_npy
+
+        return read_npy(path)
     if suffix == ".npz":
         from hol2lfd_qt.ctc.quantise import load_quantised
 

@@ -66,7 +66,38 @@ def npy_arrays(path: str | Path) -> dict[str, tuple[tuple[int, ...], str]]:
     return out
 
 
+def _npy_problem(path: Path) -> str | None:
+    """What is wrong with a .npy file's header, in words (None when it looks right)."""
+    fmt = np.lib.format
+    try:
+        with open(path, "rb") as fh:
+            try:
+                version = fmt.read_magic(fh)
+            except ValueError:
+                return "no NPY magic string"
+            try:
+                if version == (1, 0):
+                    shape, _, dtype = fmt.read_array_header_1_0(fh)
+                else:
+                    shape, _, dtype = fmt.read_array_header_2_0(fh)
+            except Exception:  # numpy raises ValueError, SyntaxError, TokenError...
+                return "the .npy header is damaged"
+            offset = fh.tell()
+    except OSError as err:
+        return f"cannot read ({err.strerror or err})"
+    if dtype.hasobject:
+        return "holds Python objects (a pickled array), not numbers"
+    need = offset + int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+    have = path.stat().st_size
+    if have < need:
+        return f"cut short: {have} bytes, its header needs {need}"
+    return None
+
+
 def _open_npy(path: Path) -> np.ndarray:
+    problem = _npy_problem(path)
+    if problem is not None:
+        raise HologramFileError(f"{path}: not a readable .npy file ({problem})", path)
     try:
         arr = np.load(path, mmap_mode="r", allow_pickle=False)
     except Exception as err:  # numpy's header parser raises SyntaxError, TokenError...
