@@ -1,4 +1,8 @@
-"""CLI commands on hologram files: ``info``, ``synth``, ``demo``."""
+"""CLI commands on hologram files: ``info``, ``synth``, ``demo``.
+
+``info`` takes the pair as ``--real/--imag`` like ``render``/``sweep`` (``REAL IMAG`` as two
+positional paths is the old spelling, still read).
+"""
 
 from __future__ import annotations
 
@@ -7,6 +11,19 @@ import json
 import sys
 from pathlib import Path
 
+from hol2lfd_qt.app.pipeline import read_hologram
+from hol2lfd_qt.app.synth import (
+    PointSource,
+    demo_config,
+    demo_files,
+    demo_geometry,
+    make_demo_hologram,
+    point_cloud_hologram,
+)
+from hol2lfd_qt.commands.inputs import add_source_flags, pair_of
+from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.io.nrsh_config import load_config
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -14,14 +31,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="describe a hologram file or EXR pair (family, format, size, pitch, ranges, memory)",
     )
     p.add_argument(
-        "real",
+        "pair",
+        nargs="*",
         type=Path,
-        metavar="FILE",
-        help="a hologram file (.mat v5-v7.3, .npy/.npz, BMP, either EXR of a pair) or the "
-        "real-part EXR",
+        metavar="FILE | REAL IMAG",
+        help="one hologram file (as --hologram), or the EXR pair as two paths (old spelling "
+        "of --real REAL --imag IMAG)",
     )
-    p.add_argument("imag", type=Path, nargs="?", help="imaginary-part EXR (of a pair)")
-    add_source_flags(p, hologram=False)
+    p.add_argument("--real", type=Path, help="real-part EXR")
+    p.add_argument("--imag", type=Path, help="imaginary-part EXR")
+    add_source_flags(p)
     p.add_argument("--config", type=Path, help="NRSH config (pitch, wavelengths)")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.set_defaults(func=cmd_info)
@@ -36,7 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--family",
         choices=["bcom", "interfere", "emergimg", "wut", "binary"],
         help="write a small hologram in that JPEG Pleno family's file layout instead (v7.3 "
-        ".mat, EXR pair or WUT BMPs) with its config; --size defaults to 256 then",
+        ".mat, EXR pair or WUT BMPs) with its config",
     )
     p.set_defaults(func=cmd_synth)
 
@@ -51,31 +70,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--size", type=int, default=2048)
     p.set_defaults(func=cmd_demo)
-
-
-def add_source_flags(p: argparse.ArgumentParser, *, hologram: bool = True) -> None:
-    """The hologram-file options: ``--hologram FILE`` (when ``hologram``), ``--variable
-    NAME``, ``--family TAG`` (app.sources)."""
-    if hologram:
-        p.add_argument(
-            "--hologram",
-            type=Path,
-            metavar="FILE",
-            help="one hologram file: .mat (v5-v7.3), .npy/.npz, BMP (b<>com ampli/phase, WUT "
-            "_R/_G/_B), or either EXR of a pair (instead of --real/--imag)",
-        )
-    p.add_argument(
-        "--variable",
-        metavar="NAME",
-        help="the array of a .mat/.npz file (e.g. CGH.Hol; default: the families' names "
-        "Hbin, data, Hol, CGH.Hol, H, cghF, dh, u1)",
-    )
-    p.add_argument(
-        "--family",
-        metavar="TAG",
-        help="NRSH dataset tag (bcom8, bcom32, bcom32_bin, interfere, interfere4, emergimg, "
-        "wut_disp, wut_disp_on_axis, ... with _bin); default from the file",
-    )
 
 
 def _fmt_bytes(n: float) -> str:
@@ -138,45 +132,51 @@ def print_report(d: dict, out=None) -> None:
 
 
 def cmd_info(args) -> int:
-    from hol2lfd_qt.io.nrsh_config import load_config
-
-    kw = {}
-    zero_pad = True
-    cfg = None
-    if args.config:
-        cfg = load_config(args.config)
-        kw = {"pitch": cfg.pixel_pitch, "wavelengths": cfg.wlen}
-        zero_pad = cfg.zero_pad
-    if args.imag is not None and args.variable is None and args.family is None:
-        from hol2lfd_qt.io.exr import read_pair
-
-        holo = read_pair(args.real, args.imag, **kw)
-        card = None
-    else:
-        from hol2lfd_qt.app.sources import open_source
-
-        src = open_source(args.real, args.imag, variable=args.variable, family=args.family)
-        holo = src.load(cfg)
-        card = src.describe()
-    d = hologram_report(holo.as_complex(), zero_pad=zero_pad)
-    if card is not None:
-        d["dataset"] = card
+    pair_of(args)
+    cfg = load_config(args.config) if args.config else None
+    if args.hologram is not None or args.variable is not None or args.family is not None:
+        return _info_source(args, cfg)
+    missing = [f"--{n}" for n in ("real", "imag") if getattr(args, n) is None]
+    if missing:
+        raise ParameterError(
+            f"missing {', '.join(missing)} (or give FILE, REAL IMAG or --hologram)",
+            field=missing[0],
+        )
+    holo = read_hologram(args.real, args.imag, cfg)
+    zero_pad = cfg.zero_pad if cfg is not None else True
+    d = hologram_report(holo, zero_pad=zero_pad)
     if args.json:
         print(json.dumps(d, indent=2))
     else:
         print_report(d)
-        if card is not None:
-            from hol2lfd_qt.app.sources import describe_lines
+    return 0
 
-            print("\n".join(describe_lines(card)))
+
+def _info_source(args, cfg) -> int:
+    """``info`` of one hologram file (or a pair with --variable/--family): the usual
+    report, then the dataset card (app.sources)."""
+    from hol2lfd_qt.app.sources import describe_lines, open_source
+
+    if args.hologram is not None and (args.real or args.imag):
+        raise ParameterError("give either FILE/--hologram or --real/--imag", field="--hologram")
+    first = args.hologram if args.hologram is not None else args.real
+    if first is None:
+        raise ParameterError("missing FILE (or --hologram, or --real/--imag)", field="--hologram")
+    src = open_source(first, args.imag, variable=args.variable, family=args.family)
+    holo = src.load(cfg)
+    d = hologram_report(holo.as_complex(), zero_pad=cfg.zero_pad if cfg is not None else True)
+    d["dataset"] = card = src.describe()
+    if args.json:
+        print(json.dumps(d, indent=2))
+    else:
+        print_report(d)
+        print("\n".join(describe_lines(card)))
     return 0
 
 
 def cmd_synth(args) -> int:
-    from hol2lfd_qt.errors import ParameterError
     from hol2lfd_qt.io.exr import write_pair
     from hol2lfd_qt.io.nrsh_config import save_config
-    from hol2lfd_qt.synth.demo import demo_config, demo_geometry, make_demo_hologram
 
     if getattr(args, "family", None):
         return _synth_family(args)
@@ -192,8 +192,6 @@ def cmd_synth(args) -> int:
         name = holo.name
     else:
         import numpy as np
-
-        from hol2lfd_qt.synth import PointSource, point_cloud_hologram
 
         rng = np.random.default_rng(args.seed)
         z = geo["distance_m"]
@@ -225,7 +223,6 @@ def cmd_synth(args) -> int:
 def _synth_family(args) -> int:
     """``synth --family``: a small hologram in the family's layout, with its config."""
     from hol2lfd_qt.app.sources import write_family
-    from hol2lfd_qt.errors import ParameterError
 
     size = 256 if args.size is None else args.size
     if not 16 <= size <= 4096 or size % 4:
@@ -247,7 +244,6 @@ def demo_recipe(size: int):
     from dataclasses import replace
 
     from hol2lfd_qt.app.presets import load_preset
-    from hol2lfd_qt.synth.demo import demo_files, demo_geometry
 
     real, imag, _ = demo_files(size)
     name = real.name[: -len("_real.exr")]
@@ -271,7 +267,6 @@ def cmd_demo(args) -> int:
     """
     from hol2lfd_qt.app.pipeline import load_hologram, run_recipe_staged
     from hol2lfd_qt.progress import TerminalBar, drive
-    from hol2lfd_qt.synth.demo import demo_files, demo_geometry
 
     recipe = demo_recipe(args.size)
     holo = load_hologram(recipe)
