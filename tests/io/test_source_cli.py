@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import scipy.io
 from PIL import Image
+from tests.io.test_source import MAT_CASES, _value
 
 from hol2lfd_qt.cli import main
 from hol2lfd_qt.hologram import Hologram
@@ -166,3 +167,20 @@ quilt = {{ width = 64, height = 32 }}
     assert list((tmp_path / "out").rglob("*_qs2x1a*.png"))
     report = json.loads(next((tmp_path / "out").rglob("*report*.json")).read_text())
     assert str(path) in json.dumps(report)
+
+
+@pytest.mark.parametrize("writer,fname,variables,variable,family", MAT_CASES)
+def test_info_names_every_family_of_the_database(
+    tmp_path, capsys, writer, fname, variables, variable, family
+):
+    """``hol2lfd info FILE`` on each family's .mat layout (hdf5storage v7.3 / scipy v7)."""
+    data = {k: _value(v) for k, v in variables.items()}
+    p = tmp_path / fname
+    if writer == "73":
+        hdf5storage.savemat(str(p), data, format="7.3", matlab_compatible=True)
+    else:
+        scipy.io.savemat(p, data, do_compression=True)
+    assert main(["info", str(p), "--json"]) == 0
+    card = json.loads(capsys.readouterr().out)["dataset"]
+    assert (card["variable"], card["family"]) == (variable, family)
+    assert card["format"] == ("mat-v7.3" if writer == "73" else "mat-v5")
