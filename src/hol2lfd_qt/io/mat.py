@@ -426,6 +426,8 @@ def _read_v5(path: Path, name: str) -> np.ndarray:
     if not isinstance(data, np.ndarray) or data.dtype.kind not in "fciub":
         have = ", ".join(v.name for v in list_variables(path)) or "none"
         raise HologramFileError(f"{path}: no array variable {name!r} (has {have})", path)
+    if data.ndim < 2:  # scipy's squeeze of a row vector or a scalar: MATLAB's 1 x N
+        data = data.reshape(1, -1)
     if data.dtype.kind == "b" or (not rest and _v5_is_logical(path, top)):
         return data != 0
     if np.iscomplexobj(data):

@@ -172,11 +172,17 @@ class HologramSource:
         if self.format == "exr-pair":
             from hol2lfd_qt.io.exr import read_pair
 
-            holo = read_pair(*self.paths, pitch=pitch, wavelengths=_exr_wl(wavelengths, self))
+            holo = read_pair(*self.paths, pitch=pitch, wavelengths=wavelengths)
             return replace(holo, name=name, family=self.family)
         arr = self._read(threads)
         if arr.ndim == 2:
             arr = arr[:, :, None]
+        if arr.ndim != 3 or min(arr.shape) < 1:
+            raise HologramFileError(
+                f"{self.paths[0]}: {self.variable or 'the array'} has shape {arr.shape}; "
+                "expected (H, W) or (H, W, C)",
+                *self.paths,
+            )
         nch = len(wavelengths)
         if arr.shape[2] < nch:
             raise HologramFileError(
@@ -217,10 +223,6 @@ def _default_wavelengths(nch: int) -> tuple[float, ...]:
     if nch == 3:
         return BCOM_WAVELENGTHS_M
     return (BCOM_WAVELENGTHS_M[1],) * max(nch, 1)
-
-
-def _exr_wl(wavelengths, src: HologramSource):
-    return tuple(wavelengths)[: src.shape[2]] if len(wavelengths) > src.shape[2] else wavelengths
 
 
 def _agree(src: HologramSource, what: str, file_vals, given, where: str, cfg_paths) -> None:
