@@ -4,12 +4,19 @@ The compute packages (``io``, ``optics``, ``sht``, ``quilt``, ``lgp`` except
 ``lgp.window``, ``synth``, ``batch``) never import Qt; ``gui`` never does numerics.
 """
 
-from importlib.metadata import PackageNotFoundError, version
-
 from hol2lfd_qt.hologram import Hologram
 
 __all__ = ["Hologram", "__version__"]
-try:
-    __version__ = version("hol2lfd_qt")  # pyproject.toml's, through the package metadata
-except PackageNotFoundError:  # a source tree that is not installed
-    __version__ = "unknown"
+
+
+def __getattr__(name: str):
+    """``__version__``: pyproject.toml's, from the package metadata (read on first use:
+    importlib.metadata costs tens of milliseconds, every worker process would pay it)."""
+    if name != "__version__":
+        raise AttributeError(f"module 'hol2lfd_qt' has no attribute {name!r}")
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("hol2lfd_qt")
+    except PackageNotFoundError:  # a source tree that is not installed
+        return "unknown"

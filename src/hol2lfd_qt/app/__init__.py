@@ -26,40 +26,52 @@ help; flags, document checks and GUI ranges made from it). Tagged types:
 No Qt here.
 """
 
-from hol2lfd_qt.app import fields
-from hol2lfd_qt.app.focus import FocusResult, find_focus, focus_range
-from hol2lfd_qt.app.parse import recipe_from_dict
-from hol2lfd_qt.app.pipeline import (
-    RecipeResult,
-    load_hologram,
-    load_pair,
-    quilt_from_sweep,
-    read_hologram,
-    run_recipe,
-    run_recipe_staged,
-    send,
-)
-from hol2lfd_qt.app.presets import Preset, list_presets, load_preset, save_preset
-from hol2lfd_qt.app.quilts import QuiltLayout, quilt_from_views
-from hol2lfd_qt.app.recipe import Recipe, layout_for
-from hol2lfd_qt.app.specs import DatasetSpec, OutputSpec, QuiltSpec
-from hol2lfd_qt.app.views import (
-    AngleAperture,
-    Aperture,
-    PixelAperture,
-    PixelPosition,
-    SweepCheck,
-    SweepParams,
-    SweepResult,
-    ViewAngles,
-    Viewpoint,
-    ViewResult,
-    aperture_of,
-    check_views,
-    render_one,
-    view_file,
-    write_one,
-)
+import importlib
+
+#: Exported name -> the submodule that defines it (imported on first use, so that
+#: ``import hol2lfd_qt.app.fields`` or a command's ``--help`` does not load the engines).
+_EXPORTS = {
+    "AngleAperture": "hol2lfd_qt.app.views",
+    "Aperture": "hol2lfd_qt.app.views",
+    "aperture_of": "hol2lfd_qt.app.views",
+    "check_views": "hol2lfd_qt.app.views",
+    "DatasetSpec": "hol2lfd_qt.app.specs",
+    "fields": "hol2lfd_qt.app.fields",
+    "find_focus": "hol2lfd_qt.app.focus",
+    "focus_range": "hol2lfd_qt.app.focus",
+    "FocusResult": "hol2lfd_qt.app.focus",
+    "layout_for": "hol2lfd_qt.app.recipe",
+    "list_presets": "hol2lfd_qt.app.presets",
+    "load_hologram": "hol2lfd_qt.app.loading",
+    "load_pair": "hol2lfd_qt.app.loading",
+    "load_preset": "hol2lfd_qt.app.presets",
+    "OutputSpec": "hol2lfd_qt.app.specs",
+    "PixelAperture": "hol2lfd_qt.app.views",
+    "PixelPosition": "hol2lfd_qt.app.views",
+    "Preset": "hol2lfd_qt.app.presets",
+    "quilt_from_sweep": "hol2lfd_qt.app.pipeline",
+    "quilt_from_views": "hol2lfd_qt.app.quilts",
+    "QuiltLayout": "hol2lfd_qt.app.quilts",
+    "QuiltSpec": "hol2lfd_qt.app.specs",
+    "read_hologram": "hol2lfd_qt.app.loading",
+    "Recipe": "hol2lfd_qt.app.recipe",
+    "recipe_from_dict": "hol2lfd_qt.app.parse",
+    "RecipeResult": "hol2lfd_qt.app.pipeline",
+    "render_one": "hol2lfd_qt.app.views",
+    "run_recipe": "hol2lfd_qt.app.pipeline",
+    "run_recipe_staged": "hol2lfd_qt.app.pipeline",
+    "save_preset": "hol2lfd_qt.app.presets",
+    "send": "hol2lfd_qt.app.pipeline",
+    "SweepCheck": "hol2lfd_qt.app.views",
+    "SweepParams": "hol2lfd_qt.app.views",
+    "SweepResult": "hol2lfd_qt.app.views",
+    "view_file": "hol2lfd_qt.app.views",
+    "ViewAngles": "hol2lfd_qt.app.views",
+    "Viewpoint": "hol2lfd_qt.app.views",
+    "ViewResult": "hol2lfd_qt.app.views",
+    "write_one": "hol2lfd_qt.app.views",
+}
+
 
 __all__ = [
     "AngleAperture",
@@ -102,3 +114,17 @@ __all__ = [
     "view_file",
     "write_one",
 ]
+
+
+def __getattr__(name: str):
+    """The exported ``name``, from its submodule (PEP 562)."""
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'hol2lfd_qt.app' has no attribute {name!r}")
+    if name == "fields":
+        return importlib.import_module(module)
+    return getattr(importlib.import_module(module), name)
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -30,10 +30,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from hol2lfd_qt.app.loading import (  # noqa: F401 (the loading API, re-exported here)
+    CHANNELS,
+    load_hologram,
+    load_pair,
+    read_hologram,
+    select_colour,
+)
 from hol2lfd_qt.app.recipe import Recipe
 from hol2lfd_qt.errors import ParameterError
-from hol2lfd_qt.io.exr import read_pair
-from hol2lfd_qt.io.nrsh_config import NRSHConfig
 from hol2lfd_qt.progress import CancelToken, Progress, check, relay
 
 if TYPE_CHECKING:
@@ -43,7 +48,6 @@ if TYPE_CHECKING:
 
 #: Sub-folder of ``out_dir`` that receives the views and views.json by default.
 VIEWS_DIR = "views"
-_CHANNEL = {"R": 0, "G": 1, "B": 2}
 
 
 @dataclass
@@ -82,106 +86,6 @@ class RecipeResult:
     files: dict[str, Path] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     tiles: bool = False
-
-
-def select_colour(hologram: Hologram, config: NRSHConfig, colour: str):
-    """The (hologram, config) a sweep sees for ``colour``.
-
-    Parameters
-    ----------
-    hologram : Hologram
-        (H, W, C) field.
-    config : NRSHConfig
-    colour : str
-        ``rgb`` keeps every channel; ``R``/``G``/``B`` keep that one channel of an RGB
-        hologram (with its wavelength and reference normalisation), shown grey.
-
-    Returns
-    -------
-    (Hologram, NRSHConfig)
-    """
-    c = _CHANNEL.get(colour)
-    if c is None or hologram.channels != 3:
-        return hologram, config
-    holo = hologram.with_field(
-        hologram.field[:, :, c : c + 1], wavelengths=(hologram.wavelengths[c],)
-    )
-    changes = {"wlen": (config.wlen[c],)}
-    if config.reffronorm is not None and len(config.reffronorm) == 3:
-        changes["reffronorm"] = (config.reffronorm[c],)
-    return holo, config.with_overrides(**changes)
-
-
-def load_hologram(recipe: Recipe, data_dir: str | Path | None = None) -> Hologram:
-    """Read the recipe's EXR pair with its config's pitch and wavelengths.
-
-    Parameters
-    ----------
-    recipe : Recipe
-    data_dir : path, optional
-        Folder of the dataset's files (see :meth:`Recipe.hologram_files`).
-
-    Returns
-    -------
-    Hologram
-        Named ``recipe.hologram_name``.
-
-    Raises
-    ------
-    HologramFileError
-        A file is missing, unreadable or the pair is inconsistent.
-    """
-    real, imag = recipe.hologram_files(data_dir)
-    return read_hologram(real, imag, recipe.config, name=recipe.hologram_name)
-
-
-def read_hologram(
-    real: str | Path, imag: str | Path, config: NRSHConfig | None = None, *, name=None
-) -> Hologram:
-    """An EXR pair read with ``config``'s pitch and wavelengths (BCOM's without one): the
-    one place a config's sampling goes into a Hologram, which carries it from then on.
-
-    Parameters
-    ----------
-    real, imag : path
-    config : NRSHConfig, optional
-    name : str, optional
-        The hologram's name (default: from the file names).
-
-    Returns
-    -------
-    Hologram
-
-    Raises
-    ------
-    HologramFileError
-    """
-    kw = {} if config is None else {"pitch": config.pixel_pitch, "wavelengths": config.wlen}
-    return read_pair(real, imag, name=name, **kw)
-
-
-def load_pair(
-    real: str | Path, imag: str | Path, config: NRSHConfig | None = None, *, name=None
-) -> tuple[Hologram, NRSHConfig]:
-    """``(hologram, config)`` of an EXR pair: :func:`read_hologram`; without ``config``,
-    NRSH's defaults around the hologram's own sampling (the one place a config is made
-    from a hologram's, so nothing keeps the two in step by hand).
-
-    Parameters
-    ----------
-    real, imag : path
-    config : NRSHConfig, optional
-    name : str, optional
-        The hologram's name.
-
-    Returns
-    -------
-    (Hologram, NRSHConfig)
-    """
-    holo = read_hologram(real, imag, config, name=name)
-    if config is None:
-        config = NRSHConfig(wlen=holo.wavelengths, pixel_pitch=holo.pitch, name=holo.name)
-    return holo, config
 
 
 def tile_views(images: dict[int, np.ndarray], n_views: int) -> list[np.ndarray]:
@@ -264,7 +168,7 @@ def quilt_from_sweep(
     from hol2lfd_qt.quilt import assemble
 
     n = _check_layout(sweep_result, layout)
-    c = _CHANNEL.get(colour)
+    c = CHANNELS.get(colour)
     images = {v.index: _colour_of(v.image, c) for v in sweep_result.views}
     return assemble(tile_views(images, n), layout, fit=fit)
 
@@ -300,7 +204,7 @@ def view_to_tile(layout: QuiltLayout, *, colour: str = "rgb", fit: str = "letter
 
     if fit not in FITS:
         raise ParameterError(f"expected one of {FITS}, got {fit!r}", field="fit")
-    c = _CHANNEL.get(colour)
+    c = CHANNELS.get(colour)
 
     def tile(image: np.ndarray) -> np.ndarray:
         return fit_tile(_colour_of(image, c), layout, fit=fit)

@@ -45,7 +45,6 @@ from hol2lfd_qt.app.specs import (
 )
 from hol2lfd_qt.errors import Hol2LFDError, PresetError
 from hol2lfd_qt.io.nrsh_config import NRSHConfig, format_config, parse_config
-from hol2lfd_qt.lgp.models import model_keys, models
 from hol2lfd_qt.optics.params import SweepParams
 from hol2lfd_qt.quilt.layout import QuiltLayout
 
@@ -379,6 +378,8 @@ def device_model(
     PresetError or error
         Not a string or not a known model (the message lists the keys).
     """
+    from hol2lfd_qt.lgp.models import model_keys, models  # lgp/ loads only when asked for
+
     key = expect_str(key, path=path, field=field, max_chars=100)
     wanted = key.strip().lower()
     for m in models():

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from PIL import Image
 
 from hol2lfd_qt.app.recipe import layout_for
 from hol2lfd_qt.errors import SHTError
@@ -241,6 +240,8 @@ def write_sht_views(views, h_angles_deg, out: str | Path, stem: str) -> list[Pat
     -------
     list of Path
     """
+    from PIL import Image  # Pillow only when views are written
+
     paths = []
     for i, (ang, v) in enumerate(zip(h_angles_deg, views, strict=True)):
         path = Path(out) / f"{stem}_view{i:03d}_h{ang:+07.2f}.png"

@@ -11,7 +11,6 @@ import argparse
 from pathlib import Path
 
 from hol2lfd_qt.app.fields import add_flag
-from hol2lfd_qt.app.focus import METRICS, find_focus, plot_focus
 from hol2lfd_qt.app.pipeline import load_hologram
 from hol2lfd_qt.app.views import AngleAperture, ViewAngles
 from hol2lfd_qt.commands.inputs import add_input_flags, recipe_from_args
@@ -39,7 +38,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         dest="aperture",
         help_extra="the half-angle of the band; default 0: the whole hologram",
     )
-    p.add_argument("--metric", default="tenengrad", choices=list(METRICS))
+    p.add_argument(
+        "--metric", default="tenengrad", choices=["tenengrad", "variance", "concentration"]
+    )
     p.add_argument(
         "--roi",
         type=float,
@@ -52,6 +53,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_focus(args) -> int:
+    from hol2lfd_qt.app.focus import find_focus, plot_focus
+
     if args.out is not None and args.out.suffix.lower() != ".png":
         raise ParameterError(f"the plot is a PNG file, got {args.out}", field="out")
     at = ViewAngles(args.h_angle_deg or 0.0)

@@ -11,18 +11,8 @@ import json
 import sys
 from pathlib import Path
 
-from hol2lfd_qt.app.pipeline import read_hologram
-from hol2lfd_qt.app.synth import (
-    PointSource,
-    demo_config,
-    demo_files,
-    demo_geometry,
-    make_demo_hologram,
-    point_cloud_hologram,
-)
 from hol2lfd_qt.commands.inputs import pair_of
 from hol2lfd_qt.errors import ParameterError
-from hol2lfd_qt.io.nrsh_config import load_config
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -121,6 +111,9 @@ def print_report(d: dict, out=None) -> None:
 
 
 def cmd_info(args) -> int:
+    from hol2lfd_qt.app.pipeline import read_hologram
+    from hol2lfd_qt.io.nrsh_config import load_config
+
     pair_of(args)
     missing = [f"--{n}" for n in ("real", "imag") if getattr(args, n) is None]
     if missing:
@@ -137,6 +130,13 @@ def cmd_info(args) -> int:
 
 
 def cmd_synth(args) -> int:
+    from hol2lfd_qt.app.synth import (
+        PointSource,
+        demo_config,
+        demo_geometry,
+        make_demo_hologram,
+        point_cloud_hologram,
+    )
     from hol2lfd_qt.io.exr import write_pair
     from hol2lfd_qt.io.nrsh_config import save_config
 
@@ -184,6 +184,7 @@ def demo_recipe(size: int):
     from dataclasses import replace
 
     from hol2lfd_qt.app.presets import load_preset
+    from hol2lfd_qt.app.synth import demo_files, demo_geometry
 
     real, imag, _ = demo_files(size)
     name = real.name[: -len("_real.exr")]
@@ -206,6 +207,7 @@ def cmd_demo(args) -> int:
     ``<out>/<name>_views/`` and the quilt ``<name>_qs8x6a0.75.png``.
     """
     from hol2lfd_qt.app.pipeline import load_hologram, run_recipe_staged
+    from hol2lfd_qt.app.synth import demo_files, demo_geometry
     from hol2lfd_qt.progress import TerminalBar, drive
 
     recipe = demo_recipe(args.size)

@@ -6,17 +6,7 @@ import argparse
 import re
 from pathlib import Path
 
-from hol2lfd_qt.app.quilts import (
-    export_go,
-    layout_for,
-    load_quilt,
-    native_image,
-    quilt_filename,
-    quilt_from_views,
-    save_quilt,
-    virtual_lens_view,
-)
-from hol2lfd_qt.app.recipe import device_model
+from hol2lfd_qt.app.recipe import device_model, layout_for
 from hol2lfd_qt.errors import ParameterError
 
 PLAYLIST_NAME = "playlist.m3u"
@@ -224,6 +214,8 @@ def _layout(args, doc: dict):
 
 
 def cmd_quilt(args) -> int:
+    from hol2lfd_qt.app.quilts import quilt_filename, quilt_from_views, save_quilt
+
     files, doc = collect_views(args.views_dir)
     layout = _layout(args, doc)
     images = _view_images(files, doc, layout, args.views_dir)
@@ -254,6 +246,7 @@ def cmd_quilt(args) -> int:
 def cmd_interleave(args) -> int:
     from PIL import Image
 
+    from hol2lfd_qt.app.quilts import load_quilt, native_image, virtual_lens_view
     from hol2lfd_qt.io.atomic import atomic_path
     from hol2lfd_qt.lgp.calibration import Calibration
     from hol2lfd_qt.lgp.discovery import find_calibration
@@ -284,6 +277,8 @@ def cmd_interleave(args) -> int:
 
 
 def cmd_export_go(args) -> int:
+    from hol2lfd_qt.app.quilts import export_go
+
     result = export_go(
         args.out,
         args.quilts,

@@ -45,6 +45,8 @@ from hol2lfd_qt.errors import ConfigError, ParameterError
 VIEW_MODELS = ("perspective", "orthographic", "nrsh-orthographic")
 ENGINES = ("reference", "fast")
 ENGINE_CHOICES = ("auto", *ENGINES)
+#: Autofocus sharpness metrics (:func:`hol2lfd_qt.optics.focus.sharpness`).
+FOCUS_METRICS = ("tenengrad", "variance", "concentration")
 
 _UNIT_WORDS = {"m": "metres", "deg": "degrees", "px": "samples", "": ""}
 

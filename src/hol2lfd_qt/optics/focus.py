@@ -31,11 +31,12 @@ import numpy as np
 from hol2lfd_qt.errors import ParameterError
 from hol2lfd_qt.hologram import Hologram
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.optics.fields import FOCUS_METRICS
 from hol2lfd_qt.optics.kernels import propagation as prop
 from hol2lfd_qt.optics.kernels.backend import fast_len, fft, map_threads, workers
 from hol2lfd_qt.progress import Progress, check
 
-METRICS = ("tenengrad", "variance", "concentration")
+METRICS = FOCUS_METRICS
 
 
 @dataclass(frozen=True)
