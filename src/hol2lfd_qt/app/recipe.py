@@ -48,7 +48,6 @@ from hol2lfd_qt.app.specs import (
 )
 from hol2lfd_qt.errors import Hol2LFDError, PresetError
 from hol2lfd_qt.io.nrsh_config import NRSHConfig, format_config, parse_config
-from hol2lfd_qt.lgp.models import model_keys, models
 from hol2lfd_qt.optics.params import SweepParams
 from hol2lfd_qt.quilt.layout import QuiltLayout
 
@@ -279,10 +278,7 @@ class Recipe:
     def _source_parameters(self) -> dict:
         """The variable and family read (they change the views); empty for EXR pairs."""
         ds = self.dataset
-        return {
-            "variable": self.variable or (ds.variable if ds is not None else ""),
-            "family": self.family or (ds.family if ds is not None else ""),
-        }
+        return {k: getattr(self, k) or getattr(ds, k, "") for k in ("variable", "family")}
 
     def key(self) -> str:
         """SHA-256 of :meth:`parameters` in canonical JSON: changes when any parameter does.
@@ -419,6 +415,8 @@ def device_model(
     PresetError or error
         Not a string or not a known model (the message lists the keys).
     """
+    from hol2lfd_qt.lgp.models import model_keys, models  # lgp/ loads only when asked for
+
     key = expect_str(key, path=path, field=field, max_chars=100)
     wanted = key.strip().lower()
     for m in models():

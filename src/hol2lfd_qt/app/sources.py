@@ -11,9 +11,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from hol2lfd_qt.hologram import Hologram
-from hol2lfd_qt.io.families import FAMILIES, VARIABLES, check_family
+from hol2lfd_qt.io.families import FAMILIES, SYNTH_FAMILIES, VARIABLES, check_family
 from hol2lfd_qt.io.source import FORMATS, HologramSource, open_source
-from hol2lfd_qt.synth.families import SYNTH_FAMILIES, write_family
 
 __all__ = [
     "FAMILIES",
@@ -27,6 +26,28 @@ __all__ = [
     "open_source",
     "write_family",
 ]
+
+
+def write_family(family: str, out_dir, *, size: int = 256, seed: int = 0) -> dict:
+    """A small hologram of ``family`` in its file layout, with its NRSH config
+    (:func:`hol2lfd_qt.synth.families.write_family`, imported when used).
+
+    Parameters
+    ----------
+    family : str
+        One of :data:`SYNTH_FAMILIES`.
+    out_dir : path
+    size : int
+    seed : int
+
+    Returns
+    -------
+    dict
+        ``files``, ``config``, ``tag``, ``distance_m``, ``name``.
+    """
+    from hol2lfd_qt.synth.families import write_family as write
+
+    return write(family, out_dir, size=size, seed=seed)
 
 
 def load_source(

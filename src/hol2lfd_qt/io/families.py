@@ -40,6 +40,9 @@ FAMILIES = (
     "wut_disp_on_axis_bin",
 )
 
+#: Families ``hol2lfd synth --family`` writes (synth.families).
+SYNTH_FAMILIES = ("bcom", "interfere", "emergimg", "wut", "binary")
+
 #: Variable names looked for, in this order, when none is given (``Hbin`` first: a file
 #: "with Hbin" is the binary hologram of its family; docs/user_guide.md).
 VARIABLES = ("Hbin", "data", "Hol", "CGH.Hol", "H", "cghF", "dh", "u1")

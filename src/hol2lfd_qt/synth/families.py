@@ -26,11 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
+from hol2lfd_qt.io.families import SYNTH_FAMILIES
 from hol2lfd_qt.io.nrsh_config import NRSHConfig, save_config
 from hol2lfd_qt.synth.points import PointSource, point_cloud_hologram, scaled_distance
-
-#: Families ``hol2lfd synth --family`` writes.
-SYNTH_FAMILIES = ("bcom", "interfere", "emergimg", "wut", "binary")
 
 
 @dataclass(frozen=True)
