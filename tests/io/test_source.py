@@ -284,3 +284,25 @@ def test_damaged_npy_says_what_is_wrong(tmp_path):
     p.write_bytes(b"PK" + data[2:])
     with pytest.raises(HologramFileError, match=r"h.npy: not a readable .npy file \(no NPY magic"):
         open_source(p)
+
+
+def test_open_dropped_files(tmp_path):
+    """What the Input page hands over: one file, a pair in either order, a WUT set."""
+    from hol2lfd_qt.app.sources import describe_lines, open_dropped
+
+    f = _cfield((8, 6, 3)).astype(np.complex64)
+    r, i = write_pair(
+        Hologram(field=f, pitch=1e-6, wavelengths=(6.4e-7, 5.32e-7, 4.73e-7)), tmp_path, name="x"
+    )
+    assert open_dropped([i, r]).paths == (r, i)
+    rgb = []
+    for c in "RGB":
+        rgb.append(tmp_path / f"w_{c}.bmp")
+        _bmp(rgb[-1], np.full((4, 5), 7, np.uint8))
+    src = open_dropped(rgb[::-1])
+    assert src.format == "bmp-wut" and src.paths == tuple(rgb)
+    assert describe_lines(src.describe())[0] == "  family       wut_disp"
+    with pytest.raises(HologramFileError, match="three files must be one WUT"):
+        open_dropped([r, i, rgb[0]])
+    with pytest.raises(HologramFileError, match="expected 1 to 3 files"):
+        open_dropped([])

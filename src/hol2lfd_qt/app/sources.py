@@ -23,6 +23,7 @@ __all__ = [
     "check_family",
     "describe_lines",
     "load_source",
+    "open_dropped",
     "open_source",
     "write_family",
 ]
@@ -80,6 +81,45 @@ def load_source(
     """
     src = open_source(path, imag, variable=variable, family=family)
     return src.load(config, name=name)
+
+
+def open_dropped(paths, *, variable: str | None = None, family: str | None = None):
+    """The source of what was dropped on (or chosen in) the Input page: one file, a
+    folder, a pair (EXR real/imag, BMP ampli/phase) or a WUT R/G/B set of three.
+
+    Parameters
+    ----------
+    paths : sequence of path
+        1 to 3 paths.
+    variable, family : str, optional
+        See :func:`open_source`.
+
+    Returns
+    -------
+    HologramSource
+
+    Raises
+    ------
+    HologramFileError
+        No path, more than 3, or three that are not one WUT set (naming them).
+    """
+    from hol2lfd_qt.errors import HologramFileError
+
+    ps = [Path(p) for p in paths]
+    if not 1 <= len(ps) <= 3:
+        raise HologramFileError(
+            f"expected 1 to 3 files (a hologram file, a pair or a WUT R/G/B set), got {len(ps)}",
+            *ps,
+        )
+    if len(ps) == 3:
+        src = open_source(ps[0], variable=variable, family=family)
+        if sorted(src.paths) != sorted(ps):
+            raise HologramFileError(
+                f"{', '.join(p.name for p in ps)}: three files must be one WUT _R/_G/_B set",
+                *ps,
+            )
+        return src
+    return open_source(ps[0], ps[1] if len(ps) == 2 else None, variable=variable, family=family)
 
 
 def describe_lines(card: dict) -> list[str]:
