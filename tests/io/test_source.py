@@ -146,7 +146,9 @@ def test_npy_and_npz(tmp_path):
     assert src.variable == "Hbin" and src.kind == "binary"
     assert np.array_equal(src.load().field, f.real > 0)
     np.save(tmp_path / "obj.npy", np.array([{"a": 1}], dtype=object))
-    with pytest.raises(HologramFileError, match="obj.npy: not a readable .npy"):
+    with pytest.raises(
+        HologramFileError, match=r"obj.npy: not a readable .npy file \(holds Python objects"
+    ):
         open_source(tmp_path / "obj.npy")
 
 
@@ -261,3 +263,46 @@ def test_hologram_kinds():
         Hologram(field=f, pitch=1e-6, wavelengths=(5e-7,), kind="phase")
     with pytest.raises(ValueError, match="cannot hold complex"):
         Hologram(field=f + 1j, pitch=1e-6, wavelengths=(5e-7,), kind="real")
+
+
+def test_damaged_npy_says_what_is_wrong(tmp_path):
+    f = _cfield((6, 7)).astype(np.complex64)
+    p = tmp_path / "h.npy"
+    np.save(p, f)
+    data = p.read_bytes()
+    p.write_bytes(data[: len(data) - 10])
+    with pytest.raises(
+        HologramFileError,
+        match=r"h.npy: not a readable .npy file \(cut short: \d+ bytes, its header needs",
+    ):
+        open_source(p)
+    p.write_bytes(b"\x93NUMPY\x01\x00" + data[8:20] + b"{{{" + data[23:])
+    with pytest.raises(
+        HologramFileError, match=r"h.npy: not a readable .npy file \(the .npy header is damaged"
+    ):
+        open_source(p)
+    p.write_bytes(b"PK" + data[2:])
+    with pytest.raises(HologramFileError, match=r"h.npy: not a readable .npy file \(no NPY magic"):
+        open_source(p)
+
+
+def test_open_dropped_files(tmp_path):
+    """What the Input page hands over: one file, a pair in either order, a WUT set."""
+    from hol2lfd_qt.app.sources import describe_lines, open_dropped
+
+    f = _cfield((8, 6, 3)).astype(np.complex64)
+    r, i = write_pair(
+        Hologram(field=f, pitch=1e-6, wavelengths=(6.4e-7, 5.32e-7, 4.73e-7)), tmp_path, name="x"
+    )
+    assert open_dropped([i, r]).paths == (r, i)
+    rgb = []
+    for c in "RGB":
+        rgb.append(tmp_path / f"w_{c}.bmp")
+        _bmp(rgb[-1], np.full((4, 5), 7, np.uint8))
+    src = open_dropped(rgb[::-1])
+    assert src.format == "bmp-wut" and src.paths == tuple(rgb)
+    assert describe_lines(src.describe())[0] == "  family       wut_disp"
+    with pytest.raises(HologramFileError, match="three files must be one WUT"):
+        open_dropped([r, i, rgb[0]])
+    with pytest.raises(HologramFileError, match="expected 1 to 3 files"):
+        open_dropped([])

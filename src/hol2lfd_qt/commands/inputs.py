@@ -1,8 +1,10 @@
 """The input flags every hologram command takes, and the recipe they describe.
 
-``--real/--imag --config`` (an EXR pair with its NRSH config) or ``--preset NAME|FILE``
-(with ``--data-dir``); ``focus`` and ``info`` also take the pair as two positional paths,
-the old spelling. :func:`recipe_from_args` builds the one
+``--real/--imag --config`` (an EXR pair with its NRSH config), ``--hologram FILE
+[--variable NAME] [--family TAG] --config`` (one hologram file: .mat v5-v7.3, .npy/.npz,
+the BMP families; app.sources) or ``--preset NAME|FILE`` (with ``--data-dir``); ``focus``
+and ``info`` also take the pair as two positional paths, the old spelling (one positional
+path is a ``--hologram``). :func:`recipe_from_args` builds the one
 :class:`~hol2lfd_qt.app.recipe.Recipe` through the one recipe parser; every flag is checked
 by its field of the parameter table (:mod:`hol2lfd_qt.app.fields`) before, so an error
 names the flag and no error text is parsed back.
@@ -73,9 +75,42 @@ def add_input_flags(p: argparse.ArgumentParser, *, positional: bool = False) -> 
         )
     g.add_argument("--real", type=Path, help="real-part EXR")
     g.add_argument("--imag", type=Path, help="imaginary-part EXR")
+    add_source_flags(g)
     g.add_argument("--config", type=Path, help="NRSH config (.txt)")
     g.add_argument("--preset", help="preset name or .toml file (flags override its values)")
     g.add_argument("--data-dir", type=Path, help="folder holding the preset's EXR pair")
+
+
+def add_source_flags(p, *, hologram: bool = True) -> None:
+    """The hologram-file options (app.sources): ``--hologram FILE`` (when ``hologram``),
+    ``--variable NAME``, ``--family TAG``.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser or argument group
+    hologram : bool
+        Also ``--hologram``.
+    """
+    if hologram:
+        p.add_argument(
+            "--hologram",
+            type=Path,
+            metavar="FILE",
+            help="one hologram file: .mat (v5-v7.3), .npy/.npz, BMP (b<>com ampli/phase, WUT "
+            "_R/_G/_B), or either EXR of a pair (instead of --real/--imag)",
+        )
+    p.add_argument(
+        "--variable",
+        metavar="NAME",
+        help="the array of a .mat/.npz file (e.g. CGH.Hol; default: the families' names "
+        "Hbin, data, Hol, CGH.Hol, H, cghF, dh, u1)",
+    )
+    p.add_argument(
+        "--family",
+        metavar="TAG",
+        help="NRSH dataset tag (bcom8, bcom32, bcom32_bin, interfere, interfere4, emergimg, "
+        "wut_disp, wut_disp_on_axis, ... with _bin); default from the file",
+    )
 
 
 def add_aperture_flag(p, *, pixel: bool, default_text: str) -> None:
@@ -96,6 +131,13 @@ def pair_of(args) -> None:
     pair = getattr(args, "pair", None) or []
     if not pair:
         return
+    if len(pair) == 1 and hasattr(args, "hologram"):  # one file: a --hologram
+        if args.real or args.imag or args.hologram:
+            raise ParameterError(
+                "give the hologram either as FILE or as --hologram/--real/--imag", field="pair"
+            )
+        args.hologram = pair[0]
+        return
     if len(pair) != 2:
         raise ParameterError(f"expected two paths REAL IMAG, got {len(pair)}", field="pair")
     if args.real or args.imag:
@@ -107,6 +149,16 @@ def input_table(args) -> dict:
     """The recipe table of the input flags (a preset, or an EXR pair with its config)."""
     pair_of(args)
     table: dict = {}
+    hologram = getattr(args, "hologram", None)
+    if hologram is not None and (args.real or args.imag):
+        raise ParameterError(
+            "give either --hologram or --real/--imag, not both", field="--hologram"
+        )
+    for key in ("variable", "family"):
+        if getattr(args, key, None) is not None:
+            table[key] = getattr(args, key)
+    if hologram is not None:
+        table["hologram"] = str(hologram)
     if getattr(args, "preset", None):
         if args.real or args.imag:
             raise ParameterError(
@@ -117,6 +169,9 @@ def input_table(args) -> dict:
         except PresetError as err:
             raise ParameterError(str(err), field="--preset") from err
         table["preset"] = str(args.preset)
+    elif hologram is not None:
+        if args.config is None:
+            raise ParameterError("missing --config (or give --preset)", field="--config")
     else:
         missing = [f"--{n}" for n in ("real", "imag", "config") if getattr(args, n) is None]
         if missing:
@@ -147,7 +202,8 @@ def recipe_from_args(args, sweep: dict, *, device: str | None = None):
         device_model(device, field="--device", error=ParameterError)
         table["device"] = device
     recipe = recipe_from_dict(table, base_dir=Path.cwd(), data_dir=args.data_dir)
-    if "real" in table:  # explicit files: the hologram is named after its config
+    if "real" in table or ("hologram" in table and "preset" not in table):
+        # explicit files: the hologram is named after its config
         recipe = recipe.replace(hologram_name=recipe.config.name)
     out = recipe.output
     if getattr(args, "npy", False):

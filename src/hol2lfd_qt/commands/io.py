@@ -11,31 +11,26 @@ import json
 import sys
 from pathlib import Path
 
-from hol2lfd_qt.app.pipeline import read_hologram
-from hol2lfd_qt.app.synth import (
-    PointSource,
-    demo_config,
-    demo_files,
-    demo_geometry,
-    make_demo_hologram,
-    point_cloud_hologram,
-)
-from hol2lfd_qt.commands.inputs import pair_of
+from hol2lfd_qt.commands.inputs import add_source_flags, pair_of
 from hol2lfd_qt.errors import ParameterError
-from hol2lfd_qt.io.nrsh_config import load_config
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("info", help="describe an EXR hologram pair (size, pitch, ranges, memory)")
+    p = sub.add_parser(
+        "info",
+        help="describe a hologram file or EXR pair (family, format, size, pitch, ranges, memory)",
+    )
     p.add_argument(
         "pair",
         nargs="*",
         type=Path,
-        metavar="REAL IMAG",
-        help="the EXR pair as two paths (old spelling of --real REAL --imag IMAG)",
+        metavar="FILE | REAL IMAG",
+        help="one hologram file (as --hologram), or the EXR pair as two paths (old spelling "
+        "of --real REAL --imag IMAG)",
     )
     p.add_argument("--real", type=Path, help="real-part EXR")
     p.add_argument("--imag", type=Path, help="imaginary-part EXR")
+    add_source_flags(p)
     p.add_argument("--config", type=Path, help="NRSH config (pitch, wavelengths)")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.set_defaults(func=cmd_info)
@@ -43,9 +38,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("synth", help="write a synthetic hologram pair and its NRSH config")
     p.add_argument("out_dir", type=Path)
     p.add_argument("--scene", choices=["demo", "points"], default="demo")
-    p.add_argument("--size", type=int, default=2048, help="samples per side (default 2048)")
+    p.add_argument("--size", type=int, help="samples per side (default 2048; 256 with --family)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--half", action="store_true", help="store half floats instead of float32")
+    p.add_argument(
+        "--family",
+        choices=["bcom", "interfere", "emergimg", "wut", "binary"],
+        help="write a small hologram in that JPEG Pleno family's file layout instead (v7.3 "
+        ".mat, EXR pair or WUT BMPs) with its config",
+    )
     p.set_defaults(func=cmd_synth)
 
     p = sub.add_parser(
@@ -121,11 +122,19 @@ def print_report(d: dict, out=None) -> None:
 
 
 def cmd_info(args) -> int:
+    from hol2lfd_qt.app.pipeline import read_hologram
+    from hol2lfd_qt.io.nrsh_config import load_config
+
     pair_of(args)
+    cfg = load_config(args.config) if args.config else None
+    if args.hologram is not None or args.variable is not None or args.family is not None:
+        return _info_source(args, cfg)
     missing = [f"--{n}" for n in ("real", "imag") if getattr(args, n) is None]
     if missing:
-        raise ParameterError(f"missing {', '.join(missing)} (or give REAL IMAG)", field=missing[0])
-    cfg = load_config(args.config) if args.config else None
+        raise ParameterError(
+            f"missing {', '.join(missing)} (or give FILE, REAL IMAG or --hologram)",
+            field=missing[0],
+        )
     holo = read_hologram(args.real, args.imag, cfg)
     zero_pad = cfg.zero_pad if cfg is not None else True
     d = hologram_report(holo, zero_pad=zero_pad)
@@ -136,10 +145,43 @@ def cmd_info(args) -> int:
     return 0
 
 
+def _info_source(args, cfg) -> int:
+    """``info`` of one hologram file (or a pair with --variable/--family): the usual
+    report, then the dataset card (app.sources)."""
+    from hol2lfd_qt.app.sources import describe_lines, open_source
+
+    if args.hologram is not None and (args.real or args.imag):
+        raise ParameterError("give either FILE/--hologram or --real/--imag", field="--hologram")
+    first = args.hologram if args.hologram is not None else args.real
+    if first is None:
+        raise ParameterError("missing FILE (or --hologram, or --real/--imag)", field="--hologram")
+    src = open_source(first, args.imag, variable=args.variable, family=args.family)
+    holo = src.load(cfg)
+    d = hologram_report(holo.as_complex(), zero_pad=cfg.zero_pad if cfg is not None else True)
+    d["dataset"] = card = src.describe()
+    if args.json:
+        print(json.dumps(d, indent=2))
+    else:
+        print_report(d)
+        print("\n".join(describe_lines(card)))
+    return 0
+
+
 def cmd_synth(args) -> int:
+    from hol2lfd_qt.app.synth import (
+        PointSource,
+        demo_config,
+        demo_geometry,
+        make_demo_hologram,
+        point_cloud_hologram,
+    )
     from hol2lfd_qt.io.exr import write_pair
     from hol2lfd_qt.io.nrsh_config import save_config
 
+    if getattr(args, "family", None):
+        return _synth_family(args)
+    if args.size is None:
+        args.size = 2048
     if not 16 <= args.size <= 16384 or args.size % 2:
         raise ParameterError(
             f"expected an even number of samples 16..16384, got {args.size}", field="--size"
@@ -178,12 +220,31 @@ def cmd_synth(args) -> int:
     return 0
 
 
+def _synth_family(args) -> int:
+    """``synth --family``: a small hologram in the family's layout, with its config."""
+    from hol2lfd_qt.app.sources import write_family
+
+    size = 256 if args.size is None else args.size
+    if not 16 <= size <= 4096 or size % 4:
+        raise ParameterError(
+            f"expected a multiple of 4 samples 16..4096 for a family hologram, got {size}",
+            field="--size",
+        )
+    res = write_family(args.family, args.out_dir, size=size, seed=args.seed)
+    for f in res["files"]:
+        print(f"wrote {f}")
+    print(f"wrote {res['config']}")
+    print(f"family tag: {res['tag']}\nsuggested distance: {res['distance_m']:.6g} m")
+    return 0
+
+
 def demo_recipe(size: int):
     """The demo preset's recipe for a ``size``-sample demo hologram: files made (or reused)
     in the cache, the geometry scaled to the size, config and quilt named after it."""
     from dataclasses import replace
 
     from hol2lfd_qt.app.presets import load_preset
+    from hol2lfd_qt.app.synth import demo_files, demo_geometry
 
     real, imag, _ = demo_files(size)
     name = real.name[: -len("_real.exr")]
@@ -206,6 +267,7 @@ def cmd_demo(args) -> int:
     ``<out>/<name>_views/`` and the quilt ``<name>_qs8x6a0.75.png``.
     """
     from hol2lfd_qt.app.pipeline import load_hologram, run_recipe_staged
+    from hol2lfd_qt.app.synth import demo_files, demo_geometry
     from hol2lfd_qt.progress import TerminalBar, drive
 
     recipe = demo_recipe(args.size)

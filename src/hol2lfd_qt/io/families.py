@@ -1,5 +1,5 @@
 """Hologram families of the JPEG Pleno database: NRSH's dataset tags and the loader rules
-that give them (NRSH_PORT_2.md sections 3 and 12).
+that give them (docs/user_guide.md, "Hologram files and families").
 
 ========================  ===================================  ============================
 family tag                file                                 variable
@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from hol2lfd_qt.errors import ParameterError
 
-#: Every NRSH dataset tag (NRSH_PORT_2.md section 3) this package knows, '' = not given.
+#: Every NRSH dataset tag this package knows, '' = not given.
 FAMILIES = (
     "bcom8",
     "bcom32",
@@ -40,8 +40,11 @@ FAMILIES = (
     "wut_disp_on_axis_bin",
 )
 
+#: Families ``hol2lfd synth --family`` writes (synth.families).
+SYNTH_FAMILIES = ("bcom", "interfere", "emergimg", "wut", "binary")
+
 #: Variable names looked for, in this order, when none is given (``Hbin`` first: a file
-#: "with Hbin" is the binary hologram of its family, NRSH_PORT_2.md section 12).
+#: "with Hbin" is the binary hologram of its family; docs/user_guide.md).
 VARIABLES = ("Hbin", "data", "Hol", "CGH.Hol", "H", "cghF", "dh", "u1")
 
 #: Pitch and wavelength variables a file may carry (first found wins).
@@ -51,6 +54,16 @@ WAVELENGTH_VARIABLES = ("CGH.setup.wlen", "setup.wlen", "wlen", "lambda", "wavel
 
 def check_family(tag: str, *, field: str = "--family") -> str:
     """``tag`` if it is a known family ('' allowed).
+
+    Parameters
+    ----------
+    tag : str
+    field : str
+        The option or field named in the error.
+
+    Returns
+    -------
+    str
 
     Raises
     ------
@@ -71,7 +84,24 @@ def _is_wut_name(name: str) -> bool:
 
 def mat_family(variable: str, kind: str, names: set[str], file_name: str) -> str:
     """The family tag of a .mat hologram from the variable read, its kind, the file's other
-    variables and the file name (the loader rules above)."""
+    variables and the file name (the loader rules above).
+
+    Parameters
+    ----------
+    variable : str
+        The array read (dotted for struct fields).
+    kind : str
+        ``complex``, ``real``, ``binary`` or ``numeric``.
+    names : set of str
+        All array names of the file.
+    file_name : str
+        The file's name.
+
+    Returns
+    -------
+    str
+        The tag, '' when no rule applies.
+    """
     base = variable.split(".")[-1]
     if base == "Hbin":
         others = names - {variable}
@@ -96,6 +126,16 @@ def mat_family(variable: str, kind: str, names: set[str], file_name: str) -> str
 
 
 def default_variable(names: list[str]) -> str | None:
-    """The first of :data:`VARIABLES` among ``names``, or None."""
+    """The first of :data:`VARIABLES` among ``names``, or None.
+
+    Parameters
+    ----------
+    names : list of str
+        The arrays of a file.
+
+    Returns
+    -------
+    str or None
+    """
     have = set(names)
     return next((v for v in VARIABLES if v in have), None)

@@ -69,7 +69,12 @@ class HologramSource:
 
     def describe(self) -> dict:
         """The dataset card: family, format, variable, size, kind and the file's sampling
-        (JSON-ready; absent values are None)."""
+        (JSON-ready; absent values are None).
+
+        Returns
+        -------
+        dict
+        """
         h, w, c = self.shape
         return {
             "name": self.name,
@@ -91,6 +96,18 @@ class HologramSource:
         against the file's; the file's where nothing is given (as many wavelengths as
         channels); else the BCOM defaults
         (0.4 um; 640/532/473 nm for three channels, 532 nm for one).
+
+        Parameters
+        ----------
+        config : NRSHConfig, optional
+        pitch : float or (float, float), optional
+            Overrides the config's (m).
+        wavelengths : tuple of float, optional
+            Overrides the config's (m).
+
+        Returns
+        -------
+        ((float, float), tuple of float)
 
         Raises
         ------
@@ -128,6 +145,17 @@ class HologramSource:
         A file with more channels than wavelengths keeps the first ones (the CTC's
         Piano16KR keeps the red channel of Piano16K); fewer is an error.
 
+        Parameters
+        ----------
+        config : NRSHConfig, optional
+            Sampling (see :meth:`sampling`).
+        pitch, wavelengths : optional
+            Overrides of the config's.
+        name : str, optional
+            Hologram name (default the source's).
+        threads : int, optional
+            v7.3 reader threads.
+
         Returns
         -------
         Hologram
@@ -144,11 +172,17 @@ class HologramSource:
         if self.format == "exr-pair":
             from hol2lfd_qt.io.exr import read_pair
 
-            holo = read_pair(*self.paths, pitch=pitch, wavelengths=_exr_wl(wavelengths, self))
+            holo = read_pair(*self.paths, pitch=pitch, wavelengths=wavelengths)
             return replace(holo, name=name, family=self.family)
         arr = self._read(threads)
         if arr.ndim == 2:
             arr = arr[:, :, None]
+        if arr.ndim != 3 or min(arr.shape) < 1:
+            raise HologramFileError(
+                f"{self.paths[0]}: {self.variable or 'the array'} has shape {arr.shape}; "
+                "expected (H, W) or (H, W, C)",
+                *self.paths,
+            )
         nch = len(wavelengths)
         if arr.shape[2] < nch:
             raise HologramFileError(
@@ -189,10 +223,6 @@ def _default_wavelengths(nch: int) -> tuple[float, ...]:
     if nch == 3:
         return BCOM_WAVELENGTHS_M
     return (BCOM_WAVELENGTHS_M[1],) * max(nch, 1)
-
-
-def _exr_wl(wavelengths, src: HologramSource):
-    return tuple(wavelengths)[: src.shape[2]] if len(wavelengths) > src.shape[2] else wavelengths
 
 
 def _agree(src: HologramSource, what: str, file_vals, given, where: str, cfg_paths) -> None:
@@ -238,6 +268,10 @@ def open_source(
         (io.families.VARIABLES), else the file's only 2-D/3-D array.
     family : str, optional
         The family tag; default from the loader rules.
+
+    Returns
+    -------
+    HologramSource
 
     Raises
     ------
