@@ -363,7 +363,7 @@ def test_the_mock_is_any_model_over_both_protocols(key):
         over_bridge = lkg.info()
     for info in (over_service, over_bridge):
         assert info.model == key and info.name == model.hardware_version
-        assert info.default_layout == model.quilt
+        assert info.default_layout == model.reported_quilt  # the device's, as a unit reports it
         cal = info.calibration
         assert (cal.screen_w, cal.screen_h, cal.pitch) == (
             model.calibration.screen_w,

@@ -1,4 +1,9 @@
-"""@lookingglass/bridge (bridge.js), Looking Glass's own Bridge client, against the mock."""
+"""@lookingglass/bridge (bridge.js), Looking Glass's own Bridge client, against the mock.
+
+bridge.js runs as in a browser, with a WebSocket (the ``ws`` package's, pinned in
+tests/lgp/node): it opens Bridge's event stream after connecting and disconnects itself
+when it cannot, so the mock must serve the stream for any cast to succeed.
+"""
 
 from __future__ import annotations
 
@@ -26,20 +31,29 @@ def go_files(tmp_path):
     return paths
 
 
-def cast_with_bridge_js(mock, modules, paths):
+def cast_with_bridge_js(mock, modules, paths, *, events_url=None):
     quilts = [
         {"uri": str(p), "rows": 6, "columns": 11, "aspect": 0.5625, "viewCount": 66} for p in paths
     ]
-    env = {"H2L_BRIDGE_URL": mock.address, "H2L_QUILTS": json.dumps(quilts)}
+    env = {
+        "H2L_BRIDGE_URL": mock.address,
+        "H2L_BRIDGE_WS": events_url or mock.events_address,
+        "H2L_QUILTS": json.dumps(quilts),
+    }
     return run_node("bridge_client.js", modules, env)
+
+
+def by_step(lines):
+    steps = {}
+    for line in lines:
+        steps.setdefault(line["step"], []).append(line)
+    return steps
 
 
 def test_bridge_js_connects_lists_casts_twice_and_controls(vendor_modules, go_files):
     with MockBridge(model="go") as mock:
-        lines = cast_with_bridge_js(mock, vendor_modules, go_files)
-    steps = {}
-    for line in lines:
-        steps.setdefault(line["step"], []).append(line)
+        steps = by_step(cast_with_bridge_js(mock, vendor_modules, go_files))
+        assert mock.events.subscriptions == [mock.token]
     connect = steps["connect"][0]
     assert connect["success"] and connect["orchestration"] == mock.token
     assert connect["version"]["major"] == 2 and connect["version"]["minor"] == 4
@@ -72,6 +86,45 @@ def test_bridge_js_connects_lists_casts_twice_and_controls(vendor_modules, go_fi
         "transport_control_next",
     ]
     assert steps["disconnect"][0]["success"] and "exit_orchestration" in mock.endpoints
+    heard = steps["events"][0]
+    assert heard["connected"]  # the event stream stayed up: bridge.js never disconnected itself
+    assert heard["heard"] == mock.events.names  # its "All Events" handler got every event
+    per_cast = [
+        "Playlist Instance",
+        "Playlist Insert",
+        "Sync/Play Playlist",
+        "Progress Start",
+        "Progress Update",
+        "Progress Completion",
+        "New Item Playing",
+        "Sync/Play Playlist Complete",
+    ]
+    controls = ["Transport Control Play", "Transport Control Pause", "Transport Control Next"]
+    assert heard["heard"] == [*per_cast, *per_cast, "Playlist Delete", *controls, "New Item Playing"]
+    # its "New Item Playing" handler saw each cast's playlist, then the entry after "next"
+    assert [(p["playlist"], p["index"]) for p in heard["playing"]] == [
+        (first, 0),
+        (second, 0),
+        (second, 0),
+    ]
+    assert {p["orchestration"] for p in heard["playing"]} == {mock.token}
+
+
+def test_bridge_js_fails_against_a_bridge_without_the_event_stream(vendor_modules, go_files):
+    """What the issue saw: connect and getDisplays succeed, then bridge.js cannot open
+    the event stream, disconnects itself, and every cast fails."""
+    with MockBridge(model="go", events=False) as mock:
+        steps = by_step(
+            cast_with_bridge_js(
+                mock, vendor_modules, go_files, events_url="ws://127.0.0.1:9/event_source"
+            )
+        )
+        assert not any(e == "instance_playlist" for e in mock.endpoints)
+    assert steps["connect"][0]["success"]
+    assert [c["success"] for c in steps["cast"]] == [False, False]
+    assert not steps["showWindow"][0]["success"]
+    assert steps["events"][0] == {"step": "events", "heard": [], "playing": [], "connected": False}
+    assert mock.endpoints.count("exit_orchestration") == 1  # its own disconnect()
 
 
 def test_our_cast_says_what_bridge_js_says(vendor_modules, go_files):
@@ -81,9 +134,10 @@ def test_our_cast_says_what_bridge_js_says(vendor_modules, go_files):
         cast_with_bridge_js(mock, vendor_modules, go_files)
         vendor = [c for c in mock.calls if c[0] in CAST_CALLS]
         mock.calls.clear()
-        with BridgeDisplay(mock.address) as lkg:
+        with BridgeDisplay(mock.address, events=mock.events_address) as lkg:
             for path in go_files:
                 lkg.show(path)
+                assert lkg.shown.fields["playlist_name"] == lkg.playlist  # confirmed
             ours = [c for c in mock.calls if c[0] in CAST_CALLS]
             assert mock.deleted[-1] == ours[0][1]["name"]  # our second cast deleted our first
     assert [e for e, _ in ours] == [e for e, _ in vendor]

@@ -23,6 +23,19 @@ def seconds(text: str) -> float:
     return value
 
 
+def tcp_port(text: str) -> int:
+    """``--bridge-port`` values: 0 (a free port) .. 65535."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= 65535:
+        raise argparse.ArgumentTypeError(
+            f"expected a port in 0..65535 (0: a free one), got {text!r}"
+        )
+    return value
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "devices",
@@ -74,7 +87,17 @@ def _register_send(sub) -> None:
         "window transport, and a check that the connected display is that model",
     )
     p.add_argument(
-        "--timeout", type=seconds, default=5.0, help="connect and reply timeout in seconds"
+        "--timeout",
+        type=seconds,
+        default=5.0,
+        help="limit of each exchange with the device, and of the wait for Bridge to "
+        "report the quilt playing, in seconds",
+    )
+    p.add_argument(
+        "--events",
+        metavar="WS_URL",
+        help="bridge transport: Bridge's event stream (default ws://<bridge host>:9724/"
+        "event_source); the cast is confirmed when Bridge reports it playing",
     )
     p.add_argument(
         "--no-wait",
@@ -103,7 +126,13 @@ def _register_mock(sub) -> None:
         help="the model to impersonate (see devices --models; default: the mock Portrait)",
     )
     p.add_argument(
-        "--bridge-port", type=int, default=0, help="Bridge mock port (default: a free one)"
+        "--bridge-port", type=tcp_port, default=0, help="Bridge mock port (default: a free one)"
+    )
+    p.add_argument(
+        "--events-port",
+        type=tcp_port,
+        default=0,
+        help="Bridge mock's event stream port (default: a free one; Bridge's own is 9724)",
     )
     p.add_argument("--no-bridge", action="store_true", help="do not start the Bridge mock")
     p.add_argument(
@@ -229,17 +258,23 @@ def cmd_send(args) -> int:
     calibration = Calibration.from_visual_json(args.calibration) if args.calibration else None
     if calibration is None and model is not None and args.transport == "window":
         calibration = model.calibration
+    options = {"events": args.events} if args.transport == "bridge" and args.events else {}
     display = open_display(
-        args.transport, args.address, timeout_s=args.timeout, calibration=calibration
+        args.transport, args.address, timeout_s=args.timeout, calibration=calibration, **options
     )
     try:
         if model is not None and display.transport in ("service", "bridge"):
             _check_model(display, model)
         start = time.perf_counter()
-        result = display.show(args.quilt)
+        if display.transport == "bridge":
+            result = display.show(args.quilt, progress=_loading_printer())
+        else:
+            result = display.show(args.quilt)
         elapsed = time.perf_counter() - start
         where = f" → {result}" if display.transport == "file" else ""
         print(f"sent {args.quilt} via {display.transport}{where} in {elapsed:.2f} s")
+        if display.transport == "bridge":
+            _say_shown(display)
         _warn_stretched(display, layout)
         if display.transport == "window" and not args.no_wait:
             print("showing full-screen; press Escape on it to return")
@@ -247,6 +282,30 @@ def cmd_send(args) -> int:
     finally:
         display.close()
     return 0
+
+
+def _loading_printer():
+    """Bridge's loading progress on stderr, one line per tenth."""
+    said = set()
+
+    def show(fraction: float) -> None:
+        tenth = int(fraction * 10)
+        if tenth not in said:
+            said.add(tenth)
+            print(f"Bridge loading the quilt: {fraction:.0%}", file=sys.stderr, flush=True)
+
+    return show
+
+
+def _say_shown(display) -> None:
+    if display.shown is not None:
+        fields = display.shown.fields
+        print(
+            f"shown: Bridge reports playlist {fields.get('playlist_name')} entry "
+            f"{fields.get('index')} playing"
+        )
+    else:
+        print(f"note: not confirmed by Bridge ({display.events_error})", file=sys.stderr)
 
 
 def _warn_stretched(display, layout) -> None:
@@ -295,7 +354,12 @@ def cmd_mock_device(args) -> int:
     service = MockService(args.address, model=args.model, no_device=args.no_device).start()
     bridge = None
     if not args.no_bridge:
-        bridge = MockBridge(model=args.model, no_device=args.no_device, port=args.bridge_port)
+        bridge = MockBridge(
+            model=args.model,
+            no_device=args.no_device,
+            port=args.bridge_port,
+            events_port=args.events_port,
+        )
     try:
         if bridge is not None:
             bridge.start()
@@ -303,6 +367,8 @@ def cmd_mock_device(args) -> int:
         if bridge is not None:
             print(f"mock Looking Glass Bridge at {bridge.address}")
         print(f"mock model: {service.model.key} ({service.model.name}, {service.calibration.hwid})")
+        if bridge is not None:
+            print(f"mock Bridge event stream at {bridge.events_address}")
         if args.drive:
             print(f"fake calibration drive at {make_fake_calibration_drive(args.drive)}")
         print(f"try: hol2lfd send QUILT --transport service --address {service.address}")

@@ -11,19 +11,31 @@ strings or maps). Every call is ``PUT /<endpoint>`` with a JSON body; a reply su
 when its ``status.value`` is ``"Completion"`` or ``"Pending"``; anything else, including a
 missing status or an empty body, is a :class:`DeviceError`. Bridge reads the quilt from a
 file: arrays are first saved (with their ``_qs`` name) under the cache folder.
+
+Every HTTP exchange (connect, request, the whole reply) is bounded by ``timeout_s`` as a
+whole, however slowly the peer trickles its bytes; bytes that are not HTTP are a
+:class:`DeviceError`. After ``enter_orchestration`` the client subscribes to Bridge's event
+stream (:mod:`hol2lfd_qt.lgp.bridge_events`, ``ws://<host>:9724/event_source`` unless
+``events`` names another) and a cast is confirmed by the "New Item Playing" event that names
+its playlist; where the stream is not available, casts are not confirmed (``events`` is
+None and ``events_error`` says why).
 """
 
 from __future__ import annotations
 
+import http.client
 import json
 import logging
 import secrets
-import urllib.error
-import urllib.request
+import socket
+import threading
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+from urllib.parse import urlsplit
 
 from hol2lfd_qt.errors import DeviceError
+from hol2lfd_qt.lgp.bridge_events import BridgeEvent, BridgeEvents, events_url_for
 from hol2lfd_qt.lgp.interface import BaseDisplay, DisplayInfo, prepare_quilt
 from hol2lfd_qt.lgp.replies import bridge_device, parse_bridge_reply
 from hol2lfd_qt.quilt.layout import QuiltLayout
@@ -64,6 +76,62 @@ def unwrap(value: Any, _depth: int = 0) -> Any:
     return value
 
 
+class _Expired(Exception):
+    pass
+
+
+def http_exchange(
+    address: str, method: str, path: str, body: bytes | None, *, timeout_s: float, limit: int
+) -> tuple[int, bytes]:
+    """One HTTP request and its reply (at most ``limit`` + 1 body bytes) within
+    ``timeout_s`` in all: a watchdog closes the socket at the deadline.
+
+    Returns
+    -------
+    (int, bytes)
+        Status code and body.
+
+    Raises
+    ------
+    _Expired
+        The deadline passed.
+    http.client.HTTPException, OSError
+        Not HTTP, refused, reset.
+    """
+    parts = urlsplit(address)
+    kind = http.client.HTTPSConnection if parts.scheme == "https" else http.client.HTTPConnection
+    conn = kind(parts.hostname or "localhost", parts.port, timeout=timeout_s)
+    expired = threading.Event()
+
+    def expire() -> None:
+        expired.set()
+        sock = conn.sock
+        if sock is not None:
+            try:
+                sock.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+
+    watchdog = threading.Timer(timeout_s, expire)
+    watchdog.daemon = True
+    watchdog.start()
+    try:
+        headers = {"Content-Type": "application/json"} if body is not None else {}
+        conn.request(method, parts.path.rstrip("/") + path, body=body, headers=headers)
+        reply = conn.getresponse()
+        data = reply.read(limit + 1)
+        if expired.is_set():
+            raise _Expired
+        return reply.status, data
+    except (http.client.HTTPException, OSError, ValueError):
+        if expired.is_set():
+            raise _Expired from None
+        raise
+    finally:
+        watchdog.cancel()
+        conn.close()
+
+
 class BridgeDisplay(BaseDisplay):
     """A Looking Glass driven through Looking Glass Bridge.
 
@@ -72,29 +140,54 @@ class BridgeDisplay(BaseDisplay):
     address : str, optional
         Base URL, default ``http://localhost:33334``.
     timeout_s : float
-        Timeout of every HTTP call (connect and reply), seconds.
+        Limit of every HTTP exchange (connect, request and the whole reply), of opening
+        the event stream, and of the wait for a cast's "New Item Playing", seconds.
     playlist : str
         Stem of the playlist names this client creates (``<stem>_<random>``).
+    events : str or bool, optional
+        The event stream's address (``ws://HOST:PORT/event_source``); None (default):
+        Bridge's own next to ``address`` (port 9724); False: do not subscribe.
     """
 
     transport = "bridge"
 
     def __init__(
-        self, address: str | None = None, *, timeout_s: float = 5.0, playlist: str = "hol2lfd"
+        self,
+        address: str | None = None,
+        *,
+        timeout_s: float = 5.0,
+        playlist: str = "hol2lfd",
+        events: str | bool | None = None,
     ):
         self.address = (address or DEFAULT_ADDRESS).rstrip("/")
         self.timeout_s = float(timeout_s)
         self.playlist_stem = playlist
         self.playlist: str | None = None
-        self._opener = urllib.request.build_opener(urllib.request.ProxyHandler({}))
+        self.events: BridgeEvents | None = None
+        self.events_error = "not subscribed"
+        self.shown: BridgeEvent | None = None
+        self._check_address()
         try:
-            with self._opener.open(self.address + "/", timeout=self.timeout_s) as resp:
-                resp.read(1 << 16)
-        except (urllib.error.URLError, OSError) as err:
-            reason = getattr(err, "reason", err)
+            status, _ = http_exchange(
+                self.address, "GET", "/", None, timeout_s=self.timeout_s, limit=1 << 16
+            )
+        except _Expired as err:
             raise DeviceError(
-                f"Looking Glass Bridge not running at {self.address} ({reason})", transport="bridge"
+                f"Looking Glass Bridge at {self.address} timed out: no answer within "
+                f"{self.timeout_s:g} s",
+                transport="bridge",
             ) from err
+        except (http.client.HTTPException, OSError, ValueError) as err:
+            raise DeviceError(
+                f"Looking Glass Bridge not running at {self.address} ({_reason(err)})",
+                transport="bridge",
+            ) from err
+        if status >= 400:
+            raise DeviceError(
+                f"Looking Glass Bridge not running at {self.address} (HTTP {status})",
+                code=status,
+                transport="bridge",
+            )
         self.version = self._version()
         reply = self.call("enter_orchestration", {"name": "default"})
         token = unwrap(reply.get("payload"))
@@ -105,6 +198,52 @@ class BridgeDisplay(BaseDisplay):
                 "enter_orchestration returned no orchestration token", transport="bridge"
             )
         self.orchestration = token
+        if events is not False:
+            self._subscribe(events if isinstance(events, str) else events_url_for(self.address))
+
+    def _check_address(self) -> None:
+        parts = urlsplit(self.address)
+        try:
+            parts.port  # noqa: B018 (raises on a bad port)
+        except ValueError as err:
+            raise DeviceError(
+                f"Bridge address {self.address!r}: {err}", transport="bridge"
+            ) from err
+        if parts.scheme not in ("http", "https") or not parts.hostname:
+            raise DeviceError(
+                f"Bridge address {self.address!r}: expected http://HOST[:PORT]", transport="bridge"
+            )
+
+    def _subscribe(self, url: str) -> None:
+        try:
+            self.events = BridgeEvents(url, self.orchestration, timeout_s=min(self.timeout_s, 2.0))
+        except DeviceError as err:
+            self.events_error = str(err)
+            log.info("%s; casts will not be confirmed", err)
+        else:
+            self.events_error = ""
+
+    def on_event(self, listener: Callable[[BridgeEvent], Any]) -> Callable[[], None] | None:
+        """Call ``listener(event)`` for every later Bridge event (on the stream's thread).
+
+        Returns
+        -------
+        callable or None
+            Unsubscribes; None when there is no event stream (``events_error`` says why).
+        """
+        return self.events.subscribe(listener) if self.events is not None else None
+
+    def on_display_change(
+        self, listener: Callable[[bool, BridgeEvent], Any]
+    ) -> Callable[[], None] | None:
+        """Call ``listener(connected, event)`` when a display is plugged in (True) or out
+        (False): Bridge's Monitor Connect / Disconnect. Returns the unsubscriber (or None)."""
+
+        def monitor(event: BridgeEvent) -> None:
+            if event.name in ("Monitor Connect", "Monitor Disconnect"):
+                listener(event.name == "Monitor Connect", event)
+
+        return self.on_event(monitor)
 
     def _version(self) -> str:
         """``bridge_version``: bridge.js treats major 0 or an unparsable answer as no Bridge."""
@@ -135,31 +274,32 @@ class BridgeDisplay(BaseDisplay):
         Raises
         ------
         DeviceError
-            HTTP error, timeout (``timeout_s``), refused connection, empty / non-JSON /
-            too deep / too large body, or a status other than Completion / Pending.
+            HTTP error, timeout (``timeout_s`` for the whole exchange), refused connection,
+            an answer that is not HTTP, empty / non-JSON / too deep / too large body, or a
+            status other than Completion / Pending.
         """
         data = json.dumps(body).encode("utf-8")
-        request = urllib.request.Request(
-            f"{self.address}/{endpoint}",
-            data=data,
-            method="PUT",
-            headers={"Content-Type": "application/json"},
-        )
         try:
-            with self._opener.open(request, timeout=self.timeout_s) as resp:
-                raw = resp.read(parse_bridge_reply.max_bytes + 1)
-        except urllib.error.HTTPError as err:
-            raise DeviceError(
-                f"Bridge '{endpoint}' failed: HTTP {err.code}", code=err.code, transport="bridge"
-            ) from err
-        except TimeoutError as err:
+            code, raw = http_exchange(
+                self.address,
+                "PUT",
+                f"/{endpoint}",
+                data,
+                timeout_s=self.timeout_s,
+                limit=parse_bridge_reply.max_bytes,
+            )
+        except _Expired as err:
             raise DeviceError(
                 f"Bridge '{endpoint}' timed out after {self.timeout_s:g} s", transport="bridge"
             ) from err
-        except (urllib.error.URLError, OSError) as err:
+        except (http.client.HTTPException, OSError, ValueError) as err:
             raise DeviceError(
-                f"Bridge '{endpoint}' failed: {getattr(err, 'reason', err)}", transport="bridge"
+                f"Bridge '{endpoint}' failed: {_reason(err)}", transport="bridge"
             ) from err
+        if code >= 400:
+            raise DeviceError(
+                f"Bridge '{endpoint}' failed: HTTP {code}", code=code, transport="bridge"
+            )
         reply = parse_bridge_reply(raw, endpoint)
         status = unwrap(reply.get("status"))
         if status not in SUCCESS:
@@ -207,7 +347,14 @@ class BridgeDisplay(BaseDisplay):
         save_quilt(path, prepared.array, prepared.layout, {"sent_to": "bridge"})
         return path.resolve(), prepared.layout
 
-    def show(self, quilt, layout: QuiltLayout | None = None) -> dict:
+    def show(
+        self,
+        quilt,
+        layout: QuiltLayout | None = None,
+        *,
+        confirm: bool = True,
+        progress: Callable[[float], Any] | None = None,
+    ) -> dict:
         """Cast one quilt: a fresh one-entry playlist, play it, delete the previous one.
 
         Returns
@@ -221,8 +368,51 @@ class BridgeDisplay(BaseDisplay):
             A quilt file (Bridge reads it by path), or an array saved under the cache first.
         layout : QuiltLayout, optional
             Needed for an array without a ``_qs`` name.
+        confirm : bool
+            With the event stream: wait (up to ``timeout_s``) for Bridge's "New Item
+            Playing" naming this cast's playlist (then kept in ``shown``).
+        progress : callable, optional
+            ``progress(fraction)`` for Bridge's Progress events while it loads the quilt.
+
+        Raises
+        ------
+        DeviceError
+            A call failed, or (``confirm``) Bridge did not report the cast playing in time.
         """
         path, lay = self._quilt_file(quilt, layout)
+        after = self.events.mark() if self.events is not None else 0
+        unsubscribe = None
+        if progress is not None and self.events is not None:
+
+            def loading(event: BridgeEvent) -> None:
+                if event.name.startswith("Progress") and event.progress is not None:
+                    progress(event.progress)
+
+            unsubscribe = self.events.subscribe(loading)
+        try:
+            reply = self._cast(path, lay)
+            if confirm and self.events is not None:
+                self._confirm(self.playlist, after)
+        finally:
+            if unsubscribe is not None:
+                unsubscribe()
+        return reply
+
+    def _confirm(self, name: str, after: int) -> None:
+        self.shown = self.events.wait_for(
+            lambda e: e.name == "New Item Playing" and e.fields.get("playlist_name") == name,
+            after=after,
+            timeout_s=self.timeout_s,
+        )
+        if self.shown is None:
+            why = f" (the event stream ended: {self.events.error})" if self.events.error else ""
+            raise DeviceError(
+                f"Bridge accepted the quilt but reported no 'New Item Playing' for playlist "
+                f"{name} within {self.timeout_s:g} s{why}",
+                transport="bridge",
+            )
+
+    def _cast(self, path: Path, lay: QuiltLayout) -> dict:
         orch = self.orchestration
         name = f"{self.playlist_stem}_{secrets.token_hex(4)}"
         self.call("instance_playlist", {"orchestration": orch, "name": name, "loop": True})
@@ -264,9 +454,21 @@ class BridgeDisplay(BaseDisplay):
             self._delete(name)
 
     def close(self) -> None:
-        """Leave the orchestration (``exit_orchestration``, as bridge.js's disconnect);
-        a Bridge that no longer answers is logged, not raised."""
+        """Close the event stream and leave the orchestration (``exit_orchestration``, as
+        bridge.js's disconnect); a Bridge that no longer answers is logged, not raised."""
+        if self.events is not None:
+            self.events.close()
         try:
             self.call("exit_orchestration", {"orchestration": self.orchestration})
         except DeviceError as err:
             log.warning("leaving the Bridge orchestration failed: %s", err)
+
+
+def _reason(err: BaseException) -> str:
+    """What went wrong, in words (an answer that is not HTTP says so)."""
+    if isinstance(err, http.client.BadStatusLine | http.client.LineTooLong):
+        return f"the answer is not HTTP ({type(err).__name__})"
+    if isinstance(err, http.client.HTTPException):
+        return f"broken HTTP answer ({type(err).__name__}: {str(err)[:60]})"
+    text = str(err) or type(err).__name__
+    return text[:120]

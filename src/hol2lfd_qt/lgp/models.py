@@ -45,6 +45,9 @@ class DeviceModel:
         Default quilt; its ``aspect`` is the panel's width / height.
     notes : str
         Where the vendor's tools disagree, what was chosen.
+    device_quilt : QuiltLayout, optional
+        The ``defaultQuilt`` a connected unit reports where it differs from the published
+        ``quilt`` (the 16" Gen3 landscape: 8 × 6 in 7680 × 4320 against 7 × 7 in 5999²).
     """
 
     key: str
@@ -54,6 +57,12 @@ class DeviceModel:
     calibration: Calibration
     quilt: QuiltLayout
     notes: str = ""
+    device_quilt: QuiltLayout | None = None
+
+    @property
+    def reported_quilt(self) -> QuiltLayout:
+        """The quilt a connected unit of this model reports (what the mocks report)."""
+        return self.device_quilt or self.quilt
 
     @property
     def n_views(self) -> int:
@@ -88,6 +97,7 @@ class DeviceModel:
             "cell_pattern_mode": cal.cell_pattern_mode,
             "subpixel_cells": [list(c) for c in cal.subpixel_cells],
             "quilt": self.quilt.to_dict(),
+            "device_quilt": self.device_quilt.to_dict() if self.device_quilt else None,
             "notes": self.notes,
         }
 
@@ -109,15 +119,8 @@ def _model_from_entry(entry: dict) -> DeviceModel:
         serial=serial,
         hwid=serial,
     )
-    q = entry["quilt"]
-    layout = QuiltLayout(
-        int(q["cols"]),
-        int(q["rows"]),
-        int(q["width"]),
-        int(q["height"]),
-        quilt_aspect=calibration.aspect,
-        partial=True,
-    )
+    layout = _layout_entry(entry["quilt"], calibration.aspect)
+    device = entry.get("device_quilt")
     return DeviceModel(
         key=str(entry["key"]),
         name=str(entry["name"]),
@@ -126,6 +129,18 @@ def _model_from_entry(entry: dict) -> DeviceModel:
         calibration=calibration,
         quilt=layout,
         notes=str(entry.get("notes", "")),
+        device_quilt=_layout_entry(device, calibration.aspect) if device else None,
+    )
+
+
+def _layout_entry(q: dict, aspect: float) -> QuiltLayout:
+    return QuiltLayout(
+        int(q["cols"]),
+        int(q["rows"]),
+        int(q["width"]),
+        int(q["height"]),
+        quilt_aspect=aspect,
+        partial=True,
     )
 
 

@@ -1,8 +1,10 @@
 // Drives a Looking Glass Bridge (the mock) with Looking Glass's own client, bridge.js
 // (@lookingglass/bridge). Unchanged library: its fixed base URL http://localhost:33334/ is
 // pointed at the mock (H2L_BRIDGE_URL) by a fetch that swaps that one prefix. `window` is
-// defined as in a browser; there is no WebSocket, so bridge.js skips its event stream.
-// Prints one JSON line per step; exit code 0 when every call succeeded.
+// defined as in a browser, with a WebSocket as a browser has (the `ws` package's, as Node 20
+// has none built in), whose fixed ws://localhost:9724/event_source is pointed at the mock's
+// event stream (H2L_BRIDGE_WS). H2L_NO_WEBSOCKET=1 leaves WebSocket out (bridge.js then
+// skips its event stream). Prints one JSON line per step; exit code 0 when it ran through.
 'use strict';
 const path = require('path');
 
@@ -12,6 +14,17 @@ const realFetch = globalThis.fetch;
 globalThis.fetch = (url, options) =>
   realFetch(String(url).startsWith(FIXED) ? target + String(url).slice(FIXED.length) : url, options);
 globalThis.window = globalThis;
+const FIXED_WS = 'ws://localhost:9724/event_source';
+if (process.env.H2L_NO_WEBSOCKET !== '1') {
+  const RealWebSocket = require(require.resolve('ws', { paths: [process.env.H2L_NODE_MODULES] }));
+  globalThis.WebSocket = class extends RealWebSocket {
+    constructor(url, protocols, options) {
+      super(url === FIXED_WS && process.env.H2L_BRIDGE_WS ? process.env.H2L_BRIDGE_WS : url, protocols, options);
+    }
+  };
+} else {
+  delete globalThis.WebSocket;
+}
 
 const { BridgeClient, hologramFactory } = require(path.join(process.env.H2L_NODE_MODULES, '@lookingglass/bridge'));
 const log = (o) => console.log(JSON.stringify(o));
@@ -22,6 +35,14 @@ async function main() {
   client.setVerbosity(0);
   const connected = await client.connect();
   log({ step: 'connect', success: connected.success, version: connected.response.version, orchestration: connected.response.orchestration });
+  const heard = []; // what the library's own event handlers receive
+  const playing = [];
+  if (globalThis.WebSocket) {
+    await client.addEventListener('All Events', (e) => heard.push(e.payload.value.event.value));
+    await client.addEventListener('New Item Playing', (e) => playing.push({
+      playlist: e.payload.value.playlist_name.value, index: e.payload.value.index.value, orchestration: e.orchestration.value,
+    }));
+  }
   const displays = await client.getDisplays();
   log({ step: 'getDisplays', success: displays.success, displays: displays.response });
   for (const [i, q] of quilts.entries()) {
@@ -36,6 +57,10 @@ async function main() {
     const res = await client[name]();
     log({ step: name, success: res.success, status: res.response && res.response.status.value });
   }
+  for (let i = 0; i < 100 && globalThis.WebSocket && !heard.includes('Transport Control Next'); i++) {
+    await new Promise((r) => setTimeout(r, 50)); // the events of the last call are on their way
+  }
+  log({ step: 'events', heard, playing, connected: client.isConnected });
   const bye = await client.disconnect();
   log({ step: 'disconnect', success: bye.success });
 }

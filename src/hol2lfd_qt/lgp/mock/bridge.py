@@ -10,11 +10,19 @@ shaped as bridge.js reads them: ``calibration`` and ``defaultQuilt`` as JSON str
 ``delete_playlist``), ``showWindow`` (``show_window``) and the transport controls
 (``transport_control_play|pause|next|previous|seek_to_index``, ``update_current_entry``).
 Values may come as numbers or as strings. Every call is recorded in ``.calls``.
+
+Bridge's event stream is served too (:mod:`hol2lfd_qt.lgp.mock.events`, its own port):
+the calls emit the events Bridge emits for them (Playlist Instance / Insert / Delete;
+Sync/Play Playlist, Progress Start / Update / Completion while the quilt loads, New Item
+Playing, Sync/Play Playlist Complete; Transport Control Play / Pause / Next / Previous),
+and :meth:`MockBridge.plug` / :meth:`MockBridge.unplug` a display emit Monitor Connect /
+Disconnect. Events leave from one thread, in the order of the calls.
 """
 
 from __future__ import annotations
 
 import json
+import queue
 import secrets
 import threading
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -23,6 +31,7 @@ from typing import Any
 
 from hol2lfd_qt.errors import DeviceError
 from hol2lfd_qt.lgp.calibration import Calibration
+from hol2lfd_qt.lgp.mock.events import EventSource
 
 #: Largest request body the mock reads (bytes).
 MAX_BODY = 1 << 20
@@ -56,12 +65,17 @@ class MockBridge:
         What ``bridge_version`` answers (bridge.js needs 2.2 or newer for show_window).
     port : int
         Port on 127.0.0.1; 0 (default) picks a free one. (Bridge itself uses 33334.)
+    events : bool
+        Serve the event stream (default True); without it bridge.js disconnects itself.
+    events_port : int
+        Port of the event stream on 127.0.0.1; 0 (default) a free one (Bridge's is 9724).
 
     Notes
     -----
     ``fail = {"endpoint": "Failure" | "empty" | "http500"}`` makes one endpoint fail with
     that status, an empty body or an HTTP error. State: ``playlists`` (name → entries),
     ``playing``, ``window_shown``, ``transport`` (the transport calls in order).
+    ``silence`` holds event names not to emit (a Bridge that never confirms).
     """
 
     def __init__(
@@ -72,6 +86,8 @@ class MockBridge:
         no_device: bool = False,
         version: str = "2.4.10",
         port: int = 0,
+        events: bool = True,
+        events_port: int = 0,
     ):
         from hol2lfd_qt.lgp.models import get_model
 
@@ -86,9 +102,14 @@ class MockBridge:
         self.playlists: dict[str, list[dict]] = {}
         self.deleted: list[str] = []
         self.playing: str | None = None
+        self.playing_index = 0
         self.window_shown: bool | None = None
         self.transport: list[str] = []
         self.token = "orch-" + secrets.token_hex(4)
+        self.events = EventSource(events_port) if events else None
+        self.silence: set[str] = set()  # event names not to emit (tests)
+        self._emits: queue.Queue = queue.Queue()
+        self._emitter: threading.Thread | None = None
         self._server: ThreadingHTTPServer | None = None
         self._thread: threading.Thread | None = None
         self._lock = threading.Lock()
@@ -105,14 +126,29 @@ class MockBridge:
         Raises
         ------
         DeviceError
-            If the port is taken.
+            If a port is taken, or out of range.
         """
+        for port in (self.port, self.events.port if self.events else 0):
+            if not 0 <= port <= 65535:
+                raise DeviceError(
+                    f"mock Bridge port {port} is out of range (0..65535; 0 picks a free one)",
+                    transport="bridge",
+                )
         try:
             self._server = ThreadingHTTPServer(("127.0.0.1", self.port), _handler_for(self))
         except OSError as err:
             raise DeviceError(
                 f"mock Bridge cannot listen on 127.0.0.1:{self.port}: {err}", transport="bridge"
             ) from err
+        if self.events is not None:
+            try:
+                self.events.start()
+            except DeviceError:
+                self._server.server_close()
+                self._server = None
+                raise
+            self._emitter = threading.Thread(target=self._emit_loop, daemon=True)
+            self._emitter.start()
         self._server.daemon_threads = True
         self.address = f"http://127.0.0.1:{self._server.server_address[1]}"
         self._thread = threading.Thread(
@@ -125,7 +161,13 @@ class MockBridge:
         return self
 
     def stop(self) -> None:
-        """Stop serving and close the socket."""
+        """Stop serving and close the sockets."""
+        if self._emitter is not None:
+            self._emits.put(None)
+            self._emitter.join(timeout=5)
+            self._emitter = None
+        if self.events is not None:
+            self.events.stop()
         if self._server is not None:
             self._server.shutdown()
             self._server.server_close()
@@ -139,6 +181,52 @@ class MockBridge:
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+    @property
+    def events_address(self) -> str:
+        """``ws://127.0.0.1:<port>/event_source`` ("" without the event stream)."""
+        return self.events.address if self.events is not None else ""
+
+    def emit(self, event: str, message: str = "", *, monitor: bool = False, **fields) -> None:
+        """Queue one event (sent in order from the emitter thread; none without events)."""
+        if self.events is not None and event not in self.silence:
+            self._emits.put((event, "" if monitor else self.token, message, fields))
+
+    def _emit_loop(self) -> None:
+        while (item := self._emits.get()) is not None:
+            event, orchestration, message, fields = item
+            self.events.emit(event, orchestration, message, **fields)
+
+    def plug(self) -> None:
+        """A display appears: report it, and emit Monitor Connect."""
+        self.no_device = False
+        cal = self.calibration
+        self.emit(
+            "Monitor Connect",
+            f"{self.model.name} connected",
+            monitor=True,
+            head_index=0,
+            width=cal.screen_w,
+            height=cal.screen_h,
+            x=1920,
+            y=0,
+            hw=self.model.hardware_version,
+            hw_long_name=self.model.name,
+            hw_short_name=self.model.key,
+            name=cal.hwid,
+            made_by_looking_glass="true",
+        )
+
+    def unplug(self) -> None:
+        """The display goes: report none, and emit Monitor Disconnect."""
+        self.no_device = True
+        self.emit(
+            "Monitor Disconnect",
+            f"{self.model.name} disconnected",
+            monitor=True,
+            head_index=0,
+            name=self.calibration.hwid,
+        )
 
     @property
     def endpoints(self) -> list[str]:
@@ -164,7 +252,7 @@ class MockBridge:
         """
         if self.no_device:
             return {}
-        lay = self.model.quilt
+        lay = self.model.reported_quilt
         quilt = {
             "quiltAspect": lay.aspect,
             "quiltX": lay.width,
@@ -226,18 +314,21 @@ class MockBridge:
             return self._status("Completion", _node("value", self.device_nodes(), "VARIANT_MAP"))
         if endpoint == "instance_playlist":
             self.playlists[name] = []
+            self.emit("Playlist Instance", name=name)
             return self._status("Completion")
         if endpoint == "insert_playlist_entry":
             return self._insert(body)
         if endpoint == "play_playlist":
             if name not in self.playlists or not self.playlists[name] or self.no_device:
                 return self._status("Failure")
-            self.playing = name
+            self.playing, self.playing_index = name, 0
+            self._play_events(name)
             return self._status("Pending")
         if endpoint == "delete_playlist":
             if self.playlists.pop(name, None) is None:
                 return self._status("UnknownPlaylist")
             self.deleted.append(name)
+            self.emit("Playlist Delete", name=name)
             if self.playing == name:
                 self.playing = None
             return self._status("Completion")
@@ -248,8 +339,47 @@ class MockBridge:
             if self.playing is None:
                 return self._status("Failure")
             self.transport.append(endpoint)
+            self._transport_events(endpoint)
             return self._status("Completion")
         return self._status("UnknownEndpoint")
+
+    def _play_events(self, name: str) -> None:
+        """What Bridge emits while it plays a playlist: it loads the entry's quilt
+        (progress: one update per MiB of the file, 1..10), then plays it."""
+        entry = self.playlists[name][self.playing_index]
+        self.emit("Sync/Play Playlist", name=name)
+        try:
+            size = Path(str(entry.get("uri"))).stat().st_size
+        except OSError:
+            size = 0
+        steps = min(max(size >> 20, 1), 10)
+        self.emit("Progress Start", progress_type="Loading quilt", progress=0.0)
+        for step in range(1, steps + 1):
+            self.emit("Progress Update", progress_type="Loading quilt", progress=step / steps)
+        self.emit("Progress Completion", progress_type="Loading quilt", progress=1.0)
+        self._new_item(name)
+        self.emit("Sync/Play Playlist Complete", name=name)
+
+    def _new_item(self, name: str) -> None:
+        entry = self.playlists[name][self.playing_index]
+        self.emit(
+            "New Item Playing",
+            f"playing {entry.get('uri')}",
+            index=self.playing_index,
+            playlist_name=name,
+            tag=str(entry.get("tag", "")),
+        )
+
+    def _transport_events(self, endpoint: str) -> None:
+        verb = endpoint.removeprefix("transport_control_")
+        if verb not in ("play", "pause", "next", "previous"):
+            return
+        self.emit(f"Transport Control {verb.capitalize()}", name=self.playing)
+        entries = self.playlists.get(self.playing) or []
+        if verb in ("next", "previous") and entries:
+            step = 1 if verb == "next" else -1
+            self.playing_index = (self.playing_index + step) % len(entries)
+            self._new_item(self.playing)
 
     def _insert(self, body: dict) -> dict:
         entries = self.playlists.get(str(body.get("name")))
@@ -271,6 +401,7 @@ class MockBridge:
         if not Path(str(body.get("uri", ""))).is_file():
             return self._status("BadParameters")
         entries.append(dict(body))
+        self.emit("Playlist Insert", index=len(entries) - 1, uri=str(body.get("uri")))
         return self._status("Completion")
 
 

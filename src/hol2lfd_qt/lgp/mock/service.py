@@ -265,7 +265,7 @@ class MockService:
             JSON string with ``default_quilt_as_string``), windowCoords.
         """
         cal = self.calibration
-        lay = self.model.quilt
+        lay = self.model.reported_quilt
         quilt = {
             "quiltAspect": lay.aspect,
             "quiltX": lay.width,
