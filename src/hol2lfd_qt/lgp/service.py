@@ -30,6 +30,7 @@ from urllib.parse import urlsplit
 import numpy as np
 
 from hol2lfd_qt.errors import DeviceError
+from hol2lfd_qt.lgp.addresses import address_problem
 from hol2lfd_qt.lgp.interface import BaseDisplay, DisplayInfo, prepare_quilt
 from hol2lfd_qt.lgp.replies import ERROR_CODES, decode_reply, pick_service_device
 from hol2lfd_qt.quilt.layout import QuiltLayout
@@ -292,6 +293,11 @@ class ServiceDisplay(BaseDisplay):
             raise DeviceError(
                 f"ws_client must be 'nng' or 'raw', got {ws_client!r}", transport="service"
             )
+        problem = address_problem(self.address)
+        if problem:
+            raise DeviceError(
+                f"HoloPlay Service address {self.address!r:.80}: {problem}", transport="service"
+            )
         if ws_client == "raw" and self.address.startswith("ws://"):
             self._raw = _RawWebSocket(self.address, timeout_s=self.timeout_s)
         else:
@@ -312,15 +318,20 @@ class ServiceDisplay(BaseDisplay):
             transport="service",
         )
 
-    def _probe_tcp(self) -> None:
-        """For tcp:// and ws:// addresses: a plain TCP connect within the timeout, so that
-        "nothing listens" and "does not answer" are told apart quickly."""
+    def _probe_tcp(self, deadline: float) -> None:
+        """For tcp:// and ws:// addresses, with plain sockets before NNG is involved: a TCP
+        connect, then the peer's first answer (NNG's SP header on tcp://, an HTTP upgrade
+        answer on ws://), all before ``deadline``. "Nothing listens", "does not answer" and
+        "speaks another protocol" are told apart without ever leaving NNG a dial to a
+        silent peer (closing such a socket could hang the process at exit)."""
         parts = urlsplit(self.address)
         if parts.scheme not in ("tcp", "ws") or not parts.hostname:
             return
         port = parts.port or 80
         try:
-            socket.create_connection((parts.hostname, port), timeout=self.timeout_s).close()
+            sock = socket.create_connection(
+                (parts.hostname, port), timeout=max(deadline - time.monotonic(), 0.001)
+            )
         except ConnectionRefusedError as err:
             raise self._not_running(err) from err
         except OSError as err:
@@ -329,6 +340,59 @@ class ServiceDisplay(BaseDisplay):
                 f"{self.timeout_s:g} s: {err}",
                 transport="service",
             ) from err
+        with sock:
+            answer = self._first_answer(sock, parts, deadline)
+        expected = b"\x00SP\x00" if parts.scheme == "tcp" else b"HTTP/1.1 101"
+        if answer is None:
+            raise self._silent()
+        if not answer.startswith(expected):
+            raise DeviceError(
+                f"HoloPlay Service at {self.address} answered {answer[:12]!r}, which is not "
+                f"the service's protocol (expected {expected!r}...)",
+                transport="service",
+            )
+
+    def _first_answer(self, sock: socket.socket, parts, deadline: float) -> bytes | None:
+        """Send the protocol's opening and read the peer's first bytes (None: silence)."""
+        if parts.scheme == "tcp":  # SP header: Req0 (protocol 48)
+            opening, want = b"\x00SP\x00\x00\x30\x00\x00", 8
+        else:
+            key = base64.b64encode(os.urandom(16)).decode("ascii")
+            opening = (
+                f"GET {parts.path or '/'} HTTP/1.1\r\nHost: {parts.netloc}\r\n"
+                "Upgrade: websocket\r\nConnection: Upgrade\r\n"
+                f"Sec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n"
+                "Sec-WebSocket-Protocol: rep.sp.nanomsg.org\r\n\r\n"
+            ).encode("ascii")
+            want = 12
+        got = b""
+        try:
+            sock.sendall(opening)
+            while len(got) < want:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return None
+                sock.settimeout(left)
+                chunk = sock.recv(want - len(got))
+                if not chunk:
+                    break
+                got += chunk
+        except TimeoutError:
+            return None
+        except OSError as err:
+            raise DeviceError(
+                f"HoloPlay Service at {self.address} dropped the connection: {err}",
+                transport="service",
+            ) from err
+        return got
+
+    def _silent(self) -> DeviceError:
+        return DeviceError(
+            f"HoloPlay Service at {self.address} did not complete the connection "
+            f"within {self.timeout_s:g} s (something listens there but does not "
+            "speak the service's protocol)",
+            transport="service",
+        )
 
     def _connect_nng(self) -> None:
         """Dial without blocking and wait for a connected pipe up to ``timeout_s`` (a peer
@@ -337,7 +401,8 @@ class ServiceDisplay(BaseDisplay):
 
         if self.address.startswith("ipc://") and not Path(self.address[6:]).exists():
             raise self._not_running()
-        self._probe_tcp()
+        deadline = time.monotonic() + self.timeout_s
+        self._probe_tcp(deadline)
         ms = max(1, int(round(self.timeout_s * 1000)))
         sock = pynng.Req0(recv_timeout=ms, send_timeout=ms)
         sock.recv_max_size = 0
@@ -349,16 +414,10 @@ class ServiceDisplay(BaseDisplay):
             raise DeviceError(
                 f"cannot connect to HoloPlay Service at {self.address}: {err}", transport="service"
             ) from err
-        deadline = time.monotonic() + self.timeout_s
         while not sock.pipes:
             if time.monotonic() > deadline:
                 sock.close()
-                raise DeviceError(
-                    f"HoloPlay Service at {self.address} did not complete the connection "
-                    f"within {self.timeout_s:g} s (something listens there but does not "
-                    "speak the service's protocol)",
-                    transport="service",
-                )
+                raise self._silent()
             time.sleep(0.005)
         self._sock = sock
 

@@ -260,7 +260,15 @@ def _record_from(path: Path, image) -> dict | None:
 
 
 def _go_layout(path: Path, settings: dict, width: int, height: int) -> QuiltLayout:
-    """Layout from a Looking Glass Go / Studio sidecar's ``quilt_settings``."""
+    """Layout from a Looking Glass Go / Studio sidecar's ``quilt_settings`` (or a text
+    chunk's ``go`` record): an object of whole numbers ``viewX``, ``viewY`` and a number
+    ``aspect``."""
+    if not isinstance(settings, dict):
+        raise ParameterError(
+            f"{path}: quilt_settings must be a JSON object, got {type(settings).__name__} "
+            f"{settings!r:.40}",
+            field="quilt_settings",
+        )
     values = {}
     for key, name in (("viewX", "cols"), ("viewY", "rows")):
         raw = settings.get(key)
@@ -272,8 +280,16 @@ def _go_layout(path: Path, settings: dict, width: int, height: int) -> QuiltLayo
             )
         values[name] = raw
     aspect = settings.get("aspect")
-    if isinstance(aspect, bool) or not isinstance(aspect, int | float):
-        aspect = None
+    if aspect is not None and (
+        isinstance(aspect, bool)
+        or not isinstance(aspect, int | float)
+        or not math.isfinite(aspect)
+        or not 0 < aspect <= 100
+    ):
+        raise ParameterError(
+            f"{path}: quilt_settings.aspect must be a number in (0, 100], got {aspect!r:.40}",
+            field="quilt_settings.aspect",
+        )
     try:
         return QuiltLayout(
             values["cols"], values["rows"], width, height, quilt_aspect=aspect, partial=True

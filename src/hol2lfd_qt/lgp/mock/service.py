@@ -66,6 +66,11 @@ def check_loopback(address: str) -> str:
     ParameterError
         For a tcp:// or ws:// address on any other interface (0.0.0.0, a LAN address).
     """
+    from hol2lfd_qt.lgp.addresses import address_problem
+
+    problem = address_problem(address)
+    if problem:
+        raise ParameterError(f"{address!r:.80}: {problem}", field="address")
     if address.startswith(("ipc://", "inproc://")):
         return address
     host = urlsplit(address).hostname
