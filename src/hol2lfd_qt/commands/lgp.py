@@ -285,14 +285,14 @@ def cmd_send(args) -> int:
 
 
 def _loading_printer():
-    """Bridge's loading progress on stderr, one line per tenth."""
+    """Bridge's loading progress on stdout, one line per tenth."""
     said = set()
 
     def show(fraction: float) -> None:
         tenth = int(fraction * 10)
         if tenth not in said:
             said.add(tenth)
-            print(f"Bridge loading the quilt: {fraction:.0%}", file=sys.stderr, flush=True)
+            print(f"Bridge loading the quilt: {fraction:.0%}", flush=True)
 
     return show
 

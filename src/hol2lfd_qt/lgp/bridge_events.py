@@ -181,10 +181,8 @@ class BridgeEvents:
     def _read(self) -> None:
         while not self._closing:
             try:
-                opcode, data = self._conn.read_message(time.monotonic() + 0.25)
+                opcode, data = self._conn.read_message()  # close() unblocks it
             except WebSocketError as err:
-                if str(err) == "timed out":
-                    continue
                 if not self._closing:
                     self.error = str(err)
                     log.warning("Bridge event stream %s ended: %s", self.url, err)
@@ -255,13 +253,13 @@ class BridgeEvents:
                 self._cond.wait(min(left, 0.25))
 
     def iterate(self, *, timeout_s: float | None = None) -> Iterator[BridgeEvent]:
-        """Events from now on, as they come; ends when the stream ends or when none came
-        for ``timeout_s`` (None: only when the stream ends or is closed)."""
-        seq = self.mark()
+        """Events from the call on, as they come; ends when the stream ends or when none
+        came for ``timeout_s`` (None: only when the stream ends or is closed)."""
+        return self._events_from(self.mark(), 1e9 if timeout_s is None else timeout_s)
+
+    def _events_from(self, seq: int, timeout_s: float) -> Iterator[BridgeEvent]:
         while True:
-            event = self.wait_for(
-                lambda e: True, after=seq, timeout_s=1e9 if timeout_s is None else timeout_s
-            )
+            event = self.wait_for(lambda e: True, after=seq, timeout_s=timeout_s)
             if event is None:
                 return
             seq = event.seq + 1
@@ -270,5 +268,6 @@ class BridgeEvents:
     def close(self) -> None:
         """Close the stream (the reader ends)."""
         self._closing = True
-        self._conn.close()
+        self._conn.abort()
         self._thread.join(timeout=2)
+        self._conn.close()

@@ -80,14 +80,11 @@ class Connection:
         self.closed = False
 
     def _fill(self, deadline: float | None) -> None:
-        if deadline is None:
-            self.sock.settimeout(None)
-        else:
-            left = deadline - time.monotonic()
-            if left <= 0:
-                raise WebSocketError("timed out")
-            self.sock.settimeout(left)
+        left = None if deadline is None else deadline - time.monotonic()
+        if left is not None and left <= 0:
+            raise WebSocketError("timed out")
         try:
+            self.sock.settimeout(left)
             chunk = self.sock.recv(65536)
         except TimeoutError as err:
             raise WebSocketError("timed out") from err
@@ -130,6 +127,8 @@ class Connection:
 
     def read_message(self, deadline: float | None = None) -> tuple[int, bytes]:
         """The next data message ``(opcode, payload)``; answers pings on the way.
+
+        A timeout may leave a frame half read: after one, only close the connection.
 
         Raises
         ------
@@ -179,6 +178,14 @@ class Connection:
             raise WebSocketError("frame masking is the wrong way round")
         payload = self.read_exact(n, deadline)
         return bool(b0 & 0x80), opcode, _unmask(payload, key) if key else payload
+
+    def abort(self) -> None:
+        """Shut the socket down without a close frame: a read blocked in another thread
+        returns (the owner then calls :meth:`close`)."""
+        try:
+            self.sock.shutdown(socket.SHUT_RDWR)
+        except OSError:
+            pass
 
     def close(self, code: bytes = b"\x03\xe8") -> None:
         """Send a close frame (best effort) and close the socket."""

@@ -137,6 +137,7 @@ class EventSource:
             subs, self._subs = self._subs, []
         for sub in subs:
             sub.outbox.put(None)
+            sub.conn.abort()
         for thread in self._threads:
             thread.join(timeout=5)
         if self._sock is not None:
@@ -165,10 +166,8 @@ class EventSource:
         try:
             while not self._stopping.is_set():
                 try:
-                    opcode, data = conn.read_message(time.monotonic() + 0.2)
-                except WebSocketError as err:
-                    if str(err) == "timed out":
-                        continue
+                    opcode, data = conn.read_message()  # stop() unblocks it
+                except WebSocketError:
                     break
                 if opcode == TEXT:
                     self._subscribe(sub, data)
