@@ -12,6 +12,10 @@ their limits"): text chunk and sidecar at most :data:`MAX_RECORD_BYTES`, UTF-8, 
 nested at most :data:`MAX_JSON_DEPTH` deep, no ``NaN``/``Infinity``, whole numbers in
 range; the image size is checked from the header before any pixel is decoded. A file that
 fails is a :class:`~hol2lfd_qt.errors.ParameterError` naming the file and the field.
+
+Both formats also carry the parameters Looking Glass apps read from image metadata: a
+JSON object in the EXIF UserComment (``LKGNumViews``, ``LKGRows``, ``LKGColumns``,
+``LKGAspect``, ``LKGType``; :func:`lkg_metadata`).
 """
 
 from __future__ import annotations
@@ -165,16 +169,60 @@ def save_quilt(
     from PIL import Image, PngImagePlugin
 
     image = Image.fromarray(quilt, mode="RGB")
+    exif = lkg_exif(layout)
     with atomic_path(path) as tmp_img, atomic_path(sidecar_path(path)) as tmp_json:
         if fmt == "PNG":
             info = PngImagePlugin.PngInfo()
             info.add_itxt(TEXT_KEY, json.dumps(record, sort_keys=True), zip=True)
             info.add_text("Software", "hol2lfd_qt")
-            image.save(tmp_img, format="PNG", pnginfo=info, compress_level=6)
+            image.save(tmp_img, format="PNG", pnginfo=info, compress_level=6, exif=exif)
         else:
-            image.save(tmp_img, format="JPEG", quality=jpeg_quality, subsampling=0)
+            image.save(tmp_img, format="JPEG", quality=jpeg_quality, subsampling=0, exif=exif)
         tmp_json.write_text(text + "\n", encoding="utf-8")
     return path
+
+
+def lkg_metadata(layout: QuiltLayout, kind: str = "Image") -> dict:
+    """The quilt parameters Looking Glass apps read from an image's EXIF UserComment.
+
+    Parameters
+    ----------
+    layout : QuiltLayout
+    kind : {"Image", "Video"}
+
+    Returns
+    -------
+    dict
+        ``LKGNumViews``, ``LKGRows``, ``LKGColumns``, ``LKGAspect`` (rounded to two
+        decimals) and ``LKGType``.
+    """
+    return {
+        "LKGNumViews": layout.n_views,
+        "LKGRows": layout.rows,
+        "LKGColumns": layout.cols,
+        "LKGAspect": round(float(layout.aspect), 2),
+        "LKGType": kind,
+    }
+
+
+#: EXIF tags: the Exif IFD pointer (in IFD0) and UserComment (in the Exif IFD).
+EXIF_IFD, USER_COMMENT = 0x8769, 0x9286
+
+
+def lkg_exif(layout: QuiltLayout) -> bytes:
+    """An EXIF block (``Exif\\0\\0`` + big-endian TIFF) whose UserComment (type
+    UNDEFINED, character code ``ASCII``) is :func:`lkg_metadata` as JSON: IFD0 holds only
+    the Exif IFD pointer, the Exif IFD only the comment."""
+    import struct
+
+    text = json.dumps(lkg_metadata(layout), separators=(",", ":")).encode("ascii")
+    comment = b"ASCII\x00\x00\x00" + text
+    ifd0, exif_ifd = 8, 8 + 2 + 12 + 4
+    data_at = exif_ifd + 2 + 12 + 4
+    tiff = b"MM\x00\x2a" + struct.pack(">I", ifd0)
+    tiff += struct.pack(">HHHII", 1, EXIF_IFD, 4, 1, exif_ifd) + b"\x00" * 4
+    tiff += struct.pack(">HHHII", 1, USER_COMMENT, 7, len(comment), data_at) + b"\x00" * 4
+    return b"Exif\x00\x00" + tiff + comment
 
 
 def _no_constant(name: str):
