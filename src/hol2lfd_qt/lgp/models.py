@@ -334,3 +334,58 @@ def stretch_warning(layout: QuiltLayout, calibration: Calibration | None) -> str
         f"{layout.rows} views), the display's panel is {calibration.aspect:.4g}: its picture "
         "is stretched; make the quilt again for this display's model"
     )
+
+
+@dataclass(frozen=True)
+class QuiltChoice:
+    """The quilt to render for, and where it came from.
+
+    Attributes
+    ----------
+    layout : QuiltLayout
+    source : {"device", "catalogue", "portrait"}
+        The connected display's reported ``defaultQuilt``; the named model's catalogue
+        quilt; the Portrait's (nothing connected, no model named).
+    detail : str
+        In words, for a page or a log line (``"reported by go over bridge"``).
+    """
+
+    layout: QuiltLayout
+    source: str
+    detail: str
+
+
+def quilt_to_render(info=None, model: str | None = None) -> QuiltChoice:
+    """The quilt a sweep (or the live mode) renders for.
+
+    When a display is connected its reported ``defaultQuilt`` wins (a 16" Gen3 landscape
+    reports 8 × 6 in 7680 × 4320, not the published 7 × 7 in 5999²); else the named
+    model's catalogue quilt; else the Portrait's.
+
+    Parameters
+    ----------
+    info : DisplayInfo, optional
+        ``display.info()`` of a connected service or Bridge display (other transports, or
+        a display reporting no quilt, count as none connected).
+    model : str, optional
+        Catalogue key (``--device``), for when none is connected.
+
+    Returns
+    -------
+    QuiltChoice
+
+    Raises
+    ------
+    ParameterError
+        Unknown model key.
+    """
+    connected = info is not None and getattr(info, "transport", "") in ("service", "bridge")
+    if connected and info.default_layout is not None and info.state == "ok":
+        who = info.model or info.name or info.hwid or "the display"
+        return QuiltChoice(
+            info.default_layout, "device", f"reported by {who} over {info.transport}"
+        )
+    if model:
+        m = get_model(model)
+        return QuiltChoice(m.quilt, "catalogue", f"the catalogue's quilt for {m.name}")
+    return QuiltChoice(QuiltLayout.portrait(), "portrait", "the Portrait's default quilt")
