@@ -116,3 +116,62 @@ def test_mock_device_command_default_listens_on_loopback_only(tmp_path):
     finally:
         proc.send_signal(signal.SIGINT)
         proc.communicate(timeout=GUARD_S)
+
+
+def test_the_bridge_mock_event_stream_listens_on_loopback_too():
+    from hol2lfd_qt.lgp.mock import MockBridge
+
+    before = listening()
+    with MockBridge() as bridge:
+        opened = listening() - before
+    ports = {port for _, _, port in opened}
+    assert int(bridge.events_address.split(":")[2].split("/")[0]) in ports
+    assert len(opened) == 2 and not _not_loopback(opened), opened  # HTTP and event stream
+
+
+@pytest.mark.parametrize(
+    ("given", "meant"),
+    [(":8797", "127.0.0.1:8797"), ("localhost:0", "localhost:0"), ("[::1]:5", "[::1]:5")],
+)
+def test_an_empty_dashboard_host_means_loopback(given, meant):
+    from hol2lfd_qt.cli import build_parser
+
+    assert build_parser().parse_args(["batch", "j.toml", "--dashboard", given]).dashboard == meant
+
+
+@pytest.mark.parametrize("bad", ["8797", "host:", "host:99999", ": 1", "a b:1"])
+def test_a_bad_dashboard_address_is_one_error(capsys, bad):
+    from hol2lfd_qt.cli import main
+
+    with pytest.raises(SystemExit) as info:
+        main(["batch", "j.toml", "--dashboard", bad])
+    assert info.value.code == 2
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "argument --dashboard: expected HOST:PORT or :PORT" in last
+
+
+def test_a_dashboard_on_an_empty_host_listens_on_loopback(holo, tmp_path):
+    """``--dashboard :0`` (what ``:8797`` would be, on a free port): every socket the
+    cluster opens, dashboard included, is on loopback."""
+    from hol2lfd_qt.commands.batch import dashboard_address
+
+    before = listening()
+    seen: set = set()
+
+    def snapshot(ev):
+        if ev.stage in ("job", "view"):
+            seen.update(listening() - before)
+
+    report = drive(
+        run_batch(
+            [_job(holo, tmp_path)],
+            out_dir=tmp_path / "out",
+            scheduler="local",
+            workers=1,
+            processes=False,
+            dashboard=dashboard_address(":0"),
+        ),
+        snapshot,
+    )
+    assert report.ok and seen
+    assert not _not_loopback(seen), seen

@@ -21,6 +21,19 @@ import sys
 from pathlib import Path
 
 
+def dashboard_address(text: str) -> str:
+    """``--dashboard`` values: ``HOST:PORT`` or ``:PORT``; an empty host means loopback
+    (127.0.0.1), never every interface; the port 0..65535."""
+    host, sep, port = text.rpartition(":")
+    host = host.strip("[]")
+    if not sep or not port.isdigit() or int(port) > 65535 or any(c.isspace() for c in host):
+        raise argparse.ArgumentTypeError(
+            f"expected HOST:PORT or :PORT (port 0..65535), got {text!r}"
+        )
+    host = host or "127.0.0.1"
+    return f"[{host}]:{port}" if ":" in host else f"{host}:{port}"
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "batch",
@@ -43,9 +56,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--dashboard",
         default=None,
+        type=dashboard_address,
         metavar="HOST:PORT",
         help="with --scheduler local: serve the Dask dashboard there (default: none; the "
-        "local cluster listens on loopback only)",
+        "local cluster listens on loopback only; ':PORT' is 127.0.0.1:PORT)",
     )
     p.add_argument(
         "--workers",
