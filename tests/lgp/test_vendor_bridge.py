@@ -100,7 +100,13 @@ def test_bridge_js_connects_lists_casts_twice_and_controls(vendor_modules, go_fi
         "Sync/Play Playlist Complete",
     ]
     controls = ["Transport Control Play", "Transport Control Pause", "Transport Control Next"]
-    assert heard["heard"] == [*per_cast, *per_cast, "Playlist Delete", *controls, "New Item Playing"]
+    assert heard["heard"] == [
+        *per_cast,
+        *per_cast,
+        "Playlist Delete",
+        *controls,
+        "New Item Playing",
+    ]
     # its "New Item Playing" handler saw each cast's playlist, then the entry after "next"
     assert [(p["playlist"], p["index"]) for p in heard["playing"]] == [
         (first, 0),

@@ -37,43 +37,13 @@ from urllib.parse import urlsplit
 from hol2lfd_qt.errors import DeviceError
 from hol2lfd_qt.lgp.bridge_events import BridgeEvent, BridgeEvents, events_url_for
 from hol2lfd_qt.lgp.interface import BaseDisplay, DisplayInfo, prepare_quilt
-from hol2lfd_qt.lgp.replies import bridge_device, parse_bridge_reply
+from hol2lfd_qt.lgp.replies import bridge_device, parse_bridge_reply, unwrap
 from hol2lfd_qt.quilt.layout import QuiltLayout
 
 DEFAULT_ADDRESS = "http://localhost:33334"
+__all__ = ["DEFAULT_ADDRESS", "BridgeDisplay", "http_exchange", "unwrap"]
 SUCCESS = ("Completion", "Pending")
 log = logging.getLogger(__name__)
-
-
-def unwrap(value: Any, _depth: int = 0) -> Any:
-    """Replace typed nodes ``{name, type, value}`` by their (recursively unwrapped) value.
-
-    Parameters
-    ----------
-    value : object
-        A decoded Bridge reply or part of one.
-    _depth : int
-        Current nesting (internal).
-
-    Returns
-    -------
-    object
-        The same structure with every typed node replaced by its value.
-
-    Raises
-    ------
-    DeviceError
-        For nesting deeper than 64 levels.
-    """
-    if _depth > 64:
-        raise DeviceError("Bridge reply nested too deeply", transport="bridge")
-    if isinstance(value, dict):
-        if set(value) >= {"name", "type", "value"} and len(value) <= 3:
-            return unwrap(value["value"], _depth + 1)
-        return {k: unwrap(v, _depth + 1) for k, v in value.items()}
-    if isinstance(value, list):
-        return [unwrap(v, _depth + 1) for v in value]
-    return value
 
 
 class _Expired(Exception):
@@ -85,6 +55,21 @@ def http_exchange(
 ) -> tuple[int, bytes]:
     """One HTTP request and its reply (at most ``limit`` + 1 body bytes) within
     ``timeout_s`` in all: a watchdog closes the socket at the deadline.
+
+    Parameters
+    ----------
+    address : str
+        Base URL (``http://127.0.0.1:33334``).
+    method : str
+        ``GET`` or ``PUT``.
+    path : str
+        ``/`` or ``/<endpoint>``.
+    body : bytes or None
+        JSON body.
+    timeout_s : float
+        For the whole exchange.
+    limit : int
+        Body bytes read.
 
     Returns
     -------
@@ -226,6 +211,11 @@ class BridgeDisplay(BaseDisplay):
     def on_event(self, listener: Callable[[BridgeEvent], Any]) -> Callable[[], None] | None:
         """Call ``listener(event)`` for every later Bridge event (on the stream's thread).
 
+        Parameters
+        ----------
+        listener : callable
+            Takes a :class:`~hol2lfd_qt.lgp.bridge_events.BridgeEvent`.
+
         Returns
         -------
         callable or None
@@ -237,7 +227,18 @@ class BridgeDisplay(BaseDisplay):
         self, listener: Callable[[bool, BridgeEvent], Any]
     ) -> Callable[[], None] | None:
         """Call ``listener(connected, event)`` when a display is plugged in (True) or out
-        (False): Bridge's Monitor Connect / Disconnect. Returns the unsubscriber (or None)."""
+        (False): Bridge's Monitor Connect / Disconnect.
+
+        Parameters
+        ----------
+        listener : callable
+            ``listener(connected: bool, event: BridgeEvent)``, on the stream's thread.
+
+        Returns
+        -------
+        callable or None
+            Unsubscribes; None when there is no event stream.
+        """
 
         def monitor(event: BridgeEvent) -> None:
             if event.name in ("Monitor Connect", "Monitor Disconnect"):

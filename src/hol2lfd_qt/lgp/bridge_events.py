@@ -22,6 +22,7 @@ from urllib.parse import urlsplit
 
 from hol2lfd_qt.errors import DeviceError
 from hol2lfd_qt.io.jsontext import json_depth
+from hol2lfd_qt.lgp.replies import unwrap
 from hol2lfd_qt.lgp.ws import TEXT, WebSocketError, client_handshake
 
 #: Bridge's own event port and path.
@@ -85,8 +86,6 @@ def parse_event(raw: bytes | str, seq: int = 0) -> BridgeEvent:
         Not UTF-8 JSON, nested too deeply, or not ``{payload: {value: {event: {value:
         str}}}}`` (each level an object, the event name a string).
     """
-    from hol2lfd_qt.lgp.bridge import unwrap
-
     try:
         text = raw.decode("utf-8") if isinstance(raw, bytes) else raw
         if json_depth(text) > MAX_EVENT_DEPTH:
@@ -113,7 +112,18 @@ def parse_event(raw: bytes | str, seq: int = 0) -> BridgeEvent:
 
 
 def events_url_for(address: str) -> str:
-    """Bridge's event stream next to a Bridge at ``address``: the same host, port 9724."""
+    """Bridge's event stream next to a Bridge at ``address``: the same host, port 9724.
+
+    Parameters
+    ----------
+    address : str
+        The Bridge's URL (``http://localhost:33334``).
+
+    Returns
+    -------
+    str
+        ``ws://localhost:9724/event_source``.
+    """
     host = urlsplit(address).hostname or "localhost"
     host = f"[{host}]" if ":" in host else host
     return f"ws://{host}:{EVENT_PORT}{EVENT_PATH}"
@@ -124,7 +134,9 @@ def _split_ws(url: str) -> tuple[str, int, str]:
     try:
         port = parts.port
     except ValueError as err:
-        raise DeviceError(f"Bridge event stream address {url!r}: {err}", transport="bridge") from err
+        raise DeviceError(
+            f"Bridge event stream address {url!r}: {err}", transport="bridge"
+        ) from err
     if parts.scheme != "ws" or not parts.hostname:
         raise DeviceError(
             f"Bridge event stream address {url!r}: expected ws://HOST[:PORT]/PATH",
@@ -216,6 +228,11 @@ class BridgeEvents:
     def subscribe(self, listener: Callable[[BridgeEvent], Any]) -> Callable[[], None]:
         """Call ``listener(event)`` for every later event (on the reader thread).
 
+        Parameters
+        ----------
+        listener : callable
+            Takes a :class:`BridgeEvent`; exceptions are logged, not raised.
+
         Returns
         -------
         callable
@@ -232,15 +249,34 @@ class BridgeEvents:
         return unsubscribe
 
     def mark(self) -> int:
-        """The sequence number the next event will have (for :meth:`wait_for`)."""
+        """The sequence number the next event will have (for :meth:`wait_for`).
+
+        Returns
+        -------
+        int
+        """
         with self._cond:
             return self._seq
 
     def wait_for(
         self, match: Callable[[BridgeEvent], bool], *, after: int = 0, timeout_s: float = 5.0
     ) -> BridgeEvent | None:
-        """The first event from ``after`` on that ``match`` accepts, waiting up to
-        ``timeout_s``; None on timeout or when the stream ends."""
+        """The first event from ``after`` on that ``match`` accepts.
+
+        Parameters
+        ----------
+        match : callable
+            ``match(event) -> bool``.
+        after : int
+            Only events with ``seq >= after`` (:meth:`mark` before the call that causes it).
+        timeout_s : float
+            How long to wait.
+
+        Returns
+        -------
+        BridgeEvent or None
+            None on timeout or when the stream ends.
+        """
         deadline = time.monotonic() + timeout_s
         with self._cond:
             while True:
@@ -253,8 +289,17 @@ class BridgeEvents:
                 self._cond.wait(min(left, 0.25))
 
     def iterate(self, *, timeout_s: float | None = None) -> Iterator[BridgeEvent]:
-        """Events from the call on, as they come; ends when the stream ends or when none
-        came for ``timeout_s`` (None: only when the stream ends or is closed)."""
+        """Events from the call on, as they come.
+
+        Parameters
+        ----------
+        timeout_s : float, optional
+            End when none came for this long (None: only when the stream ends or closes).
+
+        Returns
+        -------
+        iterator of BridgeEvent
+        """
         return self._events_from(self.mark(), 1e9 if timeout_s is None else timeout_s)
 
     def _events_from(self, seq: int, timeout_s: float) -> Iterator[BridgeEvent]:

@@ -413,3 +413,34 @@ def pick_service_device(reply: dict, index: int | None = None) -> ReportedDevice
         code=4,
         transport="service",
     )
+
+
+def unwrap(value: Any, _depth: int = 0) -> Any:
+    """Replace typed nodes ``{name, type, value}`` by their (recursively unwrapped) value.
+
+    Parameters
+    ----------
+    value : object
+        A decoded Bridge reply or part of one.
+    _depth : int
+        Current nesting (internal).
+
+    Returns
+    -------
+    object
+        The same structure with every typed node replaced by its value.
+
+    Raises
+    ------
+    DeviceError
+        For nesting deeper than 64 levels.
+    """
+    if _depth > 64:
+        raise DeviceError("Bridge reply nested too deeply", transport="bridge")
+    if isinstance(value, dict):
+        if set(value) >= {"name", "type", "value"} and len(value) <= 3:
+            return unwrap(value["value"], _depth + 1)
+        return {k: unwrap(v, _depth + 1) for k, v in value.items()}
+    if isinstance(value, list):
+        return [unwrap(v, _depth + 1) for v in value]
+    return value

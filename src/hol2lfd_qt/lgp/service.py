@@ -319,72 +319,10 @@ class ServiceDisplay(BaseDisplay):
         )
 
     def _probe_tcp(self, deadline: float) -> None:
-        """For tcp:// and ws:// addresses, with plain sockets before NNG is involved: a TCP
-        connect, then the peer's first answer (NNG's SP header on tcp://, an HTTP upgrade
-        answer on ws://), all before ``deadline``. "Nothing listens", "does not answer" and
-        "speaks another protocol" are told apart without ever leaving NNG a dial to a
-        silent peer (closing such a socket could hang the process at exit)."""
-        parts = urlsplit(self.address)
-        if parts.scheme not in ("tcp", "ws") or not parts.hostname:
-            return
-        port = parts.port or 80
-        try:
-            sock = socket.create_connection(
-                (parts.hostname, port), timeout=max(deadline - time.monotonic(), 0.001)
-            )
-        except ConnectionRefusedError as err:
-            raise self._not_running(err) from err
-        except OSError as err:
-            raise DeviceError(
-                f"cannot connect to HoloPlay Service at {self.address} within "
-                f"{self.timeout_s:g} s: {err}",
-                transport="service",
-            ) from err
-        with sock:
-            answer = self._first_answer(sock, parts, deadline)
-        expected = b"\x00SP\x00" if parts.scheme == "tcp" else b"HTTP/1.1 101"
-        if answer is None:
-            raise self._silent()
-        if not answer.startswith(expected):
-            raise DeviceError(
-                f"HoloPlay Service at {self.address} answered {answer[:12]!r}, which is not "
-                f"the service's protocol (expected {expected!r}...)",
-                transport="service",
-            )
+        """For tcp:// and ws:// addresses: :func:`hol2lfd_qt.lgp.probe.probe_peer`."""
+        from hol2lfd_qt.lgp.probe import probe_peer
 
-    def _first_answer(self, sock: socket.socket, parts, deadline: float) -> bytes | None:
-        """Send the protocol's opening and read the peer's first bytes (None: silence)."""
-        if parts.scheme == "tcp":  # SP header: Req0 (protocol 48)
-            opening, want = b"\x00SP\x00\x00\x30\x00\x00", 8
-        else:
-            key = base64.b64encode(os.urandom(16)).decode("ascii")
-            opening = (
-                f"GET {parts.path or '/'} HTTP/1.1\r\nHost: {parts.netloc}\r\n"
-                "Upgrade: websocket\r\nConnection: Upgrade\r\n"
-                f"Sec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n"
-                "Sec-WebSocket-Protocol: rep.sp.nanomsg.org\r\n\r\n"
-            ).encode("ascii")
-            want = 12
-        got = b""
-        try:
-            sock.sendall(opening)
-            while len(got) < want:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    return None
-                sock.settimeout(left)
-                chunk = sock.recv(want - len(got))
-                if not chunk:
-                    break
-                got += chunk
-        except TimeoutError:
-            return None
-        except OSError as err:
-            raise DeviceError(
-                f"HoloPlay Service at {self.address} dropped the connection: {err}",
-                transport="service",
-            ) from err
-        return got
+        probe_peer(self.address, deadline, self.timeout_s, self._not_running, self._silent)
 
     def _silent(self) -> DeviceError:
         return DeviceError(

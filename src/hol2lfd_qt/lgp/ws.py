@@ -30,12 +30,36 @@ class WebSocketError(Exception):
 
 
 def accept_key(key: str) -> str:
-    """``Sec-WebSocket-Accept`` for a client's ``Sec-WebSocket-Key``."""
+    """``Sec-WebSocket-Accept`` for a client's ``Sec-WebSocket-Key``.
+
+    Parameters
+    ----------
+    key : str
+        The client's key (base64 of 16 bytes).
+
+    Returns
+    -------
+    str
+        base64 of sha1(key + :data:`GUID`).
+    """
     return base64.b64encode(hashlib.sha1((key + GUID).encode("ascii")).digest()).decode("ascii")
 
 
 def encode_frame(payload: bytes, opcode: int = TEXT, *, mask: bool = False) -> bytes:
-    """One final frame carrying ``payload`` (masked with a random key when ``mask``)."""
+    """One final frame carrying ``payload``.
+
+    Parameters
+    ----------
+    payload : bytes
+    opcode : int
+        :data:`TEXT`, :data:`BINARY`, :data:`CLOSE`, :data:`PING` or :data:`PONG`.
+    mask : bool
+        Mask with a random key (what a client sends).
+
+    Returns
+    -------
+    bytes
+    """
     head = bytearray([0x80 | opcode])
     n = len(payload)
     bit = 0x80 if mask else 0
@@ -95,7 +119,18 @@ class Connection:
         self._buffer += chunk
 
     def read_exact(self, n: int, deadline: float | None) -> bytes:
-        """``n`` bytes, before ``deadline`` (``time.monotonic()``; None: no limit)."""
+        """Exactly ``n`` bytes.
+
+        Parameters
+        ----------
+        n : int
+        deadline : float or None
+            ``time.monotonic()`` by which they must have come (None: no limit).
+
+        Returns
+        -------
+        bytes
+        """
         while len(self._buffer) < n:
             self._fill(deadline)
         out = bytes(self._buffer[:n])
@@ -103,7 +138,17 @@ class Connection:
         return out
 
     def read_head(self, deadline: float | None) -> bytes:
-        """An HTTP head, up to and including the blank line (at most :data:`MAX_HEAD`)."""
+        """An HTTP head, up to and including the blank line (at most :data:`MAX_HEAD`).
+
+        Parameters
+        ----------
+        deadline : float or None
+            ``time.monotonic()`` by which it must have come.
+
+        Returns
+        -------
+        bytes
+        """
         while True:
             end = self._buffer.find(b"\r\n\r\n")
             if end >= 0:
@@ -115,7 +160,13 @@ class Connection:
             self._fill(deadline)
 
     def send(self, payload: bytes, opcode: int = TEXT) -> None:
-        """Send one frame (raises :class:`WebSocketError` when the peer is gone)."""
+        """Send one frame (raises :class:`WebSocketError` when the peer is gone).
+
+        Parameters
+        ----------
+        payload : bytes
+        opcode : int
+        """
         try:
             self.sock.settimeout(5.0)
             self.sock.sendall(encode_frame(payload, opcode, mask=self.masked))
@@ -123,12 +174,28 @@ class Connection:
             raise WebSocketError(f"send failed: {err}") from err
 
     def send_text(self, text: str) -> None:
+        """Send ``text`` as one UTF-8 text frame.
+
+        Parameters
+        ----------
+        text : str
+        """
         self.send(text.encode("utf-8"), TEXT)
 
     def read_message(self, deadline: float | None = None) -> tuple[int, bytes]:
         """The next data message ``(opcode, payload)``; answers pings on the way.
 
         A timeout may leave a frame half read: after one, only close the connection.
+
+        Parameters
+        ----------
+        deadline : float or None
+            ``time.monotonic()`` by which it must have come (None: wait).
+
+        Returns
+        -------
+        (int, bytes)
+            Opcode (text or binary) and the joined payload.
 
         Raises
         ------
@@ -188,7 +255,13 @@ class Connection:
             pass
 
     def close(self, code: bytes = b"\x03\xe8") -> None:
-        """Send a close frame (best effort) and close the socket."""
+        """Send a close frame (best effort) and close the socket.
+
+        Parameters
+        ----------
+        code : bytes
+            The close frame's payload (status 1000 by default).
+        """
         if self.closed:
             return
         self.closed = True
@@ -206,6 +279,14 @@ class Connection:
 
 def parse_head(head: bytes) -> tuple[str, dict[str, str]]:
     """The first line and the headers (names lower-cased) of an HTTP head.
+
+    Parameters
+    ----------
+    head : bytes
+
+    Returns
+    -------
+    (str, dict)
 
     Raises
     ------
@@ -232,6 +313,14 @@ def client_handshake(
     host: str, port: int, path: str, *, timeout_s: float
 ) -> tuple[Connection, float]:
     """Open ``ws://host:port/path``: connect, upgrade, check the accept key.
+
+    Parameters
+    ----------
+    host : str
+    port : int
+    path : str
+    timeout_s : float
+        For the connect and the upgrade together.
 
     Returns
     -------
@@ -273,6 +362,15 @@ def client_handshake(
 
 def server_handshake(conn: Connection, *, path: str, deadline: float) -> bool:
     """Answer a client's upgrade request for ``path`` (101), or refuse it (400/404).
+
+    Parameters
+    ----------
+    conn : Connection
+        Server side, just accepted.
+    path : str
+        The path served (``/event_source``).
+    deadline : float
+        ``time.monotonic()`` by which the request must have come.
 
     Returns
     -------

@@ -212,7 +212,17 @@ EXIF_IFD, USER_COMMENT = 0x8769, 0x9286
 def lkg_exif(layout: QuiltLayout) -> bytes:
     """An EXIF block (``Exif\\0\\0`` + big-endian TIFF) whose UserComment (type
     UNDEFINED, character code ``ASCII``) is :func:`lkg_metadata` as JSON: IFD0 holds only
-    the Exif IFD pointer, the Exif IFD only the comment."""
+    the Exif IFD pointer, the Exif IFD only the comment.
+
+    Parameters
+    ----------
+    layout : QuiltLayout
+
+    Returns
+    -------
+    bytes
+        What Pillow's ``save(..., exif=)`` takes for PNG (eXIf) and JPEG (APP1).
+    """
     import struct
 
     text = json.dumps(lkg_metadata(layout), separators=(",", ":")).encode("ascii")

@@ -48,7 +48,17 @@ class VideoCodec:
 
 
 def h264_fits(width: int, height: int) -> bool:
-    """Whether a ``width`` × ``height`` frame is within H.264 level 6.2."""
+    """Whether a ``width`` × ``height`` frame is within H.264 level 6.2.
+
+    Parameters
+    ----------
+    width, height : int
+        Frame size (pixels).
+
+    Returns
+    -------
+    bool
+    """
     mb_w, mb_h = math.ceil(width / 16), math.ceil(height / 16)
     side = math.sqrt(8 * H264_MAX_MACROBLOCKS)
     return mb_w * mb_h <= H264_MAX_MACROBLOCKS and max(mb_w, mb_h) <= side

@@ -188,7 +188,19 @@ class MockBridge:
         return self.events.address if self.events is not None else ""
 
     def emit(self, event: str, message: str = "", *, monitor: bool = False, **fields) -> None:
-        """Queue one event (sent in order from the emitter thread; none without events)."""
+        """Queue one event (sent in order from the emitter thread; none without events).
+
+        Parameters
+        ----------
+        event : str
+            Its name ("New Item Playing").
+        message : str
+            Its ``message`` field.
+        monitor : bool
+            A monitor event (to every subscriber, orchestration "").
+        **fields
+            Its other fields (typed as Bridge types them).
+        """
         if self.events is not None and event not in self.silence:
             self._emits.put((event, "" if monitor else self.token, message, fields))
 

@@ -102,6 +102,11 @@ class EventSource:
     def start(self) -> EventSource:
         """Listen on 127.0.0.1:``port`` and accept from a thread.
 
+        Returns
+        -------
+        EventSource
+            ``self``.
+
         Raises
         ------
         DeviceError
@@ -204,7 +209,17 @@ class EventSource:
                 return
 
     def subscribers(self, orchestration: str | None = None) -> int:
-        """How many clients are subscribed (to ``orchestration``, or to any)."""
+        """How many clients are subscribed.
+
+        Parameters
+        ----------
+        orchestration : str, optional
+            Only those subscribed to it (None: to any).
+
+        Returns
+        -------
+        int
+        """
         with self._lock:
             return sum(
                 s.orchestration is not None and orchestration in (None, s.orchestration)
@@ -213,6 +228,14 @@ class EventSource:
 
     def emit(self, event: str, orchestration: str, message: str = "", **fields) -> dict:
         """Send one event to the subscribers of ``orchestration`` ("": to every one).
+
+        Parameters
+        ----------
+        event : str
+        orchestration : str
+        message : str
+        **fields
+            The event's fields (see :func:`event_frame`).
 
         Returns
         -------
