@@ -34,6 +34,8 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import urlsplit
 
+import numpy as np
+
 from hol2lfd_qt.errors import DeviceError
 from hol2lfd_qt.lgp.bridge_events import BridgeEvent, BridgeEvents, events_url_for
 from hol2lfd_qt.lgp.interface import BaseDisplay, DisplayInfo, prepare_quilt
@@ -336,7 +338,9 @@ class BridgeDisplay(BaseDisplay):
             extra={"windowCoords": device.window_coords},
         )
 
-    def _quilt_file(self, quilt, layout: QuiltLayout | None) -> tuple[Path, QuiltLayout]:
+    def _quilt_file(
+        self, quilt, layout: QuiltLayout | None, encoding: str = "png"
+    ) -> tuple[Path, QuiltLayout]:
         prepared = prepare_quilt(quilt, layout, need_bytes=False)
         if prepared.path is not None:
             return prepared.path.resolve(), prepared.layout
@@ -345,7 +349,17 @@ class BridgeDisplay(BaseDisplay):
         from hol2lfd_qt.quilt.naming import quilt_filename
 
         path = Path(cache_dir()) / "bridge" / quilt_filename("hol2lfd", prepared.layout)
-        save_quilt(path, prepared.array, prepared.layout, {"sent_to": "bridge"})
+        if encoding == "png":
+            save_quilt(path, prepared.array, prepared.layout, {"sent_to": "bridge"})
+        elif encoding in ("libdeflate-1", "stored"):  # fast: no metadata, Bridge gets the call's
+            from hol2lfd_qt.io.png import write_png
+
+            write_png(path, np.ascontiguousarray(prepared.array), compress=encoding)
+        else:
+            raise DeviceError(
+                f"Bridge quilt encoding must be png, libdeflate-1 or stored, got {encoding!r}",
+                transport="bridge",
+            )
         return path.resolve(), prepared.layout
 
     def show(
@@ -355,6 +369,7 @@ class BridgeDisplay(BaseDisplay):
         *,
         confirm: bool = True,
         progress: Callable[[float], Any] | None = None,
+        encoding: str = "png",
     ) -> dict:
         """Cast one quilt: a fresh one-entry playlist, play it, delete the previous one.
 
@@ -374,13 +389,16 @@ class BridgeDisplay(BaseDisplay):
             Playing" naming this cast's playlist (then kept in ``shown``).
         progress : callable, optional
             ``progress(fraction)`` for Bridge's Progress events while it loads the quilt.
+        encoding : {"png", "libdeflate-1", "stored"}
+            How an array is written for Bridge: ``png`` (default) a full quilt file with
+            its metadata; the others a fast PNG without metadata (the live mode's).
 
         Raises
         ------
         DeviceError
             A call failed, or (``confirm``) Bridge did not report the cast playing in time.
         """
-        path, lay = self._quilt_file(quilt, layout)
+        path, lay = self._quilt_file(quilt, layout, encoding)
         after = self.events.mark() if self.events is not None else 0
         unsubscribe = None
         if progress is not None and self.events is not None:

@@ -191,12 +191,74 @@ def encode_png(quilt: np.ndarray, *, compress_level: int = 1) -> bytes:
     return buf.getvalue()
 
 
+#: How an array is encoded for a service: Pillow's PNG at zlib level 1 (the default, as
+#: before), libdeflate level 1 or stored (no compression) PNG from :mod:`hol2lfd_qt.io.png`,
+#: or an uncompressed 24-bit BMP (the raw pixels, which the service also reads).
+ENCODINGS = ("png", "libdeflate-1", "stored", "bmp")
+
+
+def encode_bmp(quilt: np.ndarray) -> bytes:
+    """An uncompressed 24-bit BMP of a uint8 (H, W, 3) array: the pixels as they are
+    (rows bottom-up, BGR, each row padded to 4 bytes), after a 54-byte header.
+
+    Parameters
+    ----------
+    quilt : numpy.ndarray
+        uint8 (H, W, 3), row 0 at the top.
+
+    Returns
+    -------
+    bytes
+    """
+    import struct
+
+    h, w, _ = quilt.shape
+    pad = (-3 * w) % 4
+    rows = np.zeros((h, 3 * w + pad), np.uint8)
+    rows[:, : 3 * w] = quilt[::-1, :, ::-1].reshape(h, 3 * w)
+    size = rows.size
+    header = b"BM" + struct.pack("<IHHI", 54 + size, 0, 0, 54)
+    header += struct.pack("<IiiHHIIiiII", 40, w, h, 1, 24, 0, size, 2835, 2835, 0, 0)
+    return header + rows.tobytes()
+
+
+def encode_quilt(quilt: np.ndarray, encoding: str = "png") -> bytes:
+    """Image file bytes of a uint8 (H, W, 3) array in one of :data:`ENCODINGS`.
+
+    Parameters
+    ----------
+    quilt : numpy.ndarray
+        uint8 (H, W, 3).
+    encoding : str
+        ``png`` (Pillow, zlib level 1), ``libdeflate-1``, ``stored`` or ``bmp``.
+
+    Returns
+    -------
+    bytes
+
+    Raises
+    ------
+    ParameterError
+        An unknown encoding.
+    """
+    if encoding == "png":
+        return encode_png(quilt)
+    if encoding == "bmp":
+        return encode_bmp(quilt)
+    if encoding in ("libdeflate-1", "stored"):
+        from hol2lfd_qt.io.png import encode_png as encode_png_fast
+
+        return encode_png_fast(np.ascontiguousarray(quilt), compress=encoding)
+    raise ParameterError(f"expected one of {ENCODINGS}, got {encoding!r}", field="encoding")
+
+
 def prepare_quilt(
     quilt: str | Path | np.ndarray,
     layout: QuiltLayout | None = None,
     *,
     need_bytes: bool = True,
     need_array: bool = False,
+    encoding: str = "png",
 ) -> PreparedQuilt:
     """Resolve a quilt argument into bytes + layout.
 
@@ -215,6 +277,8 @@ def prepare_quilt(
         Fill ``data`` (the file's bytes, or the array as PNG); else ``data`` is empty.
     need_array : bool
         For a file, also decode its pixels into ``array``.
+    encoding : str
+        How an array becomes bytes (:data:`ENCODINGS`; a file is sent as it is).
 
     Returns
     -------
@@ -258,4 +322,5 @@ def prepare_quilt(
             f"{layout.width}×{layout.height}",
             field="layout",
         )
-    return PreparedQuilt(encode_png(array) if need_bytes else b"", layout, None, array)
+    data = encode_quilt(array, encoding) if need_bytes else b""
+    return PreparedQuilt(data, layout, None, array)

@@ -485,7 +485,7 @@ class ServiceDisplay(BaseDisplay):
             extra={"windowCoords": device.window_coords, "devices": len(reply["devices"])},
         )
 
-    def show(self, quilt, layout: QuiltLayout | None = None) -> dict:
+    def show(self, quilt, layout: QuiltLayout | None = None, *, encoding: str = "png") -> dict:
         """Send the quilt file's bytes (``source: bindata``) with its settings: holoplay-core's
         ``{vx, vy, aspect}`` plus the documented ``vtotal``, as numbers.
 
@@ -495,13 +495,16 @@ class ServiceDisplay(BaseDisplay):
             A quilt file (its bytes are sent) or an array (sent as PNG).
         layout : QuiltLayout, optional
             Needed for an array, or a file without layout metadata or ``_qs`` name.
+        encoding : str
+            An array's encoding (:data:`~hol2lfd_qt.lgp.interface.ENCODINGS`): ``bmp``
+            sends the raw pixels (fastest), ``png`` (default) Pillow's level-1 PNG.
 
         Returns
         -------
         dict
             The service's reply.
         """
-        prepared = prepare_quilt(quilt, layout)
+        prepared = prepare_quilt(quilt, layout, encoding=encoding)
         lay = prepared.layout
         args = {
             "source": "bindata",

@@ -245,8 +245,52 @@ def fit_tile(
     return _fit_tile(view, layout, fit, mapping)
 
 
+#: Views of at least this many pixels are fitted one colour channel per thread (Pillow's
+#: resampling releases the GIL); smaller ones in the calling thread.
+PARALLEL_PIXELS = 512 * 512
+_POOL = None
+
+
+def _pool():
+    """The threads that fit colour channels (three at most), made on first use."""
+    global _POOL
+    if _POOL is None:
+        import os
+        from concurrent.futures import ThreadPoolExecutor
+
+        _POOL = ThreadPoolExecutor(
+            max_workers=max(1, min(3, os.cpu_count() or 1)), thread_name_prefix="fit_tile"
+        )
+    return _POOL
+
+
 def _fit_tile(view: np.ndarray, layout: QuiltLayout, fit: str, mapping: ToneMap) -> np.ndarray:
-    """Tone map, fit, clip one checked (H, W, C) view (no validation)."""
+    """Tone map, fit, clip one checked (H, W, C) view (no validation).
+
+    A large colour view is done one channel per thread: tone mapping and resampling are
+    per channel and per element, so the tile is the same to the bit as in one thread."""
+    tw, th = layout.tile_width, layout.tile_height
+    h, w, c = view.shape
+    aspect = layout.pixel_aspect
+    if c == 1 or h * w < PARALLEL_PIXELS:
+        tile = fit_view(mapping.apply(view), tw, th, fit=fit, pixel_aspect=aspect)
+    else:
+
+        def one(k: int) -> np.ndarray:
+            return fit_view(
+                mapping.apply(view[:, :, k : k + 1]), tw, th, fit=fit, pixel_aspect=aspect
+            )
+
+        tile = np.concatenate(list(_pool().map(one, range(c))), axis=2)
+    np.clip(tile, 0.0, 1.0, out=tile)
+    return tile
+
+
+def _fit_tile_serial(
+    view: np.ndarray, layout: QuiltLayout, fit: str, mapping: ToneMap
+) -> np.ndarray:
+    """:func:`_fit_tile` in the calling thread only (the reference its tests and the
+    benchmark compare with)."""
     tw, th = layout.tile_width, layout.tile_height
     tile = fit_view(mapping.apply(view), tw, th, fit=fit, pixel_aspect=layout.pixel_aspect)
     np.clip(tile, 0.0, 1.0, out=tile)
