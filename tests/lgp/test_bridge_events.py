@@ -92,6 +92,17 @@ def test_without_the_event_stream_casts_are_sent_unconfirmed(quilt, capsys):
     assert "note: not confirmed by Bridge (Bridge event stream ws://127.0.0.1:9" in err
 
 
+def test_another_bridges_stream_leaves_the_cast_unconfirmed_not_failed(quilt):
+    """A stream that reports nothing of our orchestration (another Bridge's, as a mock's
+    on a machine where a real Bridge holds port 9724) does not fail the cast."""
+    with MockBridge() as ours, MockBridge() as theirs:
+        with BridgeDisplay(ours.address, events=theirs.events_address) as lkg:
+            assert lkg.events is not None
+            lkg.show(quilt)
+            assert lkg.shown is None and "reported nothing of this cast" in lkg.events_error
+            assert ours.playing == lkg.playlist
+
+
 def test_displays_plugged_in_and_out_are_reported():
     changes = []
     got_both = threading.Event()

@@ -418,6 +418,18 @@ class BridgeDisplay(BaseDisplay):
         return reply
 
     def _confirm(self, name: str, after: int) -> None:
+        """Wait for "New Item Playing" naming ``name``. A stream that reported nothing of
+        this orchestration during the cast (within a second) is not this Bridge's (another
+        one on port 9724, or one that does not report): the cast stays unconfirmed."""
+        mine = self.events.wait_for(
+            lambda e: e.orchestration == self.orchestration and e.name.startswith("Playlist"),
+            after=after,
+            timeout_s=min(1.0, self.timeout_s),
+        )
+        if mine is None:
+            self.shown = None
+            self.events_error = f"the event stream {self.events.url} reported nothing of this cast"
+            return
         self.shown = self.events.wait_for(
             lambda e: e.name == "New Item Playing" and e.fields.get("playlist_name") == name,
             after=after,
