@@ -17,6 +17,7 @@ from hol2lfd_qt.lgp.bridge import BridgeDisplay
 from hol2lfd_qt.lgp.bridge_events import BridgeEvents, events_url_for, parse_event
 from hol2lfd_qt.lgp.mock import MockBridge
 from hol2lfd_qt.lgp.mock.events import event_frame
+from hol2lfd_qt.lgp.models import get_model, models
 from hol2lfd_qt.quilt import QuiltLayout, save_quilt
 
 LAYOUT = QuiltLayout(4, 3, 40, 36, quilt_aspect=0.75)
@@ -233,3 +234,20 @@ def test_fuzz_event_frames(raw):
 @given(raw=FRAMES)
 def test_fuzz_event_frames_long(raw):
     _frame_case(raw)
+
+
+@pytest.mark.parametrize("key", [m.key for m in models()])
+def test_every_mock_model_emits_its_events(quilt, key):
+    model = get_model(key)
+    with (
+        MockBridge(model=key) as mock,
+        BridgeDisplay(mock.address, events=mock.events_address) as lkg,
+    ):
+        lkg.show(quilt)
+        assert lkg.shown.fields["playlist_name"] == lkg.playlist
+        mock.plug()
+        plugged = lkg.events.wait_for(lambda e: e.name == "Monitor Connect", timeout_s=10)
+    cal = model.calibration
+    assert (plugged.fields["width"], plugged.fields["height"]) == (cal.screen_w, cal.screen_h)
+    assert plugged.fields["hw"] == model.hardware_version
+    assert plugged.fields["hw_long_name"] == model.name
