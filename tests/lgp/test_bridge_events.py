@@ -251,3 +251,33 @@ def test_every_mock_model_emits_its_events(quilt, key):
     assert (plugged.fields["width"], plugged.fields["height"]) == (cal.screen_w, cal.screen_h)
     assert plugged.fields["hw"] == model.hardware_version
     assert plugged.fields["hw_long_name"] == model.name
+
+
+def test_our_subscriber_reads_an_independent_websocket_server(vendor_modules):
+    """The `ws` package's server (an independent RFC 6455 implementation) plays the event
+    stream: our client subscribes, answers its ping, and reads a 100 kB frame (64-bit
+    length) and a fragmented one, in order, then sees the close."""
+    import os
+    import subprocess
+
+    from .conftest import NODE_DIR
+
+    proc = subprocess.Popen(
+        ["node", str(NODE_DIR / "ws_server.js")],
+        env={**os.environ, "H2L_NODE_MODULES": str(vendor_modules)},
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        port = json.loads(proc.stdout.readline())["port"]
+        events = BridgeEvents(f"ws://127.0.0.1:{port}/event_source", "orch-x", timeout_s=10)
+        assert events.wait_for(lambda e: e.name == "New Item Playing", timeout_s=20)
+        got = list(events.history)
+        rest = [json.loads(line) for line in proc.communicate(timeout=30)[0].splitlines()]
+    finally:
+        proc.kill()
+    assert [e.name for e in got] == ["Playlist Instance", "Playlist Insert", "New Item Playing"]
+    assert len(got[1].fields["uri"]) == 100_000
+    assert got[2].fields == {"index": 0, "playlist_name": "p1", "tag": ""}
+    assert {"subscribed": "orch-x"} in rest and {"pong": True} in rest
+    assert not events.alive and "closed by the peer" in events.error
