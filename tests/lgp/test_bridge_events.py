@@ -8,7 +8,7 @@ import threading
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from hol2lfd_qt.cli import main
@@ -281,3 +281,53 @@ def test_our_subscriber_reads_an_independent_websocket_server(vendor_modules):
     assert got[2].fields == {"index": 0, "playlist_name": "p1", "tag": ""}
     assert {"subscribed": "orch-x"} in rest and {"pong": True} in rest
     assert not events.alive and "closed by the peer" in events.error
+
+
+# ---- the mock's event source against clients that send garbage ---------------------
+
+CLIENT_BYTES = st.one_of(
+    st.binary(max_size=300),
+    st.binary(max_size=200).map(
+        lambda b: (
+            b"GET /event_source HTTP/1.1\r\nUpgrade: websocket\r\n"
+            b"Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n\r\n" + b
+        )
+    ),
+)
+
+
+@pytest.fixture(scope="module")
+def event_source():
+    from hol2lfd_qt.lgp.mock.events import EventSource
+
+    source = EventSource().start()
+    yield source
+    source.stop()
+
+
+def _garbage_client_case(source, data):
+    import socket
+
+    host, port = "127.0.0.1", int(source.address.split(":")[2].split("/")[0])
+    with socket.create_connection((host, port), timeout=5) as sock:
+        sock.sendall(data)
+        sock.shutdown(socket.SHUT_WR)
+        sock.settimeout(5)
+        while sock.recv(65536):  # the mock answers or closes; it never hangs or crashes
+            pass
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=CLIENT_BYTES)
+def test_fuzz_the_mock_event_source_with_garbage_clients(event_source, data):
+    _garbage_client_case(event_source, data)
+
+
+def test_the_mock_event_source_still_serves_after_garbage(event_source):
+    _garbage_client_case(event_source, b"\x88\x80garbage")
+    events = BridgeEvents(event_source.address, "o", timeout_s=5)
+    try:
+        event_source.emit("Playlist Instance", "o", name="p")
+        assert events.wait_for(lambda e: e.fields.get("name") == "p", timeout_s=10)
+    finally:
+        events.close()

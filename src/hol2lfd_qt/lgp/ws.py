@@ -375,11 +375,12 @@ def server_handshake(conn: Connection, *, path: str, deadline: float) -> bool:
     Returns
     -------
     bool
-        Whether the connection is now a WebSocket.
+        Whether the connection is now a WebSocket (if not, it is closed).
     """
     try:
         first, headers = parse_head(conn.read_head(deadline))
-    except WebSocketError:
+    except WebSocketError:  # closed, silent or not HTTP: hang up
+        _refuse(conn, "400 Bad Request")
         return False
     parts = first.split(" ")
     key = headers.get("sec-websocket-key", "")
@@ -396,6 +397,8 @@ def server_handshake(conn: Connection, *, path: str, deadline: float) -> bool:
     try:
         conn.sock.sendall(reply.encode("ascii"))
     except OSError:
+        conn.closed = True
+        conn.sock.close()
         return False
     return True
 
