@@ -17,11 +17,13 @@ globalThis.window = globalThis;
 const FIXED_WS = 'ws://localhost:9724/event_source';
 if (process.env.H2L_NO_WEBSOCKET !== '1') {
   const RealWebSocket = require(require.resolve('ws', { paths: [process.env.H2L_NODE_MODULES] }));
-  globalThis.WebSocket = class extends RealWebSocket {
+  class Redirected extends RealWebSocket {
     constructor(url, protocols, options) {
       super(url === FIXED_WS && process.env.H2L_BRIDGE_WS ? process.env.H2L_BRIDGE_WS : url, protocols, options);
     }
-  };
+  }
+  // defineProperty: Node 22's own global WebSocket is replaced too (the same class on every Node)
+  Object.defineProperty(globalThis, 'WebSocket', { value: Redirected, writable: true, configurable: true });
 } else {
   delete globalThis.WebSocket;
 }
