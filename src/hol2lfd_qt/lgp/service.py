@@ -30,6 +30,7 @@ from urllib.parse import urlsplit
 import numpy as np
 
 from hol2lfd_qt.errors import DeviceError
+from hol2lfd_qt.lgp.addresses import address_problem
 from hol2lfd_qt.lgp.interface import BaseDisplay, DisplayInfo, prepare_quilt
 from hol2lfd_qt.lgp.replies import ERROR_CODES, decode_reply, pick_service_device
 from hol2lfd_qt.quilt.layout import QuiltLayout
@@ -292,6 +293,11 @@ class ServiceDisplay(BaseDisplay):
             raise DeviceError(
                 f"ws_client must be 'nng' or 'raw', got {ws_client!r}", transport="service"
             )
+        problem = address_problem(self.address)
+        if problem:
+            raise DeviceError(
+                f"HoloPlay Service address {self.address!r:.80}: {problem}", transport="service"
+            )
         if ws_client == "raw" and self.address.startswith("ws://"):
             self._raw = _RawWebSocket(self.address, timeout_s=self.timeout_s)
         else:
@@ -312,23 +318,19 @@ class ServiceDisplay(BaseDisplay):
             transport="service",
         )
 
-    def _probe_tcp(self) -> None:
-        """For tcp:// and ws:// addresses: a plain TCP connect within the timeout, so that
-        "nothing listens" and "does not answer" are told apart quickly."""
-        parts = urlsplit(self.address)
-        if parts.scheme not in ("tcp", "ws") or not parts.hostname:
-            return
-        port = parts.port or 80
-        try:
-            socket.create_connection((parts.hostname, port), timeout=self.timeout_s).close()
-        except ConnectionRefusedError as err:
-            raise self._not_running(err) from err
-        except OSError as err:
-            raise DeviceError(
-                f"cannot connect to HoloPlay Service at {self.address} within "
-                f"{self.timeout_s:g} s: {err}",
-                transport="service",
-            ) from err
+    def _probe_tcp(self, deadline: float) -> None:
+        """For tcp:// and ws:// addresses: :func:`hol2lfd_qt.lgp.probe.probe_peer`."""
+        from hol2lfd_qt.lgp.probe import probe_peer
+
+        probe_peer(self.address, deadline, self.timeout_s, self._not_running, self._silent)
+
+    def _silent(self) -> DeviceError:
+        return DeviceError(
+            f"HoloPlay Service at {self.address} did not complete the connection "
+            f"within {self.timeout_s:g} s (something listens there but does not "
+            "speak the service's protocol)",
+            transport="service",
+        )
 
     def _connect_nng(self) -> None:
         """Dial without blocking and wait for a connected pipe up to ``timeout_s`` (a peer
@@ -337,7 +339,8 @@ class ServiceDisplay(BaseDisplay):
 
         if self.address.startswith("ipc://") and not Path(self.address[6:]).exists():
             raise self._not_running()
-        self._probe_tcp()
+        deadline = time.monotonic() + self.timeout_s
+        self._probe_tcp(deadline)
         ms = max(1, int(round(self.timeout_s * 1000)))
         sock = pynng.Req0(recv_timeout=ms, send_timeout=ms)
         sock.recv_max_size = 0
@@ -349,16 +352,10 @@ class ServiceDisplay(BaseDisplay):
             raise DeviceError(
                 f"cannot connect to HoloPlay Service at {self.address}: {err}", transport="service"
             ) from err
-        deadline = time.monotonic() + self.timeout_s
         while not sock.pipes:
             if time.monotonic() > deadline:
                 sock.close()
-                raise DeviceError(
-                    f"HoloPlay Service at {self.address} did not complete the connection "
-                    f"within {self.timeout_s:g} s (something listens there but does not "
-                    "speak the service's protocol)",
-                    transport="service",
-                )
+                raise self._silent()
             time.sleep(0.005)
         self._sock = sock
 
@@ -488,7 +485,7 @@ class ServiceDisplay(BaseDisplay):
             extra={"windowCoords": device.window_coords, "devices": len(reply["devices"])},
         )
 
-    def show(self, quilt, layout: QuiltLayout | None = None) -> dict:
+    def show(self, quilt, layout: QuiltLayout | None = None, *, encoding: str = "png") -> dict:
         """Send the quilt file's bytes (``source: bindata``) with its settings: holoplay-core's
         ``{vx, vy, aspect}`` plus the documented ``vtotal``, as numbers.
 
@@ -498,13 +495,16 @@ class ServiceDisplay(BaseDisplay):
             A quilt file (its bytes are sent) or an array (sent as PNG).
         layout : QuiltLayout, optional
             Needed for an array, or a file without layout metadata or ``_qs`` name.
+        encoding : str
+            An array's encoding (:data:`~hol2lfd_qt.lgp.interface.ENCODINGS`): ``bmp``
+            sends the raw pixels (fastest), ``png`` (default) Pillow's level-1 PNG.
 
         Returns
         -------
         dict
             The service's reply.
         """
-        prepared = prepare_quilt(quilt, layout)
+        prepared = prepare_quilt(quilt, layout, encoding=encoding)
         lay = prepared.layout
         args = {
             "source": "bindata",
