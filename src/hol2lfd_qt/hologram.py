@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hol2lfd_qt.errors import InvalidType, InvalidValue
+
 #: BCOM wavelengths (R, G, B) in metres.
 BCOM_WAVELENGTHS_M = (640e-9, 532e-9, 473e-9)
 
@@ -51,12 +53,12 @@ class Hologram:
     def __post_init__(self):
         f = self.field
         if not isinstance(f, np.ndarray):
-            raise TypeError("Hologram.field must be a numpy array")
+            raise InvalidType("Hologram.field must be a numpy array")
         if f.ndim == 2:
             f = f[:, :, None]
             object.__setattr__(self, "field", f)
         if f.ndim != 3:
-            raise ValueError(f"Hologram.field must have shape (H, W, C), got {f.shape}")
+            raise InvalidValue(f"Hologram.field must have shape (H, W, C), got {f.shape}")
         if f.dtype != np.complex64:
             object.__setattr__(self, "field", f.astype(np.complex64))
         pitch = self.pitch
@@ -64,15 +66,15 @@ class Hologram:
             pitch = (float(pitch), float(pitch))
         pitch = tuple(float(p) for p in pitch)
         if len(pitch) != 2 or not all(p > 0 and np.isfinite(p) for p in pitch):
-            raise ValueError(f"Hologram.pitch must be two positive numbers (m), got {self.pitch}")
+            raise InvalidValue(f"Hologram.pitch must be two positive numbers (m), got {self.pitch}")
         object.__setattr__(self, "pitch", pitch)
         wl = tuple(float(w) for w in np.atleast_1d(self.wavelengths))
         if len(wl) != self.field.shape[2]:
-            raise ValueError(
+            raise InvalidValue(
                 f"Hologram has {self.field.shape[2]} channel(s) but {len(wl)} wavelength(s)"
             )
         if not all(0 < w < 1e-4 for w in wl):
-            raise ValueError(f"Hologram.wavelengths must be in metres, got {wl}")
+            raise InvalidValue(f"Hologram.wavelengths must be in metres, got {wl}")
         object.__setattr__(self, "wavelengths", wl)
         object.__setattr__(self, "source", tuple(Path(s) for s in self.source))
 

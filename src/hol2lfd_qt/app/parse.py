@@ -213,9 +213,7 @@ def recipe_from_dict(
             device=device,
         )
     except PresetError as err:
-        raise PresetError(
-            str(err).split(": ", 1)[-1], path=path, field=join(where, err.field or "name")
-        ) from err
+        raise err.relabel(path=path, field=join(where, err.field or "name"), line=None) from err
 
 
 @dataclass(frozen=True)

@@ -341,7 +341,7 @@ def device_model(key: str, *, path: Path | None = None, field: str = "device"):
     try:
         return get_model(key)
     except ParameterError as err:
-        raise PresetError(str(err).split(": ", 1)[-1], path=path, field=field) from None
+        raise err.relabel(PresetError, path=path, field=field) from None
 
 
 def device_sweep_defaults(device: str | None) -> dict:
@@ -456,7 +456,7 @@ def sweep_from_table(sw, base: SweepParams | None, *, path, where: str = "sweep"
         return SweepParams.from_dict(d)
     except Hol2LFDError as err:
         fld = getattr(err, "field", None)
-        msg = str(err).split(": ", 1)[-1] if fld else str(err)
+        msg = err.reason if fld else str(err)
         raise PresetError(msg, path=path, field=join(where, fld) if fld else where) from err
 
 

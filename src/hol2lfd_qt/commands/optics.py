@@ -245,7 +245,7 @@ def recipe_from_args(args, *, single: bool = False):
         flag = _FLAGS.get(err.field or "")
         if flag is None:
             raise
-        raise ParameterError(str(err).split(": ", 1)[-1], field=flag) from err
+        raise err.relabel(ParameterError, field=flag) from err
     if "real" in table:  # explicit files: the hologram is named after its config
         recipe = recipe.replace(hologram_name=recipe.config.name)
     if getattr(args, "npy", False):

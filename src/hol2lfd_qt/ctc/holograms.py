@@ -327,7 +327,7 @@ def _config(path, t: dict) -> NRSHConfig:
     except PresetError:
         raise
     except Exception as err:  # NRSHConfig's own ConfigError, re-raised with this file
-        msg = str(err).split(": ", 1)[-1]
+        msg = getattr(err, "reason", None) or str(err)
         fld = getattr(err, "field", None) or "config"
         raise _err(path, f"config.{fld}", msg) from None
 

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hol2lfd_qt.errors import InvalidValue
 from hol2lfd_qt.progress import Progress, check
 
 #: (label, key) of the object sources
@@ -54,7 +55,7 @@ def example_object(kind: str, *, size_m: float, wavelength_m: float, cancel=None
         return points_from_layers(
             layers, width_m=1.4 * size_m, samples=32, source_pitch_m=pitch, rng=None
         )
-    raise ValueError(f"unknown example object {kind!r}")
+    raise InvalidValue(f"unknown example object {kind!r}")
 
 
 def load_object(path, cancel=None):

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hol2lfd_qt.errors import InputFileError, InvalidValue
 from hol2lfd_qt.io.atomic import write_bytes
 
 _SIG = b"\x89PNG\r\n\x1a\n"
@@ -130,7 +131,9 @@ def compressor(name: str):
     try:
         return COMPRESSORS[name]
     except KeyError:
-        raise ValueError(f"unknown compressor {name!r}; one of {', '.join(COMPRESSORS)}") from None
+        raise InvalidValue(
+            f"unknown compressor {name!r}; one of {', '.join(COMPRESSORS)}"
+        ) from None
 
 
 def _layout(a: np.ndarray) -> tuple[np.ndarray, int, int]:
@@ -364,7 +367,7 @@ def read_png(path: str | Path) -> np.ndarray:
     """
     data = Path(path).read_bytes()
     if data[:8] != _SIG:
-        raise ValueError(f"{path}: not a PNG file")
+        raise InputFileError("not a PNG file", path=path)
     pos, idat, hdr = 8, [], None
     while pos < len(data):
         (n,) = struct.unpack(">I", data[pos : pos + 4])
@@ -379,7 +382,7 @@ def read_png(path: str | Path) -> np.ndarray:
             break
     w, h, depth, ctype, _, _, interlace = hdr
     if interlace:
-        raise ValueError(f"{path}: interlaced PNG not supported")
+        raise InputFileError("interlaced PNG not supported", path=path)
     ch = {0: 1, 2: 3, 4: 2, 6: 4}[ctype]
     bpp = ch * depth // 8
     stride = w * bpp

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hol2lfd_qt.errors import InvalidValue
 from hol2lfd_qt.hologram import BCOM_WAVELENGTHS_M, Hologram
 
 
@@ -97,13 +98,13 @@ def layered_hologram(
         No layer, layers of different shapes, or a depth <= 0 m.
     """
     if not layers:
-        raise ValueError("layered_hologram needs at least one layer")
+        raise InvalidValue("layered_hologram needs at least one layer")
     shape = layers[0].mask.shape
     for lay in layers:
         if lay.mask.shape != shape or lay.amplitude.shape[:2] != shape:
-            raise ValueError("all layers must have the same (H, W) shape")
+            raise InvalidValue("all layers must have the same (H, W) shape")
         if lay.depth_m <= 0:
-            raise ValueError(f"layer depth must be > 0 m, got {lay.depth_m}")
+            raise InvalidValue(f"layer depth must be > 0 m, got {lay.depth_m}")
     h, w = shape
     ph, pw = pad * h, pad * w
     r0, c0 = (ph - h) // 2, (pw - w) // 2

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hol2lfd_qt.errors import InvalidValue
 from hol2lfd_qt.hologram import BCOM_WAVELENGTHS_M, Hologram
 
 #: Thesis geometry for dices4k: z = 1.7 mm at 4096 samples of 0.4 µm.
@@ -107,7 +108,7 @@ def point_cloud_hologram(
     (64, 64, 3)
     """
     if not points:
-        raise ValueError("point_cloud_hologram needs at least one point")
+        raise InvalidValue("point_cloud_hologram needs at least one point")
     h, w = shape
     x = (np.arange(w) - w / 2) * pitch_m
     y = (h / 2 - np.arange(h)) * pitch_m
@@ -119,7 +120,7 @@ def point_cloud_hologram(
         sin_max = lam / (2 * pitch_m)
         for p in points:
             if p.z <= 0:
-                raise ValueError(f"point depth must be > 0 m, got {p.z}")
+                raise InvalidValue(f"point depth must be > 0 m, got {p.z}")
             amp = np.atleast_1d(np.asarray(p.amplitude, dtype=np.complex128))
             a = amp[c] if amp.size > 1 else amp[0]
             rho2 = (xx - p.x) ** 2 + (yy - p.y) ** 2
