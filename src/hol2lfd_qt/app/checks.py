@@ -20,7 +20,8 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from hol2lfd_qt.errors import PresetError
+from hol2lfd_qt.errors import FileRefusedError, PresetError
+from hol2lfd_qt.io.readfile import read_limited
 
 #: Largest preset or job file read (bytes).
 MAX_DOCUMENT_BYTES = 4 * 1024 * 1024
@@ -54,15 +55,12 @@ def read_document(path: Path, *, what: str) -> dict:
         not valid TOML/JSON, nested deeper than :data:`MAX_DEPTH`, or not a table at the top.
     """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise PresetError(f"{what} not found", path=path)
     try:
-        size = path.stat().st_size
-        if size > MAX_DOCUMENT_BYTES:
-            raise PresetError(
-                f"{what} is {size} bytes; the limit is {MAX_DOCUMENT_BYTES} bytes", path=path
-            )
-        raw = path.read_bytes()
+        raw = read_limited(path, limit=MAX_DOCUMENT_BYTES, what=what)
+    except FileRefusedError as err:
+        raise err.relabel(PresetError, path=path) from None
     except OSError as err:
         raise PresetError(f"cannot read {what} ({err.strerror or err})", path=path) from err
     try:

@@ -31,11 +31,14 @@ from pathlib import Path
 
 from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.io.atomic import pid_alive
+from hol2lfd_qt.io.readfile import read_limited, require_regular
 
 PARTIAL = ".partial-"
 OLD = ".old-"
 #: The hidden record of the files a run made (in the target folder).
 RECORD = ".hol2lfd-files.json"
+#: Largest record read (bytes); a larger one is no record.
+MAX_RECORD_BYTES = 64 * 2**20
 #: Staging inside the target, when its parent folder is not writable (a mount point).
 INNER = ".hol2lfd-partial-"
 
@@ -148,7 +151,7 @@ def files_under(folder: Path) -> set[str]:
 
 def _sha256(path: Path) -> str:
     h = hashlib.sha256()
-    with open(path, "rb") as f:
+    with open(require_regular(path), "rb") as f:
         while b := f.read(1 << 22):
             h.update(b)
     return h.hexdigest()
@@ -195,7 +198,7 @@ def owned_files(folder: Path) -> set[str]:
         Relative POSIX paths.
     """
     try:
-        data = json.loads((folder / RECORD).read_text(encoding="utf-8"))
+        data = json.loads(read_limited(folder / RECORD, limit=MAX_RECORD_BYTES))
         entries = data["files"]
         if not isinstance(entries, dict):
             return set()

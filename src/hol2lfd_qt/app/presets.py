@@ -38,6 +38,7 @@ from pathlib import Path
 
 from hol2lfd_qt.app.parse import PRESET_FORMAT, Preset, file_exists, load_preset, preset_from_dict
 from hol2lfd_qt.app.specs import UNKNOWN, DatasetSpec, OutputSpec, QuiltSpec
+from hol2lfd_qt.io.readfile import require_regular
 
 __all__ = [
     "PRESET_FORMAT",
@@ -162,7 +163,7 @@ def sha256_file(path: str | Path, *, chunk: int = 1 << 22) -> str:
         64 lowercase hex digits.
     """
     h = hashlib.sha256()
-    with open(path, "rb") as f:
+    with open(require_regular(path), "rb") as f:
         while b := f.read(chunk):
             h.update(b)
     return h.hexdigest()

@@ -19,9 +19,12 @@ from pathlib import Path
 
 from hol2lfd_qt.app.presets import sha256_file
 from hol2lfd_qt.io.atomic import write_text
+from hol2lfd_qt.io.readfile import read_limited
 
 MANIFEST_NAME = "hol2lfd-manifest.json"
 MANIFEST_FORMAT = 1
+#: Largest manifest read (bytes); a larger one is unreadable (everything re-renders).
+MAX_MANIFEST_BYTES = 64 * 2**20
 
 
 @dataclass(frozen=True)
@@ -88,7 +91,7 @@ class Manifest:
         out_dir = Path(out_dir)
         p = out_dir / MANIFEST_NAME
         try:
-            data = json.loads(p.read_text(encoding="utf-8"))
+            data = json.loads(read_limited(p, limit=MAX_MANIFEST_BYTES, what="manifest"))
             if data.get("format") != MANIFEST_FORMAT:
                 data = None
         except (OSError, ValueError, AttributeError):

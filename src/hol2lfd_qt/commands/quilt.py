@@ -108,13 +108,14 @@ def _read_view(path: Path):
 
     import numpy as np
 
-    from hol2lfd_qt.errors import ParameterError
+    from hol2lfd_qt.errors import InputFileError, ParameterError
+    from hol2lfd_qt.io.readfile import load_npy
 
     if not path.is_file():
         raise ParameterError(f"{path}: view file not found", field="views")
     try:
         if path.suffix.lower() == ".npy":
-            return np.load(path, allow_pickle=False)
+            return load_npy(path)
         if path.suffix.lower() == ".png":
             from hol2lfd_qt.io.png import read_png
 
@@ -128,6 +129,8 @@ def _read_view(path: Path):
             if img.mode in ("I;16", "I;16B", "I;16L"):
                 return np.asarray(img, dtype=np.uint16)
             return np.asarray(img.convert("RGB" if img.mode not in ("L",) else "L"))
+    except InputFileError as err:  # says what is wrong with it, naming it
+        raise ParameterError(f"cannot read view: {err}", field="views") from None
     except (OSError, ValueError) as err:
         raise ParameterError(f"{path}: cannot read view: {err}", field="views") from err
 

@@ -16,9 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from hol2lfd_qt.errors import HologramFileError
+from hol2lfd_qt.errors import HologramFileError, InputFileError
 from hol2lfd_qt.hologram import Hologram
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.io.readfile import load_npy, require_regular
 
 SUFFIXES = (".exr", ".npy", ".npz", ".mat")
 _RATE_RE = re.compile(r"(\d+(?:(?:dot|\.)\d+)?)bpp", re.IGNORECASE)
@@ -107,6 +108,7 @@ def _from_mat(path: Path, variable: str | None) -> np.ndarray:
     import scipy.io
 
     try:
+        require_regular(path, what="MATLAB file")
         data = scipy.io.loadmat(str(path))
     except NotImplementedError:
         raise HologramFileError(
@@ -136,8 +138,12 @@ def _read_array(path: Path, variable: str | None) -> np.ndarray:
     suffix = path.suffix.lower()
     if suffix == ".npy":
         try:
-            return np.load(path, mmap_mode="r", allow_pickle=False)
-        except (OSError, ValueError) as err:
+            return load_npy(path, mmap_mode="r")
+        except InputFileError as err:  # what is wrong with it (not numpy's pickle text)
+            raise HologramFileError(
+                f"{path}: not a readable .npy file ({err.reason})", path
+            ) from None
+        except OSError as err:
             raise HologramFileError(f"{path}: not a readable .npy file ({err})", path) from None
     if suffix == ".npz":
         from hol2lfd_qt.ctc.quantise import load_quantised

@@ -19,6 +19,10 @@ from pathlib import Path
 
 from hol2lfd_qt.errors import ParameterError, PresetError
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.io.readfile import read_limited
+
+#: Largest CTC hologram file read (bytes).
+MAX_DOCUMENT_BYTES = 4 * 2**20
 
 FORMAT = 1
 KIND = "ctc-hologram"
@@ -509,7 +513,7 @@ def load_hologram(name_or_path: str | Path) -> CTCHologram:
             raise PresetError(f"unknown CTC hologram {str(name_or_path)!r} (known: {known})")
         p = cand
     try:
-        text = p.read_text(encoding="utf-8")
+        text = read_limited(p, limit=MAX_DOCUMENT_BYTES, what="CTC hologram file").decode()
     except FileNotFoundError:
         raise PresetError("file not found", path=p) from None
     except (OSError, UnicodeDecodeError) as err:

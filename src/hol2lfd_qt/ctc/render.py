@@ -22,6 +22,8 @@ from hol2lfd_qt.errors import ApertureOutOfBounds, HologramFileError, ParameterE
 from hol2lfd_qt.hologram import Hologram
 from hol2lfd_qt.io.naming import nrsh_name
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.io.readfile import read_limited
+from hol2lfd_qt.io.views import MAX_FILE_BYTES as MAX_VIEWS_BYTES
 from hol2lfd_qt.progress import CancelToken, Progress, check
 
 VIEWS_JSON = "ctc_views.json"
@@ -232,7 +234,7 @@ def read_clip(path: str | Path) -> tuple[float, float]:
     if p.is_dir():
         p = p / VIEWS_JSON
     try:
-        doc = json.loads(p.read_text(encoding="utf-8"))
+        doc = json.loads(read_limited(p, limit=MAX_VIEWS_BYTES, what="views.json"))
         lo, hi = (float(x) for x in doc["clip"])
     except FileNotFoundError:
         raise HologramFileError(f"{p}: file not found", p) from None

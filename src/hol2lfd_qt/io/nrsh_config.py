@@ -21,8 +21,9 @@ import warnings
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
-from hol2lfd_qt.errors import ConfigError
+from hol2lfd_qt.errors import ConfigError, FileRefusedError
 from hol2lfd_qt.io.atomic import write_text
+from hol2lfd_qt.io.readfile import read_limited
 
 METHODS = ("asm", "fresnel", "fourier-fresnel")
 
@@ -464,12 +465,9 @@ def load_config(path: str | Path) -> NRSHConfig:
     """
     path = Path(path)
     try:
-        size = path.stat().st_size
-        if size > MAX_CONFIG_BYTES:
-            raise ConfigError(
-                f"config is {size} bytes; the limit is {MAX_CONFIG_BYTES} bytes", path=path
-            )
-        data = path.read_bytes()
+        data = read_limited(path, limit=MAX_CONFIG_BYTES, what="config")
+    except FileRefusedError as err:
+        raise err.relabel(ConfigError, path=path) from None
     except FileNotFoundError:
         raise ConfigError("config file not found", path=path) from None
     except OSError as err:

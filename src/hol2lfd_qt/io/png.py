@@ -18,6 +18,7 @@ import numpy as np
 
 from hol2lfd_qt.errors import InputFileError, InvalidValue
 from hol2lfd_qt.io.atomic import write_bytes
+from hol2lfd_qt.io.readfile import read_limited
 
 _SIG = b"\x89PNG\r\n\x1a\n"
 
@@ -365,7 +366,7 @@ def read_png(path: str | Path) -> np.ndarray:
     ValueError
         When the file is not a PNG or is interlaced.
     """
-    data = Path(path).read_bytes()
+    data = read_limited(path, limit=None, what="PNG file")
     if data[:8] != _SIG:
         raise InputFileError("not a PNG file", path=path)
     pos, idat, hdr = 8, [], None

@@ -24,7 +24,8 @@ import math
 import re
 from pathlib import Path
 
-from hol2lfd_qt.errors import ConfigError
+from hol2lfd_qt.errors import ConfigError, FileRefusedError
+from hol2lfd_qt.io.readfile import read_limited, require_regular
 
 FORMAT = 1
 #: The largest views.json accepted (bytes), the most views, the deepest nesting.
@@ -54,7 +55,7 @@ def sha256_file(path: str | Path) -> str:
         64 lower-case hex digits.
     """
     h = hashlib.sha256()
-    with open(path, "rb") as fh:
+    with open(require_regular(path), "rb") as fh:
         for block in iter(lambda: fh.read(4 * 2**20), b""):
             h.update(block)
     return h.hexdigest()
@@ -236,12 +237,9 @@ def load_views_json(path: str | Path) -> dict:
     """
     path = Path(path)
     try:
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise ViewsFileError(
-                f"{size} bytes, more than the {MAX_FILE_BYTES} a views.json may have", path=path
-            )
-        text = path.read_bytes().decode("utf-8")
+        text = read_limited(path, limit=MAX_FILE_BYTES, what="views.json").decode("utf-8")
+    except FileRefusedError as err:
+        raise ViewsFileError(err.reason, path=path) from None
     except OSError as err:
         raise ViewsFileError(f"cannot read it ({err.strerror or err})", path=path) from err
     except UnicodeDecodeError as err:

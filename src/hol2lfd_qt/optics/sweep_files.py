@@ -17,6 +17,8 @@ import numpy as np
 
 from hol2lfd_qt.hologram import Hologram
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.io.readfile import read_limited
+from hol2lfd_qt.io.views import MAX_FILE_BYTES as MAX_VIEWS_BYTES
 from hol2lfd_qt.optics.params import SweepParams
 from hol2lfd_qt.optics.sweep_types import SweepResult, ViewResult, release_pages
 
@@ -274,7 +276,9 @@ def write_sweep(
     out = Path(out_dir)
     done = result.views_json
     if done is not None and done.parent.resolve() == out.resolve() and done.is_file():
-        with_npy = any(v.get("npy") for v in json.loads(done.read_text())["views"])
+        with_npy = any(
+            v.get("npy") for v in json.loads(read_limited(done, limit=MAX_VIEWS_BYTES))["views"]
+        )
         if with_npy == bool(npy) or not result.views:
             return done
     out.mkdir(parents=True, exist_ok=True)

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from hol2lfd_qt.errors import SHTError
+from hol2lfd_qt.io.readfile import require_regular
 from hol2lfd_qt.progress import CancelToken, Progress, ProgressGen, check, drive
 from hol2lfd_qt.sht import transform as tr
 from hol2lfd_qt.sht.field import SphericalField
@@ -482,7 +483,8 @@ def load_field_npz(path: str | Path, *, backend: str = tr.DEFAULT_BACKEND) -> Sp
     """
     path = Path(path)
     try:
-        with np.load(path) as z:
+        require_regular(path, what="spherical-field file")
+        with np.load(path, allow_pickle=False) as z:
             theta, phi, fld = z["theta"], z["phi"], z["field"]
             lmax = int(z["lmax"])
             lam, rad = float(z["wavelength_m"]), float(z["radius_m"])

@@ -17,6 +17,10 @@ from pathlib import Path
 import numpy as np
 
 from hol2lfd_qt.errors import SHTError
+from hol2lfd_qt.io.readfile import read_limited
+
+#: Largest point-cloud file read (bytes).
+MAX_OBJECT_BYTES = 256 * 2**20
 
 __all__ = [
     "PointCloud",
@@ -402,7 +406,7 @@ def load_points_csv(path: str | Path) -> PointCloud:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8-sig")
+        text = read_limited(path, limit=MAX_OBJECT_BYTES, what="object file").decode("utf-8-sig")
     except FileNotFoundError:
         raise SHTError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError) as err:
