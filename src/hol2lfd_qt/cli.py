@@ -61,11 +61,21 @@ def build_parser() -> argparse.ArgumentParser:
 _DEFAULT_SIGNALS = frozenset({"gui"})
 
 
+class Interrupted(KeyboardInterrupt):
+    """The :class:`KeyboardInterrupt` the CLI's signal handler raises.
+
+    A subclass on purpose: CPython marks an exact ``KeyboardInterrupt`` raised inside code
+    run by ``exec``/``eval`` of a string (dataclasses and named tuples build their methods
+    so, during imports) as unhandled, and ends the process by SIGINT at exit (status -2)
+    even after the CLI caught it and printed its line.
+    """
+
+
 class SignalCancel:
     """A cancel token set by SIGINT/SIGTERM (see the module docstring).
 
     ``cooperative`` is set by commands that check the token; for the others the first
-    signal raises :class:`KeyboardInterrupt` at once.
+    signal raises :class:`Interrupted` (a :class:`KeyboardInterrupt`) at once.
     """
 
     def __init__(self) -> None:
@@ -89,12 +99,17 @@ class SignalCancel:
         self.signals += 1
         self.token.cancel()
         if not self.cooperative or self.signals > 1:
-            raise KeyboardInterrupt(signal.Signals(signum).name)
+            raise Interrupted(signal.Signals(signum).name)
 
 
 @contextmanager
-def _signals_cancel(cancel: SignalCancel):
-    """Route SIGINT and SIGTERM to ``cancel`` while a command runs (main thread only)."""
+def _signals_cancel(cancel: SignalCancel, *, keep: bool = False):
+    """Route SIGINT and SIGTERM to ``cancel`` while a command runs (main thread only).
+
+    ``keep``: on the way out, ignore both signals instead of restoring the old handlers
+    (the program is ending; a late signal must not turn a finished run into a traceback
+    or a silent status 143).
+    """
     import threading
 
     if threading.current_thread() is not threading.main_thread():
@@ -103,6 +118,24 @@ def _signals_cancel(cancel: SignalCancel):
     old = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     for s in old:
         signal.signal(s, cancel.handle)
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, signal.SIG_IGN if keep else h)
+
+
+@contextmanager
+def _default_signals():
+    """The default handling of SIGINT and SIGTERM while the block runs (the ``gui``)."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     try:
         yield
     finally:
@@ -163,22 +196,34 @@ def _one_line(err: BaseException, limit: int = 2000) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Run ``hol2lfd`` with ``argv`` (default: the process's arguments).
 
+    SIGINT and SIGTERM are routed to the command's cancel token first thing, before the
+    command modules are imported, so a signal at any moment ends with one line and status
+    130 (see the module docstring). Run as the program (``argv`` None), the handlers stay
+    until the process exits and a signal after the command's end is ignored (the status
+    is the command's); called with ``argv``, the caller's handlers are restored.
+
     Returns
     -------
     int
         0 on success, 1 for a failure the command reports (or a bug), 2 for bad input,
         130 when cancelled.
     """
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if not getattr(args, "func", None):
-        parser.print_help()
-        return 0
-    args.cancel = SignalCancel()
-    if args.command in _DEFAULT_SIGNALS:
-        return _run(args)
-    with _signals_cancel(args.cancel):
-        return _run(args)
+    cancel = SignalCancel()
+    with _signals_cancel(cancel, keep=argv is None):
+        try:
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            if not getattr(args, "func", None):
+                parser.print_help()
+                return 0
+            args.cancel = cancel
+            if args.command in _DEFAULT_SIGNALS:
+                with _default_signals():
+                    return _run(args)
+            return _run(args)
+        except KeyboardInterrupt:  # before the command ran, or as it returned
+            print("hol2lfd: interrupted", file=sys.stderr)
+            return 130
 
 
 def gui_main() -> int:

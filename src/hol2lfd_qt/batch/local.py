@@ -14,11 +14,13 @@ queue and watch a shared event for cancellation (checked between FFT steps by th
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing as mp
 import os
 import queue as queue_mod
 import signal
 import sys
+import threading
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
@@ -114,15 +116,42 @@ def _die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
+#: The signals a worker holds back until its handlers are set.
+_HELD = frozenset({signal.SIGINT, signal.SIGTERM})
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """Block SIGINT and SIGTERM while the pool's workers are started (main thread).
+
+    A started process inherits the blocked set: a worker interrupted before its
+    initializer ran would print a KeyboardInterrupt traceback from its imports (a Ctrl-C
+    reaches the whole process group) or die of SIGTERM. Here they wait until the
+    worker's handlers are set (:func:`_pool_init`); in the parent, one that arrived
+    meanwhile is delivered when the block ends (the run is cancelled as usual).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
 def _pool_init(q, ev, fft_workers: int, parent: int) -> None:
     global _queue, _event
     _queue, _event = q, ev
     # Progress only: a worker that exits must not wait to flush it into a pipe that the
     # parent has stopped reading (an interrupted parent would wait for it for ever).
     q.cancel_join_thread()
-    # Ctrl-C reaches the whole process group: the parent cancels through ``ev``.
+    # Ctrl-C reaches the whole process group: the parent cancels through ``ev``. Both
+    # signals were blocked since the worker's start (:func:`_signals_held`): a SIGINT
+    # meanwhile is dropped with SIG_IGN, a SIGTERM is delivered to the handler now.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_sigterm)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _HELD)
     _die_with_parent(parent)
     # Divide the cores between the pool's processes instead of each FFT using all of them.
     os.environ.setdefault("HOL2LFD_FFT_WORKERS", str(fft_workers))
@@ -172,17 +201,18 @@ def run_local(
     workers = workers or default_workers(jobs)
     ctx = mp.get_context("spawn")
     q, ev = ctx.Queue(), ctx.Event()
-    pool = ProcessPoolExecutor(
-        max_workers=workers,
-        mp_context=ctx,
-        initializer=_pool_init,
-        initargs=(q, ev, _fft_share(workers), os.getpid()),
-    )
     owned = owned or {}
-    futures = {
-        pool.submit(_pool_run, job, str(out_dir), owned.get(job.name, ()), overwrite): job
-        for job in jobs
-    }
+    with _signals_held():  # the workers start (in submit) with SIGINT/SIGTERM blocked
+        pool = ProcessPoolExecutor(
+            max_workers=workers,
+            mp_context=ctx,
+            initializer=_pool_init,
+            initargs=(q, ev, _fft_share(workers), os.getpid()),
+        )
+        futures = {
+            pool.submit(_pool_run, job, str(out_dir), owned.get(job.name, ()), overwrite): job
+            for job in jobs
+        }
     pending = set(futures)
     finished = False
     try:
