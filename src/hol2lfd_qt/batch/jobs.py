@@ -187,17 +187,28 @@ def load_job_file(path: str | Path) -> list[Recipe]:
 
 
 def check_unique(jobs: list[Recipe], *, path=None) -> list[Recipe]:
-    """Raise :class:`PresetError` if two jobs share a name (they would share a folder)."""
-    seen: dict[str, str] = {}
+    """Raise :class:`PresetError` if two jobs share a name, or names that differ only in
+    case (they would share a folder; on a case-insensitive file system, macOS's and
+    Windows' default, ``a`` and ``A`` are one folder)."""
+    seen: dict[str, Recipe] = {}
     for j in jobs:
-        if j.name in seen:
+        first = seen.get(j.name.casefold())
+        if first is not None and first.name == j.name:
             raise PresetError(
-                f"two jobs are named {j.name!r} ({seen[j.name]} and {j.source}); "
+                f"two jobs are named {j.name!r} ({first.source} and {j.source}); "
                 "give one a different 'name'",
                 path=path,
                 field="name",
             )
-        seen[j.name] = j.source
+        if first is not None:
+            raise PresetError(
+                f"jobs {first.name!r} ({first.source}) and {j.name!r} ({j.source}) differ "
+                "only in case: on a case-insensitive file system they would share one "
+                "folder; give one a different 'name'",
+                path=path,
+                field="name",
+            )
+        seen[j.name.casefold()] = j
     return jobs
 
 

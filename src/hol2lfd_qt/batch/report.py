@@ -23,7 +23,12 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.io.readfile import read_limited
+
 REPORT_FORMAT = 1
+#: Largest existing report read to recognise it (bytes).
+MAX_REPORT_BYTES = 64 * 2**20
 STATES = ("pending", "running", "rendered", "skipped", "failed", "cancelled")
 
 
@@ -132,8 +137,47 @@ class BatchReport:
             "jobs": [j.to_dict() for j in self.jobs],
         }
 
+    @staticmethod
+    def check_target(path: str | Path, *, overwrite: bool = False) -> Path:
+        """Refuse, before a run, a ``--report FILE`` that would replace a user's file.
+
+        An existing batch report (a JSON document of this format) is replaced; any other
+        existing file only with ``overwrite``; a folder, a FIFO or a device never.
+
+        Raises
+        ------
+        ParameterError
+            Naming ``--report`` and the file.
+        """
+        path = Path(path)
+        if not path.exists() and not path.is_symlink():
+            return path
+        if not path.is_file():
+            raise ParameterError(f"{path}: exists and is not a regular file", field="--report")
+        if overwrite or _is_report(path):
+            return path
+        raise ParameterError(
+            f"{path}: exists and is not a batch report; give another file, or --overwrite "
+            "to replace it",
+            field="--report",
+        )
+
     def write(self, path: str | Path) -> Path:
         """Write the JSON report atomically."""
         from hol2lfd_qt.io.atomic import write_text
 
         return write_text(path, json.dumps(self.to_dict(), indent=2) + "\n")
+
+
+def _is_report(path: Path) -> bool:
+    """Whether ``path`` holds a batch report this program wrote (format, summary, jobs)."""
+    try:
+        doc = json.loads(read_limited(path, limit=MAX_REPORT_BYTES, what="report"))
+    except (OSError, ValueError, RecursionError):
+        return False
+    return (
+        isinstance(doc, dict)
+        and doc.get("format") == REPORT_FORMAT
+        and isinstance(doc.get("summary"), dict)
+        and isinstance(doc.get("jobs"), list)
+    )

@@ -58,7 +58,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--report",
         type=Path,
         default=None,
-        help="JSON report file (default: <out>/batch-report.json)",
+        help="JSON report file (default: <out>/batch-report.json); an existing file that "
+        "is not a batch report is refused before the run unless --overwrite",
     )
     p.add_argument("--preset", default=None, help="preset applied to folder scans")
     p.add_argument(
@@ -69,7 +70,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--overwrite",
         action="store_true",
         help="render into job folders that hold files this program did not make (those "
-        "files are kept unless a new output has the same name)",
+        "files are kept unless a new output has the same name), and replace a --report "
+        "file that is not a batch report",
     )
     p.add_argument(
         "--dry-run", action="store_true", help="list the jobs and exit without rendering"
@@ -109,6 +111,7 @@ def _drive(gen, bar, cancel):
 
 def cmd_batch(args) -> int:
     from hol2lfd_qt.batch import jobs_from_args, run_batch
+    from hol2lfd_qt.batch.report import BatchReport
     from hol2lfd_qt.errors import ParameterError
     from hol2lfd_qt.progress import CancelToken, TerminalBar
 
@@ -122,6 +125,9 @@ def cmd_batch(args) -> int:
                 f"z={j.sweep.distance_m:g} m, {j.sweep.engine} ({j.source})"
             )
         return 0
+    report_path = BatchReport.check_target(
+        args.report or Path(args.out) / "batch-report.json", overwrite=args.overwrite
+    )
     signals = getattr(args, "cancel", None)  # the CLI's SIGINT/SIGTERM token
     if signals is not None:
         signals.cooperative = True
@@ -140,7 +146,7 @@ def cmd_batch(args) -> int:
         report = _drive(gen, TerminalBar("batch"), cancel)
     finally:
         gen.close()  # after a second signal: stops the workers at once
-    path = report.write(args.report or Path(args.out) / "batch-report.json")
+    path = report.write(report_path)
     s = report.summary()
     rate = f", {s['views_per_s']:.2f} views/s" if s["views_per_s"] else ""
     print(

@@ -72,6 +72,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "-o", "--out", type=Path, help="output PNG, or a folder for the NRSH-named PNG (default: .)"
     )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the output PNG (and .npy) if it exists (default: refused before rendering)",
+    )
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser(
@@ -255,9 +260,34 @@ def recipe_from_args(args, *, single: bool = False):
     return recipe
 
 
+def _render_target(args, config, h, v, a, distance_m) -> Path:
+    """The PNG ``render`` writes; an existing one (or its .npy) is refused before the work
+    unless ``--overwrite``."""
+    from hol2lfd_qt.errors import ParameterError
+    from hol2lfd_qt.io.naming import nrsh_name
+
+    out = args.out if args.out is not None else Path(".")
+    if out.suffix.lower() != ".png":
+        prefix = str(config.extra.get("name_prefix", "") or "")
+        stem = nrsh_name(
+            config.name,
+            h_angle_deg=h,
+            v_angle_deg=v,
+            aperture=a,
+            distance_m=distance_m,
+            prefix=prefix,
+        )
+        out = out / f"{stem}.png"
+    targets = [out, out.with_suffix(".npy")] if args.npy else [out]
+    for t in targets:
+        if (t.exists() or t.is_symlink()) and not (args.overwrite and t.is_file()):
+            why = "use --overwrite to replace it" if t.is_file() else "not a regular file"
+            raise ParameterError(f"{t}: exists; {why}", field="--out")
+    return out
+
+
 def cmd_render(args) -> int:
     from hol2lfd_qt.app.pipeline import load_hologram
-    from hol2lfd_qt.io.naming import nrsh_name
     from hol2lfd_qt.optics.params import resolve_engine
     from hol2lfd_qt.optics.sweep import render_view, write_view
     from hol2lfd_qt.progress import TerminalBar
@@ -268,6 +298,7 @@ def cmd_render(args) -> int:
     v = args.v_angle if args.v_angle is not None else 0.0
     a = args.aperture if isinstance(args.aperture, tuple) else sw.aperture_deg
     engine = args.engine or (sw.engine if args.preset else "auto")
+    out = _render_target(args, config, h, v, a, sw.distance_m)
     holo = load_hologram(recipe)
     view = render_view(
         holo,
@@ -281,18 +312,6 @@ def cmd_render(args) -> int:
         float64_phase=sw.float64_phase,
         on_progress=TerminalBar("render"),
     )
-    out = args.out if args.out is not None else Path(".")
-    if out.suffix.lower() != ".png":
-        prefix = str(config.extra.get("name_prefix", "") or "")
-        stem = nrsh_name(
-            config.name,
-            h_angle_deg=h,
-            v_angle_deg=v,
-            aperture=a,
-            distance_m=sw.distance_m,
-            prefix=prefix,
-        )
-        out = out / f"{stem}.png"
     write_view(view, config, out, npy=args.npy)
     print(out)
     return 0
