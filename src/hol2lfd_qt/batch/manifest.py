@@ -71,6 +71,62 @@ def changed_fields(old: dict, new: dict) -> list[str]:
     return sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
 
 
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _safe_rel(f) -> bool:
+    """A relative POSIX path inside the output folder (no ``..``, not absolute)."""
+    if not isinstance(f, str) or not f or f.startswith("/") or "\\" in f or "\x00" in f:
+        return False
+    return all(part not in ("", ".", "..") for part in f.split("/"))
+
+
+def _output_ok(o) -> bool:
+    return (
+        isinstance(o, dict)
+        and set(o) == {"file", "bytes", "sha256"}
+        and _safe_rel(o["file"])
+        and _is_int(o["bytes"])
+        and isinstance(o["sha256"], str)
+    )
+
+
+def _job_ok(ent) -> bool:
+    return (
+        isinstance(ent, dict)
+        and isinstance(ent.get("key"), str)
+        and isinstance(ent.get("parameters", {}), dict)
+        and isinstance(ent.get("inputs"), dict)
+        and isinstance(ent.get("outputs"), list)
+        and all(_output_ok(o) for o in ent["outputs"])
+    )
+
+
+def _input_ok(ent) -> bool:
+    return (
+        isinstance(ent, dict)
+        and _is_int(ent.get("bytes"))
+        and _is_int(ent.get("mtime_ns"))
+        and isinstance(ent.get("sha256"), str)
+    )
+
+
+def _checked(data) -> dict | None:
+    """The manifest document with what is malformed left out: another format is no
+    manifest, a job or input entry of the wrong shape is as if absent (that job
+    re-renders, that file is hashed again); recorded outputs must lie inside the folder."""
+    if not isinstance(data, dict) or data.get("format") != MANIFEST_FORMAT:
+        return None
+    jobs, inputs = data.get("jobs"), data.get("inputs")
+    return {
+        "jobs": {k: v for k, v in jobs.items() if _job_ok(v)} if isinstance(jobs, dict) else {},
+        "inputs": (
+            {k: v for k, v in inputs.items() if _input_ok(v)} if isinstance(inputs, dict) else {}
+        ),
+    }
+
+
 class Manifest:
     """The manifest of one output folder (see the module docstring)."""
 
@@ -91,10 +147,8 @@ class Manifest:
         out_dir = Path(out_dir)
         p = out_dir / MANIFEST_NAME
         try:
-            data = json.loads(read_limited(p, limit=MAX_MANIFEST_BYTES, what="manifest"))
-            if data.get("format") != MANIFEST_FORMAT:
-                data = None
-        except (OSError, ValueError, AttributeError):
+            data = _checked(json.loads(read_limited(p, limit=MAX_MANIFEST_BYTES, what="manifest")))
+        except (OSError, ValueError, RecursionError):
             data = None
         return cls(out_dir, data)
 
