@@ -192,6 +192,37 @@ def _check_npy(tmp: Path, data: bytes) -> None:
     assert isinstance(a, np.ndarray) and a.dtype != object
 
 
+def _field_npz_bytes() -> bytes:
+    buf = io.BytesIO()
+    field = np.zeros((2, 3), np.complex128)
+    np.savez(buf, theta=np.zeros(2), phi=np.zeros(3), field=field, lmax=1, wavelength_m=6e-7, radius_m=1e-3)  # fmt: skip
+    return buf.getvalue()
+
+
+@st.composite
+def npz_edits(draw):
+    """The npz of a spherical field with 1-3 bytes flipped or a cut."""
+    b = bytearray(_field_npz_bytes())
+    if draw(st.booleans()):
+        b = b[: draw(st.integers(0, len(b) - 1))]
+    for _ in range(draw(st.integers(1, 3))):
+        if b:
+            b[draw(st.integers(0, len(b) - 1))] ^= 1 << draw(st.integers(0, 7))
+    return bytes(b)
+
+
+def _check_field_npz(tmp: Path, data: bytes) -> None:
+    from hol2lfd_qt.errors import SHTError
+    from hol2lfd_qt.sht.decode import load_field_npz
+
+    p = tmp / "f.npz"
+    p.write_bytes(data)
+    try:
+        load_field_npz(p)
+    except SHTError as err:
+        _names_the_file(err, p)
+
+
 # -- properties ----------------------------------------------------------------------------
 
 
@@ -249,6 +280,12 @@ def test_a_manifest_entry_pointing_outside_the_folder_is_ignored(batch_run):
     assert "a" not in Manifest.load(out).jobs and "b" in Manifest.load(out).jobs
 
 
+@settings(max_examples=FAST, **_COMMON)
+@given(data=npz_edits())
+def test_fuzz_spherical_field_npz(tmp_path_factory, data):
+    _check_field_npz(tmp_path_factory.getbasetemp(), data)
+
+
 # -- slow: 10,000 per loader ----------------------------------------------------------------
 
 
@@ -288,3 +325,10 @@ def test_fuzz_quilt_sidecar_slow(jpeg_quilt, data):
 @given(data=npy_edits())
 def test_fuzz_npy_slow(tmp_path_factory, data):
     _check_npy(tmp_path_factory.getbasetemp(), data)
+
+
+@pytest.mark.slow
+@settings(max_examples=SLOW, **_COMMON)
+@given(data=npz_edits())
+def test_fuzz_spherical_field_npz_slow(tmp_path_factory, data):
+    _check_field_npz(tmp_path_factory.getbasetemp(), data)

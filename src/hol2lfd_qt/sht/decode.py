@@ -18,6 +18,8 @@ moves to ``x' = x cos θ - z sin θ``, ``y' = y``.
 from __future__ import annotations
 
 import math
+import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -491,7 +493,7 @@ def load_field_npz(path: str | Path, *, backend: str = tr.DEFAULT_BACKEND) -> Sp
             kernel = str(z["kernel"]) if "kernel" in z else "exact"
     except FileNotFoundError:
         raise SHTError(f"{path}: no such file") from None
-    except (OSError, KeyError, ValueError) as err:
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as err:
         raise SHTError(f"{path}: not a spherical-field npz ({err})") from None
     if fld.shape != (lmax + 1, 2 * lmax + 1):
         raise SHTError(f"{path}: field shape {fld.shape} does not match lmax {lmax}")
