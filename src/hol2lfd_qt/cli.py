@@ -13,9 +13,12 @@ Errors (docs/user_guide.md and docs/batch.md describe what each command refuses)
   (in the cache folder), exit status 1.
 
 Signals: SIGINT and SIGTERM cancel the running command (``gui`` keeps the default
-handling). Commands that check ``args.cancel`` (sweep, demo, batch) stop between FFT
-steps and clean up; the others are interrupted at once (their temporary files are
-removed). A second signal interrupts at once. A cancelled command exits with status 130.
+handling). The handlers are installed first thing in :func:`main`, before the command
+modules (and numpy) are imported, so a signal at any moment, even while the parser is
+built, ends with one line and status 130. Commands that check ``args.cancel`` (sweep,
+demo, batch) stop between FFT steps and clean up; the others are interrupted at once
+(their temporary files are removed). A second signal interrupts at once. A cancelled
+command exits with status 130.
 """
 
 from __future__ import annotations
