@@ -23,13 +23,13 @@ command exits with status 130.
 
 from __future__ import annotations
 
-import argparse
-import importlib
+import contextlib
 import signal
 import sys
-import time
-import traceback
 from contextlib import contextmanager
+
+# argparse, importlib, traceback and time are imported where they are used: what this
+# module imports runs before main() can install the signal handlers (see main).
 
 #: Command groups, in the order they appear in ``--help``.
 COMMAND_MODULES = [
@@ -45,8 +45,12 @@ COMMAND_MODULES = [
 ]
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every command group registered."""
+def build_parser():
+    """The argument parser (:class:`argparse.ArgumentParser`) with every command group
+    registered."""
+    import argparse
+    import importlib
+
     parser = argparse.ArgumentParser(
         prog="hol2lfd",
         description="Render digital holograms (JPEG Pleno / BCOM) into light-field quilts "
@@ -82,11 +86,20 @@ class SignalCancel:
     """
 
     def __init__(self) -> None:
-        from hol2lfd_qt.progress import CancelToken
-
-        self.token = CancelToken()
+        self._token = None  # made on first use: main() installs the handlers before imports
         self.cooperative = False
         self.signals = 0
+
+    @property
+    def token(self):
+        """The :class:`~hol2lfd_qt.progress.CancelToken` the commands check."""
+        if self._token is None:
+            from hol2lfd_qt.progress import CancelToken
+
+            self._token = CancelToken()
+            if self.signals:  # a signal came before the token was made
+                self._token.cancel()
+        return self._token
 
     @property
     def cancelled(self) -> bool:
@@ -100,7 +113,8 @@ class SignalCancel:
 
     def handle(self, signum, frame) -> None:
         self.signals += 1
-        self.token.cancel()
+        if self._token is not None:  # else no command holds it yet: signals counts
+            self._token.cancel()
         if not self.cooperative or self.signals > 1:
             raise Interrupted(signal.Signals(signum).name)
 
@@ -109,9 +123,10 @@ class SignalCancel:
 def _signals_cancel(cancel: SignalCancel, *, keep: bool = False):
     """Route SIGINT and SIGTERM to ``cancel`` while a command runs (main thread only).
 
-    ``keep``: on the way out, ignore both signals instead of restoring the old handlers
-    (the program is ending; a late signal must not turn a finished run into a traceback
-    or a silent status 143).
+    ``keep``: on the way out, hand both signals to :func:`_late_signal` instead of
+    restoring the old handlers (the program is ending: a late signal must not turn a
+    finished run into a traceback or a silent status 143, nor be ignored by an exit that
+    waits on something).
     """
     import threading
 
@@ -125,7 +140,19 @@ def _signals_cancel(cancel: SignalCancel, *, keep: bool = False):
         yield
     finally:
         for s, h in old.items():
-            signal.signal(s, signal.SIG_IGN if keep else h)
+            signal.signal(s, _late_signal if keep else h)
+
+
+def _late_signal(signum, frame) -> None:
+    """A signal after the command's end, as the interpreter exits: one line, status 130,
+    at once (the command's files are complete or cleaned up already)."""
+    import os
+
+    with contextlib.suppress(Exception):
+        sys.stdout.flush()
+        sys.stderr.write("hol2lfd: interrupted\n")
+        sys.stderr.flush()
+    os._exit(130)
 
 
 @contextmanager
@@ -149,6 +176,8 @@ def _default_signals():
 def _save_traceback(command: str, err: BaseException) -> str:
     """Write the traceback of an unexpected error to the cache folder; its path."""
     import os
+    import time
+    import traceback
 
     from hol2lfd_qt.paths import cache_dir
 
@@ -201,9 +230,9 @@ def main(argv: list[str] | None = None) -> int:
 
     SIGINT and SIGTERM are routed to the command's cancel token first thing, before the
     command modules are imported, so a signal at any moment ends with one line and status
-    130 (see the module docstring). Run as the program (``argv`` None), the handlers stay
-    until the process exits and a signal after the command's end is ignored (the status
-    is the command's); called with ``argv``, the caller's handlers are restored.
+    130 (see the module docstring). Run as the program (``argv`` None), a signal after the
+    command's end still ends the process at once with one line and 130; called with
+    ``argv``, the caller's handlers are restored.
 
     Returns
     -------

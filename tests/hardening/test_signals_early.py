@@ -3,9 +3,10 @@
 The CLI installs its handlers first thing in ``main`` (before the command modules and
 numpy are imported). These tests send a signal after a delay that Hypothesis picks, counted
 from the moment the process was started (so it often lands in the imports, the parser,
-the reading of the input or the run itself), and check the end: status 130 and a last
-line saying the run was cancelled or interrupted, or, when the run was already over,
-status 0; never a traceback, never a silent death (143, -15).
+the reading of the input, the run itself or the interpreter's exit), and check the end:
+status 130 and a last line saying the run was cancelled or interrupted, or status 0 when
+the process had ended before the signal; never a traceback, never a silent death (143,
+-15).
 
 A signal can still arrive before the interpreter has run a line of ours (its own start
 up, a few tens of milliseconds): then what happens is Python's, not the program's. Such
@@ -121,7 +122,7 @@ def _check_end(handled, rc: int, out: str, err: str, delay_s: float) -> None:
     if handled is False:  # before the interpreter ran our main: only "it ended" is ours
         return
     assert "Traceback" not in err, where
-    if handled is None or rc == 0:  # over before the signal, or the signal after the end
+    if handled is None or rc == 0:  # ended before the signal, or finished before it was seen
         assert rc == 0, where
         return
     assert rc == 130, where
