@@ -117,3 +117,31 @@ def test_only_a_whole_report_counts_as_ours(tmp_path, text):
         BatchReport.check_target(p)
     p.write_text('{"format": 1, "summary": {"jobs": 0}, "jobs": []}')
     assert BatchReport.check_target(p) == p
+
+
+# -- --dashboard ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "address"),
+    [
+        (":8797", "127.0.0.1:8797"),  # Dask reads an empty host as every interface
+        ("127.0.0.1:8787", "127.0.0.1:8787"),
+        ("localhost:0", "localhost:0"),
+        ("[::1]:8787", "[::1]:8787"),
+        (None, None),
+    ],
+)
+def test_dashboard_address_empty_host_is_loopback(text, address):
+    from hol2lfd_qt.batch.dask_runner import dashboard_address
+
+    assert dashboard_address(text) == address
+
+
+@pytest.mark.parametrize("text", ["8787", "host:", "host:x", ":99999", ":-1", ""])
+def test_dashboard_address_refused_with_the_flag(text):
+    from hol2lfd_qt.batch.dask_runner import dashboard_address
+
+    with pytest.raises(ParameterError, match="expected HOST:PORT") as info:
+        dashboard_address(text)
+    assert info.value.field == "--dashboard"

@@ -42,6 +42,27 @@ def _dask_task(job, out_dir: str, queue_name: str, event_name: str, ours=(), ove
 LOOPBACK = "127.0.0.1"
 
 
+def dashboard_address(text: str | None) -> str | None:
+    """The dashboard's ``host:port`` from ``--dashboard``: an empty host is loopback (never
+    every interface, as Dask reads it); the port must be 0..65535.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``--dashboard`` and what was expected.
+    """
+    if text is None:
+        return None
+    host, sep, port = str(text).strip().rpartition(":")
+    if not sep or not port.isdigit() or not 0 <= int(port) <= 65535:
+        raise ParameterError(
+            f"expected HOST:PORT with a port 0..65535 (e.g. 127.0.0.1:8787), got {text!r}",
+            field="--dashboard",
+        )
+    host = host.strip("[]") or LOOPBACK
+    return f"[{host}]:{int(port)}" if ":" in host else f"{host}:{int(port)}"
+
+
 def open_client(
     scheduler: str,
     *,
@@ -92,7 +113,7 @@ def open_client(
                 processes=processes,
                 host=LOOPBACK,
                 protocol="tcp://",
-                dashboard_address=dashboard or f"{LOOPBACK}:0",
+                dashboard_address=dashboard_address(dashboard) or f"{LOOPBACK}:0",
                 scheduler_kwargs={"dashboard": dashboard is not None},
                 worker_dashboard_address=None,
                 silence_logs=logging.ERROR,
