@@ -15,6 +15,13 @@ from __future__ import annotations
 from pathlib import Path
 
 
+def _shown(field) -> str:
+    """A field name as the message shows it: a user's key with a newline or another
+    control character is escaped (the message stays one line)."""
+    text = str(field)
+    return text if text.isprintable() else text.encode("unicode_escape").decode("ascii")
+
+
 class Hol2LFDError(Exception):
     """Base class of every error this package raises on purpose (bad input, device...).
 
@@ -123,7 +130,7 @@ class ConfigError(Hol2LFDError):
         if self.path is not None:
             where.append(str(self.path) + (f":{self.line}" if self.line is not None else ""))
         if self.field is not None:
-            where.append(f"field '{self.field}'")
+            where.append(f"field '{_shown(self.field)}'")
         return f"{', '.join(where)}: {self.reason}" if where else str(self.reason)
 
 
@@ -149,7 +156,7 @@ class ParameterError(Hol2LFDError):
         self.field = field
 
     def __str__(self) -> str:
-        return f"{self.field}: {self.reason}" if self.field else str(self.reason)
+        return f"{_shown(self.field)}: {self.reason}" if self.field else str(self.reason)
 
 
 class InvalidValue(ParameterError, ValueError):

@@ -184,3 +184,11 @@ def test_a_domain_error_from_the_core_is_one_line_through_the_cli(monkeypatch):
     assert rc == 2
     assert err.getvalue().startswith("hol2lfd info: error: Hologram.pitch must be")
     assert err.getvalue().count("\n") == 1 and "internal error" not in err.getvalue()
+
+
+def test_a_field_with_a_newline_stays_on_one_line():
+    """Found by the slow CTC-file fuzzing: an unknown TOML key "\\n" named in the field."""
+    err = PresetError("unknown key", path="h.toml", field="config.\n")
+    assert str(err) == "h.toml, field 'config.\\n': unknown key"
+    assert str(ParameterError("x", field="a\tb")) == "a\\tb: x"
+    assert err.field == "config.\n"  # the attribute keeps the key as it is

@@ -332,3 +332,21 @@ def test_fuzz_npy_slow(tmp_path_factory, data):
 @given(data=npz_edits())
 def test_fuzz_spherical_field_npz_slow(tmp_path_factory, data):
     _check_field_npz(tmp_path_factory.getbasetemp(), data)
+
+
+# -- cases the slow run found ------------------------------------------------------------
+
+
+def test_found_an_unknown_key_with_a_newline(tmp_path):
+    doc = json.loads(json.dumps(CTC_BASE))
+    doc["config"]["\n"] = 1
+    _check_ctc(tmp_path, doc)
+
+
+@pytest.mark.parametrize("offset", [6, 7, 8, 9])
+def test_found_zip_flag_and_method_bits(tmp_path, offset):
+    """Bits of a member's flags (encrypted) or method (unsupported) flipped: zipfile raises
+    RuntimeError / NotImplementedError."""
+    b = bytearray(_field_npz_bytes())
+    b[offset] ^= 0x01 if offset in (6, 7) else 0x0F  # local header: flags at 6, method at 8
+    _check_field_npz(tmp_path, bytes(b))

@@ -495,6 +495,8 @@ def load_field_npz(path: str | Path, *, backend: str = tr.DEFAULT_BACKEND) -> Sp
         raise SHTError(f"{path}: no such file") from None
     except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as err:
         raise SHTError(f"{path}: not a spherical-field npz ({err})") from None
+    except (NotImplementedError, RuntimeError) as err:  # zipfile: damaged method/flag bits
+        raise SHTError(f"{path}: not a spherical-field npz ({err})") from None
     if fld.shape != (lmax + 1, 2 * lmax + 1):
         raise SHTError(f"{path}: field shape {fld.shape} does not match lmax {lmax}")
     coef = tr.analysis(fld, backend=backend)
