@@ -350,3 +350,13 @@ def test_found_zip_flag_and_method_bits(tmp_path, offset):
     b = bytearray(_field_npz_bytes())
     b[offset] ^= 0x01 if offset in (6, 7) else 0x0F  # local header: flags at 6, method at 8
     _check_field_npz(tmp_path, bytes(b))
+
+
+def test_found_an_integer_beyond_float_range(tmp_path):
+    """``wlen = 10**400`` (TOML integers are unbounded): math.isfinite raised OverflowError."""
+    doc = json.loads(json.dumps(CTC_BASE))
+    doc["config"]["wlen"] = 10**400
+    p = tmp_path / "h.toml"
+    p.write_text(tomli_w.dumps(doc), encoding="utf-8")
+    with pytest.raises(Hol2LFDError, match="config.wlen"):
+        load_hologram(p)

@@ -223,7 +223,12 @@ def _err(path, fld: str, msg: str) -> PresetError:
 
 
 def _is_num(v) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        return False
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:  # an integer beyond float's range (TOML allows 10**400)
+        return False
 
 
 def _numbers(path, fld, v, *, min_len=1) -> tuple[float, ...]:
