@@ -4,14 +4,18 @@ The compute packages (``io``, ``optics``, ``sht``, ``quilt``, ``lgp`` except
 ``lgp.window``, ``synth``, ``batch``) never import Qt; ``gui`` never does numerics.
 """
 
-from hol2lfd_qt.hologram import Hologram
-
 __all__ = ["Hologram", "__version__"]
 
 
 def __getattr__(name: str):
     """``__version__``: pyproject.toml's, from the package metadata (read on first use:
-    importlib.metadata costs tens of milliseconds, every worker process would pay it)."""
+    importlib.metadata costs tens of milliseconds, every worker process would pay it).
+    ``Hologram`` (and numpy with it) is imported on first use, not with the package: the
+    CLI installs its signal handlers before any heavy import (cli.main)."""
+    if name == "Hologram":
+        from hol2lfd_qt.hologram import Hologram
+
+        return Hologram
     if name != "__version__":
         raise AttributeError(f"module 'hol2lfd_qt' has no attribute {name!r}")
     from importlib.metadata import PackageNotFoundError, version

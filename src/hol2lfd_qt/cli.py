@@ -13,23 +13,23 @@ Errors (docs/user_guide.md and docs/batch.md describe what each command refuses)
   (in the cache folder), exit status 1.
 
 Signals: SIGINT and SIGTERM cancel the running command (``gui`` keeps the default
-handling). Commands that check ``args.cancel`` (sweep, demo, batch) stop between FFT
-steps and clean up; the others are interrupted at once (their temporary files are
-removed). A second signal interrupts at once. A cancelled command exits with status 130.
+handling). The handlers are installed first thing in :func:`main`, before the command
+modules (and numpy) are imported, so a signal at any moment, even while the parser is
+built, ends with one line and status 130. Commands that check ``args.cancel`` (sweep,
+demo, batch) stop between FFT steps and clean up; the others are interrupted at once
+(their temporary files are removed). A second signal interrupts at once. A cancelled
+command exits with status 130.
 """
 
 from __future__ import annotations
 
-import argparse
-import importlib
-import re
+import contextlib
 import signal
 import sys
-import time
-import traceback
 from contextlib import contextmanager
 
-import hol2lfd_qt
+# argparse, importlib, traceback and time are imported where they are used: what this
+# module imports runs before main() can install the signal handlers (see main).
 
 #: Command groups, in the order they appear in ``--help``.
 COMMAND_MODULES = [
@@ -47,19 +47,24 @@ COMMAND_MODULES = [
 ]
 
 
-class _Version(argparse.Action):
-    """``--version``: the package metadata's version, read only when asked for."""
+def build_parser():
+    """The argument parser (:class:`argparse.ArgumentParser`) with every command group
+    registered."""
+    import argparse
+    import importlib
 
-    def __init__(self, option_strings, dest=argparse.SUPPRESS, **kw):
-        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kw)
+    import hol2lfd_qt
 
-    def __call__(self, parser, namespace, values, option_string=None):
-        print(f"{parser.prog} {hol2lfd_qt.__version__}")
-        parser.exit()
+    class _Version(argparse.Action):
+        """``--version``: the package metadata's version, read only when asked for."""
 
+        def __init__(self, option_strings, dest=argparse.SUPPRESS, **kw):
+            super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kw)
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every command group registered."""
+        def __call__(self, parser, namespace, values, option_string=None):
+            print(f"{parser.prog} {hol2lfd_qt.__version__}")
+            parser.exit()
+
     parser = argparse.ArgumentParser(
         prog="hol2lfd",
         description="Render digital holograms (JPEG Pleno / BCOM) into light-field quilts "
@@ -77,19 +82,38 @@ def build_parser() -> argparse.ArgumentParser:
 _DEFAULT_SIGNALS = frozenset({"gui"})
 
 
+class Interrupted(KeyboardInterrupt):
+    """The :class:`KeyboardInterrupt` the CLI's signal handler raises.
+
+    A subclass on purpose: CPython marks an exact ``KeyboardInterrupt`` raised inside code
+    run by ``exec``/``eval`` of a string (dataclasses and named tuples build their methods
+    so, during imports) as unhandled, and ends the process by SIGINT at exit (status -2)
+    even after the CLI caught it and printed its line.
+    """
+
+
 class SignalCancel:
     """A cancel token set by SIGINT/SIGTERM (see the module docstring).
 
     ``cooperative`` is set by commands that check the token; for the others the first
-    signal raises :class:`KeyboardInterrupt` at once.
+    signal raises :class:`Interrupted` (a :class:`KeyboardInterrupt`) at once.
     """
 
     def __init__(self) -> None:
-        from hol2lfd_qt.progress import CancelToken
-
-        self.token = CancelToken()
+        self._token = None  # made on first use: main() installs the handlers before imports
         self.cooperative = False
         self.signals = 0
+
+    @property
+    def token(self):
+        """The :class:`~hol2lfd_qt.progress.CancelToken` the commands check."""
+        if self._token is None:
+            from hol2lfd_qt.progress import CancelToken
+
+            self._token = CancelToken()
+            if self.signals:  # a signal came before the token was made
+                self._token.cancel()
+        return self._token
 
     @property
     def cancelled(self) -> bool:
@@ -103,14 +127,21 @@ class SignalCancel:
 
     def handle(self, signum, frame) -> None:
         self.signals += 1
-        self.token.cancel()
+        if self._token is not None:  # else no command holds it yet: signals counts
+            self._token.cancel()
         if not self.cooperative or self.signals > 1:
-            raise KeyboardInterrupt(signal.Signals(signum).name)
+            raise Interrupted(signal.Signals(signum).name)
 
 
 @contextmanager
-def _signals_cancel(cancel: SignalCancel):
-    """Route SIGINT and SIGTERM to ``cancel`` while a command runs (main thread only)."""
+def _signals_cancel(cancel: SignalCancel, *, keep: bool = False):
+    """Route SIGINT and SIGTERM to ``cancel`` while a command runs (main thread only).
+
+    ``keep``: on the way out, hand both signals to :func:`_late_signal` instead of
+    restoring the old handlers (the program is ending: a late signal must not turn a
+    finished run into a traceback or a silent status 143, nor be ignored by an exit that
+    waits on something).
+    """
     import threading
 
     if threading.current_thread() is not threading.main_thread():
@@ -123,12 +154,44 @@ def _signals_cancel(cancel: SignalCancel):
         yield
     finally:
         for s, h in old.items():
+            signal.signal(s, _late_signal if keep else h)
+
+
+def _late_signal(signum, frame) -> None:
+    """A signal after the command's end, as the interpreter exits: one line, status 130,
+    at once (the command's files are complete or cleaned up already)."""
+    import os
+
+    with contextlib.suppress(Exception):
+        sys.stdout.flush()
+        sys.stderr.write("hol2lfd: interrupted\n")
+        sys.stderr.flush()
+    os._exit(130)
+
+
+@contextmanager
+def _default_signals():
+    """The default handling of SIGINT and SIGTERM while the block runs (the ``gui``)."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        yield
+    finally:
+        for s, h in old.items():
             signal.signal(s, h)
 
 
 def _save_traceback(command: str, err: BaseException) -> str:
     """Write the traceback of an unexpected error to the cache folder; its path."""
     import os
+    import time
+    import traceback
 
     from hol2lfd_qt.paths import cache_dir
 
@@ -172,6 +235,8 @@ def _run(args) -> int:
 
 
 def _one_line(err: BaseException, limit: int = 2000) -> str:
+    import re
+
     text = re.sub(r"\s+", " ", str(err)).strip() or type(err).__name__
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
@@ -179,22 +244,34 @@ def _one_line(err: BaseException, limit: int = 2000) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Run ``hol2lfd`` with ``argv`` (default: the process's arguments).
 
+    SIGINT and SIGTERM are routed to the command's cancel token first thing, before the
+    command modules are imported, so a signal at any moment ends with one line and status
+    130 (see the module docstring). Run as the program (``argv`` None), a signal after the
+    command's end still ends the process at once with one line and 130; called with
+    ``argv``, the caller's handlers are restored.
+
     Returns
     -------
     int
         0 on success, 1 for a failure the command reports (or a bug), 2 for bad input,
         130 when cancelled.
     """
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if not getattr(args, "func", None):
-        parser.print_help()
-        return 0
-    args.cancel = SignalCancel()
-    if args.command in _DEFAULT_SIGNALS:
-        return _run(args)
-    with _signals_cancel(args.cancel):
-        return _run(args)
+    cancel = SignalCancel()
+    with _signals_cancel(cancel, keep=argv is None):
+        try:
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            if not getattr(args, "func", None):
+                parser.print_help()
+                return 0
+            args.cancel = cancel
+            if args.command in _DEFAULT_SIGNALS:
+                with _default_signals():
+                    return _run(args)
+            return _run(args)
+        except KeyboardInterrupt:  # before the command ran, or as it returned
+            print("hol2lfd: interrupted", file=sys.stderr)
+            return 130
 
 
 def gui_main() -> int:

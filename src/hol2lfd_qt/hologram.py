@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hol2lfd_qt.errors import InvalidType, InvalidValue
+
 #: BCOM wavelengths (R, G, B) in metres.
 BCOM_WAVELENGTHS_M = (640e-9, 532e-9, 473e-9)
 
@@ -66,14 +68,16 @@ class Hologram:
     def __post_init__(self):
         f = self.field
         if not isinstance(f, np.ndarray):
-            raise TypeError("Hologram.field must be a numpy array")
+            raise InvalidType("Hologram.field must be a numpy array")
         if f.ndim == 2:
             f = f[:, :, None]
             object.__setattr__(self, "field", f)
         if f.ndim != 3:
-            raise ValueError(f"Hologram.field must have shape (H, W, C), got {f.shape}")
+            raise InvalidValue(f"Hologram.field must have shape (H, W, C), got {f.shape}")
         if self.kind not in KINDS:
-            raise ValueError(f"Hologram.kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
+            raise InvalidValue(
+                f"Hologram.kind must be one of {', '.join(KINDS)}, got {self.kind!r}"
+            )
         object.__setattr__(self, "field", _as_kind(f, self.kind))
         object.__setattr__(self, "family", str(self.family))
         pitch = self.pitch
@@ -81,15 +85,15 @@ class Hologram:
             pitch = (float(pitch), float(pitch))
         pitch = tuple(float(p) for p in pitch)
         if len(pitch) != 2 or not all(p > 0 and np.isfinite(p) for p in pitch):
-            raise ValueError(f"Hologram.pitch must be two positive numbers (m), got {self.pitch}")
+            raise InvalidValue(f"Hologram.pitch must be two positive numbers (m), got {self.pitch}")
         object.__setattr__(self, "pitch", pitch)
         wl = tuple(float(w) for w in np.atleast_1d(self.wavelengths))
         if len(wl) != self.field.shape[2]:
-            raise ValueError(
+            raise InvalidValue(
                 f"Hologram has {self.field.shape[2]} channel(s) but {len(wl)} wavelength(s)"
             )
         if not all(0 < w < 1e-4 for w in wl):
-            raise ValueError(f"Hologram.wavelengths must be in metres, got {wl}")
+            raise InvalidValue(f"Hologram.wavelengths must be in metres, got {wl}")
         object.__setattr__(self, "wavelengths", wl)
         object.__setattr__(self, "source", tuple(Path(s) for s in self.source))
 
@@ -182,7 +186,7 @@ def _as_kind(f: np.ndarray, kind: str) -> np.ndarray:
     if kind == "complex":
         return f if f.dtype == np.complex64 else f.astype(np.complex64)
     if np.iscomplexobj(f):
-        raise ValueError(f"a {kind} hologram cannot hold complex values ({f.dtype})")
+        raise InvalidValue(f"a {kind} hologram cannot hold complex values ({f.dtype})")
     if kind == "binary":
         return f if f.dtype == np.bool_ else f != 0
     return f if f.dtype in _REAL_DTYPES else f.astype(np.float64)

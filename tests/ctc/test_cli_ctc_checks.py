@@ -115,7 +115,7 @@ def test_a_later_file_that_fails_leaves_what_was_rated(tiny, two, tmp_path, caps
     out, csv_out = tmp_path / "m.json", tmp_path / "m.csv"
     assert _compare(tiny, [*two, nan], "--json", out, "--csv", csv_out) == 2
     err = capsys.readouterr().err.strip()
-    assert f"{nan}: non-finite values (NaN or Inf)" in err and "\n" not in err
+    assert f"{nan}: " in err and "non-finite values (NaN" in err and "\n" not in err
     assert "the 2 decoded file(s) rated before it are written (--csv, --json)" in err
     doc = json.loads(out.read_text())
     assert [d["label"] for d in doc["decoded"]] == [t.name for t in two]

@@ -273,16 +273,19 @@ def test_damaged_npy_says_what_is_wrong(tmp_path):
     p.write_bytes(data[: len(data) - 10])
     with pytest.raises(
         HologramFileError,
-        match=r"h.npy: not a readable .npy file \(cut short: \d+ bytes, its header needs",
+        match=r"h.npy: not a readable .npy file \(truncated: the header announces",
     ):
         open_source(p)
     p.write_bytes(b"\x93NUMPY\x01\x00" + data[8:20] + b"{{{" + data[23:])
     with pytest.raises(
-        HologramFileError, match=r"h.npy: not a readable .npy file \(the .npy header is damaged"
+        HologramFileError, match=r"h.npy: not a readable .npy file \(damaged .npy header"
     ):
         open_source(p)
     p.write_bytes(b"PK" + data[2:])
-    with pytest.raises(HologramFileError, match=r"h.npy: not a readable .npy file \(no NPY magic"):
+    with pytest.raises(
+        HologramFileError,
+        match=r"h.npy: not a readable .npy file \(not a .npy file: it starts with",
+    ):
         open_source(p)
 
 

@@ -224,22 +224,25 @@ def recipe_from_dict(
         raise PresetError(
             "a single colour needs an RGB config", path=path, field=join(where, "colour")
         )
-    return Recipe(
-        name=name,
-        config=config,
-        sweep=sweep,
-        real=real,
-        imag=imag,
-        quilt=quilt,
-        output=output,
-        colour=colour,
-        hologram_name=holo_name,
-        dataset=dataset,
-        source=f"{path or '<dict>'}" + (f":{where}" if where else ""),
-        path=path if base is None or "dataset" in d or real is not None else base.path,
-        device=device,
-        **single,
-    )
+    try:
+        return Recipe(
+            name=name,
+            config=config,
+            sweep=sweep,
+            real=real,
+            imag=imag,
+            quilt=quilt,
+            output=output,
+            colour=colour,
+            hologram_name=holo_name,
+            dataset=dataset,
+            source=f"{path or '<dict>'}" + (f":{where}" if where else ""),
+            path=path if base is None or "dataset" in d or real is not None else base.path,
+            device=device,
+            **single,
+        )
+    except PresetError as err:
+        raise err.relabel(path=path, field=join(where, err.field or "name"), line=None) from err
 
 
 @dataclass(frozen=True)

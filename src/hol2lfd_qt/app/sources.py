@@ -184,7 +184,7 @@ def check_source_text(key: str, value, *, path, field: str) -> str:
         try:
             return check_family(value, field=field)
         except ParameterError as err:
-            raise PresetError(str(err).split(": ", 1)[-1], path=path, field=field) from None
+            raise err.relabel(PresetError, path=path, field=field) from None
     if value and not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*", value):
         raise PresetError(
             f"expected a variable name such as CGH.Hol, got {value!r:.60}", path=path, field=field

@@ -21,6 +21,7 @@ import numpy as np
 from hol2lfd_qt.errors import HologramFileError
 from hol2lfd_qt.hologram import Hologram
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.io.readfile import require_regular
 
 SUFFIXES = (".exr", ".npy", ".npz", ".mat")
 _RATE_RE = re.compile(r"(\d+(?:(?:dot|\.)\d+)?)bpp", re.IGNORECASE)
@@ -111,6 +112,7 @@ def _from_mat(path: Path, variable: str | None) -> np.ndarray:
     from hol2lfd_qt.io.mat import read_variable
     from hol2lfd_qt.io.source_mat import open_mat
 
+    require_regular(path, what="MATLAB file")
     return read_variable(path, open_mat(path, variable)["variable"])
 
 

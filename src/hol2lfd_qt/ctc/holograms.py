@@ -19,6 +19,10 @@ from pathlib import Path
 
 from hol2lfd_qt.errors import ParameterError, PresetError
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.io.readfile import read_limited
+
+#: Largest CTC hologram file read (bytes).
+MAX_DOCUMENT_BYTES = 4 * 2**20
 
 FORMAT = 1
 KIND = "ctc-hologram"
@@ -219,7 +223,12 @@ def _err(path, fld: str, msg: str) -> PresetError:
 
 
 def _is_num(v) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        return False
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:  # an integer beyond float's range (TOML allows 10**400)
+        return False
 
 
 def _numbers(path, fld, v, *, min_len=1) -> tuple[float, ...]:
@@ -327,7 +336,7 @@ def _config(path, t: dict) -> NRSHConfig:
     except PresetError:
         raise
     except Exception as err:  # NRSHConfig's own ConfigError, re-raised with this file
-        msg = str(err).split(": ", 1)[-1]
+        msg = getattr(err, "reason", None) or str(err)
         fld = getattr(err, "field", None) or "config"
         raise _err(path, f"config.{fld}", msg) from None
 
@@ -509,7 +518,7 @@ def load_hologram(name_or_path: str | Path) -> CTCHologram:
             raise PresetError(f"unknown CTC hologram {str(name_or_path)!r} (known: {known})")
         p = cand
     try:
-        text = p.read_text(encoding="utf-8")
+        text = read_limited(p, limit=MAX_DOCUMENT_BYTES, what="CTC hologram file").decode()
     except FileNotFoundError:
         raise PresetError("file not found", path=p) from None
     except (OSError, UnicodeDecodeError) as err:

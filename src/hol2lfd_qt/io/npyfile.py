@@ -12,7 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hol2lfd_qt.errors import HologramFileError
+from hol2lfd_qt.errors import HologramFileError, InputFileError
+from hol2lfd_qt.io.readfile import load_npy
 
 #: The variable name of a ``.npy`` file's single array.
 NPY_VARIABLE = "array"
@@ -66,45 +67,15 @@ def npy_arrays(path: str | Path) -> dict[str, tuple[tuple[int, ...], str]]:
     return out
 
 
-def _npy_problem(path: Path) -> str | None:
-    """What is wrong with a .npy file's header, in words (None when it looks right)."""
-    fmt = np.lib.format
-    try:
-        with open(path, "rb") as fh:
-            try:
-                version = fmt.read_magic(fh)
-            except ValueError:
-                return "no NPY magic string"
-            try:
-                if version == (1, 0):
-                    shape, _, dtype = fmt.read_array_header_1_0(fh)
-                else:
-                    shape, _, dtype = fmt.read_array_header_2_0(fh)
-            except Exception:  # numpy raises ValueError, SyntaxError, TokenError...
-                return "the .npy header is damaged"
-            offset = fh.tell()
-    except OSError as err:
-        return f"cannot read ({err.strerror or err})"
-    if dtype.hasobject:
-        return "holds Python objects (a pickled array), not numbers"
-    need = offset + int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
-    have = path.stat().st_size
-    if have < need:
-        return f"cut short: {have} bytes, its header needs {need}"
-    return None
-
-
 def _open_npy(path: Path) -> np.ndarray:
-    problem = _npy_problem(path)
-    if problem is not None:
-        raise HologramFileError(f"{path}: not a readable .npy file ({problem})", path)
+    """The memory-mapped array (:func:`~hol2lfd_qt.io.readfile.load_npy` says what is wrong
+    with a bad file: not a .npy, a damaged header, objects, cut short)."""
     try:
-        arr = np.load(path, mmap_mode="r", allow_pickle=False)
-    except Exception as err:  # numpy's header parser raises SyntaxError, TokenError...
+        return load_npy(path, mmap_mode="r")
+    except InputFileError as err:
+        raise HologramFileError(f"{path}: not a readable .npy file ({err.reason})", path) from None
+    except OSError as err:
         raise HologramFileError(f"{path}: not a readable .npy file ({err})", path) from None
-    if not isinstance(arr, np.ndarray):
-        raise HologramFileError(f"{path}: not a .npy array", path)
-    return arr
 
 
 def _open_npz(path: Path):

@@ -18,11 +18,14 @@ moves to ``x' = x cos θ - z sin θ``, ``y' = y``.
 from __future__ import annotations
 
 import math
+import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
 
 from hol2lfd_qt.errors import SHTError
+from hol2lfd_qt.io.readfile import require_regular
 from hol2lfd_qt.progress import CancelToken, Progress, ProgressGen, check, drive
 from hol2lfd_qt.sht import transform as tr
 from hol2lfd_qt.sht.field import SphericalField
@@ -482,14 +485,17 @@ def load_field_npz(path: str | Path, *, backend: str = tr.DEFAULT_BACKEND) -> Sp
     """
     path = Path(path)
     try:
-        with np.load(path) as z:
+        require_regular(path, what="spherical-field file")
+        with np.load(path, allow_pickle=False) as z:
             theta, phi, fld = z["theta"], z["phi"], z["field"]
             lmax = int(z["lmax"])
             lam, rad = float(z["wavelength_m"]), float(z["radius_m"])
             kernel = str(z["kernel"]) if "kernel" in z else "exact"
     except FileNotFoundError:
         raise SHTError(f"{path}: no such file") from None
-    except (OSError, KeyError, ValueError) as err:
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as err:
+        raise SHTError(f"{path}: not a spherical-field npz ({err})") from None
+    except (NotImplementedError, RuntimeError) as err:  # zipfile: damaged method/flag bits
         raise SHTError(f"{path}: not a spherical-field npz ({err})") from None
     if fld.shape != (lmax + 1, 2 * lmax + 1):
         raise SHTError(f"{path}: field shape {fld.shape} does not match lmax {lmax}")

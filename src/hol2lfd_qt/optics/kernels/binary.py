@@ -9,7 +9,6 @@ normalised per channel to Frobenius norm ``reffronorm[c]``. Single precision, as
 from __future__ import annotations
 
 import numpy as np
-import scipy.fft as sfft
 
 from hol2lfd_qt.errors import ParameterError
 
@@ -89,6 +88,8 @@ def prefilter(hologram: np.ndarray, *, offaxisfilter: str = "h", reffronorm=None
     if x.ndim == 3:
         m = m[:, :, None]
     ax = (0, 1)
+    import scipy.fft as sfft  # scipy stays out of the CLI's start-up
+
     s = sfft.ifftshift(sfft.fft2(sfft.fftshift(x * m, axes=ax), axes=ax), axes=ax)
     keep = slice(n // 4, 3 * n // 4)
     s = s[:, keep] if axis else s[keep]
