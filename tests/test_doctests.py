@@ -9,8 +9,6 @@ import pkgutil
 
 import pytest
 
-import hol2lfd_qt
-
 PACKAGES = ("optics", "quilt", "sht", "io", "app")
 
 
