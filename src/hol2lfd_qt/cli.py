@@ -46,15 +46,19 @@ COMMAND_MODULES = [
 ]
 
 
-class _Version(argparse.Action):
-    """``--version``: the package metadata's version, read only when asked for."""
+def _version_action() -> type:
+    """``--version``: the package metadata's version, read only when asked for (reading
+    the metadata costs tens of milliseconds every command would pay)."""
 
-    def __init__(self, option_strings, dest=argparse.SUPPRESS, **kw):
-        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kw)
+    class Version(argparse.Action):
+        def __init__(self, option_strings, dest=argparse.SUPPRESS, **kw):
+            super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kw)
 
-    def __call__(self, parser, namespace, values, option_string=None):
-        print(f"{parser.prog} {hol2lfd_qt.__version__}")
-        parser.exit()
+        def __call__(self, parser, namespace, values, option_string=None):
+            print(f"{parser.prog} {hol2lfd_qt.__version__}")
+            parser.exit()
+
+    return Version
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -64,7 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Render digital holograms (JPEG Pleno / BCOM) into light-field quilts "
         "for Looking Glass displays.",
     )
-    parser.add_argument("--version", action=_Version, help="show the version and exit")
+    parser.add_argument("--version", action=_version_action(), help="show the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)

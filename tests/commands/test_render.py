@@ -66,3 +66,18 @@ def test_the_help_names_the_bounds_and_the_old_spellings(capsys):
     text = " ".join(capsys.readouterr().out.split())
     assert "--h-pos POS" in text and "-1 <= x <= 1" in text
     assert "--aperture DEG|RxC" in text and "0 <= x < 89" in text
+
+
+def test_an_existing_output_is_refused_before_the_work_unless_overwrite(
+    pair_args, tmp_path, capsys
+):
+    out = tmp_path / "v.png"
+    argv = [*pair_args, "--distance", str(Z), "-o", str(out)]
+    assert _render(argv, capsys)[0] == 0
+    first = out.read_bytes()
+    out.write_bytes(b"mine")
+    rc, _, err = _render(argv, capsys)
+    assert rc == 2 and f"--out: {out}: exists; use --overwrite to replace it" in err
+    assert out.read_bytes() == b"mine"
+    assert _render([*argv, "--overwrite"], capsys)[0] == 0
+    assert out.read_bytes() == first

@@ -73,6 +73,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "-o", "--out", type=Path, help="output PNG, or a folder for the NRSH-named PNG (default: .)"
     )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the output PNG (and .npy) if it exists (default: refused before rendering)",
+    )
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser(
@@ -175,17 +180,29 @@ def _viewpoint(args, aperture):
     return ViewAngles(_flag(args, "h_angle_deg"), _flag(args, "v_angle_deg"))
 
 
+def _render_target(args, recipe, at, aperture) -> Path:
+    """The PNG ``render`` writes (:func:`~hol2lfd_qt.app.views.view_file`); an existing one
+    (or its .npy) is refused before the work unless ``--overwrite``."""
+    out = view_file(recipe, at, aperture, args.out)
+    targets = [out, out.with_suffix(".npy")] if recipe.output.npy else [out]
+    for t in targets:
+        if (t.exists() or t.is_symlink()) and not (args.overwrite and t.is_file()):
+            why = "use --overwrite to replace it" if t.is_file() else "not a regular file"
+            raise ParameterError(f"{t}: exists; {why}", field="--out")
+    return out
+
+
 def cmd_render(args) -> int:
     recipe = render_recipe(args)
     sw = recipe.sweep
     aperture = args.aperture if isinstance(args.aperture, PixelAperture) else sw.aperture
     at = _viewpoint(args, aperture)
     engine = args.engine or (sw.engine if args.preset else "auto")
+    out = _render_target(args, recipe, at, aperture)
     holo = load_hologram(recipe)
     view = render_one(
         recipe, holo, at, aperture=aperture, engine=engine, on_progress=TerminalBar("render")
     )
-    out = view_file(recipe, at, aperture, args.out)
     write_one(recipe, view, out)
     print(out)
     return 0
