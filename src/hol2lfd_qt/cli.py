@@ -47,17 +47,14 @@ COMMAND_MODULES = [
 ]
 
 
-def build_parser():
-    """The argument parser (:class:`argparse.ArgumentParser`) with every command group
-    registered."""
+def _version_action() -> type:
+    """``--version``: the package metadata's version, read only when asked for (reading
+    the metadata costs tens of milliseconds every command would pay)."""
     import argparse
-    import importlib
 
     import hol2lfd_qt
 
-    class _Version(argparse.Action):
-        """``--version``: the package metadata's version, read only when asked for."""
-
+    class Version(argparse.Action):
         def __init__(self, option_strings, dest=argparse.SUPPRESS, **kw):
             super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kw)
 
@@ -65,12 +62,21 @@ def build_parser():
             print(f"{parser.prog} {hol2lfd_qt.__version__}")
             parser.exit()
 
+    return Version
+
+
+def build_parser():
+    """The argument parser (:class:`argparse.ArgumentParser`) with every command group
+    registered."""
+    import argparse
+    import importlib
+
     parser = argparse.ArgumentParser(
         prog="hol2lfd",
         description="Render digital holograms (JPEG Pleno / BCOM) into light-field quilts "
         "for Looking Glass displays.",
     )
-    parser.add_argument("--version", action=_Version, help="show the version and exit")
+    parser.add_argument("--version", action=_version_action(), help="show the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)

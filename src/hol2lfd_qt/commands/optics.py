@@ -27,6 +27,7 @@ from hol2lfd_qt.app.views import (
     view_file,
     write_one,
 )
+from hol2lfd_qt.commands import nrsh13
 from hol2lfd_qt.commands.inputs import (
     add_aperture_flag,
     add_input_flags,
@@ -73,9 +74,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "-o", "--out", type=Path, help="output PNG, or a folder for the NRSH-named PNG (default: .)"
     )
-    from hol2lfd_qt.commands.nrsh13 import add_render_flags
-
-    add_render_flags(p)
+    nrsh13.add_render_flags(p)
     p.add_argument(
         "--overwrite",
         action="store_true",
@@ -203,8 +202,6 @@ def cmd_render(args) -> int:
     engine = args.engine or (sw.engine if args.preset else "auto")
     out = _render_target(args, recipe, at, aperture)
     holo = load_hologram(recipe)
-    from hol2lfd_qt.commands import nrsh13
-
     done, holo, recipe = nrsh13.render(args, recipe, holo, at, aperture, engine)
     if done is not None:
         return done
