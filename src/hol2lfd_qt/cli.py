@@ -42,6 +42,7 @@ COMMAND_MODULES = [
     "hol2lfd_qt.commands.sht",
     "hol2lfd_qt.commands.quilt",
     "hol2lfd_qt.commands.lgp",
+    "hol2lfd_qt.commands.live",
     "hol2lfd_qt.commands.ctc",
 ]
 

@@ -1,0 +1,243 @@
+"""The live quilt's rendering: one parameter set -> a coarse quilt, then the full one.
+
+:class:`LiveRenderer` keeps what does not change between two parameter sets: the loaded
+hologram (always), its colour selection, and the engine with its prepared state (the
+fast engine's kept spectra, column passes and perspective work arrays) as long as the
+hologram, colour, config, distance, engine and phase precision are the same -- so a
+change of angles, ψ or view model only does per-view work.
+
+Which view is in which tile
+---------------------------
+Tile ``i`` of a live quilt is view ``i`` of the recipe's sweep, seen from
+``recipe.sweep.angles_deg()[i] = (θ_i, φ_i)`` (:func:`tile_angles`; one sweep: θ from
+``h_range_deg[0]`` to ``h_range_deg[1]`` in ``n - 1`` equal steps, φ along
+``v_range_deg`` with it), in the tile order of :func:`hol2lfd_qt.quilt.assemble` (view 0
+bottom left, row-major from the bottom). The GUI's Preview slider at θ shows the view at
+(θ, φ(θ)) with φ following the same linear φ range, so the slider at θ_i shows tile i's
+view, and :func:`tile_for_angle` gives the tile of a slider angle (the nearest θ_i). The full live quilt has the
+bytes of ``hol2lfd sweep --quilt-only`` for the same recipe.
+
+The coarse quilt
+----------------
+Fewer distinct views, each repeated across its neighbouring tiles: ``coarse_views``
+views (default 6) evenly spaced over the computed ones, first and last included, fitted
+exactly as the full quilt's; every other tile shows the computed view nearest to it
+(ties to the lower index). Tile resolution is the full one. The full pass then computes
+only the views the coarse one did not.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from hol2lfd_qt.app.pipeline import select_colour, view_to_tile
+from hol2lfd_qt.app.recipe import Recipe
+from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.progress import CancelToken, check, relay
+
+#: Distinct views of the coarse quilt (each repeated over its neighbours).
+COARSE_VIEWS = 6
+
+
+@dataclass(frozen=True)
+class LiveQuilt:
+    """One quilt of a live render.
+
+    Parameters
+    ----------
+    kind : str
+        ``"coarse"`` or ``"full"``.
+    quilt : ndarray
+        uint8 (layout.height, layout.width, 3).
+    layout : QuiltLayout
+    views : tuple of int
+        The distinct views computed for it (tile indices).
+    tile_view : tuple of int
+        For each tile, the view it shows (-1: a skipped view, black).
+    note : str
+        What the quilt is, one line (``coarse: 6 of 48 views, each repeated over its
+        neighbours``).
+    """
+
+    kind: str
+    quilt: np.ndarray
+    layout: object
+    views: tuple[int, ...]
+    tile_view: tuple[int, ...]
+    note: str
+
+
+def coarse_indices(n: int, count: int = COARSE_VIEWS) -> list[int]:
+    """``count`` positions evenly spread over ``range(n)``, first and last included.
+
+    >>> coarse_indices(48, 6), coarse_indices(3, 6), coarse_indices(1, 6)
+    ([0, 9, 19, 28, 38, 47], [0, 1, 2], [0])
+    """
+    if n <= count:
+        return list(range(n))
+    if count <= 1:
+        return [0]
+    return sorted({round(k * (n - 1) / (count - 1)) for k in range(count)})
+
+
+def tile_angles(recipe: Recipe) -> list[tuple[float, float]]:
+    """(θ_i, φ_i) in degrees of tile i = 0 … N−1 (the module docstring's mapping)."""
+    return recipe.sweep.angles_deg()
+
+
+def tile_for_angle(recipe: Recipe, theta_deg: float) -> int:
+    """The tile whose view the Preview slider at ``theta_deg`` shows: the nearest θ_i
+    (ties to the lower tile; a grid's first row).
+
+    Returns
+    -------
+    int
+        0 … N−1.
+    """
+    angles = tile_angles(recipe)
+    return min(range(len(angles)), key=lambda i: (abs(angles[i][0] - theta_deg), i))
+
+
+def nearest_view(tile: int, computed: list[int]) -> int:
+    """The computed view shown in ``tile`` of a coarse quilt: the nearest, ties to the lower.
+
+    >>> nearest_view(5, [0, 9, 19]), nearest_view(14, [0, 9, 19]), nearest_view(15, [0, 9, 19])
+    (9, 9, 19)
+    """
+    return min(computed, key=lambda v: (abs(v - tile), v))
+
+
+class LiveRenderer:
+    """Renders recipes of one hologram as live quilts, keeping the prepared engine.
+
+    Parameters
+    ----------
+    hologram : Hologram
+        The loaded hologram (all its channels).
+    coarse_views : int
+        Distinct views of the coarse quilt; 0: no coarse quilt (the full one only).
+    """
+
+    def __init__(self, hologram, *, coarse_views: int = COARSE_VIEWS):
+        self.hologram = hologram
+        self.coarse_views = int(coarse_views)
+        self._engine = None
+        self._engine_key = None
+        self._colour = None
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="hol2lfd-live-tile")
+        #: engines made so far (a changed distance, colour or engine makes a new one)
+        self.engines_made = 0
+
+    def close(self) -> None:
+        """Stop the tile thread."""
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def selected(self, recipe: Recipe):
+        """(hologram, config) of the recipe's colour (kept while the colour and config are)."""
+        key = (recipe.colour, recipe.config)
+        if self._colour is None or self._colour[0] != key:
+            self._colour = (key, select_colour(self.hologram, recipe.config, recipe.colour))
+        return self._colour[1]
+
+    def engine(self, recipe: Recipe):
+        """The engine for ``recipe``: the kept one when only angles, ψ, the view model,
+        the layout or the fit changed; a new one otherwise."""
+        from hol2lfd_qt.optics.engines import get_engine
+
+        p = recipe.sweep
+        key = (recipe.colour, recipe.config, p.distance_m, p.engine, p.float64_phase)
+        if self._engine is None or self._engine_key != key:
+            holo, config = self.selected(recipe)
+            self._engine = None  # free the old engine's arrays first
+            self._engine = get_engine(p.engine)(
+                holo, config, distance_m=p.distance_m, float64_phase=p.float64_phase
+            )
+            self._engine_key = key
+            self.engines_made += 1
+        return self._engine
+
+    def render(self, recipe: Recipe, cancel: CancelToken | None = None) -> Iterator[LiveQuilt]:
+        """Generator: the coarse quilt (unless ``coarse_views`` is 0 or it would be the
+        full one), then the full quilt; ``cancel`` is checked between FFT steps.
+
+        Raises
+        ------
+        ApertureOutOfBounds
+            A view does not fit (and the sweep does not skip it).
+        Cancelled
+            ``cancel`` was set.
+        """
+        from hol2lfd_qt.optics.sweep import validate_sweep
+
+        holo, config = self.selected(recipe)
+        layout = recipe.layout()
+        res = validate_sweep(holo, recipe.sweep)
+        todo = [v for v in res.views if v.valid]
+        if not todo:
+            raise ParameterError(
+                "no view to put in the quilt (every view was skipped)", field="views"
+            )
+        engine = self.engine(recipe)
+        fit = view_to_tile(layout, colour=recipe.colour, fit=recipe.quilt.fit)
+        tiles: dict[int, object] = {}
+        state = {"levels": None}
+        first = [todo[i] for i in coarse_indices(len(todo), self.coarse_views)]
+        if self.coarse_views and len(first) < len(todo):
+            for vc in first:
+                tiles[vc.index] = yield from self._view(
+                    engine, config, recipe, vc, fit, state, cancel
+                )
+            yield self._quilt("coarse", tiles, layout, todo)
+        for vc in todo:
+            if vc.index not in tiles:
+                tiles[vc.index] = yield from self._view(
+                    engine, config, recipe, vc, fit, state, cancel
+                )
+        yield self._quilt("full", tiles, layout, todo)
+
+    def _view(self, engine, config, recipe, vc, fit, state, cancel):
+        """One view's tile (a future: fitted in the tile thread while the next computes);
+        the clip levels are the first computed view's, as in the batch sweep."""
+        from hol2lfd_qt.optics.kernels.postprocess import apply_clip, clip_levels
+
+        check(cancel)
+        p = recipe.sweep
+        gen = engine.iter_view_image(
+            h_angle_deg=vc.h_angle_deg,
+            v_angle_deg=vc.v_angle_deg,
+            aperture_deg=p.aperture_deg,
+            view=p.view,
+            cancel=cancel,
+            window=vc.window,
+        )
+        vimg = yield from relay(gen, lambda ev: None, cancel=cancel)
+        check(cancel)
+        if state["levels"] is None:
+            state["levels"] = clip_levels(vimg.image, config)
+        img = apply_clip(vimg.image, state["levels"], config)
+        return self._pool.submit(fit, img)
+
+    def _quilt(self, kind: str, futures: dict, layout, todo) -> LiveQuilt:
+        """Place the tiles: each computed view in its own tile, the others (coarse) the
+        nearest computed view, skipped views black."""
+        from hol2lfd_qt.quilt.assemble import place_tiles
+
+        tiles = {i: np.ascontiguousarray(f.result()) for i, f in futures.items()}
+        computed = sorted(tiles)
+        valid = {vc.index for vc in todo}
+        tile_view = tuple(
+            -1 if i not in valid else (i if i in tiles else nearest_view(i, computed))
+            for i in range(layout.n_views)
+        )
+        black = np.zeros_like(tiles[computed[0]])
+        quilt = place_tiles([tiles[v] if v >= 0 else black for v in tile_view], layout)
+        note = (
+            f"full: {len(computed)} views"
+            if kind == "full"
+            else f"coarse: {len(computed)} of {len(todo)} views, each repeated over its neighbours"
+        )
+        return LiveQuilt(kind, quilt, layout, tuple(computed), tile_view, note)
