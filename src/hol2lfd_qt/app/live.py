@@ -87,6 +87,17 @@ def parse_change(line: str) -> tuple[str, Any] | None:
     """One change ``name=value`` as ``(name, checked value)``; None for a blank line or a
     ``#`` comment.
 
+    Parameters
+    ----------
+    line : str
+        ``name=value`` (``name`` one of :data:`CHANGE_NAMES`; ``color`` is read as
+        ``colour``; a pair as ``a,b``; a switch as true/false/on/off).
+
+    Returns
+    -------
+    (str, object) or None
+        The name and its value as the table keeps it.
+
     >>> parse_change("h_range_deg=-15,15"), parse_change("  # note")
     (('h_range_deg', (-15.0, 15.0)), None)
 
@@ -127,6 +138,17 @@ def parse_change(line: str) -> tuple[str, Any] | None:
 def apply_change(recipe: Recipe, name: str, value: Any) -> Recipe:
     """``recipe`` with one checked change (:func:`parse_change`); display settings
     (``focus``, ``zoom``) leave it as it is.
+
+    Parameters
+    ----------
+    recipe : Recipe
+    name : str
+    value : object
+        From :func:`parse_change`.
+
+    Returns
+    -------
+    Recipe
 
     Raises
     ------
@@ -245,7 +267,17 @@ class LiveSession:
     # -- the controller's side ------------------------------------------------------------
     def submit(self, recipe: Recipe | None = None, *, label: str = "") -> int:
         """Render ``recipe`` (default: the current one) next, cancelling the render in
-        flight; returns the change's number (``label`` goes into its events)."""
+        flight; returns the change's number (``label`` goes into its events).
+
+        Parameters
+        ----------
+        recipe : Recipe, optional
+        label : str
+
+        Returns
+        -------
+        int
+        """
         with self._cond:
             if self._closed:
                 raise ParameterError("the live session is closed", field="live")
@@ -265,6 +297,14 @@ class LiveSession:
         """Apply one change ``name=value`` to the current recipe and :meth:`submit` it;
         None (nothing submitted) for a blank or comment line.
 
+        Parameters
+        ----------
+        line : str
+
+        Returns
+        -------
+        int or None
+
         Raises
         ------
         ParameterError
@@ -280,7 +320,16 @@ class LiveSession:
         return self.submit(recipe, label=line.strip())
 
     def next_event(self, timeout: float | None = None) -> LiveEvent | None:
-        """The next event (in order), None after ``timeout`` seconds without one."""
+        """The next event (in order), None after ``timeout`` seconds without one.
+
+        Parameters
+        ----------
+        timeout : float, optional
+
+        Returns
+        -------
+        LiveEvent or None
+        """
         try:
             return self._queue.get(timeout=timeout)
         except queue.Empty:
@@ -288,7 +337,17 @@ class LiveSession:
 
     def wait(self, change: int, timeout: float | None = None) -> list[LiveEvent]:
         """The events up to ``change``'s last one (full, cancelled or error), in order;
-        what arrived so far if ``timeout`` passes first."""
+        what arrived so far if ``timeout`` passes first.
+
+        Parameters
+        ----------
+        change : int
+        timeout : float, optional
+
+        Returns
+        -------
+        list of LiveEvent
+        """
         out: list[LiveEvent] = []
         deadline = None if timeout is None else time.monotonic() + timeout
         while True:

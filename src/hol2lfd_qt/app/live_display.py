@@ -26,6 +26,15 @@ import numpy as np
 def encode_stored_png(quilt: np.ndarray) -> bytes:
     """PNG file bytes of a uint8 (H, W, 3) array, stored (no deflate, no row filter).
 
+    Parameters
+    ----------
+    quilt : ndarray
+        uint8 (H, W, 3).
+
+    Returns
+    -------
+    bytes
+
     >>> from PIL import Image
     >>> import io
     >>> q = np.arange(2 * 3 * 3, dtype=np.uint8).reshape(2, 3, 3)
@@ -77,6 +86,11 @@ class LiveSink:
 
     def show(self, quilt: np.ndarray, layout) -> None:
         """Show one quilt (uint8 (H, W, 3) of ``layout``).
+
+        Parameters
+        ----------
+        quilt : ndarray
+        layout : QuiltLayout
 
         Raises
         ------

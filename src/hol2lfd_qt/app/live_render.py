@@ -74,6 +74,15 @@ class LiveQuilt:
 def coarse_indices(n: int, count: int = COARSE_VIEWS) -> list[int]:
     """``count`` positions evenly spread over ``range(n)``, first and last included.
 
+    Parameters
+    ----------
+    n : int
+    count : int
+
+    Returns
+    -------
+    list of int
+
     >>> coarse_indices(48, 6), coarse_indices(3, 6), coarse_indices(1, 6)
     ([0, 9, 19, 28, 38, 47], [0, 1, 2], [0])
     """
@@ -85,7 +94,16 @@ def coarse_indices(n: int, count: int = COARSE_VIEWS) -> list[int]:
 
 
 def tile_angles(recipe: Recipe) -> list[tuple[float, float]]:
-    """(θ_i, φ_i) in degrees of tile i = 0 … N−1 (the module docstring's mapping)."""
+    """(θ_i, φ_i) in degrees of tile i = 0 … N−1 (the module docstring's mapping).
+
+    Parameters
+    ----------
+    recipe : Recipe
+
+    Returns
+    -------
+    list of (float, float)
+    """
     return recipe.sweep.angles_deg()
 
 
@@ -97,6 +115,11 @@ def tile_for_angle(recipe: Recipe, theta_deg: float) -> int:
     -------
     int
         0 … N−1.
+
+    Parameters
+    ----------
+    recipe : Recipe
+    theta_deg : float
     """
     angles = tile_angles(recipe)
     return min(range(len(angles)), key=lambda i: (abs(angles[i][0] - theta_deg), i))
@@ -104,6 +127,16 @@ def tile_for_angle(recipe: Recipe, theta_deg: float) -> int:
 
 def nearest_view(tile: int, computed: list[int]) -> int:
     """The computed view shown in ``tile`` of a coarse quilt: the nearest, ties to the lower.
+
+    Parameters
+    ----------
+    tile : int
+    computed : list of int
+        The computed views.
+
+    Returns
+    -------
+    int
 
     >>> nearest_view(5, [0, 9, 19]), nearest_view(14, [0, 9, 19]), nearest_view(15, [0, 9, 19])
     (9, 9, 19)
@@ -137,7 +170,16 @@ class LiveRenderer:
         self._pool.shutdown(wait=True, cancel_futures=True)
 
     def selected(self, recipe: Recipe):
-        """(hologram, config) of the recipe's colour (kept while the colour and config are)."""
+        """(hologram, config) of the recipe's colour (kept while the colour and config are).
+
+        Parameters
+        ----------
+        recipe : Recipe
+
+        Returns
+        -------
+        (Hologram, NRSHConfig)
+        """
         key = (recipe.colour, recipe.config)
         if self._colour is None or self._colour[0] != key:
             self._colour = (key, select_colour(self.hologram, recipe.config, recipe.colour))
@@ -145,7 +187,16 @@ class LiveRenderer:
 
     def engine(self, recipe: Recipe):
         """The engine for ``recipe``: the kept one when only angles, ψ, the view model,
-        the layout or the fit changed; a new one otherwise."""
+        the layout or the fit changed; a new one otherwise.
+
+        Parameters
+        ----------
+        recipe : Recipe
+
+        Returns
+        -------
+        Engine
+        """
         from hol2lfd_qt.optics.engines import get_engine
 
         p = recipe.sweep
@@ -163,6 +214,15 @@ class LiveRenderer:
     def render(self, recipe: Recipe, cancel: CancelToken | None = None) -> Iterator[LiveQuilt]:
         """Generator: the coarse quilt (unless ``coarse_views`` is 0 or it would be the
         full one), then the full quilt; ``cancel`` is checked between FFT steps.
+
+        Parameters
+        ----------
+        recipe : Recipe
+        cancel : CancelToken, optional
+
+        Yields
+        ------
+        LiveQuilt
 
         Raises
         ------
