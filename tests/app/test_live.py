@@ -115,6 +115,7 @@ def test_tile_i_is_the_view_the_preview_slider_shows_at_theta_i(recipe, hologram
             levels = clip_levels(img, config) if levels is None else levels
             tile = fit_tile(apply_clip(img, levels, config), full.layout)
             assert np.array_equal(np.rint(tile * np.float32(255)).astype(np.uint8), tiles[i])
+        assert set(full.timings) == {"engine_s", "fit_s", "place_s"}
     finally:
         renderer.close()
 

@@ -430,5 +430,7 @@ class LiveSession:
         self.sink.zoom = job.display.get("zoom", self.sink.zoom)
         for lq in self.renderer.render(job.recipe, token):
             token.check()
+            t0 = time.perf_counter()
             self.sink.show(lq.quilt, lq.layout)
+            lq.timings["show_s"] = time.perf_counter() - t0
             self._emit(job.event(lq.kind, lq, self._since(job), lq.note))

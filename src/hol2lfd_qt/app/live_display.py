@@ -3,9 +3,10 @@
 :class:`LiveSink` wraps a display of :mod:`hol2lfd_qt.lgp` (or anything with a
 ``show(quilt, layout)`` or ``send(quilt, layout)`` method):
 
-* the HoloPlay Service (``transport == "service"``) gets the quilt as a *stored* PNG
-  (no deflate: about 0.1 s for 3360², where a deflated one costs 1–2 s), written to a
-  temporary file that is removed as soon as the service has the bytes;
+* the HoloPlay Service (``transport == "service"``) gets the raw pixels (an uncompressed
+  BMP, ``show(..., encoding="bmp")``) where its client offers that encoding, else a
+  *stored* PNG (no deflate: about 0.1 s for 3360², where a deflated one costs 1–2 s)
+  written to a temporary file that is removed as soon as the service has the bytes;
 * the Bridge (``transport == "bridge"``) reads the quilt by path: a stored PNG in a
   temporary folder (``hol2lfd-live-*`` under the system's temporary folder), named with
   the ``_qs`` convention (with ``z<zoom>f<focus>`` when set); a file is removed once the
@@ -46,6 +47,16 @@ def encode_stored_png(quilt: np.ndarray) -> bytes:
     return imagecodecs.png_encode(
         np.ascontiguousarray(quilt), level=0, filter=imagecodecs.PNG.FILTER.NONE
     )
+
+
+def _takes_encoding(display) -> bool:
+    """Whether ``display.show`` takes ``encoding=`` (the service client's fast encodings)."""
+    import inspect
+
+    try:
+        return "encoding" in inspect.signature(display.show).parameters
+    except (TypeError, ValueError):
+        return False
 
 
 class LiveSink:
@@ -97,6 +108,9 @@ class LiveSink:
         DeviceError
             The display refused it.
         """
+        if self.transport == "service" and _takes_encoding(self.display):
+            self.display.show(quilt, layout, encoding="bmp")
+            return
         if self.transport in ("service", "bridge"):
             path = self._file(quilt, layout)
             try:

@@ -28,9 +28,10 @@ only the views the coarse one did not.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -61,6 +62,10 @@ class LiveQuilt:
     note : str
         What the quilt is, one line (``coarse: 6 of 48 views, each repeated over its
         neighbours``).
+    timings : dict
+        Seconds spent on this render so far: ``engine_s`` (the views, in this thread),
+        ``fit_s`` (the tiles, in the tile thread, overlapping the next views),
+        ``place_s`` (waiting for the last tiles and placing them).
     """
 
     kind: str
@@ -69,6 +74,7 @@ class LiveQuilt:
     views: tuple[int, ...]
     tile_view: tuple[int, ...]
     note: str
+    timings: dict = field(default_factory=dict, compare=False)
 
 
 def coarse_indices(n: int, count: int = COARSE_VIEWS) -> list[int]:
@@ -142,6 +148,15 @@ def nearest_view(tile: int, computed: list[int]) -> int:
     (9, 9, 19)
     """
     return min(computed, key=lambda v: (abs(v - tile), v))
+
+
+def _tile_bytes(fit, image: np.ndarray, spent: list) -> np.ndarray:
+    """``fit(image)`` rounded to the uint8 tile :func:`~hol2lfd_qt.quilt.assemble.place_tiles`
+    stores (``rint(255 * v)``, the same operation), in the tile thread."""
+    t0 = time.perf_counter()
+    tile = np.rint(fit(image) * np.float32(255.0)).astype(np.uint8)
+    spent[0] += time.perf_counter() - t0
+    return tile
 
 
 class LiveRenderer:
@@ -244,20 +259,20 @@ class LiveRenderer:
         engine = self.engine(recipe)
         fit = view_to_tile(layout, colour=recipe.colour, fit=recipe.quilt.fit)
         tiles: dict[int, object] = {}
-        state = {"levels": None}
+        state = {"levels": None, "engine_s": 0.0, "fit_s": [0.0]}
         first = [todo[i] for i in coarse_indices(len(todo), self.coarse_views)]
         if self.coarse_views and len(first) < len(todo):
             for vc in first:
                 tiles[vc.index] = yield from self._view(
                     engine, config, recipe, vc, fit, state, cancel
                 )
-            yield self._quilt("coarse", tiles, layout, todo)
+            yield self._quilt("coarse", tiles, layout, todo, state)
         for vc in todo:
             if vc.index not in tiles:
                 tiles[vc.index] = yield from self._view(
                     engine, config, recipe, vc, fit, state, cancel
                 )
-        yield self._quilt("full", tiles, layout, todo)
+        yield self._quilt("full", tiles, layout, todo, state)
 
     def _view(self, engine, config, recipe, vc, fit, state, cancel):
         """One view's tile (a future: fitted in the tile thread while the next computes);
@@ -265,6 +280,7 @@ class LiveRenderer:
         from hol2lfd_qt.optics.kernels.postprocess import apply_clip, clip_levels
 
         check(cancel)
+        t0 = time.perf_counter()
         p = recipe.sweep
         gen = engine.iter_view_image(
             h_angle_deg=vc.h_angle_deg,
@@ -279,13 +295,15 @@ class LiveRenderer:
         if state["levels"] is None:
             state["levels"] = clip_levels(vimg.image, config)
         img = apply_clip(vimg.image, state["levels"], config)
-        return self._pool.submit(fit, img)
+        state["engine_s"] += time.perf_counter() - t0
+        return self._pool.submit(_tile_bytes, fit, img, state["fit_s"])
 
-    def _quilt(self, kind: str, futures: dict, layout, todo) -> LiveQuilt:
+    def _quilt(self, kind: str, futures: dict, layout, todo, state) -> LiveQuilt:
         """Place the tiles: each computed view in its own tile, the others (coarse) the
         nearest computed view, skipped views black."""
         from hol2lfd_qt.quilt.assemble import place_tiles
 
+        t0 = time.perf_counter()
         tiles = {i: np.ascontiguousarray(f.result()) for i, f in futures.items()}
         computed = sorted(tiles)
         valid = {vc.index for vc in todo}
@@ -300,4 +318,9 @@ class LiveRenderer:
             if kind == "full"
             else f"coarse: {len(computed)} of {len(todo)} views, each repeated over its neighbours"
         )
-        return LiveQuilt(kind, quilt, layout, tuple(computed), tile_view, note)
+        timings = {
+            "engine_s": state["engine_s"],
+            "fit_s": state["fit_s"][0],
+            "place_s": time.perf_counter() - t0,
+        }
+        return LiveQuilt(kind, quilt, layout, tuple(computed), tile_view, note, timings)
