@@ -73,7 +73,7 @@ def test_coarse_then_full_on_the_mock_service_and_the_full_quilt_is_the_batch_qu
     from hol2lfd_qt.lgp.service import ServiceDisplay
 
     with MockService() as mock, ServiceDisplay(mock.address) as display:
-        with LiveSession(recipe, display, hologram=hologram, coarse_views=4) as s:
+        with LiveSession(recipe, display, hologram=hologram, coarse_views=4, coarse_scale=1) as s:
             events = s.wait(s.submit(), timeout=120)
         shown = [np.asarray(Image.open(io.BytesIO(r.bin))) for r in mock.shown]
     assert [e.kind for e in events] == ["coarse", "full"]
@@ -88,6 +88,29 @@ def test_coarse_then_full_on_the_mock_service_and_the_full_quilt_is_the_batch_qu
     assert not np.array_equal(coarse.quilt, full.quilt)
     assert len(shown) == 2 and np.array_equal(shown[1], full.quilt)  # stored PNG, decoded
     assert np.array_equal(shown[0], coarse.quilt)
+
+
+def test_the_coarse_quilt_is_half_size_by_default_and_the_full_one_unchanged(recipe, hologram):
+    display = Recorder()
+    with LiveSession(recipe, display, hologram=hologram, coarse_views=4) as s:
+        events = s.wait(s.submit(), timeout=120)
+    coarse, full = (e.quilt for e in events)
+    assert full.layout == recipe.layout()
+    assert np.array_equal(full.quilt, batch_quilt(recipe, hologram))
+    lay = coarse.layout
+    assert (lay.cols, lay.rows) == (full.layout.cols, full.layout.rows)
+    assert (lay.tile_width, lay.tile_height) == (
+        full.layout.tile_width // 2,
+        full.layout.tile_height // 2,
+    )
+    assert lay.aspect == pytest.approx(full.layout.aspect)
+    assert coarse.quilt.shape == (lay.height, lay.width, 3)
+    assert f"{lay.tile_width}×{lay.tile_height} tiles" in events[0].message
+    tiles = split(coarse.quilt, lay)
+    for i in range(16):  # each tile repeats its nearest computed view's
+        assert np.array_equal(tiles[i], tiles[coarse.tile_view[i]])
+    assert len({tiles[v].tobytes() for v in coarse.views}) == 4
+    assert [q.shape for q in display.shown] == [coarse.quilt.shape, full.quilt.shape]
 
 
 def test_tile_i_is_the_view_the_preview_slider_shows_at_theta_i(recipe, hologram):
@@ -219,3 +242,24 @@ def test_the_bridge_gets_temporary_files_that_are_removed(recipe, hologram, tmp_
     assert uris and all(Path(u).parent == folder for u in uris)
     assert not folder.exists()  # removed on close
     assert list(tmp_path.iterdir()) == []  # nothing in the user's folder
+
+
+def test_the_events_generator_ends_after_close_with_every_event(recipe, hologram):
+    display = Recorder()
+    s = LiveSession(recipe, display, hologram=hologram, coarse_views=4)
+    got = []
+    reader = threading.Thread(target=lambda: got.extend(s.events(poll_s=0.05)))
+    reader.start()
+    s.submit(label="one")
+    s.change("aperture_deg=5")
+    # the reader takes the events: wait for the newest change's full quilt
+    for _ in range(2400):  # at most two minutes
+        if any(e.kind == "full" and e.change == 2 for e in got):
+            break
+        reader.join(0.05)
+    s.close()
+    reader.join(60)
+    assert not reader.is_alive()
+    assert got[-1].kind == "full" and got[-1].change == 2
+    assert [e.change for e in got] == sorted(e.change for e in got)  # in order
+    assert len(display.shown) == sum(e.kind in ("coarse", "full") for e in got)

@@ -28,18 +28,27 @@ import logging
 import queue
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import wait as futures_wait
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 from hol2lfd_qt.app.fields import FIELDS, SWEEP_FIELDS
 from hol2lfd_qt.app.live_display import LiveSink, encode_stored_png
-from hol2lfd_qt.app.live_render import COARSE_VIEWS, LiveQuilt, LiveRenderer, coarse_indices
+from hol2lfd_qt.app.live_render import (
+    COARSE_SCALE,
+    COARSE_VIEWS,
+    LiveQuilt,
+    LiveRenderer,
+    coarse_indices,
+)
 from hol2lfd_qt.app.recipe import Recipe
 from hol2lfd_qt.errors import Cancelled, Hol2LFDError, ParameterError
 from hol2lfd_qt.progress import CancelToken
 
 __all__ = [
     "CHANGE_NAMES",
+    "COARSE_SCALE",
     "COARSE_VIEWS",
     "LiveEvent",
     "LiveQuilt",
@@ -232,6 +241,9 @@ class LiveSession:
         Folder of the recipe's dataset files.
     coarse_views : int
         Distinct views of the coarse quilt (0: full quilts only).
+    coarse_scale : int
+        The coarse quilt is this many times smaller each way (1: full-size tiles); it is
+        shown while the full quilt computes.
     on_event : callable, optional
         Called with each :class:`LiveEvent`, in the session's thread.
     """
@@ -244,6 +256,7 @@ class LiveSession:
         hologram=None,
         data_dir=None,
         coarse_views: int = COARSE_VIEWS,
+        coarse_scale: int = COARSE_SCALE,
         on_event=None,
     ):
         self.recipe = recipe
@@ -251,6 +264,8 @@ class LiveSession:
         self.hologram = hologram
         self.data_dir = data_dir
         self.coarse_views = coarse_views
+        self.coarse_scale = coarse_scale
+        self._shower = ThreadPoolExecutor(1, thread_name_prefix="hol2lfd-live-show")
         self.on_event = on_event
         self.renderer: LiveRenderer | None = None
         self._display: dict = {}
@@ -335,6 +350,31 @@ class LiveSession:
         except queue.Empty:
             return None
 
+    def events(self, poll_s: float = 0.2):
+        """Generator of the events in order, ending once the session is closed and they
+        are all given (for a superqt ``thread_worker``: each one ``yielded``).
+
+        Parameters
+        ----------
+        poll_s : float
+            How often the end is looked for while no event comes, seconds.
+
+        Yields
+        ------
+        LiveEvent
+        """
+        while True:
+            ev = self.next_event(poll_s)
+            if ev is not None:
+                yield ev
+            elif self.closed and self._queue.empty():
+                return
+
+    @property
+    def closed(self) -> bool:
+        """Whether :meth:`close` was called."""
+        return self._closed
+
     def wait(self, change: int, timeout: float | None = None) -> list[LiveEvent]:
         """The events up to ``change``'s last one (full, cancelled or error), in order;
         what arrived so far if ``timeout`` passes first.
@@ -367,6 +407,7 @@ class LiveSession:
                 self._token.cancel()
             self._cond.notify_all()
         self._thread.join()
+        self._shower.shutdown(wait=True)
         if self.renderer is not None:
             self.renderer.close()
         self.sink.close()
@@ -425,12 +466,32 @@ class LiveSession:
 
                 self.hologram = load_hologram(job.recipe, self.data_dir)
             token.check()
-            self.renderer = LiveRenderer(self.hologram, coarse_views=self.coarse_views)
+            self.renderer = LiveRenderer(
+                self.hologram, coarse_views=self.coarse_views, coarse_scale=self.coarse_scale
+            )
         self.sink.focus = job.display.get("focus", self.sink.focus)
         self.sink.zoom = job.display.get("zoom", self.sink.zoom)
-        for lq in self.renderer.render(job.recipe, token):
-            token.check()
-            t0 = time.perf_counter()
-            self.sink.show(lq.quilt, lq.layout)
-            lq.timings["show_s"] = time.perf_counter() - t0
-            self._emit(job.event(lq.kind, lq, self._since(job), lq.note))
+        pending = None  # the coarse quilt being shown while the full one computes
+        try:
+            for lq in self.renderer.render(job.recipe, token):
+                token.check()
+                if lq.kind == "coarse":
+                    pending = self._shower.submit(self._show, job, lq, token)
+                    continue
+                if pending is not None:
+                    pending.result()  # shown first (its error raises here)
+                    pending = None
+                token.check()
+                self._show(job, lq, token)
+        finally:
+            if pending is not None:  # its event comes before this change's last one
+                futures_wait([pending])
+
+    def _show(self, job: _Pending, lq: LiveQuilt, token: CancelToken) -> None:
+        """Show one quilt and tell it (nothing when the change was superseded first)."""
+        if token.cancelled:
+            return
+        t0 = time.perf_counter()
+        self.sink.show(lq.quilt, lq.layout)
+        lq.timings["show_s"] = time.perf_counter() - t0
+        self._emit(job.event(lq.kind, lq, self._since(job), lq.note))

@@ -19,11 +19,14 @@ bytes of ``hol2lfd sweep --quilt-only`` for the same recipe.
 
 The coarse quilt
 ----------------
-Fewer distinct views, each repeated across its neighbouring tiles: ``coarse_views``
-views (default 6) evenly spaced over the computed ones, first and last included, fitted
-exactly as the full quilt's; every other tile shows the computed view nearest to it
-(ties to the lower index). Tile resolution is the full one. The full pass then computes
-only the views the coarse one did not.
+Fewer distinct views, each repeated across its neighbouring tiles, at a lower tile
+resolution: ``coarse_views`` views (default 6) evenly spaced over the computed ones,
+first and last included; every other tile shows the computed view nearest to it (ties
+to the lower index). Its quilt is ``coarse_scale`` (default 2) times smaller each way
+(:func:`coarse_layout`: same cols × rows and shown aspect, tiles of
+``tile_width // 2 × tile_height // 2``; the display stretches it). The full pass then
+computes only the views the coarse one did not (the coarse views' images are kept and
+fitted again at the full tile size), so the full quilt is the batch quilt's bytes.
 """
 
 from __future__ import annotations
@@ -42,6 +45,8 @@ from hol2lfd_qt.progress import CancelToken, check, relay
 
 #: Distinct views of the coarse quilt (each repeated over its neighbours).
 COARSE_VIEWS = 6
+#: The coarse quilt is this many times smaller each way than the full one.
+COARSE_SCALE = 2
 
 
 @dataclass(frozen=True)
@@ -97,6 +102,34 @@ def coarse_indices(n: int, count: int = COARSE_VIEWS) -> list[int]:
     if count <= 1:
         return [0]
     return sorted({round(k * (n - 1) / (count - 1)) for k in range(count)})
+
+
+def coarse_layout(layout, scale: int = COARSE_SCALE):
+    """``layout`` with tiles ``scale`` times smaller each way, the same shown aspect.
+
+    Parameters
+    ----------
+    layout : QuiltLayout
+    scale : int
+
+    Returns
+    -------
+    QuiltLayout
+
+    >>> from hol2lfd_qt.quilt import QuiltLayout
+    >>> c = coarse_layout(QuiltLayout.portrait())
+    >>> (c.width, c.height, c.tile_width, c.tile_height, round(c.aspect, 4))
+    (1680, 1680, 210, 280, 0.75)
+    """
+    from hol2lfd_qt.quilt import QuiltLayout
+
+    if scale <= 1:
+        return layout
+    tw = max(1, layout.tile_width // scale)
+    th = max(1, layout.tile_height // scale)
+    return QuiltLayout(
+        layout.cols, layout.rows, tw * layout.cols, th * layout.rows, quilt_aspect=layout.aspect
+    )
 
 
 def tile_angles(recipe: Recipe) -> list[tuple[float, float]]:
@@ -168,11 +201,16 @@ class LiveRenderer:
         The loaded hologram (all its channels).
     coarse_views : int
         Distinct views of the coarse quilt; 0: no coarse quilt (the full one only).
+    coarse_scale : int
+        The coarse quilt is this many times smaller each way (1: full-size tiles).
     """
 
-    def __init__(self, hologram, *, coarse_views: int = COARSE_VIEWS):
+    def __init__(
+        self, hologram, *, coarse_views: int = COARSE_VIEWS, coarse_scale: int = COARSE_SCALE
+    ):
         self.hologram = hologram
         self.coarse_views = int(coarse_views)
+        self.coarse_scale = int(coarse_scale)
         self._engine = None
         self._engine_key = None
         self._colour = None
@@ -262,11 +300,23 @@ class LiveRenderer:
         state = {"levels": None, "engine_s": 0.0, "fit_s": [0.0]}
         first = [todo[i] for i in coarse_indices(len(todo), self.coarse_views)]
         if self.coarse_views and len(first) < len(todo):
+            small = coarse_layout(layout, self.coarse_scale)
+            fit_small = view_to_tile(small, colour=recipe.colour, fit=recipe.quilt.fit)
+            images = {}
             for vc in first:
-                tiles[vc.index] = yield from self._view(
-                    engine, config, recipe, vc, fit, state, cancel
+                images[vc.index] = yield from self._view(
+                    engine, config, recipe, vc, None, state, cancel
                 )
-            yield self._quilt("coarse", tiles, layout, todo, state)
+                tiles[vc.index] = self._pool.submit(
+                    _tile_bytes, fit_small, images[vc.index], state["fit_s"]
+                )
+            yield self._quilt("coarse", tiles, small, todo, state)
+            if small is not layout:
+                tiles = {
+                    i: self._pool.submit(_tile_bytes, fit, img, state["fit_s"])
+                    for i, img in images.items()
+                }
+            del images
         for vc in todo:
             if vc.index not in tiles:
                 tiles[vc.index] = yield from self._view(
@@ -275,8 +325,9 @@ class LiveRenderer:
         yield self._quilt("full", tiles, layout, todo, state)
 
     def _view(self, engine, config, recipe, vc, fit, state, cancel):
-        """One view's tile (a future: fitted in the tile thread while the next computes);
-        the clip levels are the first computed view's, as in the batch sweep."""
+        """One view's tile (a future: fitted in the tile thread while the next computes),
+        or with ``fit`` None its clipped image; the clip levels are the first computed
+        view's, as in the batch sweep."""
         from hol2lfd_qt.optics.kernels.postprocess import apply_clip, clip_levels
 
         check(cancel)
@@ -296,6 +347,8 @@ class LiveRenderer:
             state["levels"] = clip_levels(vimg.image, config)
         img = apply_clip(vimg.image, state["levels"], config)
         state["engine_s"] += time.perf_counter() - t0
+        if fit is None:
+            return img
         return self._pool.submit(_tile_bytes, fit, img, state["fit_s"])
 
     def _quilt(self, kind: str, futures: dict, layout, todo, state) -> LiveQuilt:
@@ -316,7 +369,8 @@ class LiveRenderer:
         note = (
             f"full: {len(computed)} views"
             if kind == "full"
-            else f"coarse: {len(computed)} of {len(todo)} views, each repeated over its neighbours"
+            else f"coarse: {len(computed)} of {len(todo)} views, each repeated over its "
+            f"neighbours, {layout.tile_width}×{layout.tile_height} tiles"
         )
         timings = {
             "engine_s": state["engine_s"],
