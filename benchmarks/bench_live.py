@@ -94,6 +94,8 @@ def main() -> None:
         for view in ("perspective", "orthographic"):
             r = recipe.with_sweep(view=view)
             before = _before(r, holo, display, args.before)
+            if not before:
+                continue
             print(
                 f"{view:12s} before (Run + Send, PNG deflated): "
                 + ", ".join(f"{t:.2f} s" for t in before)

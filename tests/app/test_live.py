@@ -263,3 +263,12 @@ def test_the_events_generator_ends_after_close_with_every_event(recipe, hologram
     assert got[-1].kind == "full" and got[-1].change == 2
     assert [e.change for e in got] == sorted(e.change for e in got)  # in order
     assert len(display.shown) == sum(e.kind in ("coarse", "full") for e in got)
+
+
+def test_without_a_display_the_caller_shows_the_event_quilts(recipe, hologram):
+    """The window's way (its widgets live in the GUI thread): display None, events only."""
+    with LiveSession(recipe, None, hologram=hologram, coarse_views=4) as s:
+        events = s.wait(s.submit(), timeout=120)
+        assert s.sink.folder is None  # no file either
+    assert [e.kind for e in events] == ["coarse", "full"]
+    assert np.array_equal(events[-1].quilt.quilt, batch_quilt(recipe, hologram))

@@ -12,7 +12,10 @@
   the ``_qs`` convention (with ``z<zoom>f<focus>`` when set); a file is removed once the
   next one is shown (Bridge may still be loading the one it was given), the last and
   the folder on :meth:`LiveSink.close`;
-* any other display gets the uint8 array itself.
+* any other display gets the uint8 array itself;
+* ``None``: nothing is shown here -- the caller shows each event's quilt itself. That is
+  how the driverless window (``lgp.window``, whose widgets live in the Qt GUI thread) is
+  driven: the GUI shows ``ev.quilt.quilt`` on it when a coarse/full event arrives.
 """
 
 from __future__ import annotations
@@ -64,9 +67,9 @@ class LiveSink:
 
     Parameters
     ----------
-    display : object
+    display : object or None
         A ``hol2lfd_qt.lgp`` display, or anything with ``show(quilt, layout)`` /
-        ``send(quilt, layout)``.
+        ``send(quilt, layout)``; None: the caller shows the quilts (the window).
     name : str
         Stem of the temporary quilt files.
     """
@@ -108,6 +111,8 @@ class LiveSink:
         DeviceError
             The display refused it.
         """
+        if self.display is None:
+            return
         if self.transport == "service" and _takes_encoding(self.display):
             self.display.show(quilt, layout, encoding="bmp")
             return

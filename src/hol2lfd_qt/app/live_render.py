@@ -47,6 +47,8 @@ from hol2lfd_qt.progress import CancelToken, check, relay
 COARSE_VIEWS = 6
 #: The coarse quilt is this many times smaller each way than the full one.
 COARSE_SCALE = 2
+#: Threads fitting the tiles while the engine computes the next views.
+TILE_THREADS = 2
 
 
 @dataclass(frozen=True)
@@ -214,7 +216,8 @@ class LiveRenderer:
         self._engine = None
         self._engine_key = None
         self._colour = None
-        self._pool = ThreadPoolExecutor(1, thread_name_prefix="hol2lfd-live-tile")
+        # two tile threads: a fit (Pillow releases the GIL) costs about an engine view
+        self._pool = ThreadPoolExecutor(TILE_THREADS, thread_name_prefix="hol2lfd-live-tile")
         #: engines made so far (a changed distance, colour or engine makes a new one)
         self.engines_made = 0
 

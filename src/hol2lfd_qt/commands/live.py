@@ -45,8 +45,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--transport",
         default="auto",
-        choices=["auto", "service", "bridge", "window"],
-        help="how to reach the display (as 'send'; default auto)",
+        choices=["auto", "service", "bridge"],
+        help="how to reach the display (as 'send'; default auto: the service, else the Bridge)",
     )
     p.add_argument("--address", help="service NNG address, Bridge URL or Qt screen name (window)")
     p.add_argument(
@@ -84,9 +84,20 @@ class _Printer:
 
 
 def _open(args):
+    """The display: the transport asked for; ``auto``: the service, else the Bridge (the
+    window needs the Qt GUI thread: the Display page's Live switch drives it)."""
+    from hol2lfd_qt.errors import DeviceError
     from hol2lfd_qt.lgp import open_display
 
-    return open_display(args.transport, args.address, timeout_s=args.timeout)
+    if args.transport != "auto":
+        return open_display(args.transport, args.address, timeout_s=args.timeout)
+    reasons = []
+    for name in ("service", "bridge"):
+        try:
+            return open_display(name, args.address, timeout_s=args.timeout)
+        except DeviceError as err:
+            reasons.append(f"{name}: {err}")
+    raise DeviceError("no Looking Glass answered (" + "; ".join(reasons) + ")", transport="auto")
 
 
 def cmd_live(args) -> int:
