@@ -174,6 +174,8 @@ def test_a_newer_change_cancels_the_one_in_flight_and_stale_quilts_never_follow(
 def test_the_hologram_is_read_once_and_the_engine_kept_while_only_angles_change(
     recipe, monkeypatch
 ):
+    """Orthographic angle/ψ/layout changes keep the engine; perspective angle changes and
+    distance changes make a new one; every full quilt is the batch quilt's bytes."""
     import hol2lfd_qt.app.pipeline as pipeline
 
     reads = []
@@ -184,14 +186,28 @@ def test_the_hologram_is_read_once_and_the_engine_kept_while_only_angles_change(
         return real_load(r, data_dir)
 
     monkeypatch.setattr(pipeline, "load_hologram", counting)
-    with LiveSession(recipe, Recorder(), coarse_views=0) as s:
+    with LiveSession(recipe.with_sweep(view="orthographic"), Recorder(), coarse_views=3) as s:
         s.wait(s.submit(), timeout=120)
-        for line in ("h_range_deg=-10,10", "aperture_deg=5", "view=orthographic", "cols=4"):
+        made = []
+        for line in (
+            "h_range_deg=-10,10",
+            "aperture_deg=5",
+            "h_range_deg=-20,20",
+            "cols=4",
+            "fit=crop",
+            "view=perspective",
+            "h_range_deg=-10,10",
+            "aperture_deg=6",
+            f"distance_m={recipe.sweep.distance_m * 1.05!r}",
+            "view=orthographic",
+            "h_range_deg=-5,5",
+        ):
             events = s.wait(s.change(line), timeout=120)
             assert events[-1].kind == "full", events[-1].message
-        assert s.renderer.engines_made == 1
-        events = s.wait(s.change(f"distance_m={recipe.sweep.distance_m * 1.05!r}"), timeout=120)
-        assert events[-1].kind == "full" and s.renderer.engines_made == 2
+            batch = batch_quilt(events[-1].recipe, s.hologram)  # a fresh engine there
+            assert np.array_equal(events[-1].quilt.quilt, batch), line
+            made.append(s.renderer.engines_made)
+    assert made == [1, 1, 1, 1, 1, 2, 3, 4, 5, 6, 6]
     assert len(reads) == 1
 
 

@@ -2,9 +2,10 @@
 
 :class:`LiveRenderer` keeps what does not change between two parameter sets: the loaded
 hologram (always), its colour selection, and the engine with its prepared state (the
-fast engine's kept spectra, column passes and perspective work arrays) as long as the
-hologram, colour, config, distance, engine and phase precision are the same -- so a
-change of angles, ψ or view model only does per-view work.
+fast engine's kept spectra and orthographic column passes) as long as what the engine's
+numbers depend on is the same (:meth:`LiveRenderer.engine`): an orthographic change of
+angles or ψ only does per-view work; a perspective one gets a fresh engine, so that
+every full quilt is the batch quilt's bytes.
 
 Which view is in which tile
 ---------------------------
@@ -242,8 +243,17 @@ class LiveRenderer:
         return self._colour[1]
 
     def engine(self, recipe: Recipe):
-        """The engine for ``recipe``: the kept one when only angles, ψ, the view model,
-        the layout or the fit changed; a new one otherwise.
+        """The engine for ``recipe``: the kept one while the hologram's colour, the config,
+        the distance, the engine and the phase precision stay the same and, for the
+        perspective model, also its views' angles and ψ; a new one otherwise.
+
+        Why perspective views need more: the fast engine grows its perspective work
+        arrays to the widest window it has computed, and a view computed on a larger
+        grid differs from the batch sweep's (up to ~1 % in amplitude), so a narrower
+        angle range on a kept engine would not give the batch quilt's bytes. The
+        orthographic preparation (per ψ and φ, kept by the engine) gives the same bytes
+        after any angle or ψ change (tested), so orthographic changes of θ/φ range, ψ,
+        cols/rows, fit reuse the engine; so do the fit and the layout for both models.
 
         Parameters
         ----------
@@ -256,7 +266,9 @@ class LiveRenderer:
         from hol2lfd_qt.optics.engines import get_engine
 
         p = recipe.sweep
-        key = (recipe.colour, recipe.config, p.distance_m, p.engine, p.float64_phase)
+        key = (recipe.colour, recipe.config, p.distance_m, p.engine, p.float64_phase, p.view)
+        if p.view == "perspective":
+            key += (p.h_range_deg, p.v_range_deg, p.cols, p.rows, p.grid, p.aperture_deg)
         if self._engine is None or self._engine_key != key:
             holo, config = self.selected(recipe)
             self._engine = None  # free the old engine's arrays first
