@@ -4,8 +4,10 @@ full quilt shown on the mock HoloPlay Service, both view models, ten changes in 
 The 2048² demo hologram (``hol2lfd_qt.synth``, cached as the ``demo`` preset's files),
 its 48-view (8 × 6) Portrait sweep. For each view model: the first parameter set (the
 engine's preparation included), then ten changes of the angles and the aperture, each
-waited for before the next (the engine is kept: only angles change); one distance change
-(a new engine). "before": the same quilt through ``run_recipe`` with the display (the
+waited for before the next (the orthographic engine is kept); one distance change
+(a new engine). Perspective twice: exact (a fresh engine per angle change, every full
+quilt the batch's bytes; the default) and with the engine kept (``exact=False``).
+"before": the same quilt through ``run_recipe`` with the display (the
 Run + Send path: each view fitted, the quilt deflated as PNG by the transport).
 
 Run: ``.venv/bin/python benchmarks/bench_live.py [--size 2048] [--changes 10]
@@ -101,29 +103,30 @@ def main() -> None:
                 + ", ".join(f"{t:.2f} s" for t in before)
                 + f" ({min(before) / r.n_views:.3f} s per view)"
             )
-        with LiveSession(recipe, display, hologram=holo) as s:
-            for view in ("perspective", "orthographic"):
+        for view, exact in (("perspective", True), ("perspective", False), ("orthographic", True)):
+            with LiveSession(recipe, display, hologram=holo, exact=exact) as s:
+                label = view if exact else f"{view} (engine kept, not exact)"
                 fig = _session_figures(s, _changes(args.changes), view)
                 first, full = fig["first"], fig["full"]
                 print(
-                    f"{view:12s} live: first change (engine prepared) coarse "
+                    f"{label:12s} live: first change (engine prepared) coarse "
                     f"{fig['prep'].get('coarse', 0):.2f} s, full {fig['prep'].get('full', 0):.2f} s"
                 )
                 print(
-                    f"{view:12s} live, {len(full)} changes: first quilt median "
+                    f"{label:12s} live, {len(full)} changes: first quilt median "
                     f"{statistics.median(first):.2f} s (max {max(first):.2f}), full median "
                     f"{statistics.median(full):.2f} s (max {max(full):.2f}), "
                     f"{statistics.median(full) / recipe.n_views:.3f} s per view"
                 )
                 med = {k: statistics.median(t[k] for t in fig["parts"]) for k in fig["parts"][0]}
                 print(
-                    f"{view:12s} live, where a full quilt's time goes (medians): "
+                    f"{label:12s} live, where a full quilt's time goes (medians): "
                     + ", ".join(f"{k[:-2]} {v:.2f} s" for k, v in med.items())
                     + " (fit runs in the tile thread, overlapping the engine)"
                 )
                 d = fig["distance"]
                 print(
-                    f"{view:12s} live, a distance change (new engine): coarse "
+                    f"{label:12s} live, a distance change (new engine): coarse "
                     f"{d.get('coarse', 0):.2f} s, full {d.get('full', 0):.2f} s"
                 )
                 if args.profile:

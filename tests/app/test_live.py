@@ -288,3 +288,14 @@ def test_without_a_display_the_caller_shows_the_event_quilts(recipe, hologram):
         assert s.sink.folder is None  # no file either
     assert [e.kind for e in events] == ["coarse", "full"]
     assert np.array_equal(events[-1].quilt.quilt, batch_quilt(recipe, hologram))
+
+
+def test_not_exact_keeps_the_perspective_engine_and_says_so(recipe, hologram):
+    with LiveSession(recipe, Recorder(), hologram=hologram, coarse_views=0, exact=False) as s:
+        s.wait(s.submit(), timeout=120)
+        events = s.wait(s.change("h_range_deg=-10,10"), timeout=120)
+        assert s.renderer.engines_made == 1
+    assert "kept engine" in events[-1].message
+    batch = batch_quilt(events[-1].recipe, hologram).astype(int)
+    diff = np.abs(events[-1].quilt.quilt.astype(int) - batch)
+    assert diff.mean() < 2.0  # the same views, up to the kept grid's rounding

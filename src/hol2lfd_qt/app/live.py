@@ -244,6 +244,10 @@ class LiveSession:
     coarse_scale : int
         The coarse quilt is this many times smaller each way (1: full-size tiles); it is
         shown while the full quilt computes.
+    exact : bool
+        Every full quilt the batch quilt's bytes (default); False keeps the perspective
+        engine across angle changes too (faster, within the fast engine's tolerance;
+        :meth:`LiveRenderer.engine`).
     on_event : callable, optional
         Called with each :class:`LiveEvent`, in the session's thread.
     """
@@ -257,6 +261,7 @@ class LiveSession:
         data_dir=None,
         coarse_views: int = COARSE_VIEWS,
         coarse_scale: int = COARSE_SCALE,
+        exact: bool = True,
         on_event=None,
     ):
         self.recipe = recipe
@@ -265,6 +270,7 @@ class LiveSession:
         self.data_dir = data_dir
         self.coarse_views = coarse_views
         self.coarse_scale = coarse_scale
+        self.exact = exact
         self._shower = ThreadPoolExecutor(1, thread_name_prefix="hol2lfd-live-show")
         self.on_event = on_event
         self.renderer: LiveRenderer | None = None
@@ -467,7 +473,10 @@ class LiveSession:
                 self.hologram = load_hologram(job.recipe, self.data_dir)
             token.check()
             self.renderer = LiveRenderer(
-                self.hologram, coarse_views=self.coarse_views, coarse_scale=self.coarse_scale
+                self.hologram,
+                coarse_views=self.coarse_views,
+                coarse_scale=self.coarse_scale,
+                exact=self.exact,
             )
         self.sink.focus = job.display.get("focus", self.sink.focus)
         self.sink.zoom = job.display.get("zoom", self.sink.zoom)

@@ -206,12 +206,21 @@ class LiveRenderer:
         Distinct views of the coarse quilt; 0: no coarse quilt (the full one only).
     coarse_scale : int
         The coarse quilt is this many times smaller each way (1: full-size tiles).
+    exact : bool
+        Every full quilt the batch quilt's bytes (a fresh perspective engine per angle
+        or ψ change); False: the perspective engine kept too (see :meth:`engine`).
     """
 
     def __init__(
-        self, hologram, *, coarse_views: int = COARSE_VIEWS, coarse_scale: int = COARSE_SCALE
+        self,
+        hologram,
+        *,
+        coarse_views: int = COARSE_VIEWS,
+        coarse_scale: int = COARSE_SCALE,
+        exact: bool = True,
     ):
         self.hologram = hologram
+        self.exact = bool(exact)
         self.coarse_views = int(coarse_views)
         self.coarse_scale = int(coarse_scale)
         self._engine = None
@@ -254,6 +263,8 @@ class LiveRenderer:
         orthographic preparation (per ψ and φ, kept by the engine) gives the same bytes
         after any angle or ψ change (tested), so orthographic changes of θ/φ range, ψ,
         cols/rows, fit reuse the engine; so do the fit and the layout for both models.
+        With ``exact`` False the perspective engine is kept too (faster; its full
+        quilts are then labelled as within the fast engine's tolerance of the batch's).
 
         Parameters
         ----------
@@ -267,7 +278,7 @@ class LiveRenderer:
 
         p = recipe.sweep
         key = (recipe.colour, recipe.config, p.distance_m, p.engine, p.float64_phase, p.view)
-        if p.view == "perspective":
+        if p.view == "perspective" and self.exact:
             key += (p.h_range_deg, p.v_range_deg, p.cols, p.rows, p.grid, p.aperture_deg)
         if self._engine is None or self._engine_key != key:
             holo, config = self.selected(recipe)
@@ -381,8 +392,9 @@ class LiveRenderer:
         )
         black = np.zeros_like(tiles[computed[0]])
         quilt = place_tiles([tiles[v] if v >= 0 else black for v in tile_view], layout)
+        kept = "" if self.exact else " (kept engine: within the fast engine's tolerance)"
         note = (
-            f"full: {len(computed)} views"
+            f"full: {len(computed)} views{kept}"
             if kind == "full"
             else f"coarse: {len(computed)} of {len(todo)} views, each repeated over its "
             f"neighbours, {layout.tile_width}×{layout.tile_height} tiles"
