@@ -76,8 +76,8 @@ def main() -> None:
     args = parser.parse_args()
 
     from hol2lfd_qt.app.live import LiveSession
+    from hol2lfd_qt.app.loading import read_hologram
     from hol2lfd_qt.app.parse import recipe_from_dict
-    from hol2lfd_qt.app.pipeline import read_hologram
     from hol2lfd_qt.app.synth import demo_files
     from hol2lfd_qt.lgp.mock import MockService
     from hol2lfd_qt.lgp.service import ServiceDisplay

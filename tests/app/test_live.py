@@ -40,7 +40,7 @@ def recipe(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def hologram(recipe):
-    from hol2lfd_qt.app.pipeline import load_hologram
+    from hol2lfd_qt.app.loading import load_hologram
 
     return load_hologram(recipe)
 
@@ -176,16 +176,16 @@ def test_the_hologram_is_read_once_and_the_engine_kept_while_only_angles_change(
 ):
     """Orthographic angle/ψ/layout changes keep the engine; perspective angle changes and
     distance changes make a new one; every full quilt is the batch quilt's bytes."""
-    import hol2lfd_qt.app.pipeline as pipeline
+    import hol2lfd_qt.app.loading as loading
 
     reads = []
-    real_load = pipeline.load_hologram
+    real_load = loading.load_hologram
 
     def counting(r, data_dir=None):
         reads.append(r)
         return real_load(r, data_dir)
 
-    monkeypatch.setattr(pipeline, "load_hologram", counting)
+    monkeypatch.setattr(loading, "load_hologram", counting)
     with LiveSession(recipe.with_sweep(view="orthographic"), Recorder(), coarse_views=3) as s:
         s.wait(s.submit(), timeout=120)
         made = []

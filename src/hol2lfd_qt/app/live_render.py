@@ -39,7 +39,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hol2lfd_qt.app.pipeline import select_colour, view_to_tile
+from hol2lfd_qt.app.loading import select_colour
+from hol2lfd_qt.app.pipeline import view_to_tile
 from hol2lfd_qt.app.recipe import Recipe
 from hol2lfd_qt.errors import ParameterError
 from hol2lfd_qt.progress import CancelToken, check, relay
