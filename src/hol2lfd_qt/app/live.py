@@ -12,8 +12,9 @@ after a newer change has started. Nothing is written to the user's folders.
 
 What happens is told as :class:`LiveEvent` s, in order: ``coarse`` and ``full`` (shown),
 ``cancelled`` (superseded before its full quilt), ``error`` (one line; the session goes
-on). They go to ``on_event`` (called in the session's thread) and to a queue read with
-:meth:`LiveSession.next_event` / :meth:`LiveSession.wait`.
+on). They go to ``on_event`` (called in one of the session's two threads, one event at
+a time) and to a queue read with :meth:`LiveSession.next_event` /
+:meth:`LiveSession.wait` / :meth:`LiveSession.events`.
 
 Changes (:func:`parse_change`): any sweep parameter of the table
 (:data:`hol2lfd_qt.app.fields.SWEEP_FIELDS`: ``distance_m=0.0012``,
@@ -249,7 +250,8 @@ class LiveSession:
         engine across angle changes too (faster, within the fast engine's tolerance;
         :meth:`LiveRenderer.engine`).
     on_event : callable, optional
-        Called with each :class:`LiveEvent`, in the session's thread.
+        Called with each :class:`LiveEvent`, in one of the session's threads (the
+        render's, or the one showing the coarse quilt), one at a time, in order.
     """
 
     def __init__(
