@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from PIL import Image
 from tests.points_preset import write_points_preset
 
@@ -299,3 +301,39 @@ def test_not_exact_keeps_the_perspective_engine_and_says_so(recipe, hologram):
     batch = batch_quilt(events[-1].recipe, hologram).astype(int)
     diff = np.abs(events[-1].quilt.quilt.astype(int) - batch)
     assert diff.mean() < 2.0  # the same views, up to the kept grid's rounding
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.one_of(
+        st.text(max_size=80),
+        st.builds(
+            lambda n, v: f"{n}={v}",
+            st.sampled_from(
+                [
+                    "distance_m",
+                    "h_range_deg",
+                    "cols",
+                    "grid",
+                    "view",
+                    "colour",
+                    "fit",
+                    "focus",
+                    "aperture_deg",
+                    "x",
+                ]
+            ),
+            st.text(max_size=30),
+        ),
+    )
+)
+def test_any_change_line_is_a_change_or_one_line_naming_its_field(line):
+    try:
+        parsed = parse_change(line)
+    except ParameterError as err:
+        text = str(err)
+        assert "\n" not in text.strip() and ": " in text
+        return
+    if parsed is not None:
+        name, _value = parsed
+        assert line.strip().replace("color", "colour", 1).startswith(name) or name == "colour"
