@@ -124,9 +124,10 @@ def parse_change(line: str) -> tuple[str, Any] | None:
     name = "colour" if name == "color" else name
     if not sep or name not in CHANGE_NAMES:
         what = f"{name[:40]!r}" if sep else f"{text[:40]!r} (expected name=value)"
+        plain = sep and name.isidentifier()  # named after the field only when it reads as one
         raise ParameterError(
             f"unknown change {what}; expected one of {', '.join(CHANGE_NAMES)}",
-            field=name[:40] if sep else "change",
+            field=name[:40] if plain else "change",
         )
     try:
         value = _value(name, raw)
