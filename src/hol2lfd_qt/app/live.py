@@ -471,9 +471,9 @@ class LiveSession:
     def _render(self, job: _Pending, token: CancelToken) -> None:
         if self.renderer is None:
             if self.hologram is None:
-                from hol2lfd_qt.app.loading import load_hologram
+                from hol2lfd_qt.app import loading
 
-                self.hologram = load_hologram(job.recipe, self.data_dir)
+                self.hologram = loading.load_hologram(job.recipe, self.data_dir)
             token.check()
             self.renderer = LiveRenderer(
                 self.hologram,

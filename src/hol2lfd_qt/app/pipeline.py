@@ -273,9 +273,9 @@ def _sweep_stage(holo, config, recipe: Recipe, cancel, views_dir=None, reduce_im
     With ``views_dir`` the view files are written there by the sweep's writer pool while
     the next views compute (removed again if the sweep fails or is cancelled); with
     ``reduce_image`` the result keeps what it makes of each view (the quilt's tiles)."""
-    from hol2lfd_qt.optics.sweep import run_sweep
+    from hol2lfd_qt.optics import sweep as optics_sweep
 
-    gen = run_sweep(
+    gen = optics_sweep.run_sweep(
         holo,
         config,
         recipe.sweep,

@@ -50,11 +50,11 @@ def _read_bmp(path: Path) -> np.ndarray:
     """The pixels of a BMP as (H, W) or (H, W, 3) numbers (indices for palette images)."""
     from PIL import Image, UnidentifiedImageError
 
-    from hol2lfd_qt.io.exr import available_memory_bytes
+    from hol2lfd_qt.io import exr
 
     h, w, nch = _bmp_size(path)
     need = h * w * nch * 9
-    if need > available_memory_bytes():
+    if need > exr.available_memory_bytes():
         raise HologramFileError(
             f"{path}: the header claims {w}x{h} pixels; reading needs {need / 2**30:.1f} GiB",
             path,

@@ -256,10 +256,10 @@ def _out_dtype(mclass: str, cplx: bool, dtype) -> np.dtype:
 
 
 def _check_memory(path: Path, name: str, shape, dtype: np.dtype) -> None:
-    from hol2lfd_qt.io.exr import available_memory_bytes
+    from hol2lfd_qt.io import exr
 
     need = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
-    avail = available_memory_bytes()
+    avail = exr.available_memory_bytes()
     if need > avail:
         raise HologramFileError(
             f"{path}: {name} claims {'x'.join(map(str, shape))} {dtype} values; reading it "

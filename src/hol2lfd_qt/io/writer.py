@@ -46,9 +46,9 @@ def default_max_bytes() -> int:
     int
         Bytes.
     """
-    from hol2lfd_qt.io.exr import available_memory_bytes
+    from hol2lfd_qt.io import exr
 
-    return int(min(2 * 2**30, max(256 * 2**20, available_memory_bytes() // 10)))
+    return int(min(2 * 2**30, max(256 * 2**20, exr.available_memory_bytes() // 10)))
 
 
 def default_threads() -> int:

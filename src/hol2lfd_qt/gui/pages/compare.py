@@ -336,7 +336,7 @@ class ComparePage(Page):
 
     # -- work ---------------------------------------------------------------------------
     def run(self) -> None:
-        from hol2lfd_qt.ctc.compare import compare_files
+        from hol2lfd_qt.ctc import compare as ctc_compare
         from hol2lfd_qt.errors import Hol2LFDError
 
         if self.worker is not None or self.ctc is None:
@@ -348,7 +348,7 @@ class ComparePage(Page):
             return
         self.set_blink(False)
         self.worker = Worker(
-            compare_files,
+            ctc_compare.compare_files,
             self.ctc,
             self.original.text(),
             specs,

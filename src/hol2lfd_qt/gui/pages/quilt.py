@@ -41,9 +41,9 @@ def reassemble_item(item, layout, fit: str, cancel=None):
     """``item``'s views as a quilt of ``layout``: a sweep through the one sweep → quilt step
     (:func:`hol2lfd_qt.app.pipeline.quilt_from_sweep`), SHT views tile by tile."""
     if item.sweep is not None:
-        from hol2lfd_qt.app.pipeline import quilt_from_sweep
+        from hol2lfd_qt.app import pipeline
 
-        return quilt_from_sweep(item.sweep, layout, colour=item.colour, fit=fit)
+        return pipeline.quilt_from_sweep(item.sweep, layout, colour=item.colour, fit=fit)
     from hol2lfd_qt.quilt import assemble
 
     return assemble(item.views, layout, fit=fit)

@@ -219,10 +219,10 @@ class ReferenceEngine(Nrsh13Mixin, OrthographicMixin, EngineBase):
         ParameterError
             (field "engine") naming the memory the view needs and what is available.
         """
-        from hol2lfd_qt.optics.kernels.cache import available_bytes
+        from hol2lfd_qt.optics.kernels import cache
 
         need = self.memory_needed(view) - self._held_bytes()
-        avail = available_bytes()
+        avail = cache.available_bytes()
         if need > avail:
             h, w = self.hologram.shape
             raise ParameterError(
