@@ -203,6 +203,11 @@ class FileRefusedError(InputFileError, OSError):
     error (``cannot read ...``) still do; ``strerror`` is the reason.
     """
 
+    def __new__(cls, *args, **kwargs):
+        # OSError's own __new__ (ValueError's comes first in the MRO and refuses an OSError
+        # subclass): unpickling by tblib, which distributed installs, calls cls.__new__(cls)
+        return OSError.__new__(cls, *args)
+
     def __init__(self, message: str, *, path: str | Path | None = None):
         super().__init__(message, path=path)
         self.strerror = message
