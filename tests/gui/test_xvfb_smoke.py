@@ -133,3 +133,22 @@ def test_gui_demo_opens_on_x11_screenshots_and_quits_with_ctrl_q(xserver, tmp_pa
     assert proc.returncode == 0, err[-3000:]
     assert "Traceback" not in err and "KeyError" not in err, err[-3000:]
     assert "window shown" in err
+
+
+def test_tab_walk_on_x11_does_not_crash(xserver, tmp_path):
+    """The crash guard of issue 26, finding 1, on Qt's xcb plugin: the walk through every
+    page and every tab widget (tests/gui/test_tab_walk.py) run as its own process on the
+    X server. Before the fix the process died of SIGSEGV (return code −11)."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("QT_", "HOL2LFD_"))}
+    env.update(
+        DISPLAY=xserver,
+        QT_QPA_PLATFORM="xcb",
+        HOL2LFD_SETTINGS_FILE=str(tmp_path / "settings.ini"),
+        XDG_CACHE_HOME=str(tmp_path / "cache"),
+    )
+    walk = ROOT / "tests" / "gui" / "test_tab_walk.py"
+    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(walk)]
+    cmd += ["-k", "every_page_and_every_tab"]
+    out = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert out.returncode == 0, (out.returncode, out.stdout[-3000:], out.stderr[-3000:])
+    assert "2 passed" in out.stdout, out.stdout[-3000:]

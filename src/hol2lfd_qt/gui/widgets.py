@@ -22,6 +22,7 @@ from PySide6.QtWidgets import (
     QLineEdit,
     QPushButton,
     QSpinBox,
+    QVBoxLayout,
     QWidget,
 )
 
@@ -34,6 +35,22 @@ def array_to_qimage(image: np.ndarray) -> QImage:
     h, w, _ = rgb.shape
     qimg = QImage(rgb.data, w, h, 3 * w, QImage.Format.Format_RGB888)
     return qimg.copy()  # own the pixels; ``rgb`` may go away
+
+
+class ScrollContentLayout(QVBoxLayout):
+    """The layout of a page's scrolled content: it tells the scroll area it has no
+    height-for-width, so the area sizes the content from its size hints only.
+
+    A word-wrapped label (height-for-width) in a resizable scroll area makes
+    QScrollArea::eventFilter resize the content from inside its own resize event; where
+    the height it asks for changes with the scroll bars (a tab switch on the Compare page
+    was enough), that recursion never ended and Qt died of a stack overflow (issue 26,
+    1). The labels still wrap: the layout itself lays its items out by their
+    height-for-width as before.
+    """
+
+    def hasHeightForWidth(self) -> bool:  # noqa: N802 (Qt's name)
+        return False
 
 
 class ImageView(QGraphicsView):

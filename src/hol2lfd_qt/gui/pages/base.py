@@ -16,7 +16,7 @@ from PySide6.QtWidgets import QApplication, QFrame, QLabel, QScrollArea, QVBoxLa
 
 from hol2lfd_qt.gui.models import SessionModel
 from hol2lfd_qt.gui.settings import Settings
-from hol2lfd_qt.gui.widgets import StatusBanner
+from hol2lfd_qt.gui.widgets import ScrollContentLayout, StatusBanner
 from hol2lfd_qt.gui.workers import Worker, WorkerPool
 
 
@@ -77,7 +77,7 @@ class Page(QWidget):
         outer.setContentsMargins(6, 6, 6, 6)
         inner = QWidget()
         inner.setObjectName(f"{self.key}_content")
-        lay = QVBoxLayout(inner)
+        lay = ScrollContentLayout(inner)
         lay.setContentsMargins(0, 0, 0, 0)
         scroll = QScrollArea()
         scroll.setObjectName(f"{self.key}_scroll")

@@ -23,6 +23,7 @@ from hol2lfd_qt.gui.sht_jobs import KERNEL_CHOICES, SOURCES
 from hol2lfd_qt.gui.widgets import (
     ImageView,
     PathField,
+    ScrollContentLayout,
     combo,
     double_spin,
     error_label,
@@ -46,7 +47,7 @@ class ShtForm:
     def _controls_column(self, outer: QHBoxLayout) -> QVBoxLayout:
         """The controls in a scroll area (usable at 800 × 600), beside the pictures."""
         left_w = QWidget()
-        left = QVBoxLayout(left_w)
+        left = ScrollContentLayout(left_w)  # no resize recursion (issue 26, 1)
         left.setContentsMargins(0, 0, 4, 0)
         scroll = QScrollArea()
         scroll.setObjectName("sht_scroll")
