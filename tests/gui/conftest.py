@@ -129,3 +129,38 @@ def window(qtbot):
     qtbot.waitExposed(win)
     yield win
     win.close()
+
+
+class AfterCancel:
+    """Wraps a compute generator function (``wrap``) to count what it yields once its
+    ``cancel=`` token is set: ``payloads`` (events carrying a finished item, e.g. a view)
+    and ``stages`` (each such event's stage). How far a cancelled job ran on."""
+
+    def __init__(self):
+        self.payloads = 0
+        self.stages: list[str] = []
+
+    def wrap(self, func):
+        import functools
+
+        @functools.wraps(func)
+        def wrapped(*args, cancel=None, **kwargs):
+            gen = func(*args, cancel=cancel, **kwargs)
+            value = None
+            while True:
+                try:
+                    ev = gen.send(value)
+                except StopIteration as stop:
+                    return stop.value
+                if cancel is not None and cancel.cancelled:
+                    self.stages.append(getattr(ev, "stage", "?"))
+                    self.payloads += getattr(ev, "payload", None) is not None
+                value = yield ev
+
+        return wrapped
+
+
+@pytest.fixture
+def after_cancel():
+    """An :class:`AfterCancel` counter (monkeypatch its ``wrap`` over a page's function)."""
+    return AfterCancel()

@@ -236,7 +236,12 @@ def test_autofocus_finds_a_plane_of_the_scene(qtbot, window, pair128):
 # -- run: event loop alive, cancel leaves no quilt -----------------------------------------
 
 
-def test_sweep_keeps_event_loop_running_and_cancel_stops_it(qtbot, window, pair256):
+def test_sweep_keeps_event_loop_running_and_cancel_stops_it(
+    qtbot, window, pair256, monkeypatch, after_cancel
+):
+    import hol2lfd_qt.gui.pages.run as run_module
+
+    monkeypatch.setattr(run_module, "run_recipe", after_cancel.wrap(run_module.run_recipe))
     load_ok(qtbot, window, pair256)
     set_sweep(qtbot, window, cols=8, rows=6, theta=20)
     wait_valid(qtbot, window, True)
@@ -251,13 +256,12 @@ def test_sweep_keeps_event_loop_running_and_cancel_stops_it(qtbot, window, pair2
         qtbot.mouseClick(run.run_button, Qt.MouseButton.LeftButton)
     assert run.cancel_button.isEnabled()
     assert len(ticks) > 0  # the GUI thread ran while the first view was computed
-    worker = run.worker
     with qtbot.waitSignal(run.finished, timeout=WAIT_MS) as fin:
         qtbot.keyClick(window, Qt.Key.Key_Escape)  # the Cancel shortcut
     timer.stop()
     assert fin.args[0] == "cancelled"
     # at most the view that was finishing when Cancel was clicked (generous bound)
-    assert worker.payloads_after_cancel <= 1
+    assert after_cancel.payloads <= 1
     assert run.views_received < 48
     assert window.model.quilt is None and window.model.result is None
     assert not window.pages["quilt"].view.has_image

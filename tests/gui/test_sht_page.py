@@ -254,7 +254,12 @@ def test_views_of_three_points_give_a_quilt_whose_spots_follow_parallax(
     assert not window.errors
 
 
-def test_cancel_stops_views_and_field(qtbot, window, sht):
+def test_cancel_stops_views_and_field(qtbot, window, sht, monkeypatch, after_cancel):
+    import hol2lfd_qt.gui.pages.sht as sht_module
+
+    monkeypatch.setattr(
+        sht_module, "views_and_quilt", after_cancel.wrap(sht_module.views_and_quilt)
+    )
     page = sht
     page.source.setCurrentIndex(page.source.findData("three"))
     page.size.setValue(1.6)
@@ -275,11 +280,10 @@ def test_cancel_stops_views_and_field(qtbot, window, sht):
     with qtbot.waitSignal(page.finished, timeout=WAIT_MS) as blocker:
         click(qtbot, page.views_button)
         qtbot.waitUntil(lambda: page.views_received >= 1, timeout=WAIT_MS)
-        worker = page.worker
         click(qtbot, page.cancel_button)
     assert blocker.args == ["views", "cancelled"]
     assert page.views_received < 48
-    assert worker.stages_after_cancel.count("view") <= 1  # stops within one view
+    assert after_cancel.stages.count("view") <= 1  # stops within one view
     assert window.model.quilt is None
     assert "cancelled" in page.status.text() and "no quilt" in page.status.text()
     assert page.views_button.isEnabled() and page.run_button.isEnabled()

@@ -3,7 +3,7 @@
 Loading an EXR pair with its config, resolving a preset's files in the data folder,
 rendering preview views (:class:`PreviewSession`), autofocus, and the adapters between
 the batch runner and its page. Each is a function (or a Progress generator) that a
-:class:`~hol2lfd_qt.gui.workers.Worker` runs; none imports Qt.
+:mod:`~hol2lfd_qt.gui.workers` runs; none imports Qt.
 """
 
 from __future__ import annotations
@@ -175,13 +175,15 @@ def run_autofocus(hologram, config, params, roi=None, *, cancel=None):
     from hol2lfd_qt.optics.focus import autofocus
 
     kwargs = {"roi": tuple(roi)} if roi is not None else {}
-    return autofocus(
-        hologram,
-        config,
-        z_range_m=autofocus_range(params.distance_m),
-        aperture_deg=0.0,
-        cancel=cancel,
-        **kwargs,
+    return (
+        yield from autofocus(
+            hologram,
+            config,
+            z_range_m=autofocus_range(params.distance_m),
+            aperture_deg=0.0,
+            cancel=cancel,
+            **kwargs,
+        )
     )
 
 

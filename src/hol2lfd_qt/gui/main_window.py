@@ -4,7 +4,8 @@ Input → Parameters → Preview → Run → Quilt → Display → Batch → SHT
 :class:`SessionModel`, the :class:`WorkerPool` (every computation runs in a worker thread,
 so the window never freezes) and the :class:`Settings`; each page is built from those three
 and talks to the others only through the model's events. The window shows the model's one
-status in its status bar, switches pages when the model asks, and holds the menus and
+status in its status bar, does the navigation between pages (a page signals what happened,
+the window shows the page that follows), and holds the menus and
 shortcuts.
 """
 
@@ -75,6 +76,7 @@ class MainWindow(QMainWindow):
         self._make_status_bar()
         self._make_pages()
         self._connect_model()
+        self._connect_pages()
         self._make_actions()
         self._restore_geometry()
         page = self.settings.get("window/page")
@@ -108,12 +110,17 @@ class MainWindow(QMainWindow):
     def _connect_model(self) -> None:
         m = self.model
         m.on("status", self._show_status)
-        m.on("show_page", self.show_page)
         m.on("validity", lambda ok, _msg: self.run_action.setEnabled(ok))
         m.on(
             "hologram",
             lambda h: self.setWindowTitle(f"hol2lfd — {h.name}" if h is not None else "hol2lfd"),
         )
+
+    def _connect_pages(self) -> None:
+        """Navigation between pages is the window's: a page says what happened (a Qt
+        signal), the window decides what to show."""
+        self.pages["run"].view_chosen.connect(self.show_view)
+        self.pages["preview"].distance_applied.connect(self.apply_distance)
 
     def _show_status(self, _changed: Status) -> None:
         status = self.model.shown_status()
@@ -144,6 +151,15 @@ class MainWindow(QMainWindow):
 
     def show_page(self, key: str) -> None:
         self.tabs.setCurrentWidget(self.pages[key])
+
+    def show_view(self, theta: float, phi: float) -> None:
+        """The Preview page at the view (θ, φ) (a double-clicked Run thumbnail)."""
+        self.show_page("preview")
+        self.pages["preview"].show_angle(theta, phi)
+
+    def apply_distance(self, distance_m: float) -> None:
+        """Put ``distance_m`` into the sweep's distance field (autofocus's Apply)."""
+        self.pages["params"].apply_distance(distance_m)
 
     def current_page(self) -> str:
         return next(k for k, p in self.pages.items() if p is self.tabs.currentWidget())

@@ -57,9 +57,6 @@ EVENTS = (
     "status",  # (Status)           the session's state changed
     "log",  # (LogLine)          a line for the Log page
     "error",  # (where, exception) an error was reported
-    "show_page",  # (key)              a page asks to be shown (the window switches)
-    "show_view",  # (θ, φ)             show this view in the preview
-    "apply_distance",  # (distance_m)  put this distance into the sweep fields
 )
 
 

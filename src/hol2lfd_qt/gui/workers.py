@@ -1,116 +1,116 @@
-"""Run compute functions off the GUI thread (superqt-style generator workers).
+"""Run compute functions off the GUI thread with superqt's workers.
 
 A compute function is either a generator of :class:`~hol2lfd_qt.progress.Progress` events
-that ``return`` s its result (sweep, batch), or a plain function (load, one preview view).
-:class:`Worker` runs it in a :class:`QThread`; each yielded event is relayed by the
-``progress`` signal, the result by ``result``, an exception by ``error`` (never swallowed),
-a :class:`~hol2lfd_qt.errors.Cancelled` by ``cancelled``; ``done`` always comes last.
+that ``return`` s its result (sweep, batch, SHT views), run by superqt's
+:class:`~superqt.utils.GeneratorWorker`, or a plain function (load, one preview view), run
+by its :class:`~superqt.utils.FunctionWorker`. The contract is superqt's: ``yielded``
+relays each event, ``returned`` the result, ``errored`` an exception (never swallowed),
+``warned`` a warning raised in the thread, ``finished`` comes last; :meth:`quit` stops a
+generator between two yields.
 
-Cancellation is cooperative: :meth:`Worker.cancel` sets the :class:`CancelToken` passed to
-the function as ``cancel=`` (the function checks it between FFT steps); the worker also
-stops pulling from the generator between yields. Signals are emitted from the worker thread
-and delivered queued to widgets in the GUI thread.
+What this module adds: :meth:`Job.quit` also cancels the
+:class:`~hol2lfd_qt.progress.CancelToken` the caller handed to the function as its own
+``cancel=`` argument (the engines check it between FFT steps, so a long view stops
+without waiting for its yield); a stopped job raises
+:class:`~hol2lfd_qt.errors.Cancelled` through ``errored`` (a function job has no
+``aborted`` signal), and a stopped generator is closed (its ``finally`` blocks run: no
+half-written file). ``outcome`` says how it ended.
 """
 
 from __future__ import annotations
 
+import inspect
 import logging
-import traceback
 from collections.abc import Callable
 
-from PySide6.QtCore import QObject, QThread, Signal
+from PySide6.QtCore import QObject, QThreadPool
+from superqt.utils import FunctionWorker, GeneratorWorker
 
 from hol2lfd_qt.errors import Cancelled
 from hol2lfd_qt.progress import CancelToken
 
 log = logging.getLogger("hol2lfd_qt.gui")
+#: threads of the pool the workers run on: a sweep, a preview and the look-around at once
+#: even on a two-core machine (Qt's default is one thread per core)
+MIN_THREADS = 8
 
 
-class Worker(QThread):
-    """Run ``func(*args, **kwargs)`` in a thread; see the module docstring.
+class _Job:
+    """What both kinds of job add to superqt's worker (see the module docstring)."""
 
-    Parameters
-    ----------
-    func : callable
-        Returns a generator of Progress events (its return value is the result) or the
-        result itself.
-    pass_cancel : bool
-        Pass the worker's :class:`CancelToken` as ``cancel=`` to ``func``.
-    """
+    name: str = "work"
+    token: CancelToken | None = None
+    outcome: str | None = None  # "result" | "error" | "cancelled" once finished
 
-    progress = Signal(object)  # a Progress event
-    result = Signal(object)  # the function's result
-    error = Signal(object)  # the exception
-    cancelled = Signal()
-    done = Signal()
-
-    def __init__(self, func: Callable, *args, pass_cancel: bool = True, name: str = "", **kwargs):
-        super().__init__()
-        self.func = func
-        self.args = args
-        self.kwargs = kwargs
-        self.token = CancelToken()
-        self.pass_cancel = pass_cancel
+    def _setup(self, func: Callable, name: str, kwargs: dict) -> None:
         self.name = name or getattr(func, "__name__", "work")
-        #: events the generator yielded after cancel() was called (for tests and the log)
-        self.events_after_cancel = 0
-        #: the stages of those events ("view" means a view completed after cancel)
-        self.stages_after_cancel: list[str] = []
-        #: finished items (events with a payload, e.g. views) yielded after cancel()
-        self.payloads_after_cancel = 0
-        self.events = 0
-        self.outcome = None  # "result" | "error" | "cancelled"
+        cancel = kwargs.get("cancel")
+        self.token = cancel if isinstance(cancel, CancelToken) else None
 
-    def cancel(self) -> None:
-        """Ask the computation to stop at its next check (between FFT steps)."""
-        self.token.cancel()
+    def quit(self) -> None:
+        """Stop: between yields, and at the function's next check of its token."""
+        super().quit()
+        if self.token is not None:
+            self.token.cancel()
 
-    def run(self) -> None:  # runs in the thread
+    cancel = quit  # the pages' word for it
+
+    def work(self):
         try:
-            kwargs = dict(self.kwargs)
-            if self.pass_cancel:
-                kwargs["cancel"] = self.token
-            out = self.func(*self.args, **kwargs)
-            if hasattr(out, "__next__") and hasattr(out, "send"):
-                gen = out
-                while True:
-                    if self.token.cancelled:
-                        gen.close()
-                        raise Cancelled("cancelled by the user")
-                    try:
-                        ev = next(gen)
-                    except StopIteration as stop:
-                        out = stop.value
-                        break
-                    self.events += 1
-                    if self.token.cancelled:
-                        self.events_after_cancel += 1
-                        self.stages_after_cancel.append(getattr(ev, "stage", "?"))
-                        self.payloads_after_cancel += getattr(ev, "payload", None) is not None
-                        continue  # not relayed: the user has cancelled
-                    self.progress.emit(ev)
-            if self.token.cancelled:
+            out = super().work()
+            if isinstance(out, Exception):
+                raise out
+            if inspect.isgenerator(out):
+                raise TypeError(f"{self.name}: a generator needs a generator function")
+            if self.abort_requested:
                 raise Cancelled("cancelled by the user")
-            self.outcome = "result"
-            self.result.emit(out)
         except Cancelled:
             self.outcome = "cancelled"
-            self.cancelled.emit()
-        except Exception as err:  # relayed to one handler, never swallowed
+            raise
+        except Exception:
             self.outcome = "error"
-            err.__gui_traceback__ = traceback.format_exc()
-            self.error.emit(err)
+            raise
+        self.outcome = "result"
+        return out
+
+
+class GeneratorJob(_Job, GeneratorWorker):
+    """A generator function in a worker: ``yielded`` relays each Progress event."""
+
+    def __init__(self, func: Callable, *args, name: str = "", **kwargs):
+        self._setup(func, name, kwargs)
+        super().__init__(func, *args, **kwargs)
+
+    def work(self):
+        try:
+            return super().work()
         finally:
-            self.done.emit()
+            if self.abort_requested:
+                self._gen.close()  # its clean-up runs now, in this thread
 
 
-#: every started worker until its thread has finished, independent of the window that
-#: started it (a QThread destroyed while running aborts the process)
-_ALIVE: set[Worker] = set()
+class FunctionJob(_Job, FunctionWorker):
+    """A plain function in a worker."""
+
+    def __init__(self, func: Callable, *args, name: str = "", **kwargs):
+        self._setup(func, name, kwargs)
+        super().__init__(func, *args, **kwargs)
+
+
+Job = GeneratorJob | FunctionJob
+
+
+def make_job(func: Callable, *args, name: str = "", **kwargs) -> Job:
+    """``func(*args, **kwargs)`` as the job that fits it (not started): a
+    :class:`GeneratorJob` for a generator function, else a :class:`FunctionJob`. Pass a
+    :class:`~hol2lfd_qt.progress.CancelToken` as ``cancel=`` where ``func`` takes one: Cancel
+    then stops it between FFT steps too."""
+    cls = GeneratorJob if inspect.isgeneratorfunction(func) else FunctionJob
+    return cls(func, *args, name=name, **kwargs)
 
 
 class WorkerPool(QObject):
-    """Starts workers and keeps them referenced until they finish; cancels them on shutdown.
+    """Starts jobs and keeps them referenced until they finish; stops them on shutdown.
 
     After :meth:`shutdown` the pool starts nothing (a page finishing its last job while the
     window closes must not start another one).
@@ -118,32 +118,30 @@ class WorkerPool(QObject):
 
     def __init__(self, parent=None):
         super().__init__(parent)
-        self._workers: set[Worker] = set()
+        self._jobs: set = set()
         self.closed = False
+        threads = QThreadPool.globalInstance()
+        threads.setMaxThreadCount(max(threads.maxThreadCount(), MIN_THREADS))
 
-    def start(self, worker: Worker) -> Worker:
+    def start(self, worker: Job) -> Job:
         if self.closed:
             log.info("not starting %s: the window is closing", worker.name)
             return worker
-        self._workers.add(worker)
-        _ALIVE.add(worker)
-        worker.finished.connect(lambda w=worker: self._forget(w))
+        self._jobs.add(worker)
+        worker.finished.connect(lambda w=worker: self._jobs.discard(w))
         worker.start()
         return worker
 
-    def _forget(self, worker: Worker) -> None:
-        self._workers.discard(worker)
-        _ALIVE.discard(worker)
-
     @property
-    def running(self) -> list[Worker]:
-        return [w for w in self._workers if w.isRunning()]
+    def running(self) -> list:
+        """The jobs started and not yet finished."""
+        return [w for w in self._jobs if w.outcome is None]
 
     def shutdown(self, timeout_ms: int = 10000) -> None:
-        """Cancel every worker and wait for them (each stops at its next FFT step)."""
+        """Stop every job and wait for them (each stops at its next FFT step)."""
         self.closed = True
-        for w in list(self._workers):
-            w.cancel()
-        for w in list(self._workers):
-            if not w.wait(timeout_ms):
-                log.warning("worker %s still running after %d ms", w.name, timeout_ms)
+        for w in list(self._jobs):
+            w.quit()
+        if self._jobs and not QThreadPool.globalInstance().waitForDone(timeout_ms):
+            log.warning("jobs still running after %d ms: %s", timeout_ms,
+                        ", ".join(w.name for w in self._jobs))  # fmt: skip

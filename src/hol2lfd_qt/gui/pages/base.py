@@ -14,10 +14,11 @@ from PySide6.QtCore import Qt, QUrl
 from PySide6.QtGui import QDesktopServices
 from PySide6.QtWidgets import QApplication, QFrame, QLabel, QScrollArea, QVBoxLayout, QWidget
 
+from hol2lfd_qt.errors import Cancelled
 from hol2lfd_qt.gui.models import SessionModel
 from hol2lfd_qt.gui.settings import Settings
 from hol2lfd_qt.gui.widgets import ScrollContentLayout, StatusBanner
-from hol2lfd_qt.gui.workers import Worker, WorkerPool
+from hol2lfd_qt.gui.workers import GeneratorJob, Job, WorkerPool
 
 
 class Page(QWidget):
@@ -113,24 +114,39 @@ class Page(QWidget):
     # -- work -----------------------------------------------------------------------------
     def start_worker(
         self,
-        worker: Worker,
+        worker: Job,
         *,
         progress=None,
         result=None,
         error=None,
         cancelled=None,
         done=None,
-    ) -> Worker:
-        """Connect the worker's signals to the given slots and start it on the pool."""
-        for signal, slot in (
-            (worker.progress, progress),
-            (worker.result, result),
-            (worker.error, error),
-            (worker.cancelled, cancelled),
-            (worker.done, done),
-        ):
-            if slot is not None:
-                signal.connect(slot)
+    ) -> Job:
+        """Connect the job's signals to the given slots and start it on the pool.
+
+        ``progress`` gets each yielded event, ``result`` the return value, ``error`` an
+        exception (without one, the page reports it: nothing is swallowed), ``cancelled``
+        a :class:`~hol2lfd_qt.errors.Cancelled`, ``done`` comes last; a warning raised in
+        the thread goes to the Log."""
+        what = worker.name
+
+        def failed(err: Exception) -> None:
+            if isinstance(err, Cancelled):
+                if cancelled is not None:
+                    cancelled()
+            elif error is not None:
+                error(err)
+            else:
+                self.report_error(what, err)
+
+        if progress is not None and isinstance(worker, GeneratorJob):  # a function yields none
+            worker.yielded.connect(progress)
+        if result is not None:
+            worker.returned.connect(result)
+        worker.errored.connect(failed)
+        worker.warned.connect(lambda w: self.log(f"{what}: {w[0]}", "warning"))
+        if done is not None:
+            worker.finished.connect(done)
         self.pool.start(worker)
         return worker
 

@@ -22,7 +22,8 @@ from PySide6.QtWidgets import (
 
 from hol2lfd_qt.gui.pages.base import Page, open_location
 from hol2lfd_qt.gui.widgets import ComboBox, PathField
-from hol2lfd_qt.gui.workers import Worker
+from hol2lfd_qt.gui.workers import Job, make_job
+from hol2lfd_qt.progress import CancelToken
 
 COLUMNS = ("Job", "State", "Progress", "Result")
 
@@ -43,7 +44,7 @@ class BatchPage(Page):
         self.jobs: list[dict] = []  # {"job": Recipe, "source": str, "state", "result"}
         self._adding = 0
         self._run_out_dir = Path(self.out_dir.text())
-        self.worker: Worker | None = None
+        self.worker: Job | None = None
         self.report = None
         self._connect()
         self._fill_presets()
@@ -166,8 +167,8 @@ class BatchPage(Page):
 
         source = str(source)
         self.begin("batch", f"adding {Path(source).stem}…")
-        w = Worker(batch_jobs, source, self.model.data_dir, name="batch-add")
-        w.result.connect(lambda jobs, src=source: self._add_jobs(jobs, src))
+        w = make_job(batch_jobs, source, self.model.data_dir, name="batch-add")
+        w.returned.connect(lambda jobs, src=source: self._add_jobs(jobs, src))
         self._adding += 1
         self.start_worker(
             w, error=lambda err: self.report_error("batch", err), done=self._adding_done
@@ -262,7 +263,7 @@ class BatchPage(Page):
         jobs = [j["job"] for j in self.jobs]
         self.begin("batch", f"running {len(jobs)} job(s) into {out_dir}…")
         self.worker = self.start_worker(
-            Worker(run_batch, jobs, out_dir=out_dir, name="batch"),
+            make_job(run_batch, jobs, out_dir=out_dir, cancel=CancelToken(), name="batch"),
             progress=self._progress,
             result=self._result,
             error=self._error,

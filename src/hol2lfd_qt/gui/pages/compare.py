@@ -35,7 +35,8 @@ from PySide6.QtWidgets import (
 
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.widgets import ImageView, PathField, combo, double_spin
-from hol2lfd_qt.gui.workers import Worker
+from hol2lfd_qt.gui.workers import Job, make_job
+from hol2lfd_qt.progress import CancelToken
 
 HOLO_FILTER = "Holograms (*_real.exr *.npy *.npz *.mat);;All files (*)"
 BLINK_MS = 500
@@ -49,7 +50,7 @@ class ComparePage(Page):
         super().__init__(model, pool, settings, parent)
         self.ctc = None
         self.result = None
-        self.worker: Worker | None = None
+        self.worker: Job | None = None
         self._blink_on_decoded = False
         self.left_source = self.right_source = ""  # what the two views show
         lay = self.scroll_layout()
@@ -347,13 +348,14 @@ class ComparePage(Page):
             self.report_error("compare", err)
             return
         self.set_blink(False)
-        self.worker = Worker(
+        self.worker = make_job(
             compare_files,
             self.ctc,
             self.original.text(),
             specs,
             subjective=self.views_combo.currentText() == "subjective",
             keep_images=True,
+            cancel=CancelToken(),
             name="ctc compare",
         )
         self.begin("compare", f"{self.ctc.name}: {len(specs)} decoded hologram(s)")

@@ -32,7 +32,7 @@ from PySide6.QtWidgets import (
 from hol2lfd_qt.errors import DeviceError
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.widgets import ImageView
-from hol2lfd_qt.gui.workers import Worker
+from hol2lfd_qt.gui.workers import Job, make_job
 
 TRANSPORTS = [
     ("HoloPlay Service (CBOR over NNG)", "service", "ipc:///tmp/holoplay-driver.ipc"),
@@ -154,7 +154,7 @@ class DisplayPage(Page):
         self.native: np.ndarray | None = None
         self._sending = None
         self._discovered_cal = None
-        self._busy: Worker | None = None
+        self._busy: Job | None = None
         self._wire()
         self._restore(settings.get("display/transport"))
         self._update_enabled()
@@ -320,11 +320,11 @@ class DisplayPage(Page):
     def _run(self, func, *args, on_result, what: str) -> None:
         """Run ``func`` in a worker; ``on_result`` is called once the page is idle again
         (so the buttons it enables are enabled when its signals go out)."""
-        w = Worker(func, *args, name=what)
+        w = make_job(func, *args, name=what)
         box: list = []
-        w.result.connect(box.append)
-        w.error.connect(lambda err: self._failed(what, err))
-        w.done.connect(lambda: self._done(on_result, box))
+        w.returned.connect(box.append)
+        w.errored.connect(lambda err: self._failed(what, err))
+        w.finished.connect(lambda: self._done(on_result, box))
         self._busy = w
         self._update_enabled()
         self.pool.start(w)
@@ -561,9 +561,9 @@ class DisplayPage(Page):
         self.sent.emit(reply)
         cal = self.calibration()
         if cal is not None:
-            worker = Worker(_native, quilt, layout, cal, name="native image")
-            worker.error.connect(lambda err: self._failed("native image", err))
-            self.start_worker(worker, result=self._show_native)
+            worker = make_job(_native, quilt, layout, cal, name="native image")
+            self.start_worker(worker, result=self._show_native,
+                              error=lambda err: self._failed("native image", err))  # fmt: skip
 
     def _show_native(self, image) -> None:
         self.native = image

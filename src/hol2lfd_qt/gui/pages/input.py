@@ -20,7 +20,8 @@ from hol2lfd_qt.gui.jobs import load_inputs, open_preset
 from hol2lfd_qt.gui.models import dataset_card, hologram_thumbnail
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.widgets import ComboBox, ImageView, PathField, card_label
-from hol2lfd_qt.gui.workers import Worker
+from hol2lfd_qt.gui.workers import Job, make_job
+from hol2lfd_qt.progress import CancelToken
 
 EXR_FILTER = "OpenEXR files (*.exr);;All files (*)"
 CONFIG_FILTER = "NRSH config (*.txt);;All files (*)"
@@ -68,7 +69,7 @@ class InputPage(Page):
         left.addWidget(self._card_box())
         left.addStretch(1)
         row.addLayout(self._thumb_column(), 2)
-        self._loading: Worker | None = None
+        self._loading: Job | None = None
         self._connect()
         self.refresh_presets()
         self.refresh_recent()
@@ -233,7 +234,7 @@ class InputPage(Page):
         label = Path(source).stem if isinstance(source, str | Path) else source.name
         self.begin("preset", f"loading preset {label}… (a synthetic demo is made on first use)")
         self.start_worker(
-            Worker(open_preset, source, self.model.data_dir, name="preset"),
+            make_job(open_preset, source, self.model.data_dir, cancel=CancelToken(), name="preset"),
             result=self._preset_loaded,
             error=self._preset_failed,
         )
@@ -308,14 +309,13 @@ class InputPage(Page):
         config = self.config_field.text() or None
         self.begin("load", f"loading {Path(real).name} + {Path(imag).name}…")
         self.load_button.setEnabled(False)
-        w = Worker(
+        w = make_job(
             load_inputs,
             real,
             imag,
             config,
             self.model.preset,
             self.model.data_dir,
-            pass_cancel=False,
             name="load",
         )
         self._loading = self.start_worker(

@@ -182,7 +182,6 @@ class ParamsPage(Page):
         self.fix_button.clicked.connect(self.use_max_angle)
         self.model.on("preset", self._preset_changed)
         self.model.on("hologram", self._hologram_changed)
-        self.model.on("apply_distance", self.apply_distance)
         self.model.on("device", self.device_changed)
         self._show_device(self.model.device)
 

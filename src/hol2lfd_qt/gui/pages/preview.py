@@ -28,7 +28,8 @@ from PySide6.QtWidgets import (
 from hol2lfd_qt.gui.jobs import PreviewSession, autofocus_range, run_autofocus
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.widgets import FocusPlot, ImageView, card_label
-from hol2lfd_qt.gui.workers import Worker
+from hol2lfd_qt.gui.workers import Job, make_job
+from hol2lfd_qt.progress import CancelToken
 
 STEPS_PER_DEG = 10
 
@@ -39,6 +40,7 @@ class PreviewPage(Page):
     rendered = Signal(object)  # the displayed image (float [0,1] H×W×C)
     focused = Signal(float)  # distance_m found by autofocus
     focus_finished = Signal(str)  # "result" | "cancelled" | "error"
+    distance_applied = Signal(float)  # Apply: this distance for the sweep (the window sets it)
 
     def __init__(self, model, pool, settings, parent=None):
         super().__init__(model, pool, settings, parent)
@@ -52,9 +54,9 @@ class PreviewPage(Page):
         split.setStretchFactor(1, 1)
         lay.addWidget(split, 1)
         self.session = PreviewSession()
-        self._worker: Worker | None = None
+        self._worker: Job | None = None
         self._pending: tuple[float, float, bool] | None = None
-        self._focus_worker: Worker | None = None
+        self._focus_worker: Job | None = None
         self.last_latency_s: float | None = None
         self.last_focus = None
         self.renders = 0
@@ -123,7 +125,6 @@ class PreviewPage(Page):
         self.apply_button.clicked.connect(self.apply_focus)
         self.model.on("hologram", lambda _h: self._inputs_changed())
         self.model.on("params", lambda _p: self._params_changed())
-        self.model.on("show_view", self.show_angle)
 
     # -- state --------------------------------------------------------------------------
     def _update_enabled(self) -> None:
@@ -212,7 +213,7 @@ class PreviewPage(Page):
         self._pending = None
         holo, cfg = self.model.colour_inputs()
         t0 = time.perf_counter()
-        w = Worker(
+        w = make_job(
             self.session.render,
             holo,
             cfg,
@@ -220,9 +221,10 @@ class PreviewPage(Page):
             theta,
             phi,
             coarse=coarse,
+            cancel=CancelToken(),
             name="preview",
         )
-        w.result.connect(lambda img, t0=t0, th=theta, c=coarse: self._shown(img, t0, th, c))
+        w.returned.connect(lambda img, t0=t0, th=theta, c=coarse: self._shown(img, t0, th, c))
         self._worker = self.start_worker(
             w, error=lambda err: self.report_error("preview", err), done=self._worker_done
         )
@@ -258,7 +260,9 @@ class PreviewPage(Page):
         self.focus_progress.setValue(0)
         self._focus_curve: dict[float, float] = {}
         self._focus_scale = None
-        w = Worker(run_autofocus, holo, cfg, self.model.params, roi, name="autofocus")
+        w = make_job(
+            run_autofocus, holo, cfg, self.model.params, roi, cancel=CancelToken(), name="autofocus"
+        )
         self._focus_worker = self.start_worker(
             w,
             progress=self._focus_progress,
@@ -318,5 +322,5 @@ class PreviewPage(Page):
         if self.last_focus is None:
             return
         z = float(self.last_focus.best_m)
-        self.model.emit("apply_distance", z)
+        self.distance_applied.emit(z)
         self.finish("autofocus", f"distance set to {z * 1e3:.4f} mm")

@@ -22,7 +22,7 @@ from PySide6.QtWidgets import (
 from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.widgets import ComboBox, ImageView, combo, int_spin
-from hol2lfd_qt.gui.workers import Worker
+from hol2lfd_qt.gui.workers import Job, make_job
 
 
 def _native(quilt, layout, calibration, cancel=None):
@@ -70,7 +70,7 @@ class QuiltPage(Page):
         lay.addWidget(split, 1)
         self._native = None
         self._native_key = None
-        self._lens_worker: Worker | None = None
+        self._lens_worker: Job | None = None
         self._lens_pending: float | None = None
         self.lens_renders = 0
         self._connect()
@@ -221,8 +221,8 @@ class QuiltPage(Page):
             return
         fit = self.fit_combo.currentData()
         self.begin("re-assemble", f"{item.name} at {new.width} × {new.height} ({fit})…")
-        w = Worker(reassemble_item, item, new, fit, name="re-assemble")
-        w.result.connect(lambda q, it=item, lay=new, f=fit: self._reassembled(it, q, lay, f))
+        w = make_job(reassemble_item, item, new, fit, name="re-assemble")
+        w.returned.connect(lambda q, it=item, lay=new, f=fit: self._reassembled(it, q, lay, f))
         self.start_worker(w, error=lambda err: self.report_error("re-assemble", err))
 
     def _reassembled(self, item, quilt, layout, fit) -> None:
@@ -255,12 +255,12 @@ class QuiltPage(Page):
         quilt, layout = self.model.quilt, self.model.layout
         key = (id(quilt), layout, cal)
         if self._native is None or self._native_key != key:
-            w = Worker(_native, quilt, layout, cal, name="native")
-            w.result.connect(lambda nat, k=key: self._native_ready(nat, k))
+            w = make_job(_native, quilt, layout, cal, name="native")
+            w.returned.connect(lambda nat, k=key: self._native_ready(nat, k))
             self._lens_pending = alpha
         else:
-            w = Worker(_lens, self._native, cal, layout.n_views, alpha, name="lens")
-            w.result.connect(lambda img, a=alpha: self._lens_ready(img, a))
+            w = make_job(_lens, self._native, cal, layout.n_views, alpha, name="lens")
+            w.returned.connect(lambda img, a=alpha: self._lens_ready(img, a))
         self._lens_worker = self.start_worker(
             w, error=lambda err: self.report_error("look around", err), done=self._lens_done
         )
@@ -318,8 +318,8 @@ class QuiltPage(Page):
 
         self.begin("save quilt", f"saving {path.name}…")
         self.save_button.setEnabled(False)
-        w = Worker(job, name="save quilt")
-        w.result.connect(lambda out, it=item, q=quilt: self._saved(out, it, q))
+        w = make_job(job, name="save quilt")
+        w.returned.connect(lambda out, it=item, q=quilt: self._saved(out, it, q))
         self.start_worker(
             w,
             error=lambda err: self.report_error("save quilt", err),

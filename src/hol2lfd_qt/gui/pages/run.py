@@ -23,11 +23,13 @@ from PySide6.QtWidgets import (
     QPushButton,
 )
 
+from hol2lfd_qt.app.pipeline import run_recipe
 from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.gui.models import QuiltItem
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.widgets import array_to_qimage
-from hol2lfd_qt.gui.workers import Worker
+from hol2lfd_qt.gui.workers import Job, make_job
+from hol2lfd_qt.progress import CancelToken
 
 THUMB = 112
 
@@ -49,7 +51,7 @@ class RunPage(Page):
         self.summary.setWordWrap(True)
         lay.addWidget(self.summary)
         lay.addWidget(self._thumb_list(), 1)
-        self.worker: Worker | None = None
+        self.worker: Job | None = None
         self.views_received = 0
         self.views_after_cancel = 0
         self._cancel_requested = False
@@ -101,9 +103,7 @@ class RunPage(Page):
 
     def _thumb_chosen(self, item: QListWidgetItem) -> None:
         theta, phi = item.data(Qt.ItemDataRole.UserRole + 1)
-        self.view_chosen.emit(theta, phi)
-        self.model.emit("show_page", "preview")
-        self.model.emit("show_view", theta, phi)
+        self.view_chosen.emit(theta, phi)  # the window shows it on the Preview page
 
     # -- enabling -----------------------------------------------------------------------
     def _update_enabled(self) -> None:
@@ -122,7 +122,6 @@ class RunPage(Page):
     def run(self) -> None:
         if self.worker is not None or not self.run_button.isEnabled():
             return
-        from hol2lfd_qt.app.pipeline import run_recipe
 
         try:
             recipe = self.model.recipe()
@@ -143,7 +142,14 @@ class RunPage(Page):
         self._t0 = time.perf_counter()
         self._run_hologram = self.model.hologram
         # keep_views: the page shows the views and "Save views…" writes them from the result
-        w = Worker(run_recipe, recipe, hologram=self.model.hologram, keep_views=True, name="sweep")
+        w = make_job(
+            run_recipe,
+            recipe,
+            hologram=self.model.hologram,
+            keep_views=True,
+            cancel=CancelToken(),
+            name="sweep",
+        )
         self.worker = self.start_worker(
             w,
             progress=self._progress,
@@ -296,7 +302,7 @@ class RunPage(Page):
         self.begin("write views", f"writing {len(result.views)} views to {folder}…")
         self.save_views_button.setEnabled(False)
         self.start_worker(
-            Worker(job, name="write views"),
+            make_job(job, name="write views"),
             result=self._views_written,
             error=lambda err: self.report_error("write views", err),
             done=self._update_enabled,

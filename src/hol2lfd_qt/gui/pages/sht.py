@@ -43,7 +43,8 @@ from hol2lfd_qt.gui.sht_jobs import (
 from hol2lfd_qt.gui.widgets import (
     set_status,
 )
-from hol2lfd_qt.gui.workers import Worker
+from hol2lfd_qt.gui.workers import Job, make_job
+from hol2lfd_qt.progress import CancelToken
 from hol2lfd_qt.sht.decode import default_view_pixels
 
 # -- the page -----------------------------------------------------------------------------
@@ -83,7 +84,7 @@ class ShtPage(ShtForm, Page):
     def _init_state(self) -> None:
         self.obj = None
         self._obj_key = None
-        self._obj_worker: Worker | None = None
+        self._obj_worker: Job | None = None
         self._obj_again = False
         self.current_plan = None
         self.plan_warning = ""
@@ -94,7 +95,7 @@ class ShtPage(ShtForm, Page):
         self.amplitude = None
         self.phase = None
         self.views = None
-        self.worker: Worker | None = None
+        self.worker: Job | None = None
         self.job = ""
         self.views_received = 0
         self._cancel_requested = False
@@ -167,18 +168,18 @@ class ShtPage(ShtForm, Page):
             self.object_info.setText("choose a CSV file: x,y,z,amplitude per line, metres")
             return self._plan_result(None, "no point cloud file chosen", "", "plain")
         if key[0] == "csv":
-            w = Worker(load_object, key[1], name="load points")
+            w = make_job(load_object, key[1], name="load points")
         else:
-            w = Worker(
+            w = make_job(
                 example_object,
                 key[0],
                 size_m=key[1],
                 wavelength_m=self.wavelength.value() * 1e-9,
                 name="example object",
             )
-        w.result.connect(lambda obj, k=key: self._object_ready(obj, k))
-        w.error.connect(lambda err, k=key: self._object_failed(err, k))
-        w.done.connect(self._object_done)
+        w.returned.connect(lambda obj, k=key: self._object_ready(obj, k))
+        w.errored.connect(lambda err, k=key: self._object_failed(err, k))
+        w.finished.connect(self._object_done)
         self._obj_worker = w
         set_status(self.plan_status, "making the object…", "plain")
         self.pool.start(w)
@@ -262,18 +263,15 @@ class ShtPage(ShtForm, Page):
         return pl
 
     # -- running ------------------------------------------------------------------------
-    def _start(self, job: str, worker: Worker, message: str) -> None:
+    def _start(self, job: str, worker: Job, message: str) -> None:
         self.job = job
         self._cancel_requested = False
         self.progress_bar.setValue(0)
         self._t0 = time.perf_counter()
-        worker.progress.connect(self._progress)
-        worker.error.connect(self._error)
-        worker.cancelled.connect(self._cancelled)
-        worker.done.connect(self._done)
         self.worker = worker
         self.begin(f"SHT {job}", message)
-        self.pool.start(worker)
+        self.start_worker(worker, progress=self._progress, error=self._error,
+                          cancelled=self._cancelled, done=self._done)  # fmt: skip
         self._update_enabled()
 
     def run(self) -> None:
@@ -286,16 +284,16 @@ class ShtPage(ShtForm, Page):
         if pl is None:
             return
         obj = self.obj
-        box = []
-        w = Worker(lambda cancel=None: field_and_maps(box[0], cancel=cancel), name="sht field")
+        token = CancelToken()
         try:  # the plan is checked (and its warning caught) here, in the GUI thread
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", SHTAccuracyWarning)  # shown as the banner
-                box.append(spherical_field(obj, **self.sphere_kwargs(), cancel=w.token))
+                gen = spherical_field(obj, **self.sphere_kwargs(), cancel=token)
         except Hol2LFDError as err:
             self.report_error("SHT field", err)
             return
-        w.result.connect(lambda out, o=obj: self._field_result(out, o))
+        w = make_job(field_and_maps, gen, cancel=token, name="sht field")
+        w.returned.connect(lambda out, o=obj: self._field_result(out, o))
         self._start("field", w, f"computing the field: {pl.describe()}")
 
     def _field_result(self, out, obj) -> None:
@@ -327,7 +325,7 @@ class ShtPage(ShtForm, Page):
         if self.worker is not None or self.sph is None:
             return
         a, b, g = self.alpha.value(), self.beta.value(), self.gamma.value()
-        w = Worker(
+        w = make_job(
             rotate_and_maps,
             self.sph,
             alpha_deg=a,
@@ -337,7 +335,7 @@ class ShtPage(ShtForm, Page):
             name="sht rotate",
         )
         note = f"; rotated by α = {a:g}°, β = {b:g}°, γ = {g:g}°"
-        w.result.connect(lambda out, n=note: self._rotated(out, n))
+        w.returned.connect(lambda out, n=note: self._rotated(out, n))
         self._start("rotate", w, f"rotating the field (α = {a:g}°, β = {b:g}°, γ = {g:g}°)…")
 
     def _rotated(self, out, note) -> None:
@@ -375,10 +373,16 @@ class ShtPage(ShtForm, Page):
         self.views_received = 0
         self._n_views = len(kw["h_angles_deg"])
         self._angles = kw["h_angles_deg"]
-        w = Worker(
-            views_and_quilt, self.sph, layout=layout, fit=self.model.fit, name="sht views", **kw
+        w = make_job(
+            views_and_quilt,
+            self.sph,
+            layout=layout,
+            fit=self.model.fit,
+            cancel=CancelToken(),
+            name="sht views",
+            **kw,
         )
-        w.result.connect(lambda out, lay=layout, k=kw: self._views_result(out, lay, k))
+        w.returned.connect(lambda out, lay=layout, k=kw: self._views_result(out, lay, k))
         self._start(
             "views",
             w,
@@ -486,10 +490,10 @@ class ShtPage(ShtForm, Page):
         if self.sph is None:
             return
         self.settings.set("dirs/sht", str(Path(path).parent))
-        w = Worker(save_field, self.sph, path, name="sht save")
-        w.result.connect(self._saved)
-        w.error.connect(lambda err: self.report_error("SHT save", err))
-        w.done.connect(self._update_enabled)
+        w = make_job(save_field, self.sph, path, name="sht save")
+        w.returned.connect(self._saved)
+        w.errored.connect(lambda err: self.report_error("SHT save", err))
+        w.finished.connect(self._update_enabled)
         self.save_button.setEnabled(False)
         self.begin("SHT save", f"saving {Path(path).name}…")
         self.pool.start(w)
