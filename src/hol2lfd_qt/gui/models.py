@@ -5,7 +5,8 @@ loaded :class:`~hol2lfd_qt.hologram.Hologram` and NRSH config, the sweep paramet
 last complete sweep result, the quilts made so far (each its own named
 :class:`QuiltItem`), the display calibration and the one :class:`Status` that the status
 bar, the page banners and the Log all show. Pages edit it through its methods and
-subscribe to its :class:`Event` s; pages never call each other or the main window. Nothing
+subscribe to its typed psygnal :class:`SessionEvents`; pages never call each other or the
+main window (navigation is the window's, on the pages' Qt signals). Nothing
 here imports Qt, so the model is testable without a display.
 
 Also here: small display helpers (dataset card text, the hologram thumbnail, byte
@@ -22,6 +23,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from psygnal import Signal, SignalGroup
 
 from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.hologram import memory_needed
@@ -39,45 +41,30 @@ if TYPE_CHECKING:
 
 #: the states of the one status model
 STATES = ("idle", "running", "done", "error")
-#: every event a SessionModel emits (``model.on(name, callback)``)
-EVENTS = (
-    "inputs",  # (model)            the file fields were set
-    "preset",  # (Preset | None)    a preset was chosen (its files found)
-    "hologram",  # (Hologram | None)  a hologram was loaded
-    "params",  # (SweepParams)      the sweep fields changed
-    "check",  # (SweepCheck)       the sweep was checked against the hologram
-    "validity",  # (ok, message)      whether the sweep can run, and why not
-    "result",  # (SweepResult | None) the last complete sweep
-    "quilts",  # (list[QuiltItem])  a quilt item was added, replaced or renamed
-    "quilt",  # (ndarray | None)   the selected quilt changed
-    "calibration",  # (Calibration | None) the display's calibration
-    "device",  # (str | None)       the display's model key changed (None: Portrait rule)
-    "focus",  # (FocusResult)      an autofocus finished
-    "data_dir",  # (Path | None)      the data folder setting changed
-    "status",  # (Status)           the session's state changed
-    "log",  # (LogLine)          a line for the Log page
-    "error",  # (where, exception) an error was reported
-)
+class SessionEvents(SignalGroup):
+    """The typed events of a :class:`SessionModel` (psygnal signals; ``model.events.params
+    .connect(callback)``, or ``model.on("params", callback)``). Each carries what changed."""
+
+    inputs = Signal(object)  # (model)           the file fields were set
+    preset = Signal(object)  # (Preset | None)   a preset was chosen (its files found)
+    hologram = Signal(object)  # (Hologram | None) a hologram was loaded
+    params = Signal(object)  # (SweepParams)     the sweep fields changed
+    check = Signal(object)  # (SweepCheck)      the sweep was checked against the hologram
+    validity = Signal(bool, str)  # (ok, message) whether the sweep can run, and why not
+    result = Signal(object)  # (SweepResult | None) the last complete sweep
+    quilts = Signal(object)  # (list[QuiltItem]) a quilt item was added, replaced or renamed
+    quilt = Signal(object)  # (ndarray | None)  the selected quilt changed
+    calibration = Signal(object)  # (Calibration | None) the display's calibration
+    device = Signal(object)  # (str | None)      the display's model key changed
+    focus = Signal(object)  # (FocusResult)     an autofocus finished
+    data_dir = Signal(object)  # (Path | None)   the data folder setting changed
+    status = Signal(object)  # (Status)          the session's state changed
+    log = Signal(object)  # (LogLine)            a line for the Log page
+    error = Signal(str, object)  # (where, exception) an error was reported
 
 
-class Event:
-    """A minimal synchronous event: ``connect(callback)``, ``emit(*args)``."""
-
-    def __init__(self, name: str = ""):
-        self.name = name
-        self._callbacks: list[Callable] = []
-
-    def connect(self, callback: Callable) -> Callable:
-        self._callbacks.append(callback)
-        return callback
-
-    def disconnect(self, callback: Callable) -> None:
-        if callback in self._callbacks:
-            self._callbacks.remove(callback)
-
-    def emit(self, *args) -> None:
-        for cb in list(self._callbacks):
-            cb(*args)
+#: every event a SessionModel emits
+EVENTS = tuple(SessionEvents._psygnal_signals)
 
 
 @dataclass(frozen=True)
@@ -178,19 +165,15 @@ class SessionModel:
     status: Status = field(default_factory=Status)
     running: dict[str, Status] = field(default_factory=dict)
     errors: list[tuple[str, Exception]] = field(default_factory=list)
-    events: dict[str, Event] = field(default_factory=dict, repr=False)
+    events: SessionEvents = field(default_factory=SessionEvents, repr=False)
     _colour_cache: tuple | None = field(default=None, repr=False)
 
-    def __post_init__(self):
-        for name in EVENTS:
-            self.events[name] = Event(name)
-
     def on(self, name: str, callback: Callable) -> Callable:
-        """Call ``callback`` on every ``name`` event (see :data:`EVENTS`)."""
-        return self.events[name].connect(callback)
+        """Call ``callback`` on every ``name`` event (see :class:`SessionEvents`)."""
+        return getattr(self.events, name).connect(callback)
 
     def emit(self, name: str, *args) -> None:
-        self.events[name].emit(*args)
+        getattr(self.events, name).emit(*args)
 
     # -- inputs ---------------------------------------------------------------------------
     def set_inputs(self, real=None, imag=None, config=None) -> None:
