@@ -54,7 +54,7 @@ def demo_preset(size: int = 2048):
     from dataclasses import replace
 
     from hol2lfd_qt.app.presets import load_preset
-    from hol2lfd_qt.synth.demo import demo_geometry, demo_name
+    from hol2lfd_qt.app.synth import demo_geometry, demo_name
 
     preset = load_preset("demo")
     if size == preset.dataset.size:

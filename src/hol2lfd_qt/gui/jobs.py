@@ -16,9 +16,9 @@ import numpy as np
 from hol2lfd_qt.errors import HologramFileError
 
 if TYPE_CHECKING:
+    from hol2lfd_qt.app.views import SweepParams
     from hol2lfd_qt.hologram import Hologram
     from hol2lfd_qt.io.nrsh_config import NRSHConfig
-    from hol2lfd_qt.optics.params import SweepParams
 
 
 def load_inputs(real, imag, config_path=None, preset=None, data_dir=None):
@@ -124,7 +124,7 @@ class PreviewSession:
         cancel=None,
     ) -> np.ndarray:
         """The view at (θ, φ) as a float image in [0, 1], (h, w, C)."""
-        from hol2lfd_qt.optics.preview import Previewer
+        from hol2lfd_qt.app.views import Previewer
 
         key = (id(hologram), id(config), params.distance_m)
         if self._key != key:
@@ -172,7 +172,7 @@ def run_autofocus(hologram, config, params, roi=None, *, cancel=None):
     aperture has too little resolution to rank distances on small holograms. ``roi``
     (x0, y0, x1, y1 fractions, y down) restricts it to a part of the picture — the part the
     preview is zoomed on."""
-    from hol2lfd_qt.optics.focus import autofocus
+    from hol2lfd_qt.app.focus import autofocus
 
     kwargs = {"roi": tuple(roi)} if roi is not None else {}
     return (

@@ -25,22 +25,24 @@ from typing import TYPE_CHECKING
 import numpy as np
 from psygnal import Signal, SignalGroup
 
+from hol2lfd_qt.app import layout_for
 from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.hologram import memory_needed
 
 if TYPE_CHECKING:
+    from hol2lfd_qt.app.focus import FocusResult
     from hol2lfd_qt.app.presets import Preset
+    from hol2lfd_qt.app.quilts import QuiltLayout
     from hol2lfd_qt.app.recipe import Recipe
+    from hol2lfd_qt.app.views import SweepCheck, SweepParams, SweepResult
     from hol2lfd_qt.hologram import Hologram
     from hol2lfd_qt.io.nrsh_config import NRSHConfig
     from hol2lfd_qt.lgp.calibration import Calibration
-    from hol2lfd_qt.optics.focus import FocusResult
-    from hol2lfd_qt.optics.params import SweepParams
-    from hol2lfd_qt.optics.sweep import SweepCheck, SweepResult
-    from hol2lfd_qt.quilt import QuiltLayout
 
 #: the states of the one status model
 STATES = ("idle", "running", "done", "error")
+
+
 class SessionEvents(SignalGroup):
     """The typed events of a :class:`SessionModel` (psygnal signals; ``model.events.params
     .connect(callback)``, or ``model.on("params", callback)``). Each carries what changed."""
@@ -432,17 +434,10 @@ class SessionModel:
 
 def quilt_layout(cols: int, rows: int, device: str | None = None) -> QuiltLayout:
     """The quilt layout of ``cols`` × ``rows`` views for a quilt that is not a sweep (the
-    SHT views): the recipe's one layout rule (:meth:`~hol2lfd_qt.app.recipe.Recipe.layout`,
-    asked of a recipe with only those views and that display model), so the SHT quilt
-    follows the display model as the sweep's does. Raises PresetError for an unknown
-    model, ParameterError for a bad grid."""
-    from hol2lfd_qt.app.recipe import Recipe
-    from hol2lfd_qt.io.nrsh_config import NRSHConfig
-    from hol2lfd_qt.optics.params import SweepParams
-
-    cfg = NRSHConfig(wlen=(500e-9,), pixel_pitch=(1e-6, 1e-6))  # not used by the layout
-    sweep = SweepParams(distance_m=1e-3, cols=cols, rows=rows)
-    return Recipe(name="layout", config=cfg, sweep=sweep, device=device).layout()
+    SHT views): the recipe's one layout rule (:func:`hol2lfd_qt.app.layout_for`), so the
+    SHT quilt follows the display model as the sweep's does. Raises PresetError for an
+    unknown model, ParameterError for a bad grid."""
+    return layout_for(cols, rows, device)
 
 
 def plain_name(name: str) -> str:

@@ -121,7 +121,7 @@ def _call(func, *args, cancel=None):
 
 
 def _native(quilt, layout, calibration, cancel=None):
-    from hol2lfd_qt.quilt import native_image
+    from hol2lfd_qt.app.quilts import native_image
 
     return native_image(quilt, layout, calibration)
 

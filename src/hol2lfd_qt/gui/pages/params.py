@@ -4,6 +4,8 @@ the largest valid angle offered."""
 
 from __future__ import annotations
 
+from dataclasses import fields as dataclass_fields
+
 from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtWidgets import (
     QCheckBox,
@@ -19,21 +21,16 @@ from PySide6.QtWidgets import (
 from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.gui.models import hologram_thumbnail
 from hol2lfd_qt.gui.pages.base import Page
-from hol2lfd_qt.gui.widgets import (
-    ImageView,
-    combo,
-    double_spin,
-    error_label,
-    int_spin,
-    set_status,
-)
+from hol2lfd_qt.gui.pages.param_fields import CHOICE_LABELS, sweep_fields, widgets_for
+from hol2lfd_qt.gui.widgets import ImageView, combo, error_label, set_status
 
-ENGINES = [("fast", "fast"), ("NRSH-exact (reference)", "reference")]
-VIEWS = [
-    ("perspective (NRSH default)", "perspective"),
-    ("orthographic", "orthographic"),
-    ("NRSH orthographic", "nrsh-orthographic"),
-]
+ENGINES = CHOICE_LABELS["engine"]
+VIEWS = CHOICE_LABELS["view"]
+#: what the page starts with where the table has no default (the demo scene's distance)
+GUI_DEFAULTS = {"distance_m": 1.7e-3}
+#: the fields the page lays out by hand (the others follow in the table's order)
+LAID_OUT = ("distance_m", "h_range_deg", "v_range_deg", "cols", "rows", "aperture_deg",
+            "view", "engine", "skip_out_of_bounds")  # fmt: skip
 COLOURS = [("RGB", "rgb"), ("red only", "R"), ("green only", "G"), ("blue only", "B")]
 
 
@@ -105,25 +102,21 @@ class ParamsPage(Page):
 
     # -- building -------------------------------------------------------------------------
     def _sweep_box(self) -> QGroupBox:
+        """The sweep's fields, one widget per field of the parameter table
+        (:mod:`~hol2lfd_qt.gui.pages.param_fields`: the table's bounds, labels and help)."""
         box = QGroupBox("Sweep")
         form = QFormLayout(box)
-
-        def dspin(name, lo, hi, val, dec=2, step=1.0, suffix=" °"):
-            return double_spin(name, lo, hi, val, decimals=dec, step=step, suffix=suffix)
-
-        self.theta_min = dspin("theta_min", -80, 80, -20)
-        self.theta_max = dspin("theta_max", -80, 80, 20)
-        self.phi_min = dspin("phi_min", -80, 80, 0)
-        self.phi_max = dspin("phi_max", -80, 80, 0)
-        self.cols = int_spin("cols", 1, 64, 8)
-        self.rows = int_spin("rows", 1, 64, 6)
-        self.distance = dspin("distance_mm", -1000, 1000, 1.7, dec=5, step=0.01, suffix=" mm")
-        self.aperture = dspin("aperture", 0, 80, 6, step=0.5)
-        self.engine = combo("engine", ENGINES)
-        self.view = combo("view", VIEWS)
+        self.fields = {f.name: widgets_for(f) for f in sweep_fields()}
+        self.field_defs = {f.name: f for f in sweep_fields()}
+        w = self.fields
+        self.theta_min, self.theta_max = w["h_range_deg"]
+        self.phi_min, self.phi_max = w["v_range_deg"]
+        (self.cols,), (self.rows,) = w["cols"], w["rows"]
+        (self.distance,), (self.aperture,) = w["distance_m"], w["aperture_deg"]
+        self.distance.setValue(GUI_DEFAULTS["distance_m"] * 1e3)
+        (self.engine,), (self.view,) = w["engine"], w["view"]
+        (self.skip,) = w["skip_out_of_bounds"]
         self.colour = combo("colour", COLOURS)
-        self.skip = QCheckBox("Skip views whose aperture leaves the hologram")
-        self.skip.setObjectName("skip")
         self.n_label = QLabel()
         self.device_label = QLabel()
         self.device_label.setObjectName("device_model")
@@ -138,6 +131,13 @@ class ParamsPage(Page):
         form.addRow("View model:", self.view)
         form.addRow("Colour:", self.colour)
         form.addRow(self.skip)
+        self.extra_fields = [n for n in self.fields if n not in LAID_OUT]
+        for name in self.extra_fields:  # the table's other fields, in its order
+            f, ws = self.field_defs[name], self.fields[name]
+            if f.kind == "bool":
+                form.addRow(ws[0])
+            else:
+                form.addRow(f"{f.label}:", _row(*ws) if len(ws) > 1 else ws[0])
         return box
 
     def _footprint_column(self) -> QVBoxLayout:
@@ -173,6 +173,11 @@ class ParamsPage(Page):
         for w in (self.engine, self.view, self.colour):
             w.currentIndexChanged.connect(self._changed)
         self.skip.toggled.connect(self._changed)
+        for name in self.extra_fields:
+            for w in self.fields[name]:
+                sig = w.toggled if isinstance(w, QCheckBox) else getattr(
+                    w, "valueChanged", getattr(w, "currentIndexChanged", None))  # fmt: skip
+                sig.connect(self._changed)
         for group, spins in (
             ("views", (self.cols, self.rows)),
             ("cone", (self.theta_min, self.theta_max)),
@@ -259,7 +264,29 @@ class ParamsPage(Page):
         if colour is not None:
             self._set_combo(self.colour, colour)
         self.skip.setChecked(params.skip_out_of_bounds)
+        for name in self.extra_fields:
+            if hasattr(params, name):
+                self._set_extra(name, getattr(params, name))
         self._changed()
+
+    def _set_extra(self, name: str, value) -> None:
+        ws = self.fields[name]
+        if isinstance(ws[0], QCheckBox):
+            ws[0].setChecked(bool(value))
+        elif isinstance(ws[0], QComboBox):
+            self._set_combo(ws[0], value)
+        else:
+            for w, v in zip(ws, value if len(ws) > 1 else (value,), strict=True):
+                self._put(w, v)
+
+    def _extra_value(self, name: str):
+        ws = self.fields[name]
+        if isinstance(ws[0], QCheckBox):
+            return ws[0].isChecked()
+        if isinstance(ws[0], QComboBox):
+            return ws[0].currentData()
+        vals = tuple(self._get(w) for w in ws)
+        return vals if len(ws) > 1 else vals[0]
 
     @staticmethod
     def _set_combo(combo: QComboBox, value) -> None:
@@ -279,7 +306,7 @@ class ParamsPage(Page):
             self.footprints.set_image(None)
             return
         if self.model.preset is None and not self.settings.get("params/last"):
-            from hol2lfd_qt.synth import scaled_distance
+            from hol2lfd_qt.app.synth import scaled_distance
 
             self._put(self.distance, scaled_distance(holo.shape[1], pitch_m=holo.pitch[0]), 1e3)
         thumb, self._thumb_step = hologram_thumbnail(holo, 384)
@@ -303,8 +330,9 @@ class ParamsPage(Page):
     # -- reading ------------------------------------------------------------------------
     def params(self):
         """The SweepParams of the fields (raises ParameterError when a value is wrong)."""
-        from hol2lfd_qt.optics.params import SweepParams
+        from hol2lfd_qt.app.views import SweepParams
 
+        sweep_attrs = {f.name for f in dataclass_fields(SweepParams)}
         return SweepParams(
             distance_m=self._get(self.distance, 1e3),
             h_range_deg=(self._get(self.theta_min), self._get(self.theta_max)),
@@ -315,6 +343,7 @@ class ParamsPage(Page):
             view=self.engine_view()[1],
             engine=self.engine_view()[0],
             skip_out_of_bounds=self.skip.isChecked(),
+            **{n: self._extra_value(n) for n in self.extra_fields if n in sweep_attrs},
         )
 
     def engine_view(self) -> tuple[str, str]:
@@ -342,7 +371,7 @@ class ParamsPage(Page):
         holo = self.model.hologram
         if holo is None:
             return self._result(False, "load a hologram first (Input page)", "plain")
-        from hol2lfd_qt.optics.sweep import check_sweep
+        from hol2lfd_qt.app.views import check_sweep
 
         holo_c, _ = self.model.colour_inputs()
         try:
@@ -417,7 +446,7 @@ class ParamsPage(Page):
         d = self.settings.get("params/last")
         if not isinstance(d, dict) or "sweep" not in d:
             return
-        from hol2lfd_qt.optics.params import SweepParams
+        from hol2lfd_qt.app.views import SweepParams
 
         try:
             params = SweepParams.from_dict(d["sweep"])

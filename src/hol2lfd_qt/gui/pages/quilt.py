@@ -26,13 +26,13 @@ from hol2lfd_qt.gui.workers import Job, make_job
 
 
 def _native(quilt, layout, calibration, cancel=None):
-    from hol2lfd_qt.quilt import native_image
+    from hol2lfd_qt.app.quilts import native_image
 
     return native_image(quilt, layout, calibration)
 
 
 def _lens(native, calibration, n_views, alpha_deg, cancel=None):
-    from hol2lfd_qt.quilt import virtual_lens_view
+    from hol2lfd_qt.app.quilts import virtual_lens_view
 
     return virtual_lens_view(native, calibration, n_views, alpha_deg)
 
@@ -44,7 +44,7 @@ def reassemble_item(item, layout, fit: str, cancel=None):
         from hol2lfd_qt.app.pipeline import quilt_from_sweep
 
         return quilt_from_sweep(item.sweep, layout, colour=item.colour, fit=fit)
-    from hol2lfd_qt.quilt import assemble
+    from hol2lfd_qt.app.quilts import assemble
 
     return assemble(item.views, layout, fit=fit)
 
@@ -203,7 +203,7 @@ class QuiltPage(Page):
 
     def reassemble(self) -> None:
         """The selected item at the size and fit of the fields (in a worker)."""
-        from hol2lfd_qt.quilt import QuiltLayout
+        from hol2lfd_qt.app.quilts import QuiltLayout
 
         item = self.model.current_quilt()
         if item is None:
@@ -280,7 +280,7 @@ class QuiltPage(Page):
     # -- saving -------------------------------------------------------------------------
     def default_filename(self) -> str:
         """The selected item's file name: ``<item name>_qs<cols>x<rows>a<aspect>.<fmt>``."""
-        from hol2lfd_qt.quilt import quilt_filename
+        from hol2lfd_qt.app.quilts import quilt_filename
 
         item = self.model.current_quilt()
         if item is None:
@@ -302,7 +302,7 @@ class QuiltPage(Page):
 
     def save_to(self, path) -> None:
         """Save the selected quilt (and its JSON sidecar) to ``path`` in a worker."""
-        from hol2lfd_qt.quilt import save_quilt
+        from hol2lfd_qt.app.quilts import save_quilt
 
         item = self.model.current_quilt()
         if item is None:

@@ -274,7 +274,7 @@ class RunPage(Page):
         from pathlib import Path
 
         from hol2lfd_qt.app.outputs import OutputExistsError, check_target, staged_folder
-        from hol2lfd_qt.optics.sweep import write_sweep
+        from hol2lfd_qt.app.views import write_sweep
 
         final = Path(folder).resolve()
         if overwrite is None:

@@ -28,6 +28,7 @@ from PySide6.QtWidgets import (
     QHBoxLayout,
 )
 
+from hol2lfd_qt.app.sht import default_view_pixels
 from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.gui.models import QuiltItem, plain_name, quilt_layout
 from hol2lfd_qt.gui.pages.base import Page
@@ -45,7 +46,6 @@ from hol2lfd_qt.gui.widgets import (
 )
 from hol2lfd_qt.gui.workers import Job, make_job
 from hol2lfd_qt.progress import CancelToken
-from hol2lfd_qt.sht.decode import default_view_pixels
 
 # -- the page -----------------------------------------------------------------------------
 
@@ -187,7 +187,7 @@ class ShtPage(ShtForm, Page):
 
     def _object_ready(self, obj, key) -> None:
         self.obj, self._obj_key = obj, key
-        from hol2lfd_qt.sht import radius
+        from hol2lfd_qt.app.sht import radius
 
         kind = "voxels" if hasattr(obj, "pitch_m") else "points"
         self.object_info.setText(
@@ -222,7 +222,7 @@ class ShtPage(ShtForm, Page):
     def update_plan(self):
         """``plan()`` of the fields on the current object; shows it, its warning or why it
         is refused. Returns the Plan or ``None``."""
-        from hol2lfd_qt.sht import SHTAccuracyWarning, plan
+        from hol2lfd_qt.app.sht import SHTAccuracyWarning, plan
 
         if self.obj is None:
             return None
@@ -278,7 +278,7 @@ class ShtPage(ShtForm, Page):
         """Compute the field on the sphere (in a worker) and show its maps."""
         if self.worker is not None or not self.run_button.isEnabled():
             return
-        from hol2lfd_qt.sht import SHTAccuracyWarning, spherical_field
+        from hol2lfd_qt.app.sht import SHTAccuracyWarning, spherical_field
 
         pl = self.update_plan()
         if pl is None:
@@ -344,7 +344,7 @@ class ShtPage(ShtForm, Page):
 
     def view_settings(self) -> dict:
         """The decoding parameters of the fields (fov and pixels resolved when 'auto')."""
-        from hol2lfd_qt.sht import radius
+        from hol2lfd_qt.app.sht import radius
 
         sph = self.sph
         a = radius(self.sph_obj)  # the object the field was computed for

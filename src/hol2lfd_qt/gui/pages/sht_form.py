@@ -107,7 +107,7 @@ class ShtForm:
         self.lmax.setSpecialValueText("auto (band limit)")
         self.lmax.setKeyboardTracking(False)
         self.kernel = combo("sht_kernel", KERNEL_CHOICES)
-        from hol2lfd_qt.sht import BACKENDS
+        from hol2lfd_qt.app.sht import BACKENDS
 
         self.backend = combo("sht_backend", [(k, k) for k in BACKENDS])
         sf.addRow("Wavelength λ:", self.wavelength)
