@@ -13,25 +13,20 @@ from __future__ import annotations
 import numpy as np
 from PySide6.QtCore import Signal
 from PySide6.QtWidgets import (
-    QAbstractItemView,
     QComboBox,
     QFormLayout,
     QGroupBox,
     QHBoxLayout,
-    QHeaderView,
     QLabel,
     QLineEdit,
     QPushButton,
-    QTableWidget,
-    QTableWidgetItem,
-    QTreeWidget,
-    QTreeWidgetItem,
     QVBoxLayout,
 )
 
 from hol2lfd_qt.errors import DeviceError
+from hol2lfd_qt.gui import display_jobs
 from hol2lfd_qt.gui.pages.base import Page
-from hol2lfd_qt.gui.widgets import ImageView
+from hol2lfd_qt.gui.pages.display_parts import CalibrationTable, DeviceList, ShownImages
 from hol2lfd_qt.gui.workers import Job, make_job
 
 TRANSPORTS = [
@@ -45,85 +40,6 @@ TRANSPORTS = [
 MOCK_LABEL = "Mock device (in-process)"
 #: The mock's first choice: a real Portrait unit's calibration (not the model template).
 MOCK_UNIT = ("Portrait (a real unit's calibration)", None)
-THUMB_SIDE = 480
-
-
-def thumbnail(image: np.ndarray, side: int = THUMB_SIDE) -> np.ndarray:
-    """``image`` shrunk by striding: its longer side at most ``side`` pixels."""
-    step = max(1, -(-max(image.shape[:2]) // side))
-    return np.ascontiguousarray(image[::step, ::step])
-
-
-class CalibrationTable(QTableWidget):
-    """The calibration as a read-only table: visual.json field, value, what it means."""
-
-    def __init__(self, parent=None):
-        super().__init__(0, 3, parent)
-        self.setObjectName("calibration")
-        self.setHorizontalHeaderLabels(["Field", "Value", "Meaning"])
-        self.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
-        self.verticalHeader().setVisible(False)
-        header = self.horizontalHeader()
-        header.setSectionResizeMode(0, QHeaderView.ResizeMode.ResizeToContents)
-        header.setSectionResizeMode(1, QHeaderView.ResizeMode.ResizeToContents)
-        header.setStretchLastSection(True)
-        self._lines: list[str] = []
-
-    def show_calibration(self, cal, heading: str = "") -> None:
-        """Fill the table from ``cal`` (``heading``: a first line saying where it is from)."""
-        from hol2lfd_qt.lgp.models import calibration_lines, calibration_rows
-
-        rows = calibration_rows(cal)
-        if heading:
-            rows.insert(0, ("(source)", heading, ""))
-        self.setRowCount(len(rows))
-        for r, row in enumerate(rows):
-            for c, text in enumerate(row):
-                self.setItem(r, c, QTableWidgetItem(text))
-        self._lines = ([heading] if heading else []) + calibration_lines(cal)
-
-    def show_note(self, text: str) -> None:
-        """One row of explanation instead of a calibration."""
-        self.setRowCount(1)
-        self.setItem(0, 0, QTableWidgetItem("(none)"))
-        self.setItem(0, 1, QTableWidgetItem(text))
-        self._lines = [text]
-
-    def clear(self) -> None:
-        self.setRowCount(0)
-        self._lines = []
-
-    def toPlainText(self) -> str:  # noqa: N802 - the text-edit name callers know
-        """The table as ``key: value`` lines."""
-        return "\n".join(self._lines)
-
-
-def _open(transport, address, calibration=None, cancel=None):
-    from hol2lfd_qt.lgp.factory import open_display
-
-    disp = open_display(transport, address or None, calibration=calibration)
-    try:
-        info = disp.info()
-    except BaseException:
-        disp.close()
-        raise
-    return disp, info
-
-
-def _discover(cancel=None):
-    from hol2lfd_qt.lgp import discovery
-
-    return discovery.discover_devices()
-
-
-def _call(func, *args, cancel=None):
-    return func(*args)
-
-
-def _native(quilt, layout, calibration, cancel=None):
-    from hol2lfd_qt.app.quilts import native_image
-
-    return native_image(quilt, layout, calibration)
 
 
 class DisplayPage(Page):
@@ -211,12 +127,7 @@ class DisplayPage(Page):
     def _devices_box(self) -> QGroupBox:
         box = QGroupBox("Devices")
         dv = QVBoxLayout(box)
-        self.devices = QTreeWidget()
-        self.devices.setObjectName("devices")
-        self.devices.setHeaderLabels(
-            ["Device", "State", "hwid / serial", "Transport", "Address", "Model"]
-        )
-        self.devices.setRootIsDecorated(False)
+        self.devices = DeviceList()
         dv.addWidget(self.devices)
         return box
 
@@ -233,21 +144,9 @@ class DisplayPage(Page):
         return box
 
     def _images_box(self) -> QGroupBox:
-        box = QGroupBox("What the display shows")
-        row = QHBoxLayout(box)
-        for attr, title, hint in (
-            ("sent_view", "Last quilt sent", "nothing sent yet"),
-            ("native_view", "Native panel image (interleaved)", "send a quilt to see it"),
-        ):
-            col = QVBoxLayout()
-            col.addWidget(QLabel(title))
-            view = ImageView(placeholder=hint)
-            view.setObjectName(attr)
-            view.setMinimumSize(240, 240)
-            setattr(self, attr, view)
-            col.addWidget(view, 1)
-            row.addLayout(col, 1)
-        return box
+        self.shown = ShownImages()
+        self.sent_view, self.native_view = self.shown.sent_view, self.shown.native_view
+        return self.shown
 
     def _wire(self) -> None:
         self.transport.currentIndexChanged.connect(self._transport_changed)
@@ -404,33 +303,19 @@ class DisplayPage(Page):
             cal = self._discovered_cal or (self.mock.calibration if self.mock else None)
             cal = cal or self.calibration()
             try:
-                self._connected(_open(kind, None, cal))
+                self._connected(display_jobs.open_transport(kind, None, cal))
             except Exception as err:  # shown on the page and in the Log, not swallowed
                 self._failed("connect", err)
             return
-        self._run(_open, kind, address, on_result=self._connected, what="connect")
-
-    def _connected_row(self) -> None:
-        info = self.info
-        QTreeWidgetItem(
-            self.devices,
-            [
-                f"{info.name or info.transport} (connected)",
-                info.state,
-                info.hwid or "—",
-                info.transport,
-                info.address or "—",
-                info.model or "—",
-            ],
+        self._run(
+            display_jobs.open_transport, kind, address, on_result=self._connected, what="connect"
         )
 
     def _connected(self, out) -> None:
         self.display, self.info = out
         info = self.info
         self._publish_calibration()
-        self.devices.clear()
-        self._connected_row()
-        self._fit_columns()
+        self.devices.show_devices(info)
         self.model_label.setText(info.summary())
         if info.calibration is not None:
             self.calibration_text.show_calibration(info.calibration)
@@ -456,7 +341,7 @@ class DisplayPage(Page):
         self.display = None
         self.info = None
         self._publish_calibration()
-        self.devices.clear()
+        self.devices.show_devices(None)
         self.calibration_text.clear()
         self.model_label.setText("not connected")
         self.finish("disconnect", "disconnected")
@@ -465,41 +350,10 @@ class DisplayPage(Page):
     def discover(self) -> None:
         """Look for devices on USB and calibration drives (in a worker)."""
         self.begin("discover", "looking for Looking Glass devices…")
-        self._run(_discover, on_result=self._discovered, what="discover")
-
-    def _fit_columns(self) -> None:
-        for i in range(self.devices.columnCount()):
-            self.devices.resizeColumnToContents(i)
+        self._run(display_jobs.discover, on_result=self._discovered, what="discover")
 
     def _discovered(self, devices) -> None:
-        from hol2lfd_qt.lgp.models import recognise
-
-        self.devices.clear()
-        if self.display is not None:  # the connected display stays listed, first
-            self._connected_row()
-        for d in devices or []:
-            where = (
-                str(d.path)
-                if d.path is not None
-                else (f"bus {d.bus} address {d.address}" if d.bus is not None else "—")
-            )
-            serial = d.calibration.serial if d.calibration is not None else ""
-            model = recognise(None, serial, d.serial or "", d.hwid or "")  # the unit's first
-            item = QTreeWidgetItem(
-                self.devices,
-                [
-                    d.name or "Looking Glass",
-                    d.state,
-                    d.hwid or d.serial or "—",
-                    d.kind,
-                    where,
-                    model.key if model else "—",
-                ],
-            )
-            if d.message:
-                for i in range(self.devices.columnCount()):
-                    item.setToolTip(i, d.message)
-        self._fit_columns()
+        self.devices.show_devices(self.info if self.display is not None else None, devices)
         cals = [d for d in devices or [] if d.calibration is not None]
         self._discovered_cal = cals[0].calibration if cals else None
         self._publish_calibration()
@@ -537,7 +391,9 @@ class DisplayPage(Page):
             except Exception as err:  # shown on the page and in the Log, not swallowed
                 self._failed("send", err)
             return
-        self._run(_call, self.display.show, quilt, layout, on_result=self._sent, what="send")
+        self._run(
+            display_jobs.call, self.display.show, quilt, layout, on_result=self._sent, what="send"
+        )
 
     def aspect_mismatch(self, layout) -> str | None:
         """:func:`hol2lfd_qt.lgp.models.stretch_warning` for the connected display."""
@@ -557,17 +413,17 @@ class DisplayPage(Page):
             + stretched,
         )
         self.last_sent = quilt
-        self.sent_view.set_image(thumbnail(quilt), fit=True)
+        self.shown.show_sent(quilt)
         self.sent.emit(reply)
         cal = self.calibration()
         if cal is not None:
-            worker = make_job(_native, quilt, layout, cal, name="native image")
+            worker = make_job(display_jobs.native, quilt, layout, cal, name="native image")
             self.start_worker(worker, result=self._show_native,
                               error=lambda err: self._failed("native image", err))  # fmt: skip
 
     def _show_native(self, image) -> None:
         self.native = image
-        self.native_view.set_image(thumbnail(image, 2 * THUMB_SIDE), fit=True)
+        self.shown.show_native(image)
         self.previewed.emit()
 
     def hide_quilt(self) -> None:
@@ -580,7 +436,7 @@ class DisplayPage(Page):
             return
         self.begin("hide", "hiding the quilt…")
         self._run(
-            _call,
+            display_jobs.call,
             self.display.hide,
             on_result=lambda _r: self.finish("hide", "the quilt is hidden"),
             what="hide",

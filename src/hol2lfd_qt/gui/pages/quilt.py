@@ -20,15 +20,10 @@ from PySide6.QtWidgets import (
 )
 
 from hol2lfd_qt.errors import Hol2LFDError
+from hol2lfd_qt.gui import display_jobs
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.widgets import ComboBox, ImageView, combo, int_spin
 from hol2lfd_qt.gui.workers import Job, make_job
-
-
-def _native(quilt, layout, calibration, cancel=None):
-    from hol2lfd_qt.app.quilts import native_image
-
-    return native_image(quilt, layout, calibration)
 
 
 def _lens(native, calibration, n_views, alpha_deg, cancel=None):
@@ -255,7 +250,7 @@ class QuiltPage(Page):
         quilt, layout = self.model.quilt, self.model.layout
         key = (id(quilt), layout, cal)
         if self._native is None or self._native_key != key:
-            w = make_job(_native, quilt, layout, cal, name="native")
+            w = make_job(display_jobs.native, quilt, layout, cal, name="native")
             w.returned.connect(lambda nat, k=key: self._native_ready(nat, k))
             self._lens_pending = alpha
         else:
