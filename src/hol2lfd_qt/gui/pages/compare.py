@@ -16,24 +16,21 @@ from pathlib import Path
 import numpy as np
 from PySide6.QtCore import Qt, QTimer
 from PySide6.QtWidgets import (
-    QAbstractItemView,
     QComboBox,
     QFileDialog,
     QGridLayout,
     QHBoxLayout,
-    QHeaderView,
     QLabel,
     QProgressBar,
     QPushButton,
     QSplitter,
-    QTableWidget,
-    QTableWidgetItem,
     QTabWidget,
     QVBoxLayout,
     QWidget,
 )
 
 from hol2lfd_qt.gui.pages.base import Page
+from hol2lfd_qt.gui.pages.compare_tables import DecodedTable, MetricsTable
 from hol2lfd_qt.gui.widgets import ImageView, PathField, combo, double_spin
 from hol2lfd_qt.gui.workers import Job, make_job
 from hol2lfd_qt.progress import CancelToken
@@ -102,12 +99,7 @@ class ComparePage(Page):
 
     def _decoded_box(self) -> QHBoxLayout:
         box = QHBoxLayout()
-        self.decoded = QTableWidget(0, 3)
-        self.decoded.setObjectName("compare_decoded")
-        self.decoded.setHorizontalHeaderLabels(["file", "rate [bpp]", "codec"])
-        self.decoded.horizontalHeader().setSectionResizeMode(0, QHeaderView.ResizeMode.Stretch)
-        self.decoded.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
-        self.decoded.setMaximumHeight(130)
+        self.decoded = DecodedTable()
         box.addWidget(self.decoded, 1)
         col = QVBoxLayout()
         self.add_files_button = QPushButton("Add files…")
@@ -188,13 +180,7 @@ class ComparePage(Page):
         return w
 
     def _table_tab(self) -> QWidget:
-        self.table = QTableWidget(0, 9)
-        self.table.setObjectName("compare_table")
-        self.table.setHorizontalHeaderLabels(
-            ["decoded", "codec", "rate [bpp]", "colour", "PSNR [dB]", "SSIM", "VIFp",
-             "holo SNR [dB]", "holo SSIM"]
-        )  # fmt: skip
-        self.table.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
+        self.table = MetricsTable()
         return self.table
 
     def _plot_tab(self) -> QWidget:
@@ -279,50 +265,16 @@ class ComparePage(Page):
                 self.report_error("add folder", err)
 
     def _add(self, paths: list[Path]) -> None:
-        from hol2lfd_qt.ctc.files import default_codecs, rate_from_name
-
-        for p, codec in zip(paths, default_codecs(paths), strict=True):
-            r = self.decoded.rowCount()
-            self.decoded.insertRow(r)
-            item = QTableWidgetItem(p.name)
-            item.setData(Qt.ItemDataRole.UserRole, str(p))
-            item.setFlags(item.flags() & ~Qt.ItemFlag.ItemIsEditable)
-            rate = rate_from_name(p.name)
-            self.decoded.setItem(r, 0, item)
-            self.decoded.setItem(r, 1, QTableWidgetItem("" if rate is None else f"{rate:g}"))
-            self.decoded.setItem(r, 2, QTableWidgetItem(codec))
+        self.decoded.add(paths)
         self._update_buttons()
 
     def remove_selected(self) -> None:
-        for r in sorted({i.row() for i in self.decoded.selectedIndexes()}, reverse=True):
-            self.decoded.removeRow(r)
+        self.decoded.remove_selected()
         self._update_buttons()
 
     def decoded_specs(self) -> list[tuple[str, float | None, str]]:
-        """(path, rate or None, codec) of every row; a rate that is not a positive
-        finite number raises ParameterError naming the row, as do two rows of one codec
-        at one rate."""
-        import math
-
-        from hol2lfd_qt.ctc.compare import Decoded, check_rates
-        from hol2lfd_qt.errors import ParameterError
-
-        out = []
-        for r in range(self.decoded.rowCount()):
-            path = self.decoded.item(r, 0).data(Qt.ItemDataRole.UserRole)
-            text = (self.decoded.item(r, 1).text() if self.decoded.item(r, 1) else "").strip()
-            try:
-                rate = float(text) if text else None
-            except ValueError:
-                rate = -1.0
-            if rate is not None and not (rate > 0 and math.isfinite(rate)):
-                raise ParameterError(
-                    f"row {r + 1}: expected a positive rate, got {text!r}", field="rate"
-                )
-            codec = (self.decoded.item(r, 2).text() if self.decoded.item(r, 2) else "").strip()
-            out.append((path, rate, codec or "decoded"))
-        check_rates([Decoded(f"row {i + 1}", None, r, c) for i, (_p, r, c) in enumerate(out)])
-        return out
+        """The decoded rows as (path, rate or None, codec) (:meth:`DecodedTable.specs`)."""
+        return self.decoded.specs()
 
     def _update_buttons(self) -> None:
         running = self.worker is not None
@@ -403,16 +355,7 @@ class ComparePage(Page):
             cb.blockSignals(False)
 
     def _fill_table(self) -> None:
-        r = self.result
-        rows = [(d, k, c) for d in r.decoded for k, c in enumerate(r.colours)]
-        self.table.setRowCount(len(rows))
-        for i, (d, k, col) in enumerate(rows):
-            vals = [d.label, d.codec, "" if d.rate_bpp is None else f"{d.rate_bpp:g}", col,
-                    f"{d.mean['psnr'][k]:.3f}", f"{d.mean['ssim'][k]:.5f}", f"{d.mean['vifp'][k]:.5f}",
-                    f"{d.hologram['snr_hol'][k]:.3f}", f"{d.hologram['ssim_hol'][k]:.5f}"]  # fmt: skip
-            for j, v in enumerate(vals):
-                self.table.setItem(i, j, QTableWidgetItem(v))
-        self.table.resizeColumnsToContents()
+        self.table.fill(self.result)
 
     def draw_plot(self) -> None:
         from hol2lfd_qt.ctc.rdplot import rd_figure
