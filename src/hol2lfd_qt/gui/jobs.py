@@ -89,7 +89,28 @@ def open_preset(source, data_dir: str | Path | None = None, cancel=None):
 
     preset = load_preset(source) if isinstance(source, str | Path) else source
     real, imag = preset_files(preset, data_dir)
+    check_preset_size(preset, real, imag)
     return preset, real, imag
+
+
+def check_preset_size(preset, real, imag) -> None:
+    """Refuse a pair whose size is not the preset's dataset's (as ``presets check``
+    reports it): its distance and angles are made for that size, so the sweep would fail
+    later with an angle message. Raises HologramFileError naming the file."""
+    from hol2lfd_qt.io.exr import check_pair
+
+    ds = getattr(preset, "dataset", None)
+    if ds is None or not all(isinstance(n, int) for n in (ds.width, ds.height)):
+        return  # "unknown": nothing to compare
+    ri, _ = check_pair(real, imag)
+    if (ri.width, ri.height) != (ds.width, ds.height):
+        raise HologramFileError(
+            f"{Path(real).name} is {ri.width} × {ri.height}, but preset {preset.name} is "
+            f"made for {ds.width} × {ds.height} (its distance and angles would not fit): "
+            "choose the preset's own files in the data folder, or load the pair without "
+            "a preset",
+            Path(real),
+        )
 
 
 class PreviewSession:

@@ -195,7 +195,7 @@ class MainWindow(QMainWindow):
         )
         file_menu.addSeparator()
         self.quit_action = self._action(
-            file_menu, "&Quit", QKeySequence("Ctrl+Q"), self.close
+            file_menu, "&Quit", QKeySequence("Ctrl+Q"), self.quit
         )  # not StandardKey.Quit: it is empty on some platforms (Windows, offscreen)
 
     def _run_menu(self) -> None:
@@ -281,7 +281,48 @@ class MainWindow(QMainWindow):
             w, h = min(w, int(avail.width() * 0.9)), min(h, int(avail.height() * 0.9))
         self.resize(w, h)
 
+    def unsaved_quilts(self) -> list:
+        """The session's quilts never saved to a file (lost when the window closes)."""
+        return [q for q in self.model.quilts if q.path is None]
+
+    def confirm_quit(self) -> bool:
+        """With unsaved quilts, ask before they are lost (as an editor asks)."""
+        unsaved = self.unsaved_quilts()
+        if not unsaved:
+            return True
+        names = ", ".join(q.name for q in unsaved[:5]) + (" …" if len(unsaved) > 5 else "")
+        answer = QMessageBox.question(
+            self,
+            "Quit hol2lfd?",
+            f"{len(unsaved)} quilt(s) of this session are not saved ({names}). Quit and lose them?",
+            QMessageBox.StandardButton.Discard | QMessageBox.StandardButton.Cancel,
+            QMessageBox.StandardButton.Cancel,
+        )
+        return answer == QMessageBox.StandardButton.Discard
+
+    def quit(self) -> bool:
+        """Ctrl+Q: close the window, after asking when quilts are unsaved."""
+        if not self.confirm_quit():
+            self.model.stopped("quit", "not quitting: save the quilts first (Ctrl+S)")
+            return False
+        self._asked = True
+        return self.close()
+
+    def keyPressEvent(self, event):  # noqa: N802
+        """Ctrl+R while Run is disabled: say why instead of doing nothing."""
+        if event.matches(QKeySequence.StandardKey.Refresh) or (
+            event.key() == Qt.Key.Key_R and event.modifiers() == Qt.KeyboardModifier.ControlModifier
+        ):
+            if not self.run_action.isEnabled():
+                self.model.stopped("run", f"cannot run the sweep: {self.model.valid[1]}")
+                event.accept()
+                return
+        super().keyPressEvent(event)
+
     def closeEvent(self, event):  # noqa: N802
+        if event.spontaneous() and not getattr(self, "_asked", False) and not self.confirm_quit():
+            event.ignore()  # the window manager's close button, with unsaved quilts
+            return
         self.pool.shutdown()
         for page in self.pages.values():
             page.save_settings()

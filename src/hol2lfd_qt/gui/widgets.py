@@ -183,6 +183,7 @@ class PathField(QWidget):
 
     changed = Signal(str)
     dropped = Signal(list)  # all dropped paths (so a pair dropped at once can be split)
+    submitted = Signal()  # Enter in the field
 
     def __init__(
         self,
@@ -211,6 +212,7 @@ class PathField(QWidget):
         self.setAcceptDrops(True)
         self.button.clicked.connect(self.browse)
         self.edit.editingFinished.connect(lambda: self.changed.emit(self.text()))
+        self.edit.returnPressed.connect(self.submitted.emit)
 
     def text(self) -> str:
         return self.edit.text().strip()
@@ -219,10 +221,14 @@ class PathField(QWidget):
         self.edit.setText(str(text) if text else "")
         self.changed.emit(self.text())
 
+    def start_dir(self) -> str:
+        """Where the dialog opens: at this field's file, else the last folder used here."""
+        if self.text():
+            return self.text()
+        return self.settings.get("dirs/" + self.settings_key, "") if self.settings else ""
+
     def browse(self) -> None:
-        start = self.text() or (
-            self.settings.get("dirs/" + self.settings_key, "") if self.settings is not None else ""
-        )
+        start = self.start_dir()
         if self.directory:
             path = QFileDialog.getExistingDirectory(self, self.caption, start)
         else:

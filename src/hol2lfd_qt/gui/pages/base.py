@@ -10,6 +10,8 @@ the status bar, the page's banner and the Log all show.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from PySide6.QtCore import Qt, QUrl
 from PySide6.QtGui import QDesktopServices
 from PySide6.QtWidgets import QApplication, QFrame, QLabel, QScrollArea, QVBoxLayout, QWidget
@@ -149,6 +151,21 @@ class Page(QWidget):
             worker.finished.connect(done)
         self.pool.start(worker)
         return worker
+
+    def start_dir(self, kind: str) -> Path:
+        """Where a file dialog for ``kind`` ("quilt", "views", "log", …) opens: the last
+        folder used for it, else the session's data folder, else the home folder — never
+        the working directory (a source checkout under ``make run``)."""
+        last = self.settings.get(f"dirs/{kind}", "")
+        for folder in (last, self.model.data_dir, Path.home()):
+            if folder and Path(folder).is_dir():
+                return Path(folder)
+        return Path.home()
+
+    def remember_dir(self, kind: str, path) -> None:
+        """The folder of ``path`` is where the next ``kind`` dialog opens."""
+        p = Path(path)
+        self.settings.set(f"dirs/{kind}", str(p if p.is_dir() else p.parent))
 
     def save_settings(self) -> None:
         """Write this page's fields to the settings (called when the window closes)."""

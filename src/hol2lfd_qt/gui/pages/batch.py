@@ -74,7 +74,8 @@ class BatchPage(Page):
 
     def _folder_rows(self) -> QFormLayout:
         form = QFormLayout()
-        self.out_dir = QLineEdit(str(self.settings.get("batch/out_dir", str(Path.cwd() / "out"))))
+        default_out = (self.model.data_dir or Path.home()) / "hol2lfd-out"
+        self.out_dir = QLineEdit(str(self.settings.get("batch/out_dir", str(default_out))))
         self.out_dir.setObjectName("batch_out")
         self.out_browse = QPushButton("Browse…")
         self.out_browse.setObjectName("batch_out_browse")
@@ -155,8 +156,11 @@ class BatchPage(Page):
 
     def add_job_file(self) -> None:
         paths, _ = QFileDialog.getOpenFileNames(
-            self, "Add presets or job files", "", "Presets and jobs (*.toml *.json);;All (*)"
-        )
+            self, "Add presets or job files", str(self.start_dir("jobs")),
+            "Presets and jobs (*.toml *.json);;All (*)",
+        )  # fmt: skip
+        if paths:
+            self.remember_dir("jobs", paths[0])
         for p in paths:
             self.add_job(p)
 

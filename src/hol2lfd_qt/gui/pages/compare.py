@@ -238,9 +238,11 @@ class ComparePage(Page):
         self.holo_info.setText(text + (f" — not renderable here: needs {why}" if why else ""))
 
     def open_ctc_file(self) -> None:
-        path, _ = QFileDialog.getOpenFileName(self, "CTC hologram file", "", "TOML (*.toml)")
+        start = str(self.start_dir("ctc"))
+        path, _ = QFileDialog.getOpenFileName(self, "CTC hologram file", start, "TOML (*.toml)")
         if not path:
             return
+        self.remember_dir("ctc", path)
         if self.holo_combo.findText(path) < 0:
             self.holo_combo.addItem(path, path)
         self.holo_combo.setCurrentText(path)  # loads it through currentTextChanged
@@ -424,11 +426,11 @@ class ComparePage(Page):
         filt = {"csv": "CSV (*.csv)", "json": "JSON (*.json)", "png": "PNG (*.png);;SVG (*.svg)"}[
             kind
         ]
-        path, _ = QFileDialog.getSaveFileName(
-            self, f"Save {kind.upper()}", f"ctc_compare.{kind}", filt
-        )
+        start = str(self.start_dir("compare") / f"ctc_compare.{kind}")
+        path, _ = QFileDialog.getSaveFileName(self, f"Save {kind.upper()}", start, filt)
         if not path:
             return
+        self.remember_dir("compare", path)
         try:
             if kind == "csv":
                 write_text(path, self.result.to_csv())

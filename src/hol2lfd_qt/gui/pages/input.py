@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtWidgets import (
     QFormLayout,
     QGroupBox,
@@ -39,6 +39,31 @@ CARD_ROWS = (
 )
 
 
+def partner(path: str) -> str | None:
+    """The other part of an EXR pair named like ``path`` (``…_real.exr`` ↔ ``…_imag.exr``,
+    ``_re``/``_im``) when that file exists, else None."""
+    p = Path(path)
+    for a, b in (("_real", "_imag"), ("_imag", "_real"), ("_re", "_im"), ("_im", "_re")):
+        if p.stem.lower().endswith(a):
+            other = p.with_name(p.stem[: -len(a)] + (b.upper() if p.stem.endswith(a.upper())
+                                                         else b) + p.suffix)  # fmt: skip
+            return str(other) if other.is_file() else None
+    return None
+
+
+def config_beside(real: str) -> str | None:
+    """The NRSH config written beside an EXR pair (``<name>.txt`` for ``<name>_real.exr``,
+    as ``hol2lfd synth`` writes it), when it exists."""
+    p = Path(real)
+    stem = p.stem
+    for tail in ("_real", "_re"):
+        if stem.lower().endswith(tail):
+            stem = stem[: -len(tail)]
+            break
+    cfg = p.with_name(stem + ".txt")
+    return str(cfg) if cfg.is_file() else None
+
+
 def split_pair(paths: list[str]) -> tuple[str | None, str | None]:
     """Tell the real and the imaginary file apart by name (``_real``/``_imag``, ``re``/``im``)."""
     real = imag = None
@@ -60,6 +85,7 @@ class InputPage(Page):
 
     def __init__(self, model, pool, settings, parent=None):
         super().__init__(model, pool, settings, parent)
+        self._pair_error = False  # the named pair failed its header check
         lay = self.scroll_layout()
         row = QHBoxLayout()
         lay.addLayout(row, 1)
@@ -151,6 +177,8 @@ class InputPage(Page):
             f.dropped.connect(self._dropped)
         self.real_field.changed.connect(self._files_changed)
         self.imag_field.changed.connect(self._files_changed)
+        for f in (self.real_field, self.imag_field, self.config_field):
+            f.submitted.connect(self.submit)  # Enter loads (the user guide says so)
         self.data_dir_field.changed.connect(lambda t: self.model.set_data_dir(t or None))
         self.model.on("data_dir", self._data_dir_changed)
 
@@ -192,9 +220,7 @@ class InputPage(Page):
         d = self.recent_combo.itemData(index)
         if not d:
             return
-        self.real_field.set_text(d["real"])
-        self.imag_field.set_text(d["imag"])
-        self.config_field.set_text(d.get("config", ""))
+        self.set_files(d["real"], d["imag"], d.get("config", ""))
         self.load()
 
     def _dropped(self, paths: list[str]) -> None:
@@ -256,28 +282,46 @@ class InputPage(Page):
         self.card_labels["Preset"].setText(
             f"{preset.name}: {preset.description}" if preset.description else preset.name
         )
-        self.real_field.set_text(str(real))
-        self.imag_field.set_text(str(imag))
         cfg = preset.config.path
-        self.config_field.set_text(str(Path(cfg).resolve()) if cfg else "")
+        self.set_files(str(real), str(imag), str(Path(cfg).resolve()) if cfg else "")
         self.finish("preset", f"{preset.name}: {preset.description or 'files found'}")
         self.load()
 
     # -- loading ------------------------------------------------------------------------
+    def set_files(self, real: str, imag: str, config: str | None = None) -> None:
+        """Fill the file fields together: the pair is checked once, when both are in
+        (filling one after the other compared the new real part with the old imaginary
+        one: a spurious "differ in size")."""
+        self._filling = True
+        try:
+            self.real_field.set_text(real)
+            self.imag_field.set_text(imag)
+            if config is not None:
+                self.config_field.set_text(config)
+        finally:
+            self._filling = False
+        self._files_changed()
+
     def _files_changed(self, _text: str = "") -> None:
         """Fill the card from the EXR headers as soon as both files are named; the card
-        says the loaded hologram is not the one named until Load."""
+        says the loaded hologram is not the one named until Load. A pair that checks out
+        replaces an earlier error about the files."""
         real, imag = self.real_field.text(), self.imag_field.text()
-        if not (real and imag):
+        if not (real and imag) or getattr(self, "_filling", False):
             return
         from hol2lfd_qt.io.exr import check_pair
 
         try:
             ri, _ = check_pair(real, imag)
         except (Hol2LFDError, OSError) as err:
+            self._pair_error = True
             self.report_error("input files", err)
             self._clear_card()
             return
+        self._pair_error = False
+        if self.model.status.state == "error" and self.model.status.page == self.key:
+            self.finish("input files", f"{Path(real).name} + {Path(imag).name}: "
+                        f"{ri.width} × {ri.height}, not loaded yet", log=False)  # fmt: skip
         self._fill_card(
             name=Path(real).stem,
             width=ri.width,
@@ -299,6 +343,20 @@ class InputPage(Page):
             m.imag_path.resolve(),
         )
 
+    def submit(self) -> None:
+        """Enter in a file field: load the pair; with a part still empty, go to it."""
+        for f in (self.real_field, self.imag_field):
+            if not f.text():
+                f.edit.setFocus()
+                return
+        QTimer.singleShot(0, self._submit_checked)  # after the field's editingFinished
+
+    def _submit_checked(self) -> None:
+        if self._pair_error:  # the header check has said what is wrong: no doomed load
+            return
+        self._load_again = self._loading is not None  # the files named now win
+        self.load()
+
     def load(self) -> None:
         real, imag = self.real_field.text(), self.imag_field.text()
         if not (real and imag):
@@ -306,6 +364,7 @@ class InputPage(Page):
             return
         if self._loading is not None:
             return
+        self._leave_preset_for_other_files(real)
         config = self.config_field.text() or None
         self.begin("load", f"loading {Path(real).name} + {Path(imag).name}…")
         self.load_button.setEnabled(False)
@@ -322,9 +381,34 @@ class InputPage(Page):
             w, result=self._loaded, error=self._load_failed, done=self._load_done
         )
 
+    def _leave_preset_for_other_files(self, real: str) -> None:
+        """Files that are not the preset's: the preset (its distance, config and card) no
+        longer applies; the config beside the files (as ``synth`` writes it) is used."""
+        preset = self.model.preset
+        if preset is None:
+            return
+        try:
+            p_real, _ = preset.hologram_files(self.model.data_dir)
+        except Hol2LFDError:
+            p_real = None
+        if p_real is not None and Path(p_real).resolve() == Path(real).resolve():
+            return
+        self.log(f"{Path(real).name} is not a file of preset {preset.name}: preset left")
+        old_cfg = preset.config.path
+        self.model.set_preset(None)
+        self.card_labels["Preset"].setText("—")
+        self._show_current_preset()
+        cfg = self.config_field.text()
+        if not cfg or (old_cfg and Path(cfg).resolve() == Path(old_cfg).resolve()):
+            beside = config_beside(real)
+            self.config_field.set_text(beside or "")
+
     def _load_done(self) -> None:
         self._loading = None
         self.load_button.setEnabled(True)
+        if getattr(self, "_load_again", False):
+            self._load_again = False
+            self.load()
 
     def _load_failed(self, err: Exception) -> None:
         self._load_done()
@@ -387,9 +471,18 @@ class InputPage(Page):
         self.thumb.set_image(None)
 
     def open_files(self) -> None:
-        """Ctrl+O: pick the real part, then the imaginary part."""
+        """Ctrl+O: pick the real part; the imaginary part named like it is taken (else
+        asked for), so the pair always matches."""
+        before = self.real_field.text()
         self.real_field.browse()
-        if self.real_field.text() and not self.imag_field.text():
+        real = self.real_field.text()
+        if not real or real == before and self.imag_field.text():
+            return
+        other = partner(real)
+        if other is not None:
+            self.set_files(real, other)
+        else:
+            self.imag_field.set_text("")
             self.imag_field.browse()
 
     def save_settings(self) -> None:

@@ -85,8 +85,10 @@ class LogPage(Page):
         QApplication.clipboard().setText(self.text.toPlainText())
 
     def save(self) -> None:
-        path, _ = QFileDialog.getSaveFileName(self, "Save log", "hol2lfd.log", "Text (*.log *.txt)")
+        start = str(self.start_dir("log") / "hol2lfd.log")
+        path, _ = QFileDialog.getSaveFileName(self, "Save log", start, "Text (*.log *.txt)")
         if path:
+            self.remember_dir("log", path)
             self.save_to(path)
 
     def save_to(self, path) -> None:

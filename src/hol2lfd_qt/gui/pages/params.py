@@ -60,6 +60,23 @@ def ranges_text(indices: list[int]) -> str:
     return ", ".join(parts)
 
 
+ZERO_DISTANCE = (
+    "distance z = 0 reconstructs the hologram plane itself (the views would be noise): "
+    "set the object's distance (Autofocus on the Preview page finds it)"
+)
+
+
+def reversed_ranges(params) -> str:
+    """A warning when a range runs backwards (min above max): the views would come in
+    the reverse order on the display; empty when both run forwards."""
+    out = []
+    for sym, (lo, hi) in (("θ", params.h_range_deg), ("φ", params.v_range_deg)):
+        if lo > hi:
+            out.append(f"{sym} runs backwards ({lo:g}° to {hi:g}°): the views come in reverse "
+                       f"order on the display; swap the two {sym} values")  # fmt: skip
+    return "; ".join(out)
+
+
 def _row(*widgets) -> QHBoxLayout:
     row = QHBoxLayout()
     for w in widgets:
@@ -371,6 +388,8 @@ class ParamsPage(Page):
         holo = self.model.hologram
         if holo is None:
             return self._result(False, "load a hologram first (Input page)", "plain")
+        if params.distance_m == 0:
+            return self._result(False, ZERO_DISTANCE, "error")
         from hol2lfd_qt.app.views import check_sweep
 
         holo_c, _ = self.model.colour_inputs()
@@ -383,8 +402,12 @@ class ParamsPage(Page):
         self._draw(views)
         bad = [i for i, _w, ok, _r in views if not ok]
         self._max_angle = getattr(check, "max_angle_deg", None)
+        order = reversed_ranges(params)
         if not bad:
-            return self._result(True, f"all {len(views)} views fit in the hologram", "info")
+            msg = f"all {len(views)} views fit in the hologram"
+            return self._result(
+                True, f"{msg}; {order}" if order else msg, "warn" if order else "info"
+            )
         reasons = {r for _i, _w, ok, r in views if not ok and r}
         msg = (
             f"{len(bad)} of {len(views)} views fall outside the hologram (views "
@@ -394,6 +417,8 @@ class ParamsPage(Page):
             msg += f". Largest angle that fits: {self._max_angle:.2f}°"
             self.fix_button.setText(f"Use the largest valid angle (±{self._max_angle:.2f}°)")
             self.fix_button.setVisible(True)
+        if order:
+            msg += f"; {order}"
         if params.skip_out_of_bounds:
             if len(bad) == len(views):
                 return self._result(False, msg + ". No view fits.", "error")

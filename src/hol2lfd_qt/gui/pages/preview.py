@@ -55,7 +55,8 @@ class PreviewPage(Page):
         lay.addWidget(split, 1)
         self.session = PreviewSession()
         self._worker: Job | None = None
-        self._pending: tuple[float, float, bool] | None = None
+        self._pending: tuple | None = None
+        self._shown_key: tuple | None = None  # view_key() of the final picture shown
         self._focus_worker: Job | None = None
         self.last_latency_s: float | None = None
         self.last_focus = None
@@ -191,9 +192,23 @@ class PreviewPage(Page):
     def _slider_released(self) -> None:
         self.request(coarse=False)
 
+    def view_key(self) -> tuple:
+        """What the picture depends on: the hologram, the sweep fields, the colour and the
+        view under the slider."""
+        holo = self.model.hologram
+        return (id(holo) if holo is not None else None, self.model.params,
+                self.model.colour, self.angle_deg())  # fmt: skip
+
+    @property
+    def out_of_date(self) -> bool:
+        """Whether the picture shown is not the view of the current parameters."""
+        return self.view.has_image and self._shown_key != self.view_key()
+
     def showEvent(self, event):  # noqa: N802
+        """Shown (Alt+3, Ctrl+P, a click on the tab): render when there is no picture or
+        the one shown was made with other parameters (issue 26, 2)."""
         super().showEvent(event)
-        if self.model.hologram is not None and not self.view.has_image:
+        if self.model.hologram is not None and (not self.view.has_image or self.out_of_date):
             self.request(coarse=False)
 
     # -- rendering ----------------------------------------------------------------------
@@ -202,14 +217,14 @@ class PreviewPage(Page):
         if self.model.hologram is None or self.model.params is None:
             return
         theta, phi = self.angle_deg()
-        self._pending = (theta, phi, coarse)
+        self._pending = (theta, phi, coarse, self.view_key())
         if self._worker is None:
             self._start_next()
 
     def _start_next(self) -> None:
         if self._pending is None:
             return
-        theta, phi, coarse = self._pending
+        theta, phi, coarse, key = self._pending
         self._pending = None
         holo, cfg = self.model.colour_inputs()
         t0 = time.perf_counter()
@@ -224,7 +239,9 @@ class PreviewPage(Page):
             cancel=CancelToken(),
             name="preview",
         )
-        w.returned.connect(lambda img, t0=t0, th=theta, c=coarse: self._shown(img, t0, th, c))
+        w.returned.connect(
+            lambda img, t0=t0, th=theta, c=coarse, k=key: self._shown(img, t0, th, c, k)
+        )
         self._worker = self.start_worker(
             w, error=lambda err: self.report_error("preview", err), done=self._worker_done
         )
@@ -233,9 +250,10 @@ class PreviewPage(Page):
         self._worker = None
         self._start_next()
 
-    def _shown(self, image, t0: float, theta: float, coarse: bool) -> None:
+    def _shown(self, image, t0: float, theta: float, coarse: bool, key=None) -> None:
         dt = time.perf_counter() - t0
         self.view.set_image(image)
+        self._shown_key = None if coarse else key
         self.renders += 1
         if not coarse:
             self.last_latency_s = dt

@@ -284,8 +284,10 @@ class QuiltPage(Page):
 
     def save_as(self) -> None:
         if self.model.current_quilt() is None:
+            self.stopped("save quilt", "no quilt to save yet: run a sweep (Ctrl+R) or make "
+                         "SHT views first")  # fmt: skip
             return
-        folder = self.settings.get("dirs/quilt", str(Path.cwd()))
+        folder = self.start_dir("quilt")
         path, _ = QFileDialog.getSaveFileName(
             self,
             "Save quilt",

@@ -260,7 +260,7 @@ class RunPage(Page):
     def save_views(self) -> None:
         if self.model.result is None:
             return
-        start = self.settings.get("dirs/views", "")
+        start = str(self.start_dir("views"))
         folder = QFileDialog.getExistingDirectory(self, "Folder for the views", start)
         if folder:
             self.write_views(folder)

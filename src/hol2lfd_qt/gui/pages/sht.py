@@ -478,7 +478,7 @@ class ShtPage(ShtForm, Page):
     def save_as(self) -> None:
         if self.sph is None:
             return
-        folder = self.settings.get("dirs/sht", str(Path.cwd()))
+        folder = self.start_dir("sht")
         path, _ = QFileDialog.getSaveFileName(
             self, "Save spherical field", str(Path(folder) / "sht_field.npz"), "NumPy npz (*.npz)"
         )

@@ -1,0 +1,245 @@
+"""The window in real use, round 3 (issue 26): each numbered finding driven as a person
+drives the window — keys, menus, buttons, the file dialogs answered.
+
+2: the preview re-renders when shown with other parameters. 4: input the window refuses
+or questions (z = 0, θ backwards, a preset's wrong-size pair, a pair that is not the
+preset's, a spurious size message, an old error, Ctrl+O and Enter). 6: work that could be
+lost (Ctrl+Q asks; dialogs open in the data folder; Ctrl+S / Ctrl+R say why not).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QFileDialog, QMessageBox
+
+pytestmark = pytest.mark.gui
+
+WAIT_MS = 60_000  # generous: the machine is shared
+
+
+def type_into(qtbot, line_edit, text, *, enter: bool = True) -> None:
+    line_edit.selectAll()
+    qtbot.keyClicks(line_edit, str(text))
+    if enter:
+        qtbot.keyClick(line_edit, Qt.Key.Key_Return)
+
+
+def load_with_enter(qtbot, win, real, imag, cfg=None) -> None:
+    """Type the pair's paths and press Enter in the last field (no Load click)."""
+    page = win.pages["input"]
+    type_into(qtbot, page.real_field.edit, real, enter=False)
+    qtbot.keyClick(page.real_field.edit, Qt.Key.Key_Tab)
+    if cfg is not None:
+        type_into(qtbot, page.config_field.edit, cfg, enter=False)
+        qtbot.keyClick(page.config_field.edit, Qt.Key.Key_Tab)
+    type_into(qtbot, page.imag_field.edit, imag)
+
+
+def loaded(qtbot, win, shape) -> None:
+    qtbot.waitUntil(
+        lambda: win.model.hologram is not None and win.model.hologram.shape == shape,
+        timeout=WAIT_MS,
+    )
+
+
+def settle(qtbot, win) -> None:
+    params = win.pages["params"]
+    qtbot.waitUntil(lambda: not params._timer.isActive(), timeout=WAIT_MS)
+
+
+def alt(qtbot, win, n: int) -> None:
+    qtbot.keyClick(win, Qt.Key(Qt.Key.Key_0 + n), Qt.KeyboardModifier.AltModifier)
+
+
+def choose_preset(qtbot, win, name) -> None:
+    page = win.pages["input"]
+    page.refresh_presets()
+    i = page.preset_combo.findText(name)
+    assert i >= 0, name
+    page.preset_combo.setCurrentIndex(i)
+    page.preset_combo.activated.emit(i)  # what a click on the entry emits
+
+
+# -- 4: Enter loads; 2: the preview follows the parameters ---------------------------------
+
+
+def test_enter_loads_and_the_preview_is_never_stale(qtbot, window, pair128):
+    real, imag, cfg = pair128
+    load_with_enter(qtbot, window, real, imag, cfg)
+    loaded(qtbot, window, (128, 128))
+    prev, params = window.pages["preview"], window.pages["params"]
+    with qtbot.waitSignal(prev.rendered, timeout=WAIT_MS):
+        alt(qtbot, window, 3)
+    assert window.current_page() == "preview" and not prev.out_of_date
+    first = prev.renders
+    alt(qtbot, window, 2)
+    assert window.current_page() == "params"
+    type_into(qtbot, params.distance.lineEdit(), f"{params.distance.value() * 1.3:.5f}")
+    settle(qtbot, window)
+    assert prev.out_of_date  # the picture shown is of the old distance
+    with qtbot.waitSignal(prev.rendered, timeout=WAIT_MS):
+        alt(qtbot, window, 3)  # back: it renders the view of the new distance
+    qtbot.waitUntil(lambda: not prev.out_of_date, timeout=WAIT_MS)
+    assert prev.renders > first
+
+
+# -- 4: input refused or questioned ---------------------------------------------------------
+
+
+def test_zero_distance_is_refused_and_backwards_theta_questioned(qtbot, window, pair128):
+    real, imag, cfg = pair128
+    load_with_enter(qtbot, window, real, imag, cfg)
+    loaded(qtbot, window, (128, 128))
+    params = window.pages["params"]
+    alt(qtbot, window, 2)
+    z0 = f"{params.distance.value():.5f}"  # the scene's distance
+    type_into(qtbot, params.distance.lineEdit(), "0")
+    settle(qtbot, window)
+    assert not params.ok and not window.run_action.isEnabled()
+    assert params.status.property("kind") == "error"
+    assert "z = 0" in params.status.text() and "fit" not in params.status.text()
+    type_into(qtbot, params.distance.lineEdit(), z0)
+    type_into(qtbot, params.theta_min.lineEdit(), "2")
+    type_into(qtbot, params.theta_max.lineEdit(), "-2")
+    settle(qtbot, window)
+    assert params.status.property("kind") == "warn", params.status.text()  # not green
+    assert "backwards" in params.status.text() and "swap" in params.status.text()
+
+
+def test_a_preset_refuses_a_pair_of_another_size(
+    qtbot, window, pair128, presets_dir, preset_factory
+):
+    # a preset made for 256² pointed at the 128² files (as dices4k with a 1024² file)
+    preset_factory(presets_dir, "big", pair128, size=256, cols=2, rows=1)
+    n = len(window.errors)
+    choose_preset(qtbot, window, "big")
+    qtbot.waitUntil(lambda: len(window.errors) > n, timeout=WAIT_MS)
+    text = str(window.errors[-1][1])
+    assert "128 × 128" in text and "256 × 256" in text and "scene128_real.exr" in text
+    assert window.model.hologram is None and window.model.preset is None
+    assert window.model.status.state == "error"
+
+
+def test_picking_a_preset_then_other_files(
+    qtbot, window, pair128, presets_dir, preset_factory, pair_factory, tmp_path
+):
+    preset_factory(presets_dir, "small", pair128, size=128, cols=2, rows=1)
+    choose_preset(qtbot, window, "small")
+    loaded(qtbot, window, (128, 128))
+    page = window.pages["input"]
+    qtbot.waitUntil(lambda: page._loading is None, timeout=WAIT_MS)
+    log = window.log_page.text.toPlainText()
+    assert "differ in size" not in log  # the fields filled together: no spurious message
+    assert window.model.preset is not None and "small" in page.card_labels["Preset"].text()
+    # a pair that is not the preset's, with the config synth writes beside it
+    other = pair_factory(tmp_path, 64, "other")
+    load_with_enter(qtbot, window, other[0], other[1])
+    loaded(qtbot, window, (64, 64))
+    assert window.model.preset is None
+    assert page.card_labels["Preset"].text() == "—"
+    assert page.config_field.text() == str(other[2])  # the config beside the files
+    assert window.model.config.path is not None and "other" in str(window.model.config.path)
+
+
+def test_a_fixed_pair_clears_the_old_error(qtbot, window, pair128, pair_factory, tmp_path):
+    page = window.pages["input"]
+    small = pair_factory(tmp_path, 64, "small")
+    real, imag, _cfg = pair128
+    type_into(qtbot, page.real_field.edit, real)
+    type_into(qtbot, page.imag_field.edit, small[1])  # a mismatched pair
+    assert window.model.status.state == "error" and "differ in size" in window.status_text()
+    type_into(qtbot, page.imag_field.edit, imag, enter=False)
+    qtbot.keyClick(page.imag_field.edit, Qt.Key.Key_Tab)  # fixed (not loaded yet)
+    assert window.model.status.state != "error"
+    assert "differ" not in window.status_text()
+    assert "not loaded yet" in window.status_text()
+
+
+def test_ctrl_o_takes_the_matching_imaginary_part(
+    qtbot, window, pair128, pair_factory, tmp_path, monkeypatch
+):
+    other = pair_factory(tmp_path, 64, "other")
+    page = window.pages["input"]
+    page.imag_field.set_text(str(pair128[1]))  # the field already holds another _imag
+    asked = []
+
+    def dialog(_parent, caption, *_args, **_kw):
+        asked.append(caption)
+        return str(other[0]), ""
+
+    monkeypatch.setattr(QFileDialog, "getOpenFileName", staticmethod(dialog))
+    qtbot.keyClick(window, Qt.Key.Key_O, Qt.KeyboardModifier.ControlModifier)
+    assert len(asked) == 1  # only the real part was asked for
+    assert page.real_field.text() == str(other[0])
+    assert page.imag_field.text() == str(other[1])  # its own _imag, not the old one
+
+
+# -- 6: work that can be lost -----------------------------------------------------------------
+
+
+def test_ctrl_q_asks_before_unsaved_quilts_are_lost(qtbot, window, pair128, monkeypatch):
+    real, imag, cfg = pair128
+    load_with_enter(qtbot, window, real, imag, cfg)
+    loaded(qtbot, window, (128, 128))
+    params, run = window.pages["params"], window.pages["run"]
+    params.cols.setValue(2)
+    params.rows.setValue(1)
+    params.theta_min.setValue(-3)
+    params.theta_max.setValue(3)
+    settle(qtbot, window)
+    qtbot.waitUntil(lambda: params.ok, timeout=WAIT_MS)
+    with qtbot.waitSignal(run.finished, timeout=WAIT_MS):
+        qtbot.keyClick(window, Qt.Key.Key_R, Qt.KeyboardModifier.ControlModifier)
+    assert window.model.quilt is not None
+    answers = [QMessageBox.StandardButton.Cancel, QMessageBox.StandardButton.Discard]
+    asked = []
+
+    def question(_parent, _title, text, *_a, **_k):
+        asked.append(text)
+        return answers[len(asked) - 1]
+
+    monkeypatch.setattr(QMessageBox, "question", staticmethod(question))
+    qtbot.keyClick(window, Qt.Key.Key_Q, Qt.KeyboardModifier.ControlModifier)
+    assert len(asked) == 1 and "not saved" in asked[0]
+    assert window.isVisible()  # Cancel: still there, the quilt kept
+    assert "not quitting" in window.status_text()
+    qtbot.keyClick(window, Qt.Key.Key_Q, Qt.KeyboardModifier.ControlModifier)
+    assert len(asked) == 2
+    assert not window.isVisible()  # Discard: closed
+
+
+def test_ctrl_q_quits_at_once_without_unsaved_work(qtbot, window, monkeypatch):
+    monkeypatch.setattr(
+        QMessageBox, "question", staticmethod(lambda *_a, **_k: pytest.fail("asked"))
+    )
+    qtbot.keyClick(window, Qt.Key.Key_Q, Qt.KeyboardModifier.ControlModifier)
+    assert not window.isVisible()
+
+
+def test_save_dialogs_open_in_the_data_folder(qtbot, window, tmp_path, monkeypatch):
+    data = tmp_path / "data"
+    data.mkdir()
+    window.model.set_data_dir(data)
+    seen = []
+
+    def save_dialog(_parent, _caption, start="", *_a, **_k):
+        seen.append(start)
+        return "", ""
+
+    monkeypatch.setattr(QFileDialog, "getSaveFileName", staticmethod(save_dialog))
+    window.show_page("log")
+    qtbot.mouseClick(window.log_page.save_button, Qt.MouseButton.LeftButton)
+    assert seen and seen[-1].startswith(str(data))
+    assert not window.pages["batch"].out_dir.text().startswith(str(Path.cwd()))
+
+
+def test_ctrl_s_and_ctrl_r_say_why_not(qtbot, window):
+    qtbot.keyClick(window, Qt.Key.Key_S, Qt.KeyboardModifier.ControlModifier)
+    assert "no quilt to save" in window.status_text()
+    assert not window.run_action.isEnabled()
+    qtbot.keyClick(window, Qt.Key.Key_R, Qt.KeyboardModifier.ControlModifier)
+    assert "cannot run the sweep" in window.status_text()
+    assert "load a hologram" in window.status_text()
