@@ -32,7 +32,11 @@ def load_pair(qtbot, win, real, imag, cfg=None) -> None:
 
 def load_ok(qtbot, win, pair) -> None:
     load_pair(qtbot, win, *pair)
-    qtbot.waitUntil(lambda: win.model.hologram is not None, timeout=WAIT_MS)
+    page = win.pages["input"]  # Enter loads too: wait until the last of the loads is done
+    qtbot.waitUntil(
+        lambda: win.model.hologram is not None and page._loading is None and not page._load_again,
+        timeout=WAIT_MS,
+    )
 
 
 def wait_valid(qtbot, win, expected: bool) -> None:

@@ -96,6 +96,8 @@ class InputPage(Page):
         left.addStretch(1)
         row.addLayout(self._thumb_column(), 2)
         self._loading: Job | None = None
+        self._loading_files: tuple = ()  # (real, imag, config) of the load running
+        self._load_again = False  # Enter named other files while a load ran
         self._connect()
         self.refresh_presets()
         self.refresh_recent()
@@ -354,8 +356,18 @@ class InputPage(Page):
     def _submit_checked(self) -> None:
         if self._pair_error:  # the header check has said what is wrong: no doomed load
             return
-        self._load_again = self._loading is not None  # the files named now win
+        named = self._named_files()
+        if self._loading is not None:  # the files named now win, once that load is done
+            self._load_again = named != self._loading_files
+            return
+        m = self.model
+        loaded = tuple(str(p) if p else None for p in (m.real_path, m.imag_path, m.config_path))
+        if m.hologram is not None and named == loaded:
+            return  # that pair is what is loaded
         self.load()
+
+    def _named_files(self) -> tuple:
+        return (self.real_field.text(), self.imag_field.text(), self.config_field.text() or None)
 
     def load(self) -> None:
         real, imag = self.real_field.text(), self.imag_field.text()
@@ -366,6 +378,7 @@ class InputPage(Page):
             return
         self._leave_preset_for_other_files(real)
         config = self.config_field.text() or None
+        self._loading_files = self._named_files()
         self.begin("load", f"loading {Path(real).name} + {Path(imag).name}…")
         self.load_button.setEnabled(False)
         w = make_job(
@@ -406,7 +419,7 @@ class InputPage(Page):
     def _load_done(self) -> None:
         self._loading = None
         self.load_button.setEnabled(True)
-        if getattr(self, "_load_again", False):
+        if self._load_again:
             self._load_again = False
             self.load()
 
