@@ -243,3 +243,58 @@ def test_ctrl_s_and_ctrl_r_say_why_not(qtbot, window):
     qtbot.keyClick(window, Qt.Key.Key_R, Qt.KeyboardModifier.ControlModifier)
     assert "cannot run the sweep" in window.status_text()
     assert "load a hologram" in window.status_text()
+
+
+# -- 3: the look-around belongs to the quilt shown, and steps at once ------------------------
+
+
+def sweep(qtbot, win, theta: float) -> None:
+    params, run = win.pages["params"], win.pages["run"]
+    params.cols.setValue(3)
+    params.rows.setValue(1)
+    params.theta_min.setValue(-theta)
+    params.theta_max.setValue(theta)
+    settle(qtbot, win)
+    qtbot.waitUntil(lambda: params.ok, timeout=WAIT_MS)
+    with qtbot.waitSignal(run.finished, timeout=WAIT_MS):
+        qtbot.keyClick(win, Qt.Key.Key_R, Qt.KeyboardModifier.ControlModifier)
+
+
+def expected_lens(win):
+    from hol2lfd_qt.gui import display_jobs
+
+    page = win.pages["quilt"]
+    cal, lay = page.calibration(), win.model.layout
+    nat = display_jobs.native(win.model.quilt, lay, cal)
+    return display_jobs.lens_view(nat, cal, lay.n_views, page.alpha_deg())
+
+
+def test_the_look_around_is_the_selected_quilts_and_steps_from_its_pictures(
+    qtbot, window, pair128
+):
+    import numpy as np
+
+    real, imag, cfg = pair128
+    load_with_enter(qtbot, window, real, imag, cfg)
+    loaded(qtbot, window, (128, 128))
+    page = window.pages["quilt"]
+    sweep(qtbot, window, 2.0)
+    with qtbot.waitSignal(page.lens_shown, timeout=WAIT_MS):
+        alt(qtbot, window, 5)
+    assert np.array_equal(page.lens_image, expected_lens(window))
+    first = page.lens_image
+    alt(qtbot, window, 4)  # the Run page: another sweep, another quilt
+    sweep(qtbot, window, 5.0)
+    alt(qtbot, window, 5)  # back on the Quilt page, α not moved
+    qtbot.waitUntil(lambda: page.lens_image is not None, timeout=WAIT_MS)
+    assert np.array_equal(page.lens_image, expected_lens(window))
+    assert not np.array_equal(page.lens_image, first)  # not the quilt before's
+    # every view's picture is made once for the quilt; a step then only picks one
+    n = window.model.layout.n_views
+    qtbot.waitUntil(lambda: len(page.lens_cache) == n, timeout=WAIT_MS)
+    page.lens_slider.setFocus()
+    renders = page.lens_renders
+    with qtbot.waitSignal(page.lens_shown, timeout=WAIT_MS):
+        qtbot.keyClick(page.lens_slider, Qt.Key.Key_End)  # to the right edge of the cone
+    assert page.lens_renders == renders + 1 and page._lens_worker is None  # no computation
+    assert np.array_equal(page.lens_image, expected_lens(window))

@@ -4,7 +4,9 @@ display's method, interleave a quilt into the panel's native image. Qt-free func
 
 from __future__ import annotations
 
-from hol2lfd_qt.app.quilts import native_image
+import numpy as np
+
+from hol2lfd_qt.app.quilts import native_image, view_angle_deg, virtual_lens_view
 from hol2lfd_qt.lgp import discovery
 from hol2lfd_qt.lgp.factory import open_display
 
@@ -33,3 +35,33 @@ def call(func, *args):
 def native(quilt, layout, calibration):
     """The panel's native (interleaved) image of ``quilt``."""
     return native_image(quilt, layout, calibration)
+
+
+#: the longer side of a look-around picture kept per view (the page shows it fitted)
+LENS_SIDE = 1024
+
+
+def shrink(image: np.ndarray, side: int) -> np.ndarray:
+    """``image`` shrunk by striding: its longer side at most ``side`` pixels."""
+    step = max(1, -(-max(image.shape[:2]) // side))
+    return np.ascontiguousarray(image[::step, ::step])
+
+
+def lens_view(native_img, calibration, n_views: int, alpha_deg: float) -> np.ndarray:
+    """What an eye at ``alpha_deg`` sees on the panel, shrunk for display."""
+    return shrink(virtual_lens_view(native_img, calibration, n_views, alpha_deg), LENS_SIDE)
+
+
+def lens_views(native_img, calibration, n_views: int, first: int = 0):
+    """The look-around picture of every view of a quilt, view ``first`` and its
+    neighbours first (a generator: each event's payload is ``(k, picture)``). Run once per
+    quilt, so that looking around afterwards only picks a picture."""
+    from hol2lfd_qt.progress import Progress
+
+    order = sorted(range(n_views), key=lambda k: (abs(k - first), k))
+    cone = calibration.view_cone_deg
+    for i, k in enumerate(order):
+        alpha = view_angle_deg(k, view_cone_deg=cone, n_views=n_views)
+        img = lens_view(native_img, calibration, n_views, alpha)
+        yield Progress("lens", i + 1, n_views, f"look-around view {k}", payload=(k, img))
+    return n_views

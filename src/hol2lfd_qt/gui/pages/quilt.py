@@ -5,6 +5,7 @@ in the ``<name>_qs<cols>x<rows>a<aspect>`` convention."""
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 from PySide6.QtCore import Qt, Signal
@@ -19,17 +20,12 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
 )
 
+from hol2lfd_qt.app.quilts import view_for_angle
 from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.gui import display_jobs
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.widgets import ComboBox, ImageView, combo, int_spin
 from hol2lfd_qt.gui.workers import Job, make_job
-
-
-def _lens(native, calibration, n_views, alpha_deg, cancel=None):
-    from hol2lfd_qt.app.quilts import virtual_lens_view
-
-    return virtual_lens_view(native, calibration, n_views, alpha_deg)
 
 
 def reassemble_item(item, layout, fit: str, cancel=None):
@@ -67,7 +63,11 @@ class QuiltPage(Page):
         self._native_key = None
         self._lens_worker: Job | None = None
         self._lens_pending: float | None = None
+        self._lens_all: Job | None = None  # every view's picture, once per quilt
+        self.lens_cache: dict[int, object] = {}  # view k -> its look-around picture
         self.lens_renders = 0
+        self.lens_step_s: float | None = None  # time from a slider step to its picture
+        self.lens_image = None
         self._connect()
         self._items_changed(self.model.quilts)
         self._quilt_changed(self.model.quilt)
@@ -167,9 +167,14 @@ class QuiltPage(Page):
             w.setEnabled(has)
         self._native = None
         self._native_key = None
+        self._stop_lens_all()
+        self.lens_view.set_image(None)  # never the look-around of the quilt before
+        self.lens_image = None
+        self.lens_view.set_placeholder(
+            "the display's view appears here" if not has else "computing the view at α…"
+        )
         if not has:
             self.view.set_image(None)
-            self.lens_view.set_image(None)
             self.info.setText("no quilt yet: run a sweep")
             return
         self.items.setCurrentIndex(self.model.current)
@@ -188,13 +193,13 @@ class QuiltPage(Page):
         self.lens_slider.blockSignals(True)
         self.lens_slider.setRange(-half, half)
         self.lens_slider.blockSignals(False)
-        if self.isVisible():
-            self._lens_request()
+        self._lens_request()  # the look-around of this quilt, at once
 
     def showEvent(self, event):  # noqa: N802
         super().showEvent(event)
         if self.model.quilt is not None and not self.lens_view.has_image:
             self._lens_request()
+        self._start_lens_all()
 
     def reassemble(self) -> None:
         """The selected item at the size and fit of the fields (in a worker)."""
@@ -235,10 +240,28 @@ class QuiltPage(Page):
         if not self.lens_slider.isSliderDown():
             self._lens_request()
 
+    def _lens_key(self):
+        quilt, layout = self.model.quilt, self.model.layout
+        return (id(quilt), layout, self.calibration())
+
+    def _lens_k(self, alpha: float) -> int:
+        layout, cal = self.model.layout, self.calibration()
+        return view_for_angle(alpha, view_cone_deg=cal.view_cone_deg, n_views=layout.n_views)
+
     def _lens_request(self) -> None:
+        """Show what an eye at α sees: the view's picture when the quilt's pictures are
+        made (at once), else computed now; the first request of a quilt also starts
+        making every view's picture (once per quilt, issue 26, 3)."""
         if self.model.quilt is None:
             return
-        self._lens_pending = self.alpha_deg()
+        alpha = self.alpha_deg()
+        self._lens_t0 = time.perf_counter()
+        if self._native_key == self._lens_key():
+            img = self.lens_cache.get(self._lens_k(alpha))
+            if img is not None:
+                self._lens_ready(img, alpha, self._native_key)
+                return
+        self._lens_pending = alpha
         if self._lens_worker is None:
             self._lens_next()
 
@@ -248,24 +271,65 @@ class QuiltPage(Page):
         alpha, self._lens_pending = self._lens_pending, None
         cal = self.calibration()
         quilt, layout = self.model.quilt, self.model.layout
-        key = (id(quilt), layout, cal)
+        key = self._lens_key()
         if self._native is None or self._native_key != key:
             w = make_job(display_jobs.native, quilt, layout, cal, name="native")
             w.returned.connect(lambda nat, k=key: self._native_ready(nat, k))
             self._lens_pending = alpha
         else:
-            w = make_job(_lens, self._native, cal, layout.n_views, alpha, name="lens")
-            w.returned.connect(lambda img, a=alpha: self._lens_ready(img, a))
+            img = self.lens_cache.get(self._lens_k(alpha))
+            if img is not None:
+                self._lens_ready(img, alpha, key)
+                return
+            w = make_job(display_jobs.lens_view, self._native, cal, layout.n_views, alpha,
+                         name="lens")  # fmt: skip
+            w.returned.connect(lambda img, a=alpha, k=key: self._lens_ready(img, a, k))
         self._lens_worker = self.start_worker(
             w, error=lambda err: self.report_error("look around", err), done=self._lens_done
         )
 
     def _native_ready(self, native, key) -> None:
+        if key != self._lens_key():
+            return  # made for a quilt no longer selected
         self._native, self._native_key = native, key
+        self._stop_lens_all()
+        if self.isVisible():  # looked at: every view's picture, for steps at once
+            self._start_lens_all()
 
-    def _lens_ready(self, image, alpha) -> None:
+    def _start_lens_all(self) -> None:
+        key = self._native_key
+        if self._lens_all is not None or key is None or key != self._lens_key():
+            return
+        first = self._lens_k(self._lens_pending if self._lens_pending is not None
+                             else self.alpha_deg())  # fmt: skip
+        w = make_job(display_jobs.lens_views, self._native, key[2], self.model.layout.n_views,
+                     first, name="look-around views")  # fmt: skip
+        self._lens_all = self.start_worker(
+            w,
+            progress=lambda ev, k=key: self._lens_made(ev, k),
+            error=lambda err: self.report_error("look around", err),
+            cancelled=lambda: None,
+        )
+
+    def _lens_made(self, ev, key) -> None:
+        if key != self._native_key or ev.payload is None:
+            return
+        k, img = ev.payload
+        self.lens_cache[k] = img
+
+    def _stop_lens_all(self) -> None:
+        if self._lens_all is not None:
+            self._lens_all.quit()
+            self._lens_all = None
+        self.lens_cache = {}
+
+    def _lens_ready(self, image, alpha, key=None) -> None:
+        if key is not None and key != self._lens_key():
+            return  # the picture of the quilt that was selected before
         self.lens_view.set_image(image)
+        self.lens_image = image  # what the look-around shows now
         self.lens_renders += 1
+        self.lens_step_s = time.perf_counter() - getattr(self, "_lens_t0", time.perf_counter())
         self.lens_shown.emit(alpha)
 
     def _lens_done(self) -> None:
