@@ -269,9 +269,7 @@ def expected_lens(win):
     return display_jobs.lens_view(nat, cal, lay.n_views, page.alpha_deg())
 
 
-def test_the_look_around_is_the_selected_quilts_and_steps_from_its_pictures(
-    qtbot, window, pair128
-):
+def test_the_look_around_is_the_selected_quilts_and_steps_from_its_pictures(qtbot, window, pair128):
     import numpy as np
 
     real, imag, cfg = pair128
@@ -298,3 +296,36 @@ def test_the_look_around_is_the_selected_quilts_and_steps_from_its_pictures(
         qtbot.keyClick(page.lens_slider, Qt.Key.Key_End)  # to the right edge of the cone
     assert page.lens_renders == renders + 1 and page._lens_worker is None  # no computation
     assert np.array_equal(page.lens_image, expected_lens(window))
+
+
+# -- 5: the SHT plan's time is this machine's after a run --------------------------------------
+
+
+def test_the_sht_plan_says_what_this_machine_took(qtbot, window):
+    page = window.pages["sht"]
+    alt(qtbot, window, 8)
+    assert window.current_page() == "sht"
+
+    def planned():
+        idle = not page._timer.isActive() and page._obj_worker is None
+        return idle and page.current_plan is not None
+
+    page.source.setCurrentIndex(page.source.findData("three"))
+    page.size.setValue(1.6)
+    page.radius.setValue(5.0)
+    qtbot.waitUntil(planned, timeout=WAIT_MS)
+    assert "on this machine" not in page.plan_label.text()  # nothing measured yet
+    estimate = page.current_plan.estimate.seconds
+    with qtbot.waitSignal(
+        page.finished, timeout=WAIT_MS, check_params_cb=lambda j, _o: j == "field"
+    ):
+        qtbot.mouseClick(page.run_button, Qt.MouseButton.LeftButton)
+    factor = window.settings.get("sht/time_factor")
+    assert factor > 0
+    line = next(ln for ln in window.log_page.text.toPlainText().splitlines()
+                if "SHT plan estimated" in ln)  # fmt: skip
+    assert f"{estimate:.2f} s" in line
+    page.radius.setValue(6.0)  # a new plan: its time as measured here
+    qtbot.waitUntil(lambda: "on this machine" in page.plan_label.text(), timeout=WAIT_MS)
+    shown = page.current_plan.estimate.seconds * factor
+    assert f"about {shown:,.1f} s" in page.plan_label.text()

@@ -247,7 +247,7 @@ class ShtPage(ShtForm, Page):
                 if pl.kernel == "exact"
                 else "; Sando's kernel: not the radiated field (≈ −P_l(0)/R per degree)"
             )
-            self.plan_label.setText(f"Plan: {pl.describe()}{err}")
+            self.plan_label.setText(f"Plan: {pl.describe()}{self._measured(pl)}{err}")
             set_status(self.plan_status, "ready to run", "info")
         else:
             self.plan_label.setText("Plan: —")
@@ -293,12 +293,33 @@ class ShtPage(ShtForm, Page):
             self.report_error("SHT field", err)
             return
         w = make_job(field_and_maps, gen, cancel=token, name="sht field")
+        self._run_estimate_s = pl.estimate.seconds
         w.returned.connect(lambda out, o=obj: self._field_result(out, o))
         self._start("field", w, f"computing the field: {pl.describe()}")
+
+    def _measured(self, pl) -> str:
+        """The plan's time as this machine turned out to need (issue 26, 5): the ratio
+        of the last field's wall time to its plan's estimate, kept in the settings."""
+        factor = self.settings.get("sht/time_factor")
+        last = self.settings.get("sht/last_run") or {}
+        if not isinstance(factor, int | float) or factor <= 0:
+            return ""
+        return (f" (on this machine about {pl.estimate.seconds * factor:,.1f} s, by the last "
+                f"run: lmax {last.get('lmax', '?')} in {last.get('seconds', 0):.2f} s)")  # fmt: skip
+
+    def _remember_speed(self, estimated_s: float | None, took_s: float, lmax: int) -> None:
+        if not estimated_s or estimated_s <= 0 or took_s <= 0:
+            return
+        factor = took_s / estimated_s
+        self.settings.set("sht/time_factor", factor)
+        self.settings.set("sht/last_run", {"lmax": lmax, "seconds": took_s})
+        self.log(f"SHT plan estimated {estimated_s:.2f} s, the field took {took_s:.2f} s "
+                 f"(×{factor:.2g}; later plans say so)")  # fmt: skip
 
     def _field_result(self, out, obj) -> None:
         sph, amp, phase = out
         dt = time.perf_counter() - self._t0
+        self._remember_speed(self._run_estimate_s, dt, sph.lmax)
         self.sph_obj = obj
         self._show_field(sph, amp, phase)
         t = sph.timings
