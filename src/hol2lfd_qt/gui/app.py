@@ -138,7 +138,7 @@ def ensure_app(argv=None):
         app = QApplication(list(argv or sys.argv[:1]))
         app.setOrganizationName("hol2lfd_qt")
         app.setApplicationName("hol2lfd")
-        app.setApplicationDisplayName("hol2lfd")
+        # no display name: Qt would append it to every title ("hol2lfd — demo — hol2lfd")
     return app
 
 

@@ -113,7 +113,7 @@ class MainWindow(QMainWindow):
         m.on("validity", lambda ok, _msg: self.run_action.setEnabled(ok))
         m.on(
             "hologram",
-            lambda h: self.setWindowTitle(f"hol2lfd — {h.name}" if h is not None else "hol2lfd"),
+            self._title,
         )
 
     def _connect_pages(self) -> None:
@@ -121,6 +121,11 @@ class MainWindow(QMainWindow):
         signal), the window decides what to show."""
         self.pages["run"].view_chosen.connect(self.show_view)
         self.pages["preview"].distance_applied.connect(self.apply_distance)
+
+    def _title(self, hologram) -> None:
+        """``hol2lfd — <hologram>``: the name once (the application sets no display name,
+        which Qt would append: "hol2lfd — demo — hol2lfd")."""
+        self.setWindowTitle(f"hol2lfd — {hologram.name}" if hologram is not None else "hol2lfd")
 
     def _show_status(self, _changed: Status) -> None:
         status = self.model.shown_status()
@@ -257,15 +262,18 @@ class MainWindow(QMainWindow):
 
     def about(self) -> None:
         from hol2lfd_qt import __version__
+        from hol2lfd_qt.lgp.models import models
 
         url = user_guide_url().toString()
+        displays = ", ".join(m.name for m in models())
         QMessageBox.about(
             self,
             "About hol2lfd",
             f"<h3>hol2lfd_qt {__version__}</h3>"
             "<p>Renders digital holograms (JPEG Pleno / BCOM EXR pairs) into light-field "
-            "quilts for the Looking Glass Portrait: NRSH-exact and fast reconstruction, "
-            "quilt assembly, display output.</p>"
+            f"quilts for Looking Glass displays ({displays}): NRSH-exact and fast "
+            "reconstruction, quilt assembly, display output; spherical holograms (SHT) and "
+            "the JPEG Pleno CTC workflows.</p>"
             f"<p>User guide: <a href='{url}'>{url}</a></p>",
         )
 

@@ -345,6 +345,12 @@ class SessionModel:
         self.set_status(Status("done", message, job, page, 1.0))
         self.log(f"{job}: {message}", level)
 
+    def warn(self, job: str, message: str, *, page: str = "") -> None:
+        """``job`` ended with something to heed (a stretched quilt, nothing found): the
+        amber ``idle`` state, not the green ``done``, and a warning in the Log."""
+        self.set_status(Status("idle", message, job, page))
+        self.log(f"{job}: {message}", "warning")
+
     def stopped(self, job: str, message: str, *, page: str = "") -> None:
         """``job`` was cancelled: back to ``idle``, the message says what was kept."""
         self.set_status(Status("idle", message, job, page))

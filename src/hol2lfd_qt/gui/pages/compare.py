@@ -443,7 +443,7 @@ class ComparePage(Page):
         except OSError as err:
             self.report_error(f"save {kind}", err)
             return
-        self.log(f"compare: saved {path}")
+        self.finish("compare", f"saved {path}")  # the status bar confirms it, and the Log
 
     def save_settings(self) -> None:
         self.settings.set("compare/hologram", self.holo_combo.currentText())

@@ -366,7 +366,10 @@ class DisplayPage(Page):
         msg = f"{n} Looking Glass device(s) found"
         if notes:
             msg += " (" + "; ".join(notes) + ")"
-        self.model.finish("discover", msg, page=self.key, level="info" if n else "warning")
+        if n:
+            self.model.finish("discover", msg, page=self.key)
+        else:  # nothing found is a warning (amber), as the Log says
+            self.model.warn("discover", msg, page=self.key)
 
     # -- send / hide --------------------------------------------------------------------
     def send(self) -> None:
@@ -406,12 +409,12 @@ class DisplayPage(Page):
         where = self.info.address or self.info.name
         quilt, layout = self._sending
         self.log(f"send: reply {reply!r}"[:300])
-        stretched = " (stretched: made for another aspect)" if self.aspect_mismatch(layout) else ""
-        self.finish(
-            "send",
-            f"quilt ({layout.cols} × {layout.rows}) sent to {self.info.transport} {where}"
-            + stretched,
-        )
+        text = f"quilt ({layout.cols} × {layout.rows}) sent to {self.info.transport} {where}"
+        if self.aspect_mismatch(layout):  # a warning, with the advice (not only in the Log)
+            self.model.warn("send", text + " — stretched: made for another aspect; run the "
+                            "sweep again for this display (Ctrl+R)", page=self.key)  # fmt: skip
+        else:
+            self.finish("send", text)
         self.last_sent = quilt
         self.shown.show_sent(quilt)
         self.sent.emit(reply)

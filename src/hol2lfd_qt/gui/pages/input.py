@@ -216,7 +216,13 @@ class InputPage(Page):
         items = self.settings.recent_pairs()
         self.recent_combo.addItem("(recent files)" if items else "(none yet)", None)
         for d in items:
-            self.recent_combo.addItem(f"{Path(d['real']).name}  +  {Path(d['imag']).name}", d)
+            real = Path(d["real"])
+            self.recent_combo.addItem(f"{real.name}  +  {Path(d['imag']).name}  ({real.parent})", d)
+            self.recent_combo.setItemData(
+                self.recent_combo.count() - 1,
+                f"{d['real']}\n{d['imag']}",
+                Qt.ItemDataRole.ToolTipRole,
+            )
 
     def _recent_chosen(self, index: int) -> None:
         d = self.recent_combo.itemData(index)
@@ -260,7 +266,8 @@ class InputPage(Page):
         """Load a preset (path, name or Preset) and find its files in the data folder; a
         preset whose files are missing is refused and changes nothing."""
         label = Path(source).stem if isinstance(source, str | Path) else source.name
-        self.begin("preset", f"loading preset {label}… (a synthetic demo is made on first use)")
+        demo = " (a synthetic demo is made on first use)" if "demo" in label.lower() else ""
+        self.begin("preset", f"loading preset {label}…{demo}")
         self.start_worker(
             make_job(open_preset, source, self.model.data_dir, cancel=CancelToken(), name="preset"),
             result=self._preset_loaded,

@@ -79,7 +79,12 @@ class LogPage(Page):
         model.on("log", lambda line: self.append(line.text()))
 
     def append(self, line: str) -> None:
+        """Add a line and keep the newest in view (unless the reader scrolled up)."""
+        bar = self.text.verticalScrollBar()
+        at_end = bar.value() >= bar.maximum() - 2
         self.text.appendPlainText(line)
+        if at_end:
+            bar.setValue(bar.maximum())
 
     def copy(self) -> None:
         QApplication.clipboard().setText(self.text.toPlainText())

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 from PySide6.QtCore import QTimer, Signal
 from PySide6.QtWidgets import (
+    QApplication,
     QFileDialog,
     QHBoxLayout,
 )
@@ -265,6 +266,7 @@ class ShtPage(ShtForm, Page):
     # -- running ------------------------------------------------------------------------
     def _start(self, job: str, worker: Job, message: str) -> None:
         self.job = job
+        self._focus_before = QApplication.focusWidget()  # the button pressed, usually
         self._cancel_requested = False
         self.progress_bar.setValue(0)
         self._t0 = time.perf_counter()
@@ -493,6 +495,9 @@ class ShtPage(ShtForm, Page):
         job = self.job
         self.worker = None
         self._update_enabled()
+        back = getattr(self, "_focus_before", None)
+        if back is not None and back.isEnabled() and back.isVisible():
+            back.setFocus()  # the keyboard stays where it was (not in the Rotate α box)
         self.finished.emit(job, outcome or "error")
 
     # -- saving -------------------------------------------------------------------------
