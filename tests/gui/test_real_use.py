@@ -329,3 +329,84 @@ def test_the_sht_plan_says_what_this_machine_took(qtbot, window):
     qtbot.waitUntil(lambda: "on this machine" in page.plan_label.text(), timeout=WAIT_MS)
     shown = page.current_plan.estimate.seconds * factor
     assert f"about {shown:,.1f} s" in page.plan_label.text()
+
+
+# -- 7 and 8: smaller things, and the window at 800 × 600 -----------------------------------
+
+
+def test_nothing_discovered_is_a_warning_and_the_log_follows(qtbot, window, tmp_path, monkeypatch):
+    import hol2lfd_qt.lgp.discovery as discovery
+
+    monkeypatch.setattr(discovery, "default_drive_roots", lambda: [tmp_path / "none"])
+    monkeypatch.setattr(discovery, "discover_devices", lambda *a, **k: [])
+    for i in range(200):  # a long Log: the newest line must stay in view
+        window.log(f"line {i}")
+    disp = window.pages["display"]
+    alt(qtbot, window, 6)
+    with qtbot.waitSignal(window.model.events.status, timeout=WAIT_MS,
+                          check_params_cb=lambda st: st.job == "discover" and st.state != "running"):  # fmt: skip
+        qtbot.mouseClick(disp.discover_button, Qt.MouseButton.LeftButton)
+    assert window.model.status.state == "idle"  # amber, not the green "done"
+    assert "0 Looking Glass device(s) found" in window.status_text()
+    bar = window.log_page.text.verticalScrollBar()
+    assert bar.maximum() > 0 and bar.value() == bar.maximum()
+
+
+def test_the_title_names_the_hologram_once(qtbot, window, pair128):
+    real, imag, cfg = pair128
+    load_with_enter(qtbot, window, real, imag, cfg)
+    loaded(qtbot, window, (128, 128))
+    assert window.windowTitle() == "hol2lfd — scene128"
+    assert window.windowTitle().count("hol2lfd") == 1
+
+
+def test_a_placeholder_is_not_zoomed_like_the_last_picture(qtbot):
+    import numpy as np
+
+    from hol2lfd_qt.gui.widgets import ImageView
+
+    view = ImageView(placeholder="nothing yet")
+    qtbot.addWidget(view)
+    view.resize(300, 200)
+    view.show()
+    view.set_image(np.zeros((4000, 4000), np.uint8), fit=True)  # fitted: zoom ≈ 0.05
+    assert view.zoom < 0.2
+    view.set_image(None)
+    assert view.zoom == 1.0  # the text at its own size
+
+
+def test_at_800_by_600_the_display_page_shows_every_device_column(qtbot, window, monkeypatch):
+    from PySide6.QtCore import QPoint, QPointF
+    from PySide6.QtGui import QWheelEvent
+    from PySide6.QtWidgets import QApplication
+
+    window.resize(800, 600)
+    alt(qtbot, window, 6)
+    disp = window.pages["display"]
+    qtbot.waitUntil(lambda: disp.width() <= 800, timeout=WAIT_MS)
+    devices = disp.devices
+    assert devices.header().length() <= devices.viewport().width() + 2 or (
+        devices.width() > 700  # under the transport box: the whole width
+    )
+    assert disp._top.direction().name == "TopToBottom"
+    # the calibration table lets the wheel scroll the page while it has no focus
+    table = disp.calibration_text
+    table.show_calibration(disp.chosen_model().calibration if disp.chosen_model() else
+                           __import__("hol2lfd_qt.lgp.calibration", fromlist=["x"])
+                           .Calibration.portrait_mock())  # fmt: skip
+    pos = QPointF(table.viewport().rect().center())
+
+    def wheel() -> None:
+        ev = QWheelEvent(pos, table.viewport().mapToGlobal(pos), QPoint(0, 0), QPoint(0, -360),
+                         Qt.MouseButton.NoButton, Qt.KeyboardModifier.NoModifier,
+                         Qt.ScrollPhase.NoScrollPhase, False)  # fmt: skip
+        QApplication.sendEvent(table.viewport(), ev)
+
+    qtbot.waitUntil(lambda: table.verticalScrollBar().maximum() > 0, timeout=5000)  # rows to scroll
+    disp.setFocus()
+    wheel()
+    assert table.verticalScrollBar().value() == 0  # without focus the table did not scroll
+    table.setFocus(Qt.FocusReason.MouseFocusReason)
+    qtbot.waitUntil(table.hasFocus, timeout=2000)
+    wheel()
+    assert table.verticalScrollBar().value() > 0  # with focus (a click in it) it does

@@ -79,15 +79,24 @@ class ImageView(QGraphicsView):
 
     def set_placeholder(self, text: str) -> None:
         self._placeholder.setPlainText(text)
-        self._placeholder.setVisible(not self.has_image)
+        if not self.has_image:
+            self._show_placeholder()
+
+    def _show_placeholder(self) -> None:
+        """The placeholder at the font's own size, in the middle: the zoom of the last
+        image must not make it huge or tiny (issue 26, 7)."""
+        self.resetTransform()
+        self._placeholder.setVisible(True)
+        self.scene().setSceneRect(self._placeholder.boundingRect())
+        self.centerOn(self._placeholder)
 
     def set_image(self, image: np.ndarray | None, *, fit: bool = False) -> None:
         if image is None:
             self._pixmap_item.setPixmap(QPixmap())
             self.has_image = False
             self.image_shape = None
-            self._placeholder.setVisible(True)
             self.clear_overlays()
+            self._show_placeholder()
             return
         first = not self.has_image or self.image_shape != tuple(np.shape(image)[:2])
         self._pixmap_item.setPixmap(QPixmap.fromImage(array_to_qimage(image)))
@@ -146,6 +155,12 @@ class ImageView(QGraphicsView):
 
     def resizeEvent(self, event):  # noqa: N802
         super().resizeEvent(event)
+        if self.has_image and getattr(self, "_auto_fit", True):
+            self.fit()
+
+    def showEvent(self, event):  # noqa: N802
+        """Shown after being laid out hidden: fit again (not tiny until double-clicked)."""
+        super().showEvent(event)
         if self.has_image and getattr(self, "_auto_fit", True):
             self.fit()
 

@@ -84,17 +84,18 @@ class ComparePage(Page):
         row = QHBoxLayout()
         for w in (self.holo_combo, self.holo_file_button, QLabel("views:"), self.views_combo):
             row.addWidget(w)
-        row.addWidget(self.holo_info, 1)
+        row.addStretch(1)
         g.addLayout(row, 0, 1)
-        g.addWidget(QLabel("Original:"), 1, 0)
+        g.addWidget(self.holo_info, 1, 1)  # its own row: one line at 800 × 600
+        g.addWidget(QLabel("Original:"), 2, 0)
         self.original = PathField(
             "Original hologram", HOLO_FILTER, settings=self.settings, settings_key="compare"
         )
         self.original.setObjectName("compare_original")
         self.original.changed.connect(lambda _t: self._update_buttons())
-        g.addWidget(self.original, 1, 1)
-        g.addWidget(QLabel("Decoded:"), 2, 0, Qt.AlignmentFlag.AlignTop)
-        g.addLayout(self._decoded_box(), 2, 1)
+        g.addWidget(self.original, 2, 1)
+        g.addWidget(QLabel("Decoded:"), 3, 0, Qt.AlignmentFlag.AlignTop)
+        g.addLayout(self._decoded_box(), 3, 1)
         return g
 
     def _decoded_box(self) -> QHBoxLayout:

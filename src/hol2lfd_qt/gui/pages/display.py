@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from PySide6.QtCore import Signal
 from PySide6.QtWidgets import (
+    QBoxLayout,
     QComboBox,
     QFormLayout,
     QGroupBox,
@@ -38,6 +39,8 @@ TRANSPORTS = [
     ("Automatic (first that answers)", "auto", ""),
 ]
 MOCK_LABEL = "Mock device (in-process)"
+#: below this page width the device list goes under the transport box
+NARROW_PX = 1000
 #: The mock's first choice: a real Portrait unit's calibration (not the model template).
 MOCK_UNIT = ("Portrait (a real unit's calibration)", None)
 
@@ -55,7 +58,7 @@ class DisplayPage(Page):
     def __init__(self, model, pool, settings, parent=None):
         super().__init__(model, pool, settings, parent)
         lay = self.scroll_layout()  # self.status: the page's banner (the one status)
-        top = QHBoxLayout()
+        self._top = top = QHBoxLayout()
         top.addWidget(self._transport_box(), 1)
         top.addWidget(self._devices_box(), 2)
         lay.addLayout(top)
@@ -74,6 +77,14 @@ class DisplayPage(Page):
         self._wire()
         self._restore(settings.get("display/transport"))
         self._update_enabled()
+
+    def resizeEvent(self, event):  # noqa: N802
+        """Narrow (800 × 600): the device list under the transport, every column in view."""
+        super().resizeEvent(event)
+        narrow = self.width() < NARROW_PX
+        want = QBoxLayout.Direction.TopToBottom if narrow else QBoxLayout.Direction.LeftToRight
+        if self._top.direction() != want:
+            self._top.setDirection(want)
 
     # -- building -----------------------------------------------------------------------
     def _transport_box(self) -> QGroupBox:

@@ -55,6 +55,13 @@ class CalibrationTable(QTableWidget):
                 self.setItem(r, c, QTableWidgetItem(text))
         self._lines = ([heading] if heading else []) + calibration_lines(cal)
 
+    def wheelEvent(self, event):  # noqa: N802 (Qt's name)
+        """The wheel scrolls the page unless the table has the focus (a click in it)."""
+        if not self.hasFocus():
+            event.ignore()
+            return
+        super().wheelEvent(event)
+
     def show_note(self, text: str) -> None:
         """One row of explanation instead of a calibration."""
         self.setRowCount(1)
