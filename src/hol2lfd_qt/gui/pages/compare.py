@@ -156,13 +156,18 @@ class ComparePage(Page):
         self.blink_button = QPushButton("Blink")
         self.blink_button.setCheckable(True)
         self.blink_button.toggled.connect(self.set_blink)
-        for lab, wid in (("viewpoint:", self.viewpoint_combo), ("decoded:", self.decoded_combo),
-                         ("", self.mode_combo), ("gain:", self.gain), ("", self.blink_button)):  # fmt: skip
-            if lab:
-                row.addWidget(QLabel(lab))
-            row.addWidget(wid, 2 if wid in (self.viewpoint_combo, self.decoded_combo) else 0)
+        for lab, wid in (("viewpoint:", self.viewpoint_combo), ("decoded:", self.decoded_combo)):
+            row.addWidget(QLabel(lab))
+            row.addWidget(wid, 2)
         row.addStretch(1)
         lay.addLayout(row)
+        row2 = QHBoxLayout()  # a row of their own: the two names fit at 800 × 600
+        for lab, wid in (("", self.mode_combo), ("gain:", self.gain), ("", self.blink_button)):
+            if lab:
+                row2.addWidget(QLabel(lab))
+            row2.addWidget(wid)
+        row2.addStretch(1)
+        lay.addLayout(row2)
         split = QSplitter()
         self.left_view = ImageView(placeholder="original")
         self.right_view = ImageView(placeholder="decoded")

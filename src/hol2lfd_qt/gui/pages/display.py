@@ -21,6 +21,7 @@ from PySide6.QtWidgets import (
     QLabel,
     QLineEdit,
     QPushButton,
+    QSizePolicy,
     QVBoxLayout,
 )
 
@@ -59,7 +60,10 @@ class DisplayPage(Page):
         super().__init__(model, pool, settings, parent)
         lay = self.scroll_layout()  # self.status: the page's banner (the one status)
         self._top = top = QHBoxLayout()
-        top.addWidget(self._transport_box(), 1)
+        transport = self._transport_box()
+        # never squashed below its rows' height (the page scrolls instead, 800 × 600)
+        transport.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Minimum)
+        top.addWidget(transport, 1)
         top.addWidget(self._devices_box(), 2)
         lay.addLayout(top)
         lay.addWidget(self._connected_box(), 1)

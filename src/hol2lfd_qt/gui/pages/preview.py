@@ -278,6 +278,7 @@ class PreviewPage(Page):
         self.focus_progress.setValue(0)
         self._focus_curve: dict[float, float] = {}
         self._focus_scale = None
+        self.focus_label.setText("searching…")  # not the last result beside a new curve
         w = make_job(
             run_autofocus, holo, cfg, self.model.params, roi, cancel=CancelToken(), name="autofocus"
         )
@@ -286,7 +287,7 @@ class PreviewPage(Page):
             progress=self._focus_progress,
             result=self._focused,
             error=lambda err: self.report_error("autofocus", err),
-            cancelled=lambda: self.stopped("autofocus", "cancelled; the distance is unchanged"),
+            cancelled=self._focus_cancelled,
             done=self._focus_done,
         )
         self._update_enabled()
@@ -308,6 +309,22 @@ class PreviewPage(Page):
             if scale == self._focus_scale:
                 self._focus_curve[z] = value
                 self.focus_plot.set_curve(self._focus_curve, self._focus_curve.values(), None)
+
+    def _focus_cancelled(self) -> None:
+        """Cancelled: the panel shows the last complete search again (its curve, its
+        distance, which Apply applies), or nothing (issue 26, 5)."""
+        r = self.last_focus
+        if r is not None:
+            z = float(r.best_m)
+            self.focus_plot.set_curve(r.distances_m, r.values, z)
+            self.focus_progress.setValue(1000)
+            self.focus_label.setText(f"last complete search: sharpest at z = {z * 1e3:.4f} mm "
+                                     f"(the cancelled one is not kept)")  # fmt: skip
+        else:
+            self.focus_plot.set_curve([], [], None)
+            self.focus_progress.setValue(0)
+            self.focus_label.setText("no autofocus yet (cancelled)")
+        self.stopped("autofocus", "cancelled; the distance is unchanged")
 
     def _focus_done(self) -> None:
         outcome = self._focus_worker.outcome if self._focus_worker is not None else "error"

@@ -47,6 +47,7 @@ class RunPage(Page):
         super().__init__(model, pool, settings, parent)
         lay = self.scroll_layout()
         lay.addLayout(self._button_row())
+        self._last_summary = ""  # the line of the last complete run
         self.summary = QLabel("")
         self.summary.setWordWrap(True)
         lay.addWidget(self.summary)
@@ -100,6 +101,7 @@ class RunPage(Page):
         self.save_views_button.clicked.connect(self.save_views)
         self.model.on("validity", lambda _ok, _msg: self._update_enabled())
         self.model.on("result", lambda _r: self._update_enabled())
+        self.model.on("result", lambda r: r is None and setattr(self, "_last_summary", ""))
 
     def _thumb_chosen(self, item: QListWidgetItem) -> None:
         theta, phi = item.data(Qt.ItemDataRole.UserRole + 1)
@@ -172,7 +174,8 @@ class RunPage(Page):
         if ev.total:
             self.progress_bar.setValue(int(1000 * ev.done / ev.total))
         if ev.stage != "views" or ev.payload is None:
-            if ev.stage == "quilt":
+            if ev.stage == "quilt":  # the bar and the status bar agree: the views are done
+                self.progress_bar.setValue(1000)
                 self.progress("sweep", 1.0, "assembling the quilt…")
             return
         v = ev.payload
@@ -212,11 +215,12 @@ class RunPage(Page):
         sweep = res.sweep
         self.model.set_result(sweep)
         skipped = list(sweep.skipped)
-        self.summary.setText(
+        self._last_summary = (
             f"{len(sweep.views)} views in {dt:.1f} s"
             + (f", skipped {skipped}" if skipped else "")
             + f"; clip levels {tuple(round(float(c), 4) for c in sweep.clip)}"
         )
+        self.summary.setText(self._last_summary)
         recipe, lay = res.recipe, res.layout
         meta = quilt_metadata(recipe, res.hologram, sweep)  # what the CLI writes, too
         item = self.model.add_quilt(
@@ -246,9 +250,25 @@ class RunPage(Page):
     def _error(self, err) -> None:
         self.report_error("sweep", err)
         self.log(f"sweep failed; {self._kept()}", "warning")
+        self._show_last_run()
 
     def _cancelled(self) -> None:
         self.stopped("sweep", f"cancelled after {self.views_received} view(s); {self._kept()}")
+        self._show_last_run()
+
+    def _show_last_run(self) -> None:
+        """After a cancelled or failed sweep the page shows the last complete run again
+        (its views and its line): what Save views… writes (issue 26, 5)."""
+        res = self.model.result
+        if res is None or not self._last_summary:
+            self.summary.setText("no complete run yet: nothing to save")
+            return
+        views = [v for v in res.views if getattr(v, "image", None) is not None]
+        if views:
+            self.thumbs.clear()
+            for v in views:
+                self._add_thumb(v)
+        self.summary.setText(f"last complete run: {self._last_summary} (Save views… writes it)")
 
     def _done(self) -> None:
         outcome = self.worker.outcome if self.worker is not None else "error"
