@@ -410,3 +410,54 @@ def test_at_800_by_600_the_display_page_shows_every_device_column(qtbot, window,
     qtbot.waitUntil(table.hasFocus, timeout=2000)
     wheel()
     assert table.verticalScrollBar().value() > 0  # with focus (a click in it) it does
+
+
+# -- 5: after a cancel, the page shows what is kept ---------------------------------------------
+
+
+def test_a_cancelled_sweep_shows_the_last_complete_run(qtbot, window, pair128):
+    real, imag, cfg = pair128
+    load_with_enter(qtbot, window, real, imag, cfg)
+    loaded(qtbot, window, (128, 128))
+    run, params = window.pages["run"], window.pages["params"]
+    sweep(qtbot, window, 2.0)  # 3 views, complete
+    assert run.thumbs.count() == 3
+    params.cols.setValue(8)
+    params.rows.setValue(6)
+    settle(qtbot, window)
+    qtbot.waitUntil(lambda: params.ok, timeout=WAIT_MS)
+    alt(qtbot, window, 4)
+    with qtbot.waitSignal(run.finished, timeout=WAIT_MS) as fin:
+        run.view_done.connect(lambda _v: run.cancel() if run.views_received == 1 else None)
+        qtbot.keyClick(window, Qt.Key.Key_R, Qt.KeyboardModifier.ControlModifier)
+    assert fin.args[0] == "cancelled"
+    assert run.thumbs.count() == 3  # the complete run's views, not the partial one's
+    assert run.summary.text().startswith("last complete run: 3 views")
+    assert "Save views" in run.summary.text()
+    assert len(window.model.result.views) == 3  # what Save views… writes
+
+
+def test_a_cancelled_autofocus_keeps_the_last_complete_search(qtbot, window, pair128):
+    real, imag, cfg = pair128
+    load_with_enter(qtbot, window, real, imag, cfg)
+    loaded(qtbot, window, (128, 128))
+    prev = window.pages["preview"]
+    alt(qtbot, window, 3)
+    with qtbot.waitSignal(prev.focused, timeout=WAIT_MS) as found:
+        qtbot.keyClick(window, Qt.Key.Key_F, Qt.KeyboardModifier.ControlModifier)
+    z = found.args[0]
+    qtbot.waitUntil(lambda: prev._focus_worker is None, timeout=WAIT_MS)
+    cancelled = []
+    prev.focus_progress.valueChanged.connect(
+        lambda v: (cancelled.append(v), prev.cancel()) if v and not cancelled else None
+    )
+    with qtbot.waitSignal(prev.focus_finished, timeout=WAIT_MS) as fin:
+        qtbot.keyClick(window, Qt.Key.Key_F, Qt.KeyboardModifier.ControlModifier)
+    assert fin.args[0] == "cancelled"
+    assert prev.focus_label.text().startswith("last complete search")
+    assert f"{z * 1e3:.4f} mm" in prev.focus_label.text()
+    assert prev.focus_progress.value() == 1000  # the bar of the search shown
+    applied = []
+    prev.distance_applied.connect(applied.append)
+    qtbot.mouseClick(prev.apply_button, Qt.MouseButton.LeftButton)
+    assert applied == [z]
