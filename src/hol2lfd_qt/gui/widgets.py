@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from PySide6.QtCore import QRectF, Qt, Signal
+from PySide6.QtCore import QRectF, QSize, Qt, Signal
 from PySide6.QtGui import QBrush, QColor, QImage, QPainter, QPen, QPixmap
 from PySide6.QtWidgets import (
     QComboBox,
@@ -49,8 +49,25 @@ class ScrollContentLayout(QVBoxLayout):
     height-for-width as before.
     """
 
+    _probing = False  # True while minimumSize() asks the box layout for its hfw height
+
     def hasHeightForWidth(self) -> bool:  # noqa: N802 (Qt's name)
-        return False
+        return self._probing
+
+    def minimumSize(self) -> QSize:  # noqa: N802 (Qt's name)
+        """At least the height its items need at the width it has now (the word-wrapped
+        labels' lines, asked once, not from inside the area's resize): the area scrolls
+        instead of squashing them."""
+        base = super().minimumSize()
+        width = self.geometry().width()
+        if width <= 0 or self._probing:
+            return base
+        self._probing = True
+        try:
+            need = self.heightForWidth(width)
+        finally:
+            self._probing = False
+        return QSize(base.width(), max(base.height(), need))
 
 
 class ImageView(QGraphicsView):

@@ -89,6 +89,9 @@ class DisplayPage(Page):
         want = QBoxLayout.Direction.TopToBottom if narrow else QBoxLayout.Direction.LeftToRight
         if self._top.direction() != want:
             self._top.setDirection(want)
+            content = self.scroll.widget()  # its cached minimum was the other direction's
+            content.layout().invalidate()
+            content.updateGeometry()
 
     # -- building -----------------------------------------------------------------------
     def _transport_box(self) -> QGroupBox:
