@@ -461,3 +461,14 @@ def test_a_cancelled_autofocus_keeps_the_last_complete_search(qtbot, window, pai
     prev.distance_applied.connect(applied.append)
     qtbot.mouseClick(prev.apply_button, Qt.MouseButton.LeftButton)
     assert applied == [z]
+
+
+def test_picking_nrsh_orthographic_shows_the_engine_it_runs_on(qtbot, window):
+    params = window.pages["params"]
+    alt(qtbot, window, 2)
+    assert params.engine.currentData() == "fast"
+    i = params.view.findData("nrsh-orthographic")
+    params.view.setCurrentIndex(i)
+    params.view.activated.emit(i)  # what a click on the entry emits
+    assert params.engine.currentData() == "reference"
+    assert params.params().engine == "reference"

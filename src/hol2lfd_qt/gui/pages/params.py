@@ -202,10 +202,17 @@ class ParamsPage(Page):
             for w in spins:
                 w.valueChanged.connect(lambda _v, g=group: self._own.add(g))
         self.fix_button.clicked.connect(self.use_max_angle)
+        self.view.activated.connect(self._view_picked)
         self.model.on("preset", self._preset_changed)
         self.model.on("hologram", self._hologram_changed)
         self.model.on("device", self.device_changed)
         self._show_device(self.model.device)
+
+    def _view_picked(self, _index: int) -> None:
+        """NRSH orthographic picked by the person: its views are NRSH's on the reference
+        engine (what ``--engine auto`` runs), so Method says so (issue 26, 5)."""
+        if self.view.currentData() == "nrsh-orthographic":
+            self._set_combo(self.engine, "reference")
 
     # -- the display's model --------------------------------------------------------------
     def _show_device(self, key) -> None:
