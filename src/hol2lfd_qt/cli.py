@@ -22,17 +22,21 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import signal
 import sys
 import time
 import traceback
 from contextlib import contextmanager
 
+import hol2lfd_qt
+
 #: Command groups, in the order they appear in ``--help``.
 COMMAND_MODULES = [
     "hol2lfd_qt.commands.io",
     "hol2lfd_qt.commands.gui",
     "hol2lfd_qt.commands.optics",
+    "hol2lfd_qt.commands.focus",
     "hol2lfd_qt.commands.presets",
     "hol2lfd_qt.commands.batch",
     "hol2lfd_qt.commands.sht",
@@ -42,6 +46,17 @@ COMMAND_MODULES = [
 ]
 
 
+class _Version(argparse.Action):
+    """``--version``: the package metadata's version, read only when asked for."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, **kw):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kw)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"{parser.prog} {hol2lfd_qt.__version__}")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every command group registered."""
     parser = argparse.ArgumentParser(
@@ -49,7 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Render digital holograms (JPEG Pleno / BCOM) into light-field quilts "
         "for Looking Glass displays.",
     )
-    parser.add_argument("--version", action="version", version="%(prog)s 0.1.0")
+    parser.add_argument("--version", action=_Version, help="show the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
@@ -156,7 +171,7 @@ def _run(args) -> int:
 
 
 def _one_line(err: BaseException, limit: int = 2000) -> str:
-    text = " ".join(str(err).split()) or type(err).__name__
+    text = re.sub(r"\s+", " ", str(err)).strip() or type(err).__name__
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 

@@ -30,19 +30,24 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from hol2lfd_qt.app.loading import (  # noqa: F401 (the loading API, re-exported here)
+    CHANNELS,
+    load_hologram,
+    load_pair,
+    read_hologram,
+    select_colour,
+)
 from hol2lfd_qt.app.recipe import Recipe
 from hol2lfd_qt.errors import ParameterError
-from hol2lfd_qt.progress import CancelToken, Progress, check
+from hol2lfd_qt.progress import CancelToken, Progress, check, relay
 
 if TYPE_CHECKING:
     from hol2lfd_qt.hologram import Hologram
-    from hol2lfd_qt.io.nrsh_config import NRSHConfig
     from hol2lfd_qt.optics.sweep import SweepResult
     from hol2lfd_qt.quilt import QuiltLayout
 
 #: Sub-folder of ``out_dir`` that receives the views and views.json by default.
 VIEWS_DIR = "views"
-_CHANNEL = {"R": 0, "G": 1, "B": 2}
 
 
 @dataclass
@@ -81,65 +86,6 @@ class RecipeResult:
     files: dict[str, Path] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     tiles: bool = False
-
-
-def select_colour(hologram: Hologram, config: NRSHConfig, colour: str):
-    """The (hologram, config) a sweep sees for ``colour``.
-
-    Parameters
-    ----------
-    hologram : Hologram
-        (H, W, C) field.
-    config : NRSHConfig
-    colour : str
-        ``rgb`` keeps every channel; ``R``/``G``/``B`` keep that one channel of an RGB
-        hologram (with its wavelength and reference normalisation), shown grey.
-
-    Returns
-    -------
-    (Hologram, NRSHConfig)
-    """
-    c = _CHANNEL.get(colour)
-    if c is None or hologram.channels != 3:
-        return hologram, config
-    holo = hologram.with_field(
-        hologram.field[:, :, c : c + 1], wavelengths=(hologram.wavelengths[c],)
-    )
-    changes = {"wlen": (config.wlen[c],)}
-    if config.reffronorm is not None and len(config.reffronorm) == 3:
-        changes["reffronorm"] = (config.reffronorm[c],)
-    return holo, config.with_overrides(**changes)
-
-
-def load_hologram(recipe: Recipe, data_dir: str | Path | None = None) -> Hologram:
-    """Read the recipe's EXR pair with its config's pitch and wavelengths.
-
-    Parameters
-    ----------
-    recipe : Recipe
-    data_dir : path, optional
-        Folder of the dataset's files (see :meth:`Recipe.hologram_files`).
-
-    Returns
-    -------
-    Hologram
-        Named ``recipe.hologram_name``.
-
-    Raises
-    ------
-    HologramFileError
-        A file is missing, unreadable or the pair is inconsistent.
-    """
-    from hol2lfd_qt.io.exr import read_pair
-
-    real, imag = recipe.hologram_files(data_dir)
-    return read_pair(
-        real,
-        imag,
-        pitch=recipe.config.pixel_pitch,
-        wavelengths=recipe.config.wlen,
-        name=recipe.hologram_name,
-    )
 
 
 def tile_views(images: dict[int, np.ndarray], n_views: int) -> list[np.ndarray]:
@@ -222,7 +168,7 @@ def quilt_from_sweep(
     from hol2lfd_qt.quilt import assemble
 
     n = _check_layout(sweep_result, layout)
-    c = _CHANNEL.get(colour)
+    c = CHANNELS.get(colour)
     images = {v.index: _colour_of(v.image, c) for v in sweep_result.views}
     return assemble(tile_views(images, n), layout, fit=fit)
 
@@ -258,7 +204,7 @@ def view_to_tile(layout: QuiltLayout, *, colour: str = "rgb", fit: str = "letter
 
     if fit not in FITS:
         raise ParameterError(f"expected one of {FITS}, got {fit!r}", field="fit")
-    c = _CHANNEL.get(colour)
+    c = CHANNELS.get(colour)
 
     def tile(image: np.ndarray) -> np.ndarray:
         return fit_tile(_colour_of(image, c), layout, fit=fit)
@@ -339,15 +285,13 @@ def _sweep_stage(holo, config, recipe: Recipe, cancel, views_dir=None, reduce_im
         reduce_image=reduce_image,
         png_compression=recipe.output.png_compression,
     )
-    while True:
-        try:
-            ev = next(gen)
-        except StopIteration as stop:
-            return stop.value
-        if ev.stage == "view":
-            yield Progress("views", ev.done, ev.total, ev.message, payload=ev.payload)
-        else:
-            yield Progress("views", ev.done, ev.total, ev.message)
+    return (yield from relay(gen, _as_views_event))
+
+
+def _as_views_event(ev: Progress) -> Progress:
+    """A sweep event as the recipe's "views" event (a finished view keeps its payload)."""
+    payload = ev.payload if ev.stage == "view" else None
+    return Progress("views", ev.done, ev.total, ev.message, payload=payload)
 
 
 def _views_folder(out_dir, views_dir) -> Path | None:
@@ -397,7 +341,24 @@ def _quilt_stage(recipe: Recipe, sweep, layout, cancel, tiles: bool):
 
 def send(display, quilt: np.ndarray, layout: QuiltLayout, *, cancel: CancelToken | None = None):
     """Show ``quilt`` on ``display`` (a Looking Glass display of ``hol2lfd_qt.lgp``), as a
-    generator of "send" events (``drive`` it)."""
+    generator of "send" events (``drive`` it).
+
+    Parameters
+    ----------
+    display : Display
+        A Looking Glass display (``hol2lfd_qt.lgp``).
+    quilt : ndarray
+        uint8 (H, W, 3).
+    layout : QuiltLayout
+        Its layout.
+    cancel : CancelToken, optional
+        Checked first.
+
+    Yields
+    ------
+    Progress
+        "send" 0/1 then 1/1.
+    """
     check(cancel)
     yield Progress("send", 0, 1, "sending the quilt")
     display.show(quilt, layout)

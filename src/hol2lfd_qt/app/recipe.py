@@ -45,7 +45,6 @@ from hol2lfd_qt.app.specs import (
 )
 from hol2lfd_qt.errors import Hol2LFDError, PresetError
 from hol2lfd_qt.io.nrsh_config import NRSHConfig, format_config, parse_config
-from hol2lfd_qt.lgp.models import model_keys, models
 from hol2lfd_qt.optics.params import SweepParams
 from hol2lfd_qt.quilt.layout import QuiltLayout
 
@@ -354,7 +353,9 @@ def layout_for(
     return QuiltLayout(cols, rows, cols * tile[0], rows * tile[1], quilt_aspect=aspect)
 
 
-def device_model(key: str, *, path: Path | None = None, field: str = "device"):
+def device_model(
+    key: str, *, path: Path | None = None, field: str = "device", error: type = PresetError
+):
     """The Looking Glass model named ``key`` (``hol2lfd_qt.lgp.models``).
 
     Parameters
@@ -365,6 +366,8 @@ def device_model(key: str, *, path: Path | None = None, field: str = "device"):
         The file named in the error.
     field : str
         The field named in the error.
+    error : type
+        ``PresetError`` (documents) or ``ParameterError`` (a flag, no path).
 
     Returns
     -------
@@ -372,19 +375,20 @@ def device_model(key: str, *, path: Path | None = None, field: str = "device"):
 
     Raises
     ------
-    PresetError
+    PresetError or error
         Not a string or not a known model (the message lists the keys).
     """
+    from hol2lfd_qt.lgp.models import model_keys, models  # lgp/ loads only when asked for
+
     key = expect_str(key, path=path, field=field, max_chars=100)
     wanted = key.strip().lower()
     for m in models():
         if wanted in (m.key, m.name.lower()):
             return m
-    raise PresetError(
-        f"unknown Looking Glass model {key!r}; expected one of {', '.join(model_keys())}",
-        path=path,
-        field=field,
-    )
+    msg = f"unknown Looking Glass model {key!r}; expected one of {', '.join(model_keys())}"
+    if issubclass(error, PresetError):
+        raise error(msg, path=path, field=field)
+    raise error(msg, field=field)
 
 
 def device_sweep_defaults(device: str | None) -> dict:
