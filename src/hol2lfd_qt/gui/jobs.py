@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from hol2lfd_qt.app.loading import load_pair
 from hol2lfd_qt.errors import HologramFileError
 
 if TYPE_CHECKING:
@@ -28,8 +29,8 @@ def load_inputs(real, imag, config_path=None, preset=None, data_dir=None):
     BCOM pitch (0.4 µm) and wavelengths. Raises the io errors (HologramFileError,
     ConfigError) unchanged, so the window can show them.
     """
-    from hol2lfd_qt.io.exr import check_pair, read_pair
-    from hol2lfd_qt.io.nrsh_config import NRSHConfig, load_config
+    from hol2lfd_qt.io.exr import check_pair
+    from hol2lfd_qt.io.nrsh_config import load_config
 
     preset_cfg = getattr(getattr(preset, "config", None), "path", None)
     if (
@@ -50,12 +51,7 @@ def load_inputs(real, imag, config_path=None, preset=None, data_dir=None):
         p_real, _ = preset.hologram_files(data_dir)
         if Path(p_real).resolve() == Path(real).resolve():
             name = preset.hologram_name
-    if cfg is None:
-        holo = read_pair(real, imag, name=name)
-        cfg = NRSHConfig(wlen=holo.wavelengths, pixel_pitch=holo.pitch, name=holo.name)
-    else:
-        holo = read_pair(real, imag, pitch=cfg.pixel_pitch, wavelengths=cfg.wlen, name=name)
-    return holo, cfg
+    return load_pair(real, imag, cfg, name=name)  # the one loader the CLI and batch use
 
 
 def preset_files(preset, data_dir: str | Path | None = None) -> tuple[Path, Path]:
