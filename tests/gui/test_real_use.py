@@ -472,3 +472,46 @@ def test_picking_nrsh_orthographic_shows_the_engine_it_runs_on(qtbot, window):
     params.view.activated.emit(i)  # what a click on the entry emits
     assert params.engine.currentData() == "reference"
     assert params.params().engine == "reference"
+
+
+def test_the_page_says_when_the_persons_views_win_over_the_models(qtbot, window):
+    params, disp = window.pages["params"], window.pages["display"]
+    alt(qtbot, window, 2)
+    type_into(qtbot, params.cols.lineEdit(), "8")  # set by hand: the person's
+    type_into(qtbot, params.theta_max.lineEdit(), "15")
+    i = disp.model_combo.findData("go")
+    disp.model_combo.setCurrentIndex(i)  # the Go picked on the Display page
+    text = params.device_label.text()
+    assert text.startswith("Go") and "kept (set by hand)" in text
+    assert params.cols.value() == 8  # still the person's
+
+
+def test_sht_maps_of_other_fields_are_marked_out_of_date(qtbot, window):
+    page = window.pages["sht"]
+    alt(qtbot, window, 8)
+
+    def planned():
+        idle = not page._timer.isActive() and page._obj_worker is None
+        return idle and page.current_plan is not None
+
+    page.source.setCurrentIndex(page.source.findData("three"))
+    page.size.setValue(1.6)
+    page.radius.setValue(5.0)
+    qtbot.waitUntil(planned, timeout=WAIT_MS)
+    with qtbot.waitSignal(
+        page.finished, timeout=WAIT_MS, check_params_cb=lambda j, _o: j == "field"
+    ):
+        qtbot.mouseClick(page.run_button, Qt.MouseButton.LeftButton)
+    assert "out of date" not in page.field_info.text()
+    type_into(qtbot, page.radius.lineEdit(), "6")
+    assert "out of date" in page.field_info.text()
+
+
+def test_a_preset_load_shows_no_zero_percent(qtbot, window, pair128, presets_dir, preset_factory):
+    preset_factory(presets_dir, "small", pair128, size=128, cols=2, rows=1)
+    seen = []
+    window.model.events.status.connect(lambda st: seen.append(st.text()))
+    choose_preset(qtbot, window, "small")
+    loaded(qtbot, window, (128, 128))
+    preset_lines = [t for t in seen if t.startswith("preset: loading")]
+    assert preset_lines and not any("(0 %)" in t for t in preset_lines)

@@ -330,9 +330,10 @@ class SessionModel:
             return st
         return next(reversed(self.running.values()))
 
-    def begin(self, job: str, message: str, *, page: str = "") -> None:
-        """A job starts: status ``running`` (any earlier error is replaced), logged."""
-        self.set_status(Status("running", message, job, page, 0.0))
+    def begin(self, job: str, message: str, *, page: str = "", steps: bool = True) -> None:
+        """A job starts: status ``running`` (any earlier error is replaced), logged;
+        ``steps=False`` for one without steps to count (no "(0 %)" all along)."""
+        self.set_status(Status("running", message, job, page, 0.0 if steps else None))
         self.log(f"{job}: {message}")
 
     def progress(self, job: str, fraction: float | None, message: str, *, page: str = "") -> None:

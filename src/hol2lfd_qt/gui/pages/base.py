@@ -51,8 +51,8 @@ class Page(QWidget):
 
     fail = report_error
 
-    def begin(self, job: str, message: str) -> None:
-        self.model.begin(job, message, page=self.key)
+    def begin(self, job: str, message: str, *, steps: bool = True) -> None:
+        self.model.begin(job, message, page=self.key, steps=steps)
 
     def progress(self, job: str, fraction: float | None, message: str) -> None:
         self.model.progress(job, fraction, message, page=self.key)

@@ -332,6 +332,10 @@ class DisplayPage(Page):
     def _connected(self, out) -> None:
         self.display, self.info = out
         info = self.info
+        if (info.model or "", info.address) != getattr(self, "_shown_for", None):
+            self.shown.clear()  # what another display showed is not on this one
+            self.last_sent = self.native = None
+        self._shown_for = (info.model or "", info.address)
         self._publish_calibration()
         self.devices.show_devices(info)
         self.model_label.setText(info.summary())

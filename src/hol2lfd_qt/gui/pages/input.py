@@ -267,7 +267,7 @@ class InputPage(Page):
         preset whose files are missing is refused and changes nothing."""
         label = Path(source).stem if isinstance(source, str | Path) else source.name
         demo = " (a synthetic demo is made on first use)" if "demo" in label.lower() else ""
-        self.begin("preset", f"loading preset {label}…{demo}")
+        self.begin("preset", f"loading preset {label}…{demo}", steps=False)  # no "(0 %)"
         self.start_worker(
             make_job(open_preset, source, self.model.data_dir, cancel=CancelToken(), name="preset"),
             result=self._preset_loaded,

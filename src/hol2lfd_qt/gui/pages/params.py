@@ -251,6 +251,12 @@ class ParamsPage(Page):
             self._put(self.theta_max, d["h_range_deg"][1])
         for w in spins:
             w.blockSignals(False)
+        kept = [t for g, t in (("views", f"{self.cols.value()} × {self.rows.value()} views"),
+                               ("cone", f"θ {self.theta_min.value():g}° to "
+                                        f"{self.theta_max.value():g}°")) if g in self._own]  # fmt: skip
+        if kept:
+            self.device_label.setText(self.device_label.text() + "; your " + " and ".join(kept)
+                                      + " are kept (set by hand)")  # fmt: skip
         self._changed()
 
     def apply_distance(self, distance_m: float) -> None:

@@ -139,6 +139,16 @@ class ShtPage(ShtPlanning, ShtForm, Page):
     # -- fields ---------------------------------------------------------------------------
     def _changed(self, *_) -> None:
         self._timer.start()
+        self._mark_out_of_date()
+
+    def _mark_out_of_date(self) -> None:
+        """The maps and views on show were made with other object or sphere fields."""
+        if self.sph is None or self.worker is not None:
+            return
+        note = " — out of date: the object or sphere changed since (Run field)"
+        text = self.field_info.text()
+        if note not in text:
+            self.field_info.setText(text + note)
 
     def _grid_changed(self, *_) -> None:
         self.n_label.setText(f"= {self.cols.value() * self.rows.value()} views")
