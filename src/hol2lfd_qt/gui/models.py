@@ -1,8 +1,10 @@
 """Qt-free models behind the main window (napari style: the views subscribe to events).
 
-:class:`SessionModel` holds the state of one researcher's session: the input files, the
-loaded :class:`~hol2lfd_qt.hologram.Hologram` and NRSH config, the sweep parameters, the
-last complete sweep result, the quilts made so far (each its own named
+:class:`SessionModel` holds the state of one researcher's session: the recipe's parts (the
+input files, the NRSH config, the sweep, the colour, the display model) in one evented
+:class:`~hol2lfd_qt.gui.recipe_state.RecipeState` whose ``recipe()`` is the Recipe the CLI
+and batch run, the loaded :class:`~hol2lfd_qt.hologram.Hologram`, the last complete
+sweep result, the quilts made so far (each its own named
 :class:`QuiltItem`), the display calibration and the one :class:`Status` that the status
 bar, the page banners and the Log all show. Pages edit it through its methods and
 subscribe to its typed psygnal :class:`SessionEvents`; pages never call each other or the
@@ -27,6 +29,7 @@ from psygnal import Signal, SignalGroup
 
 from hol2lfd_qt.app import layout_for
 from hol2lfd_qt.errors import Hol2LFDError
+from hol2lfd_qt.gui.recipe_state import RecipeState
 from hol2lfd_qt.hologram import memory_needed
 
 if TYPE_CHECKING:
@@ -142,18 +145,23 @@ class QuiltItem:
         return f"{self.kind}, {lay.cols} × {lay.rows}, {lay.width} × {lay.height}"
 
 
+def _part(name: str) -> property:
+    """A SessionModel attribute stored in its RecipeState's field ``name`` (setting it
+    writes there, whose typed event then fires)."""
+    return property(
+        lambda self: getattr(self.state, name),
+        lambda self, value: setattr(self.state, name, value),
+        doc=f"the recipe's {name} (``state.{name}``)",
+    )
+
+
 @dataclass(eq=False)
 class SessionModel:
     """The state of one session. Set values through the methods (they emit events)."""
 
-    real_path: Path | None = None
-    imag_path: Path | None = None
-    config_path: Path | None = None
-    preset: Preset | None = None
+    #: the recipe's parts, one evented dataclass (typed per-field events)
+    state: RecipeState = field(default_factory=RecipeState)
     hologram: Hologram | None = None
-    config: NRSHConfig | None = None
-    params: SweepParams | None = None
-    colour: str = "rgb"
     check: SweepCheck | None = None
     valid: tuple[bool, str] = (False, "load a hologram first (Input page)")
     result: SweepResult | None = None
@@ -161,7 +169,6 @@ class SessionModel:
     current: int | None = None
     fit: str = "letterbox"
     calibration: Calibration | None = None
-    device: str | None = None
     focus: FocusResult | None = None
     data_dir: Path | None = None
     status: Status = field(default_factory=Status)
@@ -169,6 +176,16 @@ class SessionModel:
     errors: list[tuple[str, Exception]] = field(default_factory=list)
     events: SessionEvents = field(default_factory=SessionEvents, repr=False)
     _colour_cache: tuple | None = field(default=None, repr=False)
+
+    # -- the recipe's parts (stored in ``state``) -----------------------------------------
+    real_path = _part("real")
+    imag_path = _part("imag")
+    config_path = _part("config_path")
+    preset = _part("preset")
+    config = _part("config")
+    params = _part("sweep")
+    colour = _part("colour")
+    device = _part("device")
 
     def on(self, name: str, callback: Callable) -> Callable:
         """Call ``callback`` on every ``name`` event (see :class:`SessionEvents`)."""
@@ -179,20 +196,21 @@ class SessionModel:
 
     # -- inputs ---------------------------------------------------------------------------
     def set_inputs(self, real=None, imag=None, config=None) -> None:
-        self.real_path = Path(real) if real else None
-        self.imag_path = Path(imag) if imag else None
-        self.config_path = Path(config) if config else None
+        st = self.state
+        st.real = Path(real) if real else None
+        st.imag = Path(imag) if imag else None
+        st.config_path = Path(config) if config else None
         self.emit("inputs", self)
 
     def set_preset(self, preset: Preset | None) -> None:
-        self.preset = preset
+        self.state.preset = preset
         self.emit("preset", preset)
 
     def set_hologram(self, hologram: Hologram | None, config: NRSHConfig | None) -> None:
         """A new hologram: the sweep result of the old one is forgotten (its quilts stay,
         each named, in the quilt list)."""
         self.hologram = hologram
-        self.config = config
+        self.state.config = config
         self._colour_cache = None
         if self.result is not None:
             self.result = None
@@ -204,9 +222,9 @@ class SessionModel:
         self.emit("data_dir", self.data_dir)
 
     def set_params(self, params: SweepParams, colour: str | None = None) -> None:
-        self.params = params
+        self.state.sweep = params
         if colour is not None:
-            self.colour = colour
+            self.state.colour = colour
         self.emit("params", params)
 
     def set_check(self, check: SweepCheck | None) -> None:
@@ -238,7 +256,7 @@ class SessionModel:
         key = key or None
         if key == self.device:
             return
-        self.device = key
+        self.state.device = key
         self.emit("device", key)
 
     def set_focus(self, result: FocusResult) -> None:
@@ -400,43 +418,11 @@ class SessionModel:
         return out
 
     def recipe(self) -> Recipe:
-        """The :class:`~hol2lfd_qt.app.recipe.Recipe` of the session: the preset (when one
-        is chosen) with the files, config, sweep and colour of the fields; else a recipe
-        of the loaded hologram. With a display model (:meth:`set_device`) its ``device``
-        is that model (the quilt is the model's layout). Raises PresetError/ParameterError when incomplete."""
-        from dataclasses import replace
-
-        from hol2lfd_qt.app.recipe import Recipe
-        from hol2lfd_qt.errors import ParameterError
-
-        if self.params is None or self.config is None:
-            raise ParameterError("load a hologram first (Input page)", field="hologram")
-        files = {"real": self.real_path, "imag": self.imag_path}
-        if self.preset is not None:
-            device = self.device or self.preset.device
-            quilt = self.preset.quilt
-            if self.device is not None:  # the model's quilt, not the preset's size
-                quilt = replace(quilt, width=None, height=None)
-            return replace(
-                self.preset,
-                sweep=self.params,
-                config=self.config,
-                colour=self.colour,
-                device=device,
-                quilt=quilt,
-                **files,
-            )
-        name = plain_name(self.hologram.name if self.hologram is not None else "hologram")
-        return Recipe(
-            name=name,
-            config=self.config,
-            sweep=self.params,
-            colour=self.colour,
-            hologram_name=name,
-            source="gui",
-            device=self.device,
-            **files,
-        )
+        """The :class:`~hol2lfd_qt.app.recipe.Recipe` of the session
+        (:meth:`RecipeState.recipe`: the preset, when one is chosen, with the fields'
+        files, config, sweep, colour and display model; else a recipe of the loaded
+        hologram). Raises ParameterError when incomplete."""
+        return self.state.recipe(self.hologram.name if self.hologram is not None else None)
 
 
 def quilt_layout(cols: int, rows: int, device: str | None = None) -> QuiltLayout:
@@ -445,14 +431,6 @@ def quilt_layout(cols: int, rows: int, device: str | None = None) -> QuiltLayout
     SHT quilt follows the display model as the sweep's does. Raises PresetError for an
     unknown model, ParameterError for a bad grid."""
     return layout_for(cols, rows, device)
-
-
-def plain_name(name: str) -> str:
-    """``name`` usable as a file-name stem (anything but letters, digits, ``._-`` → ``_``)."""
-    import re
-
-    out = re.sub(r"[^\w.-]+", "_", name).strip("._") or "hologram"
-    return out[:120]
 
 
 def elide_words(text: str, fits: Callable[[str], bool], ellipsis: str = " …") -> str:

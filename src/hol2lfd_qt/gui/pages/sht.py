@@ -31,10 +31,11 @@ from PySide6.QtWidgets import (
 
 from hol2lfd_qt.app.sht import default_view_pixels
 from hol2lfd_qt.errors import Hol2LFDError
-from hol2lfd_qt.gui.models import QuiltItem, plain_name, quilt_layout
+from hol2lfd_qt.gui.models import QuiltItem, quilt_layout
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.pages.sht_form import ShtForm
 from hol2lfd_qt.gui.pages.sht_plan import ShtPlanning
+from hol2lfd_qt.gui.recipe_state import plain_name
 from hol2lfd_qt.gui.sht_jobs import (
     field_and_maps,
     rotate_and_maps,
