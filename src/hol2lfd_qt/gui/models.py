@@ -47,13 +47,12 @@ STATES = ("idle", "running", "done", "error")
 
 
 class SessionEvents(SignalGroup):
-    """The typed events of a :class:`SessionModel` (psygnal signals; ``model.events.params
-    .connect(callback)``, or ``model.on("params", callback)``). Each carries what changed."""
+    """The typed events of a :class:`SessionModel` (psygnal signals; ``model.events.quilt
+    .connect(callback)``, or ``model.on("quilt", callback)``). Each carries what changed.
+    The recipe's parts have their own, per field: ``model.state.events`` (RecipeState)."""
 
-    inputs = Signal(object)  # (model)           the file fields were set
     preset = Signal(object)  # (Preset | None)   a preset was chosen (its files found)
     hologram = Signal(object)  # (Hologram | None) a hologram was loaded
-    params = Signal(object)  # (SweepParams)     the sweep fields changed
     check = Signal(object)  # (SweepCheck)      the sweep was checked against the hologram
     validity = Signal(bool, str)  # (ok, message) whether the sweep can run, and why not
     result = Signal(object)  # (SweepResult | None) the last complete sweep
@@ -200,7 +199,6 @@ class SessionModel:
         st.real = Path(real) if real else None
         st.imag = Path(imag) if imag else None
         st.config_path = Path(config) if config else None
-        self.emit("inputs", self)
 
     def set_preset(self, preset: Preset | None) -> None:
         self.state.preset = preset
@@ -225,7 +223,6 @@ class SessionModel:
         self.state.sweep = params
         if colour is not None:
             self.state.colour = colour
-        self.emit("params", params)
 
     def set_check(self, check: SweepCheck | None) -> None:
         self.check = check

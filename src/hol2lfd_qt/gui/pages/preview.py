@@ -125,7 +125,9 @@ class PreviewPage(Page):
         self.focus_cancel.clicked.connect(self.cancel)
         self.apply_button.clicked.connect(self.apply_focus)
         self.model.on("hologram", lambda _h: self._inputs_changed())
-        self.model.on("params", lambda _p: self._params_changed())
+        events = self.model.state.events  # the recipe's own typed events, on change only
+        events.sweep.connect(lambda *_a: self._params_changed())
+        events.colour.connect(lambda *_a: self._params_changed())
 
     # -- state --------------------------------------------------------------------------
     def _update_enabled(self) -> None:
