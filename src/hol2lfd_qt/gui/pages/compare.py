@@ -371,6 +371,7 @@ class ComparePage(Page):
         curves = self.result.curves() if self.result is not None else {}
         if curves:
             rd_figure(curves, self.result.colours, figure=self.figure, title=self.ctc.title)
+            self.figure.set_layout_engine("tight")  # laid out again at every size (800 × 600)
         else:
             self.figure.clear()
             self.figure.text(0.5, 0.5, "no rates: give each decoded file a rate", ha="center")
