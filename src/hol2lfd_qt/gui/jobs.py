@@ -3,7 +3,7 @@
 Loading an EXR pair with its config, resolving a preset's files in the data folder,
 rendering preview views (:class:`PreviewSession`), autofocus, and the adapters between
 the batch runner and its page. Each is a function (or a Progress generator) that a
-:class:`~hol2lfd_qt.gui.workers.Worker` runs; none imports Qt.
+:mod:`~hol2lfd_qt.gui.workers` runs; none imports Qt.
 """
 
 from __future__ import annotations
@@ -13,12 +13,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from hol2lfd_qt.app.loading import load_pair
 from hol2lfd_qt.errors import HologramFileError
 
 if TYPE_CHECKING:
+    from hol2lfd_qt.app.views import SweepParams
     from hol2lfd_qt.hologram import Hologram
     from hol2lfd_qt.io.nrsh_config import NRSHConfig
-    from hol2lfd_qt.optics.params import SweepParams
 
 
 def load_inputs(real, imag, config_path=None, preset=None, data_dir=None):
@@ -28,8 +29,8 @@ def load_inputs(real, imag, config_path=None, preset=None, data_dir=None):
     BCOM pitch (0.4 µm) and wavelengths. Raises the io errors (HologramFileError,
     ConfigError) unchanged, so the window can show them.
     """
-    from hol2lfd_qt.io.exr import check_pair, read_pair
-    from hol2lfd_qt.io.nrsh_config import NRSHConfig, load_config
+    from hol2lfd_qt.io.exr import check_pair
+    from hol2lfd_qt.io.nrsh_config import load_config
 
     preset_cfg = getattr(getattr(preset, "config", None), "path", None)
     if (
@@ -50,12 +51,7 @@ def load_inputs(real, imag, config_path=None, preset=None, data_dir=None):
         p_real, _ = preset.hologram_files(data_dir)
         if Path(p_real).resolve() == Path(real).resolve():
             name = preset.hologram_name
-    if cfg is None:
-        holo = read_pair(real, imag, name=name)
-        cfg = NRSHConfig(wlen=holo.wavelengths, pixel_pitch=holo.pitch, name=holo.name)
-    else:
-        holo = read_pair(real, imag, pitch=cfg.pixel_pitch, wavelengths=cfg.wlen, name=name)
-    return holo, cfg
+    return load_pair(real, imag, cfg, name=name)  # the one loader the CLI and batch use
 
 
 def preset_files(preset, data_dir: str | Path | None = None) -> tuple[Path, Path]:
@@ -89,7 +85,28 @@ def open_preset(source, data_dir: str | Path | None = None, cancel=None):
 
     preset = load_preset(source) if isinstance(source, str | Path) else source
     real, imag = preset_files(preset, data_dir)
+    check_preset_size(preset, real, imag)
     return preset, real, imag
+
+
+def check_preset_size(preset, real, imag) -> None:
+    """Refuse a pair whose size is not the preset's dataset's (as ``presets check``
+    reports it): its distance and angles are made for that size, so the sweep would fail
+    later with an angle message. Raises HologramFileError naming the file."""
+    from hol2lfd_qt.io.exr import check_pair
+
+    ds = getattr(preset, "dataset", None)
+    if ds is None or not all(isinstance(n, int) for n in (ds.width, ds.height)):
+        return  # "unknown": nothing to compare
+    ri, _ = check_pair(real, imag)
+    if (ri.width, ri.height) != (ds.width, ds.height):
+        raise HologramFileError(
+            f"{Path(real).name} is {ri.width} × {ri.height}, but preset {preset.name} is "
+            f"made for {ds.width} × {ds.height} (its distance and angles would not fit): "
+            "choose the preset's own files in the data folder, or load the pair without "
+            "a preset",
+            Path(real),
+        )
 
 
 class PreviewSession:
@@ -124,7 +141,7 @@ class PreviewSession:
         cancel=None,
     ) -> np.ndarray:
         """The view at (θ, φ) as a float image in [0, 1], (h, w, C)."""
-        from hol2lfd_qt.optics.preview import Previewer
+        from hol2lfd_qt.app.views import Previewer
 
         key = (id(hologram), id(config), params.distance_m)
         if self._key != key:
@@ -172,16 +189,18 @@ def run_autofocus(hologram, config, params, roi=None, *, cancel=None):
     aperture has too little resolution to rank distances on small holograms. ``roi``
     (x0, y0, x1, y1 fractions, y down) restricts it to a part of the picture — the part the
     preview is zoomed on."""
-    from hol2lfd_qt.optics.focus import autofocus
+    from hol2lfd_qt.app.focus import autofocus
 
     kwargs = {"roi": tuple(roi)} if roi is not None else {}
-    return autofocus(
-        hologram,
-        config,
-        z_range_m=autofocus_range(params.distance_m),
-        aperture_deg=0.0,
-        cancel=cancel,
-        **kwargs,
+    return (
+        yield from autofocus(
+            hologram,
+            config,
+            z_range_m=autofocus_range(params.distance_m),
+            aperture_deg=0.0,
+            cancel=cancel,
+            **kwargs,
+        )
     )
 
 

@@ -4,7 +4,8 @@ Input → Parameters → Preview → Run → Quilt → Display → Batch → SHT
 :class:`SessionModel`, the :class:`WorkerPool` (every computation runs in a worker thread,
 so the window never freezes) and the :class:`Settings`; each page is built from those three
 and talks to the others only through the model's events. The window shows the model's one
-status in its status bar, switches pages when the model asks, and holds the menus and
+status in its status bar, does the navigation between pages (a page signals what happened,
+the window shows the page that follows), and holds the menus and
 shortcuts.
 """
 
@@ -75,6 +76,7 @@ class MainWindow(QMainWindow):
         self._make_status_bar()
         self._make_pages()
         self._connect_model()
+        self._connect_pages()
         self._make_actions()
         self._restore_geometry()
         page = self.settings.get("window/page")
@@ -108,12 +110,22 @@ class MainWindow(QMainWindow):
     def _connect_model(self) -> None:
         m = self.model
         m.on("status", self._show_status)
-        m.on("show_page", self.show_page)
         m.on("validity", lambda ok, _msg: self.run_action.setEnabled(ok))
         m.on(
             "hologram",
-            lambda h: self.setWindowTitle(f"hol2lfd — {h.name}" if h is not None else "hol2lfd"),
+            self._title,
         )
+
+    def _connect_pages(self) -> None:
+        """Navigation between pages is the window's: a page says what happened (a Qt
+        signal), the window decides what to show."""
+        self.pages["run"].view_chosen.connect(self.show_view)
+        self.pages["preview"].distance_applied.connect(self.apply_distance)
+
+    def _title(self, hologram) -> None:
+        """``hol2lfd — <hologram>``: the name once (the application sets no display name,
+        which Qt would append: "hol2lfd — demo — hol2lfd")."""
+        self.setWindowTitle(f"hol2lfd — {hologram.name}" if hologram is not None else "hol2lfd")
 
     def _show_status(self, _changed: Status) -> None:
         status = self.model.shown_status()
@@ -144,6 +156,15 @@ class MainWindow(QMainWindow):
 
     def show_page(self, key: str) -> None:
         self.tabs.setCurrentWidget(self.pages[key])
+
+    def show_view(self, theta: float, phi: float) -> None:
+        """The Preview page at the view (θ, φ) (a double-clicked Run thumbnail)."""
+        self.show_page("preview")
+        self.pages["preview"].show_angle(theta, phi)
+
+    def apply_distance(self, distance_m: float) -> None:
+        """Put ``distance_m`` into the sweep's distance field (autofocus's Apply)."""
+        self.pages["params"].apply_distance(distance_m)
 
     def current_page(self) -> str:
         return next(k for k, p in self.pages.items() if p is self.tabs.currentWidget())
@@ -179,7 +200,7 @@ class MainWindow(QMainWindow):
         )
         file_menu.addSeparator()
         self.quit_action = self._action(
-            file_menu, "&Quit", QKeySequence("Ctrl+Q"), self.close
+            file_menu, "&Quit", QKeySequence("Ctrl+Q"), self.quit
         )  # not StandardKey.Quit: it is empty on some platforms (Windows, offscreen)
 
     def _run_menu(self) -> None:
@@ -241,15 +262,18 @@ class MainWindow(QMainWindow):
 
     def about(self) -> None:
         from hol2lfd_qt import __version__
+        from hol2lfd_qt.lgp.models import models
 
         url = user_guide_url().toString()
+        displays = ", ".join(m.name for m in models())
         QMessageBox.about(
             self,
             "About hol2lfd",
             f"<h3>hol2lfd_qt {__version__}</h3>"
             "<p>Renders digital holograms (JPEG Pleno / BCOM EXR pairs) into light-field "
-            "quilts for the Looking Glass Portrait: NRSH-exact and fast reconstruction, "
-            "quilt assembly, display output.</p>"
+            f"quilts for Looking Glass displays ({displays}): NRSH-exact and fast "
+            "reconstruction, quilt assembly, display output; spherical holograms (SHT) and "
+            "the JPEG Pleno CTC workflows.</p>"
             f"<p>User guide: <a href='{url}'>{url}</a></p>",
         )
 
@@ -265,7 +289,48 @@ class MainWindow(QMainWindow):
             w, h = min(w, int(avail.width() * 0.9)), min(h, int(avail.height() * 0.9))
         self.resize(w, h)
 
+    def unsaved_quilts(self) -> list:
+        """The session's quilts never saved to a file (lost when the window closes)."""
+        return [q for q in self.model.quilts if q.path is None]
+
+    def confirm_quit(self) -> bool:
+        """With unsaved quilts, ask before they are lost (as an editor asks)."""
+        unsaved = self.unsaved_quilts()
+        if not unsaved:
+            return True
+        names = ", ".join(q.name for q in unsaved[:5]) + (" …" if len(unsaved) > 5 else "")
+        answer = QMessageBox.question(
+            self,
+            "Quit hol2lfd?",
+            f"{len(unsaved)} quilt(s) of this session are not saved ({names}). Quit and lose them?",
+            QMessageBox.StandardButton.Discard | QMessageBox.StandardButton.Cancel,
+            QMessageBox.StandardButton.Cancel,
+        )
+        return answer == QMessageBox.StandardButton.Discard
+
+    def quit(self) -> bool:
+        """Ctrl+Q: close the window, after asking when quilts are unsaved."""
+        if not self.confirm_quit():
+            self.model.stopped("quit", "not quitting: save the quilts first (Ctrl+S)")
+            return False
+        self._asked = True
+        return self.close()
+
+    def keyPressEvent(self, event):  # noqa: N802
+        """Ctrl+R while Run is disabled: say why instead of doing nothing."""
+        if event.matches(QKeySequence.StandardKey.Refresh) or (
+            event.key() == Qt.Key.Key_R and event.modifiers() == Qt.KeyboardModifier.ControlModifier
+        ):
+            if not self.run_action.isEnabled():
+                self.model.stopped("run", f"cannot run the sweep: {self.model.valid[1]}")
+                event.accept()
+                return
+        super().keyPressEvent(event)
+
     def closeEvent(self, event):  # noqa: N802
+        if event.spontaneous() and not getattr(self, "_asked", False) and not self.confirm_quit():
+            event.ignore()  # the window manager's close button, with unsaved quilts
+            return
         self.pool.shutdown()
         for page in self.pages.values():
             page.save_settings()

@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from PySide6.QtCore import QRectF, Qt, Signal
+from PySide6.QtCore import QRectF, QSize, Qt, Signal
 from PySide6.QtGui import QBrush, QColor, QImage, QPainter, QPen, QPixmap
 from PySide6.QtWidgets import (
     QComboBox,
@@ -22,6 +22,7 @@ from PySide6.QtWidgets import (
     QLineEdit,
     QPushButton,
     QSpinBox,
+    QVBoxLayout,
     QWidget,
 )
 
@@ -34,6 +35,39 @@ def array_to_qimage(image: np.ndarray) -> QImage:
     h, w, _ = rgb.shape
     qimg = QImage(rgb.data, w, h, 3 * w, QImage.Format.Format_RGB888)
     return qimg.copy()  # own the pixels; ``rgb`` may go away
+
+
+class ScrollContentLayout(QVBoxLayout):
+    """The layout of a page's scrolled content: it tells the scroll area it has no
+    height-for-width, so the area sizes the content from its size hints only.
+
+    A word-wrapped label (height-for-width) in a resizable scroll area makes
+    QScrollArea::eventFilter resize the content from inside its own resize event; where
+    the height it asks for changes with the scroll bars (a tab switch on the Compare page
+    was enough), that recursion never ended and Qt died of a stack overflow (issue 26,
+    1). The labels still wrap: the layout itself lays its items out by their
+    height-for-width as before.
+    """
+
+    _probing = False  # True while minimumSize() asks the box layout for its hfw height
+
+    def hasHeightForWidth(self) -> bool:  # noqa: N802 (Qt's name)
+        return self._probing
+
+    def minimumSize(self) -> QSize:  # noqa: N802 (Qt's name)
+        """At least the height its items need at the width it has now (the word-wrapped
+        labels' lines, asked once, not from inside the area's resize): the area scrolls
+        instead of squashing them."""
+        base = super().minimumSize()
+        width = self.geometry().width()
+        if width <= 0 or self._probing:
+            return base
+        self._probing = True
+        try:
+            need = self.heightForWidth(width)
+        finally:
+            self._probing = False
+        return QSize(base.width(), max(base.height(), need))
 
 
 class ImageView(QGraphicsView):
@@ -62,15 +96,24 @@ class ImageView(QGraphicsView):
 
     def set_placeholder(self, text: str) -> None:
         self._placeholder.setPlainText(text)
-        self._placeholder.setVisible(not self.has_image)
+        if not self.has_image:
+            self._show_placeholder()
+
+    def _show_placeholder(self) -> None:
+        """The placeholder at the font's own size, in the middle: the zoom of the last
+        image must not make it huge or tiny (issue 26, 7)."""
+        self.resetTransform()
+        self._placeholder.setVisible(True)
+        self.scene().setSceneRect(self._placeholder.boundingRect())
+        self.centerOn(self._placeholder)
 
     def set_image(self, image: np.ndarray | None, *, fit: bool = False) -> None:
         if image is None:
             self._pixmap_item.setPixmap(QPixmap())
             self.has_image = False
             self.image_shape = None
-            self._placeholder.setVisible(True)
             self.clear_overlays()
+            self._show_placeholder()
             return
         first = not self.has_image or self.image_shape != tuple(np.shape(image)[:2])
         self._pixmap_item.setPixmap(QPixmap.fromImage(array_to_qimage(image)))
@@ -132,6 +175,12 @@ class ImageView(QGraphicsView):
         if self.has_image and getattr(self, "_auto_fit", True):
             self.fit()
 
+    def showEvent(self, event):  # noqa: N802
+        """Shown after being laid out hidden: fit again (not tiny until double-clicked)."""
+        super().showEvent(event)
+        if self.has_image and getattr(self, "_auto_fit", True):
+            self.fit()
+
     # -- overlays -----------------------------------------------------------------------
     def clear_overlays(self) -> None:
         for item in self._overlays:
@@ -166,6 +215,7 @@ class PathField(QWidget):
 
     changed = Signal(str)
     dropped = Signal(list)  # all dropped paths (so a pair dropped at once can be split)
+    submitted = Signal()  # Enter in the field
 
     def __init__(
         self,
@@ -194,6 +244,7 @@ class PathField(QWidget):
         self.setAcceptDrops(True)
         self.button.clicked.connect(self.browse)
         self.edit.editingFinished.connect(lambda: self.changed.emit(self.text()))
+        self.edit.returnPressed.connect(self.submitted.emit)
 
     def text(self) -> str:
         return self.edit.text().strip()
@@ -202,10 +253,14 @@ class PathField(QWidget):
         self.edit.setText(str(text) if text else "")
         self.changed.emit(self.text())
 
+    def start_dir(self) -> str:
+        """Where the dialog opens: at this field's file, else the last folder used here."""
+        if self.text():
+            return self.text()
+        return self.settings.get("dirs/" + self.settings_key, "") if self.settings else ""
+
     def browse(self) -> None:
-        start = self.text() or (
-            self.settings.get("dirs/" + self.settings_key, "") if self.settings is not None else ""
-        )
+        start = self.start_dir()
         if self.directory:
             path = QFileDialog.getExistingDirectory(self, self.caption, start)
         else:

@@ -10,14 +10,17 @@ the status bar, the page's banner and the Log all show.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from PySide6.QtCore import Qt, QUrl
 from PySide6.QtGui import QDesktopServices
 from PySide6.QtWidgets import QApplication, QFrame, QLabel, QScrollArea, QVBoxLayout, QWidget
 
+from hol2lfd_qt.errors import Cancelled
 from hol2lfd_qt.gui.models import SessionModel
 from hol2lfd_qt.gui.settings import Settings
-from hol2lfd_qt.gui.widgets import StatusBanner
-from hol2lfd_qt.gui.workers import Worker, WorkerPool
+from hol2lfd_qt.gui.widgets import ScrollContentLayout, StatusBanner
+from hol2lfd_qt.gui.workers import GeneratorJob, Job, WorkerPool
 
 
 class Page(QWidget):
@@ -48,8 +51,8 @@ class Page(QWidget):
 
     fail = report_error
 
-    def begin(self, job: str, message: str) -> None:
-        self.model.begin(job, message, page=self.key)
+    def begin(self, job: str, message: str, *, steps: bool = True) -> None:
+        self.model.begin(job, message, page=self.key, steps=steps)
 
     def progress(self, job: str, fraction: float | None, message: str) -> None:
         self.model.progress(job, fraction, message, page=self.key)
@@ -77,7 +80,7 @@ class Page(QWidget):
         outer.setContentsMargins(6, 6, 6, 6)
         inner = QWidget()
         inner.setObjectName(f"{self.key}_content")
-        lay = QVBoxLayout(inner)
+        lay = ScrollContentLayout(inner)
         lay.setContentsMargins(0, 0, 0, 0)
         scroll = QScrollArea()
         scroll.setObjectName(f"{self.key}_scroll")
@@ -113,26 +116,56 @@ class Page(QWidget):
     # -- work -----------------------------------------------------------------------------
     def start_worker(
         self,
-        worker: Worker,
+        worker: Job,
         *,
         progress=None,
         result=None,
         error=None,
         cancelled=None,
         done=None,
-    ) -> Worker:
-        """Connect the worker's signals to the given slots and start it on the pool."""
-        for signal, slot in (
-            (worker.progress, progress),
-            (worker.result, result),
-            (worker.error, error),
-            (worker.cancelled, cancelled),
-            (worker.done, done),
-        ):
-            if slot is not None:
-                signal.connect(slot)
+    ) -> Job:
+        """Connect the job's signals to the given slots and start it on the pool.
+
+        ``progress`` gets each yielded event, ``result`` the return value, ``error`` an
+        exception (without one, the page reports it: nothing is swallowed), ``cancelled``
+        a :class:`~hol2lfd_qt.errors.Cancelled`, ``done`` comes last; a warning raised in
+        the thread goes to the Log."""
+        what = worker.name
+
+        def failed(err: Exception) -> None:
+            if isinstance(err, Cancelled):
+                if cancelled is not None:
+                    cancelled()
+            elif error is not None:
+                error(err)
+            else:
+                self.report_error(what, err)
+
+        if progress is not None and isinstance(worker, GeneratorJob):  # a function yields none
+            worker.yielded.connect(progress)
+        if result is not None:
+            worker.returned.connect(result)
+        worker.errored.connect(failed)
+        worker.warned.connect(lambda w: self.log(f"{what}: {w[0]}", "warning"))
+        if done is not None:
+            worker.finished.connect(done)
         self.pool.start(worker)
         return worker
+
+    def start_dir(self, kind: str) -> Path:
+        """Where a file dialog for ``kind`` ("quilt", "views", "log", …) opens: the last
+        folder used for it, else the session's data folder, else the home folder — never
+        the working directory (a source checkout under ``make run``)."""
+        last = self.settings.get(f"dirs/{kind}", "")
+        for folder in (last, self.model.data_dir, Path.home()):
+            if folder and Path(folder).is_dir():
+                return Path(folder)
+        return Path.home()
+
+    def remember_dir(self, kind: str, path) -> None:
+        """The folder of ``path`` is where the next ``kind`` dialog opens."""
+        p = Path(path)
+        self.settings.set(f"dirs/{kind}", str(p if p.is_dir() else p.parent))
 
     def save_settings(self) -> None:
         """Write this page's fields to the settings (called when the window closes)."""

@@ -16,26 +16,24 @@ from pathlib import Path
 import numpy as np
 from PySide6.QtCore import Qt, QTimer
 from PySide6.QtWidgets import (
-    QAbstractItemView,
     QComboBox,
     QFileDialog,
     QGridLayout,
     QHBoxLayout,
-    QHeaderView,
     QLabel,
     QProgressBar,
     QPushButton,
     QSplitter,
-    QTableWidget,
-    QTableWidgetItem,
     QTabWidget,
     QVBoxLayout,
     QWidget,
 )
 
 from hol2lfd_qt.gui.pages.base import Page
+from hol2lfd_qt.gui.pages.compare_tables import DecodedTable, MetricsTable
 from hol2lfd_qt.gui.widgets import ImageView, PathField, combo, double_spin
-from hol2lfd_qt.gui.workers import Worker
+from hol2lfd_qt.gui.workers import Job, make_job
+from hol2lfd_qt.progress import CancelToken
 
 HOLO_FILTER = "Holograms (*_real.exr *.npy *.npz *.mat);;All files (*)"
 BLINK_MS = 500
@@ -49,7 +47,7 @@ class ComparePage(Page):
         super().__init__(model, pool, settings, parent)
         self.ctc = None
         self.result = None
-        self.worker: Worker | None = None
+        self.worker: Job | None = None
         self._blink_on_decoded = False
         self.left_source = self.right_source = ""  # what the two views show
         lay = self.scroll_layout()
@@ -86,27 +84,23 @@ class ComparePage(Page):
         row = QHBoxLayout()
         for w in (self.holo_combo, self.holo_file_button, QLabel("views:"), self.views_combo):
             row.addWidget(w)
-        row.addWidget(self.holo_info, 1)
+        row.addStretch(1)
         g.addLayout(row, 0, 1)
-        g.addWidget(QLabel("Original:"), 1, 0)
+        g.addWidget(self.holo_info, 1, 1)  # its own row: one line at 800 × 600
+        g.addWidget(QLabel("Original:"), 2, 0)
         self.original = PathField(
             "Original hologram", HOLO_FILTER, settings=self.settings, settings_key="compare"
         )
         self.original.setObjectName("compare_original")
         self.original.changed.connect(lambda _t: self._update_buttons())
-        g.addWidget(self.original, 1, 1)
-        g.addWidget(QLabel("Decoded:"), 2, 0, Qt.AlignmentFlag.AlignTop)
-        g.addLayout(self._decoded_box(), 2, 1)
+        g.addWidget(self.original, 2, 1)
+        g.addWidget(QLabel("Decoded:"), 3, 0, Qt.AlignmentFlag.AlignTop)
+        g.addLayout(self._decoded_box(), 3, 1)
         return g
 
     def _decoded_box(self) -> QHBoxLayout:
         box = QHBoxLayout()
-        self.decoded = QTableWidget(0, 3)
-        self.decoded.setObjectName("compare_decoded")
-        self.decoded.setHorizontalHeaderLabels(["file", "rate [bpp]", "codec"])
-        self.decoded.horizontalHeader().setSectionResizeMode(0, QHeaderView.ResizeMode.Stretch)
-        self.decoded.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
-        self.decoded.setMaximumHeight(130)
+        self.decoded = DecodedTable()
         box.addWidget(self.decoded, 1)
         col = QVBoxLayout()
         self.add_files_button = QPushButton("Add files…")
@@ -162,13 +156,18 @@ class ComparePage(Page):
         self.blink_button = QPushButton("Blink")
         self.blink_button.setCheckable(True)
         self.blink_button.toggled.connect(self.set_blink)
-        for lab, wid in (("viewpoint:", self.viewpoint_combo), ("decoded:", self.decoded_combo),
-                         ("", self.mode_combo), ("gain:", self.gain), ("", self.blink_button)):  # fmt: skip
-            if lab:
-                row.addWidget(QLabel(lab))
-            row.addWidget(wid, 2 if wid in (self.viewpoint_combo, self.decoded_combo) else 0)
+        for lab, wid in (("viewpoint:", self.viewpoint_combo), ("decoded:", self.decoded_combo)):
+            row.addWidget(QLabel(lab))
+            row.addWidget(wid, 2)
         row.addStretch(1)
         lay.addLayout(row)
+        row2 = QHBoxLayout()  # a row of their own: the two names fit at 800 × 600
+        for lab, wid in (("", self.mode_combo), ("gain:", self.gain), ("", self.blink_button)):
+            if lab:
+                row2.addWidget(QLabel(lab))
+            row2.addWidget(wid)
+        row2.addStretch(1)
+        lay.addLayout(row2)
         split = QSplitter()
         self.left_view = ImageView(placeholder="original")
         self.right_view = ImageView(placeholder="decoded")
@@ -187,13 +186,7 @@ class ComparePage(Page):
         return w
 
     def _table_tab(self) -> QWidget:
-        self.table = QTableWidget(0, 9)
-        self.table.setObjectName("compare_table")
-        self.table.setHorizontalHeaderLabels(
-            ["decoded", "codec", "rate [bpp]", "colour", "PSNR [dB]", "SSIM", "VIFp",
-             "holo SNR [dB]", "holo SSIM"]
-        )  # fmt: skip
-        self.table.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
+        self.table = MetricsTable()
         return self.table
 
     def _plot_tab(self) -> QWidget:
@@ -251,9 +244,11 @@ class ComparePage(Page):
         self.holo_info.setText(text + (f" — not renderable here: needs {why}" if why else ""))
 
     def open_ctc_file(self) -> None:
-        path, _ = QFileDialog.getOpenFileName(self, "CTC hologram file", "", "TOML (*.toml)")
+        start = str(self.start_dir("ctc"))
+        path, _ = QFileDialog.getOpenFileName(self, "CTC hologram file", start, "TOML (*.toml)")
         if not path:
             return
+        self.remember_dir("ctc", path)
         if self.holo_combo.findText(path) < 0:
             self.holo_combo.addItem(path, path)
         self.holo_combo.setCurrentText(path)  # loads it through currentTextChanged
@@ -278,50 +273,16 @@ class ComparePage(Page):
                 self.report_error("add folder", err)
 
     def _add(self, paths: list[Path]) -> None:
-        from hol2lfd_qt.ctc.files import default_codecs, rate_from_name
-
-        for p, codec in zip(paths, default_codecs(paths), strict=True):
-            r = self.decoded.rowCount()
-            self.decoded.insertRow(r)
-            item = QTableWidgetItem(p.name)
-            item.setData(Qt.ItemDataRole.UserRole, str(p))
-            item.setFlags(item.flags() & ~Qt.ItemFlag.ItemIsEditable)
-            rate = rate_from_name(p.name)
-            self.decoded.setItem(r, 0, item)
-            self.decoded.setItem(r, 1, QTableWidgetItem("" if rate is None else f"{rate:g}"))
-            self.decoded.setItem(r, 2, QTableWidgetItem(codec))
+        self.decoded.add(paths)
         self._update_buttons()
 
     def remove_selected(self) -> None:
-        for r in sorted({i.row() for i in self.decoded.selectedIndexes()}, reverse=True):
-            self.decoded.removeRow(r)
+        self.decoded.remove_selected()
         self._update_buttons()
 
     def decoded_specs(self) -> list[tuple[str, float | None, str]]:
-        """(path, rate or None, codec) of every row; a rate that is not a positive
-        finite number raises ParameterError naming the row, as do two rows of one codec
-        at one rate."""
-        import math
-
-        from hol2lfd_qt.ctc.compare import Decoded, check_rates
-        from hol2lfd_qt.errors import ParameterError
-
-        out = []
-        for r in range(self.decoded.rowCount()):
-            path = self.decoded.item(r, 0).data(Qt.ItemDataRole.UserRole)
-            text = (self.decoded.item(r, 1).text() if self.decoded.item(r, 1) else "").strip()
-            try:
-                rate = float(text) if text else None
-            except ValueError:
-                rate = -1.0
-            if rate is not None and not (rate > 0 and math.isfinite(rate)):
-                raise ParameterError(
-                    f"row {r + 1}: expected a positive rate, got {text!r}", field="rate"
-                )
-            codec = (self.decoded.item(r, 2).text() if self.decoded.item(r, 2) else "").strip()
-            out.append((path, rate, codec or "decoded"))
-        check_rates([Decoded(f"row {i + 1}", None, r, c) for i, (_p, r, c) in enumerate(out)])
-        return out
+        """The decoded rows as (path, rate or None, codec) (:meth:`DecodedTable.specs`)."""
+        return self.decoded.specs()
 
     def _update_buttons(self) -> None:
         running = self.worker is not None
@@ -347,13 +308,14 @@ class ComparePage(Page):
             self.report_error("compare", err)
             return
         self.set_blink(False)
-        self.worker = Worker(
+        self.worker = make_job(
             compare_files,
             self.ctc,
             self.original.text(),
             specs,
             subjective=self.views_combo.currentText() == "subjective",
             keep_images=True,
+            cancel=CancelToken(),
             name="ctc compare",
         )
         self.begin("compare", f"{self.ctc.name}: {len(specs)} decoded hologram(s)")
@@ -401,16 +363,7 @@ class ComparePage(Page):
             cb.blockSignals(False)
 
     def _fill_table(self) -> None:
-        r = self.result
-        rows = [(d, k, c) for d in r.decoded for k, c in enumerate(r.colours)]
-        self.table.setRowCount(len(rows))
-        for i, (d, k, col) in enumerate(rows):
-            vals = [d.label, d.codec, "" if d.rate_bpp is None else f"{d.rate_bpp:g}", col,
-                    f"{d.mean['psnr'][k]:.3f}", f"{d.mean['ssim'][k]:.5f}", f"{d.mean['vifp'][k]:.5f}",
-                    f"{d.hologram['snr_hol'][k]:.3f}", f"{d.hologram['ssim_hol'][k]:.5f}"]  # fmt: skip
-            for j, v in enumerate(vals):
-                self.table.setItem(i, j, QTableWidgetItem(v))
-        self.table.resizeColumnsToContents()
+        self.table.fill(self.result)
 
     def draw_plot(self) -> None:
         from hol2lfd_qt.ctc.rdplot import rd_figure
@@ -418,6 +371,7 @@ class ComparePage(Page):
         curves = self.result.curves() if self.result is not None else {}
         if curves:
             rd_figure(curves, self.result.colours, figure=self.figure, title=self.ctc.title)
+            self.figure.set_layout_engine("tight")  # laid out again at every size (800 × 600)
         else:
             self.figure.clear()
             self.figure.text(0.5, 0.5, "no rates: give each decoded file a rate", ha="center")
@@ -479,11 +433,11 @@ class ComparePage(Page):
         filt = {"csv": "CSV (*.csv)", "json": "JSON (*.json)", "png": "PNG (*.png);;SVG (*.svg)"}[
             kind
         ]
-        path, _ = QFileDialog.getSaveFileName(
-            self, f"Save {kind.upper()}", f"ctc_compare.{kind}", filt
-        )
+        start = str(self.start_dir("compare") / f"ctc_compare.{kind}")
+        path, _ = QFileDialog.getSaveFileName(self, f"Save {kind.upper()}", start, filt)
         if not path:
             return
+        self.remember_dir("compare", path)
         try:
             if kind == "csv":
                 write_text(path, self.result.to_csv())
@@ -496,7 +450,7 @@ class ComparePage(Page):
         except OSError as err:
             self.report_error(f"save {kind}", err)
             return
-        self.log(f"compare: saved {path}")
+        self.finish("compare", f"saved {path}")  # the status bar confirms it, and the Log
 
     def save_settings(self) -> None:
         self.settings.set("compare/hologram", self.holo_combo.currentText())

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtWidgets import (
     QFormLayout,
     QGroupBox,
@@ -20,7 +20,8 @@ from hol2lfd_qt.gui.jobs import load_inputs, open_preset
 from hol2lfd_qt.gui.models import dataset_card, hologram_thumbnail
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.widgets import ComboBox, ImageView, PathField, card_label
-from hol2lfd_qt.gui.workers import Worker
+from hol2lfd_qt.gui.workers import Job, make_job
+from hol2lfd_qt.progress import CancelToken
 
 EXR_FILTER = "OpenEXR files (*.exr);;All files (*)"
 CONFIG_FILTER = "NRSH config (*.txt);;All files (*)"
@@ -36,6 +37,31 @@ CARD_ROWS = (
     "Config",
     "Files",
 )
+
+
+def partner(path: str) -> str | None:
+    """The other part of an EXR pair named like ``path`` (``…_real.exr`` ↔ ``…_imag.exr``,
+    ``_re``/``_im``) when that file exists, else None."""
+    p = Path(path)
+    for a, b in (("_real", "_imag"), ("_imag", "_real"), ("_re", "_im"), ("_im", "_re")):
+        if p.stem.lower().endswith(a):
+            other = p.with_name(p.stem[: -len(a)] + (b.upper() if p.stem.endswith(a.upper())
+                                                         else b) + p.suffix)  # fmt: skip
+            return str(other) if other.is_file() else None
+    return None
+
+
+def config_beside(real: str) -> str | None:
+    """The NRSH config written beside an EXR pair (``<name>.txt`` for ``<name>_real.exr``,
+    as ``hol2lfd synth`` writes it), when it exists."""
+    p = Path(real)
+    stem = p.stem
+    for tail in ("_real", "_re"):
+        if stem.lower().endswith(tail):
+            stem = stem[: -len(tail)]
+            break
+    cfg = p.with_name(stem + ".txt")
+    return str(cfg) if cfg.is_file() else None
 
 
 def split_pair(paths: list[str]) -> tuple[str | None, str | None]:
@@ -59,6 +85,7 @@ class InputPage(Page):
 
     def __init__(self, model, pool, settings, parent=None):
         super().__init__(model, pool, settings, parent)
+        self._pair_error = False  # the named pair failed its header check
         lay = self.scroll_layout()
         row = QHBoxLayout()
         lay.addLayout(row, 1)
@@ -68,7 +95,9 @@ class InputPage(Page):
         left.addWidget(self._card_box())
         left.addStretch(1)
         row.addLayout(self._thumb_column(), 2)
-        self._loading: Worker | None = None
+        self._loading: Job | None = None
+        self._loading_files: tuple = ()  # (real, imag, config) of the load running
+        self._load_again = False  # Enter named other files while a load ran
         self._connect()
         self.refresh_presets()
         self.refresh_recent()
@@ -150,6 +179,8 @@ class InputPage(Page):
             f.dropped.connect(self._dropped)
         self.real_field.changed.connect(self._files_changed)
         self.imag_field.changed.connect(self._files_changed)
+        for f in (self.real_field, self.imag_field, self.config_field):
+            f.submitted.connect(self.submit)  # Enter loads (the user guide says so)
         self.data_dir_field.changed.connect(lambda t: self.model.set_data_dir(t or None))
         self.model.on("data_dir", self._data_dir_changed)
 
@@ -185,15 +216,19 @@ class InputPage(Page):
         items = self.settings.recent_pairs()
         self.recent_combo.addItem("(recent files)" if items else "(none yet)", None)
         for d in items:
-            self.recent_combo.addItem(f"{Path(d['real']).name}  +  {Path(d['imag']).name}", d)
+            real = Path(d["real"])
+            self.recent_combo.addItem(f"{real.name}  +  {Path(d['imag']).name}  ({real.parent})", d)
+            self.recent_combo.setItemData(
+                self.recent_combo.count() - 1,
+                f"{d['real']}\n{d['imag']}",
+                Qt.ItemDataRole.ToolTipRole,
+            )
 
     def _recent_chosen(self, index: int) -> None:
         d = self.recent_combo.itemData(index)
         if not d:
             return
-        self.real_field.set_text(d["real"])
-        self.imag_field.set_text(d["imag"])
-        self.config_field.set_text(d.get("config", ""))
+        self.set_files(d["real"], d["imag"], d.get("config", ""))
         self.load()
 
     def _dropped(self, paths: list[str]) -> None:
@@ -231,9 +266,10 @@ class InputPage(Page):
         """Load a preset (path, name or Preset) and find its files in the data folder; a
         preset whose files are missing is refused and changes nothing."""
         label = Path(source).stem if isinstance(source, str | Path) else source.name
-        self.begin("preset", f"loading preset {label}… (a synthetic demo is made on first use)")
+        demo = " (a synthetic demo is made on first use)" if "demo" in label.lower() else ""
+        self.begin("preset", f"loading preset {label}…{demo}", steps=False)  # no "(0 %)"
         self.start_worker(
-            Worker(open_preset, source, self.model.data_dir, name="preset"),
+            make_job(open_preset, source, self.model.data_dir, cancel=CancelToken(), name="preset"),
             result=self._preset_loaded,
             error=self._preset_failed,
         )
@@ -255,28 +291,46 @@ class InputPage(Page):
         self.card_labels["Preset"].setText(
             f"{preset.name}: {preset.description}" if preset.description else preset.name
         )
-        self.real_field.set_text(str(real))
-        self.imag_field.set_text(str(imag))
         cfg = preset.config.path
-        self.config_field.set_text(str(Path(cfg).resolve()) if cfg else "")
+        self.set_files(str(real), str(imag), str(Path(cfg).resolve()) if cfg else "")
         self.finish("preset", f"{preset.name}: {preset.description or 'files found'}")
         self.load()
 
     # -- loading ------------------------------------------------------------------------
+    def set_files(self, real: str, imag: str, config: str | None = None) -> None:
+        """Fill the file fields together: the pair is checked once, when both are in
+        (filling one after the other compared the new real part with the old imaginary
+        one: a spurious "differ in size")."""
+        self._filling = True
+        try:
+            self.real_field.set_text(real)
+            self.imag_field.set_text(imag)
+            if config is not None:
+                self.config_field.set_text(config)
+        finally:
+            self._filling = False
+        self._files_changed()
+
     def _files_changed(self, _text: str = "") -> None:
         """Fill the card from the EXR headers as soon as both files are named; the card
-        says the loaded hologram is not the one named until Load."""
+        says the loaded hologram is not the one named until Load. A pair that checks out
+        replaces an earlier error about the files."""
         real, imag = self.real_field.text(), self.imag_field.text()
-        if not (real and imag):
+        if not (real and imag) or getattr(self, "_filling", False):
             return
         from hol2lfd_qt.io.exr import check_pair
 
         try:
             ri, _ = check_pair(real, imag)
         except (Hol2LFDError, OSError) as err:
+            self._pair_error = True
             self.report_error("input files", err)
             self._clear_card()
             return
+        self._pair_error = False
+        if self.model.status.state == "error" and self.model.status.page == self.key:
+            self.finish("input files", f"{Path(real).name} + {Path(imag).name}: "
+                        f"{ri.width} × {ri.height}, not loaded yet", log=False)  # fmt: skip
         self._fill_card(
             name=Path(real).stem,
             width=ri.width,
@@ -298,6 +352,30 @@ class InputPage(Page):
             m.imag_path.resolve(),
         )
 
+    def submit(self) -> None:
+        """Enter in a file field: load the pair; with a part still empty, go to it."""
+        for f in (self.real_field, self.imag_field):
+            if not f.text():
+                f.edit.setFocus()
+                return
+        QTimer.singleShot(0, self._submit_checked)  # after the field's editingFinished
+
+    def _submit_checked(self) -> None:
+        if self._pair_error:  # the header check has said what is wrong: no doomed load
+            return
+        named = self._named_files()
+        if self._loading is not None:  # the files named now win, once that load is done
+            self._load_again = named != self._loading_files
+            return
+        m = self.model
+        loaded = tuple(str(p) if p else None for p in (m.real_path, m.imag_path, m.config_path))
+        if m.hologram is not None and named == loaded:
+            return  # that pair is what is loaded
+        self.load()
+
+    def _named_files(self) -> tuple:
+        return (self.real_field.text(), self.imag_field.text(), self.config_field.text() or None)
+
     def load(self) -> None:
         real, imag = self.real_field.text(), self.imag_field.text()
         if not (real and imag):
@@ -305,26 +383,52 @@ class InputPage(Page):
             return
         if self._loading is not None:
             return
+        self._leave_preset_for_other_files(real)
         config = self.config_field.text() or None
+        self._loading_files = self._named_files()
         self.begin("load", f"loading {Path(real).name} + {Path(imag).name}…")
         self.load_button.setEnabled(False)
-        w = Worker(
+        w = make_job(
             load_inputs,
             real,
             imag,
             config,
             self.model.preset,
             self.model.data_dir,
-            pass_cancel=False,
             name="load",
         )
         self._loading = self.start_worker(
             w, result=self._loaded, error=self._load_failed, done=self._load_done
         )
 
+    def _leave_preset_for_other_files(self, real: str) -> None:
+        """Files that are not the preset's: the preset (its distance, config and card) no
+        longer applies; the config beside the files (as ``synth`` writes it) is used."""
+        preset = self.model.preset
+        if preset is None:
+            return
+        try:
+            p_real, _ = preset.hologram_files(self.model.data_dir)
+        except Hol2LFDError:
+            p_real = None
+        if p_real is not None and Path(p_real).resolve() == Path(real).resolve():
+            return
+        self.log(f"{Path(real).name} is not a file of preset {preset.name}: preset left")
+        old_cfg = preset.config.path
+        self.model.set_preset(None)
+        self.card_labels["Preset"].setText("—")
+        self._show_current_preset()
+        cfg = self.config_field.text()
+        if not cfg or (old_cfg and Path(cfg).resolve() == Path(old_cfg).resolve()):
+            beside = config_beside(real)
+            self.config_field.set_text(beside or "")
+
     def _load_done(self) -> None:
         self._loading = None
         self.load_button.setEnabled(True)
+        if self._load_again:
+            self._load_again = False
+            self.load()
 
     def _load_failed(self, err: Exception) -> None:
         self._load_done()
@@ -387,9 +491,18 @@ class InputPage(Page):
         self.thumb.set_image(None)
 
     def open_files(self) -> None:
-        """Ctrl+O: pick the real part, then the imaginary part."""
+        """Ctrl+O: pick the real part; the imaginary part named like it is taken (else
+        asked for), so the pair always matches."""
+        before = self.real_field.text()
         self.real_field.browse()
-        if self.real_field.text() and not self.imag_field.text():
+        real = self.real_field.text()
+        if not real or real == before and self.imag_field.text():
+            return
+        other = partner(real)
+        if other is not None:
+            self.set_files(real, other)
+        else:
+            self.imag_field.set_text("")
             self.imag_field.browse()
 
     def save_settings(self) -> None:

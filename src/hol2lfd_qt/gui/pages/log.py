@@ -79,14 +79,21 @@ class LogPage(Page):
         model.on("log", lambda line: self.append(line.text()))
 
     def append(self, line: str) -> None:
+        """Add a line and keep the newest in view (unless the reader scrolled up)."""
+        bar = self.text.verticalScrollBar()
+        at_end = bar.value() >= bar.maximum() - 2
         self.text.appendPlainText(line)
+        if at_end:
+            bar.setValue(bar.maximum())
 
     def copy(self) -> None:
         QApplication.clipboard().setText(self.text.toPlainText())
 
     def save(self) -> None:
-        path, _ = QFileDialog.getSaveFileName(self, "Save log", "hol2lfd.log", "Text (*.log *.txt)")
+        start = str(self.start_dir("log") / "hol2lfd.log")
+        path, _ = QFileDialog.getSaveFileName(self, "Save log", start, "Text (*.log *.txt)")
         if path:
+            self.remember_dir("log", path)
             self.save_to(path)
 
     def save_to(self, path) -> None:

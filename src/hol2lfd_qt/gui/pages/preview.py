@@ -28,7 +28,8 @@ from PySide6.QtWidgets import (
 from hol2lfd_qt.gui.jobs import PreviewSession, autofocus_range, run_autofocus
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.widgets import FocusPlot, ImageView, card_label
-from hol2lfd_qt.gui.workers import Worker
+from hol2lfd_qt.gui.workers import Job, make_job
+from hol2lfd_qt.progress import CancelToken
 
 STEPS_PER_DEG = 10
 
@@ -39,6 +40,7 @@ class PreviewPage(Page):
     rendered = Signal(object)  # the displayed image (float [0,1] H×W×C)
     focused = Signal(float)  # distance_m found by autofocus
     focus_finished = Signal(str)  # "result" | "cancelled" | "error"
+    distance_applied = Signal(float)  # Apply: this distance for the sweep (the window sets it)
 
     def __init__(self, model, pool, settings, parent=None):
         super().__init__(model, pool, settings, parent)
@@ -52,9 +54,10 @@ class PreviewPage(Page):
         split.setStretchFactor(1, 1)
         lay.addWidget(split, 1)
         self.session = PreviewSession()
-        self._worker: Worker | None = None
-        self._pending: tuple[float, float, bool] | None = None
-        self._focus_worker: Worker | None = None
+        self._worker: Job | None = None
+        self._pending: tuple | None = None
+        self._shown_key: tuple | None = None  # view_key() of the final picture shown
+        self._focus_worker: Job | None = None
         self.last_latency_s: float | None = None
         self.last_focus = None
         self.renders = 0
@@ -122,8 +125,9 @@ class PreviewPage(Page):
         self.focus_cancel.clicked.connect(self.cancel)
         self.apply_button.clicked.connect(self.apply_focus)
         self.model.on("hologram", lambda _h: self._inputs_changed())
-        self.model.on("params", lambda _p: self._params_changed())
-        self.model.on("show_view", self.show_angle)
+        events = self.model.state.events  # the recipe's own typed events, on change only
+        events.sweep.connect(lambda *_a: self._params_changed())
+        events.colour.connect(lambda *_a: self._params_changed())
 
     # -- state --------------------------------------------------------------------------
     def _update_enabled(self) -> None:
@@ -190,9 +194,23 @@ class PreviewPage(Page):
     def _slider_released(self) -> None:
         self.request(coarse=False)
 
+    def view_key(self) -> tuple:
+        """What the picture depends on: the hologram, the sweep fields, the colour and the
+        view under the slider."""
+        holo = self.model.hologram
+        return (id(holo) if holo is not None else None, self.model.params,
+                self.model.colour, self.angle_deg())  # fmt: skip
+
+    @property
+    def out_of_date(self) -> bool:
+        """Whether the picture shown is not the view of the current parameters."""
+        return self.view.has_image and self._shown_key != self.view_key()
+
     def showEvent(self, event):  # noqa: N802
+        """Shown (Alt+3, Ctrl+P, a click on the tab): render when there is no picture or
+        the one shown was made with other parameters (issue 26, 2)."""
         super().showEvent(event)
-        if self.model.hologram is not None and not self.view.has_image:
+        if self.model.hologram is not None and (not self.view.has_image or self.out_of_date):
             self.request(coarse=False)
 
     # -- rendering ----------------------------------------------------------------------
@@ -201,18 +219,18 @@ class PreviewPage(Page):
         if self.model.hologram is None or self.model.params is None:
             return
         theta, phi = self.angle_deg()
-        self._pending = (theta, phi, coarse)
+        self._pending = (theta, phi, coarse, self.view_key())
         if self._worker is None:
             self._start_next()
 
     def _start_next(self) -> None:
         if self._pending is None:
             return
-        theta, phi, coarse = self._pending
+        theta, phi, coarse, key = self._pending
         self._pending = None
         holo, cfg = self.model.colour_inputs()
         t0 = time.perf_counter()
-        w = Worker(
+        w = make_job(
             self.session.render,
             holo,
             cfg,
@@ -220,9 +238,12 @@ class PreviewPage(Page):
             theta,
             phi,
             coarse=coarse,
+            cancel=CancelToken(),
             name="preview",
         )
-        w.result.connect(lambda img, t0=t0, th=theta, c=coarse: self._shown(img, t0, th, c))
+        w.returned.connect(
+            lambda img, t0=t0, th=theta, c=coarse, k=key: self._shown(img, t0, th, c, k)
+        )
         self._worker = self.start_worker(
             w, error=lambda err: self.report_error("preview", err), done=self._worker_done
         )
@@ -231,9 +252,10 @@ class PreviewPage(Page):
         self._worker = None
         self._start_next()
 
-    def _shown(self, image, t0: float, theta: float, coarse: bool) -> None:
+    def _shown(self, image, t0: float, theta: float, coarse: bool, key=None) -> None:
         dt = time.perf_counter() - t0
         self.view.set_image(image)
+        self._shown_key = None if coarse else key
         self.renders += 1
         if not coarse:
             self.last_latency_s = dt
@@ -258,13 +280,16 @@ class PreviewPage(Page):
         self.focus_progress.setValue(0)
         self._focus_curve: dict[float, float] = {}
         self._focus_scale = None
-        w = Worker(run_autofocus, holo, cfg, self.model.params, roi, name="autofocus")
+        self.focus_label.setText("searching…")  # not the last result beside a new curve
+        w = make_job(
+            run_autofocus, holo, cfg, self.model.params, roi, cancel=CancelToken(), name="autofocus"
+        )
         self._focus_worker = self.start_worker(
             w,
             progress=self._focus_progress,
             result=self._focused,
             error=lambda err: self.report_error("autofocus", err),
-            cancelled=lambda: self.stopped("autofocus", "cancelled; the distance is unchanged"),
+            cancelled=self._focus_cancelled,
             done=self._focus_done,
         )
         self._update_enabled()
@@ -286,6 +311,22 @@ class PreviewPage(Page):
             if scale == self._focus_scale:
                 self._focus_curve[z] = value
                 self.focus_plot.set_curve(self._focus_curve, self._focus_curve.values(), None)
+
+    def _focus_cancelled(self) -> None:
+        """Cancelled: the panel shows the last complete search again (its curve, its
+        distance, which Apply applies), or nothing (issue 26, 5)."""
+        r = self.last_focus
+        if r is not None:
+            z = float(r.best_m)
+            self.focus_plot.set_curve(r.distances_m, r.values, z)
+            self.focus_progress.setValue(1000)
+            self.focus_label.setText(f"last complete search: sharpest at z = {z * 1e3:.4f} mm "
+                                     f"(the cancelled one is not kept)")  # fmt: skip
+        else:
+            self.focus_plot.set_curve([], [], None)
+            self.focus_progress.setValue(0)
+            self.focus_label.setText("no autofocus yet (cancelled)")
+        self.stopped("autofocus", "cancelled; the distance is unchanged")
 
     def _focus_done(self) -> None:
         outcome = self._focus_worker.outcome if self._focus_worker is not None else "error"
@@ -318,5 +359,5 @@ class PreviewPage(Page):
         if self.last_focus is None:
             return
         z = float(self.last_focus.best_m)
-        self.model.emit("apply_distance", z)
+        self.distance_applied.emit(z)
         self.finish("autofocus", f"distance set to {z * 1e3:.4f} mm")

@@ -24,32 +24,31 @@ from pathlib import Path
 import numpy as np
 from PySide6.QtCore import QTimer, Signal
 from PySide6.QtWidgets import (
+    QApplication,
     QFileDialog,
     QHBoxLayout,
 )
 
+from hol2lfd_qt.app.sht import default_view_pixels
 from hol2lfd_qt.errors import Hol2LFDError
-from hol2lfd_qt.gui.models import QuiltItem, plain_name, quilt_layout
+from hol2lfd_qt.gui.models import QuiltItem, quilt_layout
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.pages.sht_form import ShtForm
+from hol2lfd_qt.gui.pages.sht_plan import ShtPlanning
+from hol2lfd_qt.gui.recipe_state import plain_name
 from hol2lfd_qt.gui.sht_jobs import (
-    example_object,
     field_and_maps,
-    load_object,
     rotate_and_maps,
     save_field,
     views_and_quilt,
 )
-from hol2lfd_qt.gui.widgets import (
-    set_status,
-)
-from hol2lfd_qt.gui.workers import Worker
-from hol2lfd_qt.sht.decode import default_view_pixels
+from hol2lfd_qt.gui.workers import Job, make_job
+from hol2lfd_qt.progress import CancelToken
 
 # -- the page -----------------------------------------------------------------------------
 
 
-class ShtPage(ShtForm, Page):
+class ShtPage(ShtPlanning, ShtForm, Page):
     key = "sht"
     title = "SHT"
     #: (ok, message) after every plan
@@ -83,7 +82,7 @@ class ShtPage(ShtForm, Page):
     def _init_state(self) -> None:
         self.obj = None
         self._obj_key = None
-        self._obj_worker: Worker | None = None
+        self._obj_worker: Job | None = None
         self._obj_again = False
         self.current_plan = None
         self.plan_warning = ""
@@ -94,7 +93,7 @@ class ShtPage(ShtForm, Page):
         self.amplitude = None
         self.phase = None
         self.views = None
-        self.worker: Worker | None = None
+        self.worker: Job | None = None
         self.job = ""
         self.views_received = 0
         self._cancel_requested = False
@@ -138,169 +137,63 @@ class ShtPage(ShtForm, Page):
         self.csv_field.setEnabled(self.source.currentData() == "csv")
         self.size.setEnabled(self.source.currentData() != "csv")
 
-    # -- object and plan ----------------------------------------------------------------
+    # -- fields ---------------------------------------------------------------------------
     def _changed(self, *_) -> None:
         self._timer.start()
+        self._mark_out_of_date()
+
+    def _mark_out_of_date(self) -> None:
+        """The maps and views on show were made with other object or sphere fields."""
+        if self.sph is None or self.worker is not None:
+            return
+        note = " — out of date: the object or sphere changed since (Run field)"
+        text = self.field_info.text()
+        if note not in text:
+            self.field_info.setText(text + note)
 
     def _grid_changed(self, *_) -> None:
         self.n_label.setText(f"= {self.cols.value() * self.rows.value()} views")
 
-    def object_key(self):
-        kind = self.source.currentData()
-        if kind == "csv":
-            return ("csv", self.csv_field.text())
-        lam = self.wavelength.value() * 1e-9 if kind == "ball" else None
-        return (kind, self.size.value() * 1e-6, lam)
-
-    def refresh(self) -> None:
-        """Make the object when its fields changed (in a worker), then the plan."""
-        self._timer.stop()
-        self._update_enabled()
-        key = self.object_key()
-        if key == self._obj_key and self.obj is not None:
-            return self.update_plan()
-        if self._obj_worker is not None:
-            self._obj_again = True
-            return None
-        if key[0] == "csv" and not key[1]:
-            self.obj, self._obj_key = None, key
-            self.object_info.setText("choose a CSV file: x,y,z,amplitude per line, metres")
-            return self._plan_result(None, "no point cloud file chosen", "", "plain")
-        if key[0] == "csv":
-            w = Worker(load_object, key[1], name="load points")
-        else:
-            w = Worker(
-                example_object,
-                key[0],
-                size_m=key[1],
-                wavelength_m=self.wavelength.value() * 1e-9,
-                name="example object",
-            )
-        w.result.connect(lambda obj, k=key: self._object_ready(obj, k))
-        w.error.connect(lambda err, k=key: self._object_failed(err, k))
-        w.done.connect(self._object_done)
-        self._obj_worker = w
-        set_status(self.plan_status, "making the object…", "plain")
-        self.pool.start(w)
-        return None
-
-    def _object_ready(self, obj, key) -> None:
-        self.obj, self._obj_key = obj, key
-        from hol2lfd_qt.sht import radius
-
-        kind = "voxels" if hasattr(obj, "pitch_m") else "points"
-        self.object_info.setText(
-            f"{obj.name or 'object'}: {obj.n:,} {kind}, radius a = {radius(obj) * 1e6:.4g} µm"
-        )
-        if key[0] == "csv":
-            self.log(f"SHT: loaded {obj.n} points from {key[1]}")
-
-    def _object_failed(self, err, key) -> None:
-        self.obj, self._obj_key = None, key
-        self.object_info.setText("")
-        self.report_error("SHT object", err)
-        self._plan_result(None, f"object: {err}", "", "error", log=False)
-
-    def _object_done(self) -> None:
-        self._obj_worker = None
-        if self._obj_again or self.object_key() != self._obj_key:
-            self._obj_again = False
-            self.refresh()
-        elif self.obj is not None:
-            self.update_plan()
-
-    def sphere_kwargs(self) -> dict:
-        return dict(
-            wavelength_m=self.wavelength.value() * 1e-9,
-            radius_m=self.radius.value() * 1e-6,
-            lmax=self.lmax.value() or None,
-            kernel=self.kernel.currentData(),
-            backend=self.backend.currentData(),
-        )
-
-    def update_plan(self):
-        """``plan()`` of the fields on the current object; shows it, its warning or why it
-        is refused. Returns the Plan or ``None``."""
-        from hol2lfd_qt.sht import SHTAccuracyWarning, plan
-
-        if self.obj is None:
-            return None
-        try:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always", SHTAccuracyWarning)
-                pl = plan(self.obj, **self.sphere_kwargs())
-        except Hol2LFDError as err:
-            return self._plan_result(None, str(err), "", "error")
-        warn = "; ".join(
-            str(w.message) for w in caught if issubclass(w.category, SHTAccuracyWarning)
-        )
-        return self._plan_result(pl, "", warn, "info")
-
-    def _plan_result(self, pl, error: str, warn: str, kind: str, *, log: bool = True):
-        self.current_plan = pl
-        self.plan_error = error
-        self.plan_warning = warn
-        if pl is not None:
-            err = (
-                f"; predicted error {pl.predicted_error:.1e}"
-                if pl.kernel == "exact"
-                else "; Sando's kernel: not the radiated field (≈ −P_l(0)/R per degree)"
-            )
-            self.plan_label.setText(f"Plan: {pl.describe()}{err}")
-            set_status(self.plan_status, "ready to run", "info")
-        else:
-            self.plan_label.setText("Plan: —")
-            set_status(self.plan_status, f"cannot run: {error}", kind)
-        self.warning.setText(f"Accuracy: {warn}" if warn else "")
-        self.warning.setVisible(bool(warn))
-        msg = error or warn
-        if log and msg and msg != self._logged_plan_msg and kind in ("error", "info"):
-            self.log(f"SHT plan: {msg}", "error" if error else "warning")
-        self._logged_plan_msg = msg
-        self._update_enabled()
-        self.planned.emit(pl is not None, error or (pl.describe() if pl else ""))
-        return pl
-
     # -- running ------------------------------------------------------------------------
-    def _start(self, job: str, worker: Worker, message: str) -> None:
+    def _start(self, job: str, worker: Job, message: str) -> None:
         self.job = job
+        self._focus_before = QApplication.focusWidget()  # the button pressed, usually
         self._cancel_requested = False
         self.progress_bar.setValue(0)
         self._t0 = time.perf_counter()
-        worker.progress.connect(self._progress)
-        worker.error.connect(self._error)
-        worker.cancelled.connect(self._cancelled)
-        worker.done.connect(self._done)
         self.worker = worker
         self.begin(f"SHT {job}", message)
-        self.pool.start(worker)
+        self.start_worker(worker, progress=self._progress, error=self._error,
+                          cancelled=self._cancelled, done=self._done)  # fmt: skip
         self._update_enabled()
 
     def run(self) -> None:
         """Compute the field on the sphere (in a worker) and show its maps."""
         if self.worker is not None or not self.run_button.isEnabled():
             return
-        from hol2lfd_qt.sht import SHTAccuracyWarning, spherical_field
+        from hol2lfd_qt.app.sht import SHTAccuracyWarning, spherical_field
 
         pl = self.update_plan()
         if pl is None:
             return
         obj = self.obj
-        box = []
-        w = Worker(lambda cancel=None: field_and_maps(box[0], cancel=cancel), name="sht field")
+        token = CancelToken()
         try:  # the plan is checked (and its warning caught) here, in the GUI thread
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", SHTAccuracyWarning)  # shown as the banner
-                box.append(spherical_field(obj, **self.sphere_kwargs(), cancel=w.token))
+                gen = spherical_field(obj, **self.sphere_kwargs(), cancel=token)
         except Hol2LFDError as err:
             self.report_error("SHT field", err)
             return
-        w.result.connect(lambda out, o=obj: self._field_result(out, o))
+        w = make_job(field_and_maps, gen, cancel=token, name="sht field")
+        self._run_estimate_s = pl.estimate.seconds
+        w.returned.connect(lambda out, o=obj: self._field_result(out, o))
         self._start("field", w, f"computing the field: {pl.describe()}")
 
     def _field_result(self, out, obj) -> None:
         sph, amp, phase = out
         dt = time.perf_counter() - self._t0
+        self._remember_speed(self._run_estimate_s, dt, sph.lmax)
         self.sph_obj = obj
         self._show_field(sph, amp, phase)
         t = sph.timings
@@ -327,7 +220,7 @@ class ShtPage(ShtForm, Page):
         if self.worker is not None or self.sph is None:
             return
         a, b, g = self.alpha.value(), self.beta.value(), self.gamma.value()
-        w = Worker(
+        w = make_job(
             rotate_and_maps,
             self.sph,
             alpha_deg=a,
@@ -337,7 +230,7 @@ class ShtPage(ShtForm, Page):
             name="sht rotate",
         )
         note = f"; rotated by α = {a:g}°, β = {b:g}°, γ = {g:g}°"
-        w.result.connect(lambda out, n=note: self._rotated(out, n))
+        w.returned.connect(lambda out, n=note: self._rotated(out, n))
         self._start("rotate", w, f"rotating the field (α = {a:g}°, β = {b:g}°, γ = {g:g}°)…")
 
     def _rotated(self, out, note) -> None:
@@ -346,7 +239,7 @@ class ShtPage(ShtForm, Page):
 
     def view_settings(self) -> dict:
         """The decoding parameters of the fields (fov and pixels resolved when 'auto')."""
-        from hol2lfd_qt.sht import radius
+        from hol2lfd_qt.app.sht import radius
 
         sph = self.sph
         a = radius(self.sph_obj)  # the object the field was computed for
@@ -375,10 +268,16 @@ class ShtPage(ShtForm, Page):
         self.views_received = 0
         self._n_views = len(kw["h_angles_deg"])
         self._angles = kw["h_angles_deg"]
-        w = Worker(
-            views_and_quilt, self.sph, layout=layout, fit=self.model.fit, name="sht views", **kw
+        w = make_job(
+            views_and_quilt,
+            self.sph,
+            layout=layout,
+            fit=self.model.fit,
+            cancel=CancelToken(),
+            name="sht views",
+            **kw,
         )
-        w.result.connect(lambda out, lay=layout, k=kw: self._views_result(out, lay, k))
+        w.returned.connect(lambda out, lay=layout, k=kw: self._views_result(out, lay, k))
         self._start(
             "views",
             w,
@@ -468,13 +367,16 @@ class ShtPage(ShtForm, Page):
         job = self.job
         self.worker = None
         self._update_enabled()
+        back = getattr(self, "_focus_before", None)
+        if back is not None and back.isEnabled() and back.isVisible():
+            back.setFocus()  # the keyboard stays where it was (not in the Rotate α box)
         self.finished.emit(job, outcome or "error")
 
     # -- saving -------------------------------------------------------------------------
     def save_as(self) -> None:
         if self.sph is None:
             return
-        folder = self.settings.get("dirs/sht", str(Path.cwd()))
+        folder = self.start_dir("sht")
         path, _ = QFileDialog.getSaveFileName(
             self, "Save spherical field", str(Path(folder) / "sht_field.npz"), "NumPy npz (*.npz)"
         )
@@ -486,10 +388,10 @@ class ShtPage(ShtForm, Page):
         if self.sph is None:
             return
         self.settings.set("dirs/sht", str(Path(path).parent))
-        w = Worker(save_field, self.sph, path, name="sht save")
-        w.result.connect(self._saved)
-        w.error.connect(lambda err: self.report_error("SHT save", err))
-        w.done.connect(self._update_enabled)
+        w = make_job(save_field, self.sph, path, name="sht save")
+        w.returned.connect(self._saved)
+        w.errored.connect(lambda err: self.report_error("SHT save", err))
+        w.finished.connect(self._update_enabled)
         self.save_button.setEnabled(False)
         self.begin("SHT save", f"saving {Path(path).name}…")
         self.pool.start(w)
