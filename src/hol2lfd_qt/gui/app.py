@@ -54,7 +54,7 @@ def demo_preset(size: int = 2048):
     from dataclasses import replace
 
     from hol2lfd_qt.app.presets import load_preset
-    from hol2lfd_qt.synth.demo import demo_geometry, demo_name
+    from hol2lfd_qt.app.synth import demo_geometry, demo_name
 
     preset = load_preset("demo")
     if size == preset.dataset.size:
@@ -138,7 +138,7 @@ def ensure_app(argv=None):
         app = QApplication(list(argv or sys.argv[:1]))
         app.setOrganizationName("hol2lfd_qt")
         app.setApplicationName("hol2lfd")
-        app.setApplicationDisplayName("hol2lfd")
+        # no display name: Qt would append it to every title ("hol2lfd — demo — hol2lfd")
     return app
 
 

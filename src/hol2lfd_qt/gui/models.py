@@ -1,11 +1,14 @@
 """Qt-free models behind the main window (napari style: the views subscribe to events).
 
-:class:`SessionModel` holds the state of one researcher's session: the input files, the
-loaded :class:`~hol2lfd_qt.hologram.Hologram` and NRSH config, the sweep parameters, the
-last complete sweep result, the quilts made so far (each its own named
+:class:`SessionModel` holds the state of one researcher's session: the recipe's parts (the
+input files, the NRSH config, the sweep, the colour, the display model) in one evented
+:class:`~hol2lfd_qt.gui.recipe_state.RecipeState` whose ``recipe()`` is the Recipe the CLI
+and batch run, the loaded :class:`~hol2lfd_qt.hologram.Hologram`, the last complete
+sweep result, the quilts made so far (each its own named
 :class:`QuiltItem`), the display calibration and the one :class:`Status` that the status
 bar, the page banners and the Log all show. Pages edit it through its methods and
-subscribe to its :class:`Event` s; pages never call each other or the main window. Nothing
+subscribe to its typed psygnal :class:`SessionEvents`; pages never call each other or the
+main window (navigation is the window's, on the pages' Qt signals). Nothing
 here imports Qt, so the model is testable without a display.
 
 Also here: small display helpers (dataset card text, the hologram thumbnail, byte
@@ -22,65 +25,50 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from psygnal import Signal, SignalGroup
 
+from hol2lfd_qt.app import layout_for
 from hol2lfd_qt.errors import Hol2LFDError
+from hol2lfd_qt.gui.recipe_state import RecipeState
 from hol2lfd_qt.hologram import memory_needed
 
 if TYPE_CHECKING:
+    from hol2lfd_qt.app.focus import FocusResult
     from hol2lfd_qt.app.presets import Preset
+    from hol2lfd_qt.app.quilts import QuiltLayout
     from hol2lfd_qt.app.recipe import Recipe
+    from hol2lfd_qt.app.views import SweepCheck, SweepParams, SweepResult
     from hol2lfd_qt.hologram import Hologram
     from hol2lfd_qt.io.nrsh_config import NRSHConfig
     from hol2lfd_qt.lgp.calibration import Calibration
-    from hol2lfd_qt.optics.focus import FocusResult
-    from hol2lfd_qt.optics.params import SweepParams
-    from hol2lfd_qt.optics.sweep import SweepCheck, SweepResult
-    from hol2lfd_qt.quilt import QuiltLayout
 
 #: the states of the one status model
 STATES = ("idle", "running", "done", "error")
-#: every event a SessionModel emits (``model.on(name, callback)``)
-EVENTS = (
-    "inputs",  # (model)            the file fields were set
-    "preset",  # (Preset | None)    a preset was chosen (its files found)
-    "hologram",  # (Hologram | None)  a hologram was loaded
-    "params",  # (SweepParams)      the sweep fields changed
-    "check",  # (SweepCheck)       the sweep was checked against the hologram
-    "validity",  # (ok, message)      whether the sweep can run, and why not
-    "result",  # (SweepResult | None) the last complete sweep
-    "quilts",  # (list[QuiltItem])  a quilt item was added, replaced or renamed
-    "quilt",  # (ndarray | None)   the selected quilt changed
-    "calibration",  # (Calibration | None) the display's calibration
-    "device",  # (str | None)       the display's model key changed (None: Portrait rule)
-    "focus",  # (FocusResult)      an autofocus finished
-    "data_dir",  # (Path | None)      the data folder setting changed
-    "status",  # (Status)           the session's state changed
-    "log",  # (LogLine)          a line for the Log page
-    "error",  # (where, exception) an error was reported
-    "show_page",  # (key)              a page asks to be shown (the window switches)
-    "show_view",  # (θ, φ)             show this view in the preview
-    "apply_distance",  # (distance_m)  put this distance into the sweep fields
-)
 
 
-class Event:
-    """A minimal synchronous event: ``connect(callback)``, ``emit(*args)``."""
+class SessionEvents(SignalGroup):
+    """The typed events of a :class:`SessionModel` (psygnal signals; ``model.events.quilt
+    .connect(callback)``, or ``model.on("quilt", callback)``). Each carries what changed.
+    The recipe's parts have their own, per field: ``model.state.events`` (RecipeState)."""
 
-    def __init__(self, name: str = ""):
-        self.name = name
-        self._callbacks: list[Callable] = []
+    preset = Signal(object)  # (Preset | None)   a preset was chosen (its files found)
+    hologram = Signal(object)  # (Hologram | None) a hologram was loaded
+    check = Signal(object)  # (SweepCheck)      the sweep was checked against the hologram
+    validity = Signal(bool, str)  # (ok, message) whether the sweep can run, and why not
+    result = Signal(object)  # (SweepResult | None) the last complete sweep
+    quilts = Signal(object)  # (list[QuiltItem]) a quilt item was added, replaced or renamed
+    quilt = Signal(object)  # (ndarray | None)  the selected quilt changed
+    calibration = Signal(object)  # (Calibration | None) the display's calibration
+    device = Signal(object)  # (str | None)      the display's model key changed
+    focus = Signal(object)  # (FocusResult)     an autofocus finished
+    data_dir = Signal(object)  # (Path | None)   the data folder setting changed
+    status = Signal(object)  # (Status)          the session's state changed
+    log = Signal(object)  # (LogLine)            a line for the Log page
+    error = Signal(str, object)  # (where, exception) an error was reported
 
-    def connect(self, callback: Callable) -> Callable:
-        self._callbacks.append(callback)
-        return callback
 
-    def disconnect(self, callback: Callable) -> None:
-        if callback in self._callbacks:
-            self._callbacks.remove(callback)
-
-    def emit(self, *args) -> None:
-        for cb in list(self._callbacks):
-            cb(*args)
+#: every event a SessionModel emits
+EVENTS = tuple(SessionEvents._psygnal_signals)
 
 
 @dataclass(frozen=True)
@@ -156,18 +144,23 @@ class QuiltItem:
         return f"{self.kind}, {lay.cols} × {lay.rows}, {lay.width} × {lay.height}"
 
 
+def _part(name: str) -> property:
+    """A SessionModel attribute stored in its RecipeState's field ``name`` (setting it
+    writes there, whose typed event then fires)."""
+    return property(
+        lambda self: getattr(self.state, name),
+        lambda self, value: setattr(self.state, name, value),
+        doc=f"the recipe's {name} (``state.{name}``)",
+    )
+
+
 @dataclass(eq=False)
 class SessionModel:
     """The state of one session. Set values through the methods (they emit events)."""
 
-    real_path: Path | None = None
-    imag_path: Path | None = None
-    config_path: Path | None = None
-    preset: Preset | None = None
+    #: the recipe's parts, one evented dataclass (typed per-field events)
+    state: RecipeState = field(default_factory=RecipeState)
     hologram: Hologram | None = None
-    config: NRSHConfig | None = None
-    params: SweepParams | None = None
-    colour: str = "rgb"
     check: SweepCheck | None = None
     valid: tuple[bool, str] = (False, "load a hologram first (Input page)")
     result: SweepResult | None = None
@@ -175,42 +168,47 @@ class SessionModel:
     current: int | None = None
     fit: str = "letterbox"
     calibration: Calibration | None = None
-    device: str | None = None
     focus: FocusResult | None = None
     data_dir: Path | None = None
     status: Status = field(default_factory=Status)
     running: dict[str, Status] = field(default_factory=dict)
     errors: list[tuple[str, Exception]] = field(default_factory=list)
-    events: dict[str, Event] = field(default_factory=dict, repr=False)
+    events: SessionEvents = field(default_factory=SessionEvents, repr=False)
     _colour_cache: tuple | None = field(default=None, repr=False)
 
-    def __post_init__(self):
-        for name in EVENTS:
-            self.events[name] = Event(name)
+    # -- the recipe's parts (stored in ``state``) -----------------------------------------
+    real_path = _part("real")
+    imag_path = _part("imag")
+    config_path = _part("config_path")
+    preset = _part("preset")
+    config = _part("config")
+    params = _part("sweep")
+    colour = _part("colour")
+    device = _part("device")
 
     def on(self, name: str, callback: Callable) -> Callable:
-        """Call ``callback`` on every ``name`` event (see :data:`EVENTS`)."""
-        return self.events[name].connect(callback)
+        """Call ``callback`` on every ``name`` event (see :class:`SessionEvents`)."""
+        return getattr(self.events, name).connect(callback)
 
     def emit(self, name: str, *args) -> None:
-        self.events[name].emit(*args)
+        getattr(self.events, name).emit(*args)
 
     # -- inputs ---------------------------------------------------------------------------
     def set_inputs(self, real=None, imag=None, config=None) -> None:
-        self.real_path = Path(real) if real else None
-        self.imag_path = Path(imag) if imag else None
-        self.config_path = Path(config) if config else None
-        self.emit("inputs", self)
+        st = self.state
+        st.real = Path(real) if real else None
+        st.imag = Path(imag) if imag else None
+        st.config_path = Path(config) if config else None
 
     def set_preset(self, preset: Preset | None) -> None:
-        self.preset = preset
+        self.state.preset = preset
         self.emit("preset", preset)
 
     def set_hologram(self, hologram: Hologram | None, config: NRSHConfig | None) -> None:
         """A new hologram: the sweep result of the old one is forgotten (its quilts stay,
         each named, in the quilt list)."""
         self.hologram = hologram
-        self.config = config
+        self.state.config = config
         self._colour_cache = None
         if self.result is not None:
             self.result = None
@@ -222,10 +220,9 @@ class SessionModel:
         self.emit("data_dir", self.data_dir)
 
     def set_params(self, params: SweepParams, colour: str | None = None) -> None:
-        self.params = params
+        self.state.sweep = params
         if colour is not None:
-            self.colour = colour
-        self.emit("params", params)
+            self.state.colour = colour
 
     def set_check(self, check: SweepCheck | None) -> None:
         self.check = check
@@ -256,7 +253,7 @@ class SessionModel:
         key = key or None
         if key == self.device:
             return
-        self.device = key
+        self.state.device = key
         self.emit("device", key)
 
     def set_focus(self, result: FocusResult) -> None:
@@ -348,9 +345,10 @@ class SessionModel:
             return st
         return next(reversed(self.running.values()))
 
-    def begin(self, job: str, message: str, *, page: str = "") -> None:
-        """A job starts: status ``running`` (any earlier error is replaced), logged."""
-        self.set_status(Status("running", message, job, page, 0.0))
+    def begin(self, job: str, message: str, *, page: str = "", steps: bool = True) -> None:
+        """A job starts: status ``running`` (any earlier error is replaced), logged;
+        ``steps=False`` for one without steps to count (no "(0 %)" all along)."""
+        self.set_status(Status("running", message, job, page, 0.0 if steps else None))
         self.log(f"{job}: {message}")
 
     def progress(self, job: str, fraction: float | None, message: str, *, page: str = "") -> None:
@@ -362,6 +360,12 @@ class SessionModel:
         """``job`` ended well (``done``), or was cancelled (``level="warning"``)."""
         self.set_status(Status("done", message, job, page, 1.0))
         self.log(f"{job}: {message}", level)
+
+    def warn(self, job: str, message: str, *, page: str = "") -> None:
+        """``job`` ended with something to heed (a stretched quilt, nothing found): the
+        amber ``idle`` state, not the green ``done``, and a warning in the Log."""
+        self.set_status(Status("idle", message, job, page))
+        self.log(f"{job}: {message}", "warning")
 
     def stopped(self, job: str, message: str, *, page: str = "") -> None:
         """``job`` was cancelled: back to ``idle``, the message says what was kept."""
@@ -411,66 +415,19 @@ class SessionModel:
         return out
 
     def recipe(self) -> Recipe:
-        """The :class:`~hol2lfd_qt.app.recipe.Recipe` of the session: the preset (when one
-        is chosen) with the files, config, sweep and colour of the fields; else a recipe
-        of the loaded hologram. With a display model (:meth:`set_device`) its ``device``
-        is that model (the quilt is the model's layout). Raises PresetError/ParameterError when incomplete."""
-        from dataclasses import replace
-
-        from hol2lfd_qt.app.recipe import Recipe
-        from hol2lfd_qt.errors import ParameterError
-
-        if self.params is None or self.config is None:
-            raise ParameterError("load a hologram first (Input page)", field="hologram")
-        files = {"real": self.real_path, "imag": self.imag_path}
-        if self.preset is not None:
-            device = self.device or self.preset.device
-            quilt = self.preset.quilt
-            if self.device is not None:  # the model's quilt, not the preset's size
-                quilt = replace(quilt, width=None, height=None)
-            return replace(
-                self.preset,
-                sweep=self.params,
-                config=self.config,
-                colour=self.colour,
-                device=device,
-                quilt=quilt,
-                **files,
-            )
-        name = plain_name(self.hologram.name if self.hologram is not None else "hologram")
-        return Recipe(
-            name=name,
-            config=self.config,
-            sweep=self.params,
-            colour=self.colour,
-            hologram_name=name,
-            source="gui",
-            device=self.device,
-            **files,
-        )
+        """The :class:`~hol2lfd_qt.app.recipe.Recipe` of the session
+        (:meth:`RecipeState.recipe`: the preset, when one is chosen, with the fields'
+        files, config, sweep, colour and display model; else a recipe of the loaded
+        hologram). Raises ParameterError when incomplete."""
+        return self.state.recipe(self.hologram.name if self.hologram is not None else None)
 
 
 def quilt_layout(cols: int, rows: int, device: str | None = None) -> QuiltLayout:
     """The quilt layout of ``cols`` × ``rows`` views for a quilt that is not a sweep (the
-    SHT views): the recipe's one layout rule (:meth:`~hol2lfd_qt.app.recipe.Recipe.layout`,
-    asked of a recipe with only those views and that display model), so the SHT quilt
-    follows the display model as the sweep's does. Raises PresetError for an unknown
-    model, ParameterError for a bad grid."""
-    from hol2lfd_qt.app.recipe import Recipe
-    from hol2lfd_qt.io.nrsh_config import NRSHConfig
-    from hol2lfd_qt.optics.params import SweepParams
-
-    cfg = NRSHConfig(wlen=(500e-9,), pixel_pitch=(1e-6, 1e-6))  # not used by the layout
-    sweep = SweepParams(distance_m=1e-3, cols=cols, rows=rows)
-    return Recipe(name="layout", config=cfg, sweep=sweep, device=device).layout()
-
-
-def plain_name(name: str) -> str:
-    """``name`` usable as a file-name stem (anything but letters, digits, ``._-`` → ``_``)."""
-    import re
-
-    out = re.sub(r"[^\w.-]+", "_", name).strip("._") or "hologram"
-    return out[:120]
+    SHT views): the recipe's one layout rule (:func:`hol2lfd_qt.app.layout_for`), so the
+    SHT quilt follows the display model as the sweep's does. Raises PresetError for an
+    unknown model, ParameterError for a bad grid."""
+    return layout_for(cols, rows, device)
 
 
 def elide_words(text: str, fits: Callable[[str], bool], ellipsis: str = " …") -> str:

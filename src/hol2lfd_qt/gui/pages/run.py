@@ -23,11 +23,13 @@ from PySide6.QtWidgets import (
     QPushButton,
 )
 
+from hol2lfd_qt.app.pipeline import run_recipe
 from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.gui.models import QuiltItem
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.widgets import array_to_qimage
-from hol2lfd_qt.gui.workers import Worker
+from hol2lfd_qt.gui.workers import Job, make_job
+from hol2lfd_qt.progress import CancelToken
 
 THUMB = 112
 
@@ -45,11 +47,12 @@ class RunPage(Page):
         super().__init__(model, pool, settings, parent)
         lay = self.scroll_layout()
         lay.addLayout(self._button_row())
+        self._last_summary = ""  # the line of the last complete run
         self.summary = QLabel("")
         self.summary.setWordWrap(True)
         lay.addWidget(self.summary)
         lay.addWidget(self._thumb_list(), 1)
-        self.worker: Worker | None = None
+        self.worker: Job | None = None
         self.views_received = 0
         self.views_after_cancel = 0
         self._cancel_requested = False
@@ -98,12 +101,11 @@ class RunPage(Page):
         self.save_views_button.clicked.connect(self.save_views)
         self.model.on("validity", lambda _ok, _msg: self._update_enabled())
         self.model.on("result", lambda _r: self._update_enabled())
+        self.model.on("result", lambda r: r is None and setattr(self, "_last_summary", ""))
 
     def _thumb_chosen(self, item: QListWidgetItem) -> None:
         theta, phi = item.data(Qt.ItemDataRole.UserRole + 1)
-        self.view_chosen.emit(theta, phi)
-        self.model.emit("show_page", "preview")
-        self.model.emit("show_view", theta, phi)
+        self.view_chosen.emit(theta, phi)  # the window shows it on the Preview page
 
     # -- enabling -----------------------------------------------------------------------
     def _update_enabled(self) -> None:
@@ -122,7 +124,6 @@ class RunPage(Page):
     def run(self) -> None:
         if self.worker is not None or not self.run_button.isEnabled():
             return
-        from hol2lfd_qt.app.pipeline import run_recipe
 
         try:
             recipe = self.model.recipe()
@@ -143,7 +144,14 @@ class RunPage(Page):
         self._t0 = time.perf_counter()
         self._run_hologram = self.model.hologram
         # keep_views: the page shows the views and "Save views…" writes them from the result
-        w = Worker(run_recipe, recipe, hologram=self.model.hologram, keep_views=True, name="sweep")
+        w = make_job(
+            run_recipe,
+            recipe,
+            hologram=self.model.hologram,
+            keep_views=True,
+            cancel=CancelToken(),
+            name="sweep",
+        )
         self.worker = self.start_worker(
             w,
             progress=self._progress,
@@ -166,7 +174,8 @@ class RunPage(Page):
         if ev.total:
             self.progress_bar.setValue(int(1000 * ev.done / ev.total))
         if ev.stage != "views" or ev.payload is None:
-            if ev.stage == "quilt":
+            if ev.stage == "quilt":  # the bar and the status bar agree: the views are done
+                self.progress_bar.setValue(1000)
                 self.progress("sweep", 1.0, "assembling the quilt…")
             return
         v = ev.payload
@@ -206,11 +215,12 @@ class RunPage(Page):
         sweep = res.sweep
         self.model.set_result(sweep)
         skipped = list(sweep.skipped)
-        self.summary.setText(
+        self._last_summary = (
             f"{len(sweep.views)} views in {dt:.1f} s"
             + (f", skipped {skipped}" if skipped else "")
             + f"; clip levels {tuple(round(float(c), 4) for c in sweep.clip)}"
         )
+        self.summary.setText(self._last_summary)
         recipe, lay = res.recipe, res.layout
         meta = quilt_metadata(recipe, res.hologram, sweep)  # what the CLI writes, too
         item = self.model.add_quilt(
@@ -240,9 +250,25 @@ class RunPage(Page):
     def _error(self, err) -> None:
         self.report_error("sweep", err)
         self.log(f"sweep failed; {self._kept()}", "warning")
+        self._show_last_run()
 
     def _cancelled(self) -> None:
         self.stopped("sweep", f"cancelled after {self.views_received} view(s); {self._kept()}")
+        self._show_last_run()
+
+    def _show_last_run(self) -> None:
+        """After a cancelled or failed sweep the page shows the last complete run again
+        (its views and its line): what Save views… writes (issue 26, 5)."""
+        res = self.model.result
+        if res is None or not self._last_summary:
+            self.summary.setText("no complete run yet: nothing to save")
+            return
+        views = [v for v in res.views if getattr(v, "image", None) is not None]
+        if views:
+            self.thumbs.clear()
+            for v in views:
+                self._add_thumb(v)
+        self.summary.setText(f"last complete run: {self._last_summary} (Save views… writes it)")
 
     def _done(self) -> None:
         outcome = self.worker.outcome if self.worker is not None else "error"
@@ -254,7 +280,7 @@ class RunPage(Page):
     def save_views(self) -> None:
         if self.model.result is None:
             return
-        start = self.settings.get("dirs/views", "")
+        start = str(self.start_dir("views"))
         folder = QFileDialog.getExistingDirectory(self, "Folder for the views", start)
         if folder:
             self.write_views(folder)
@@ -268,7 +294,7 @@ class RunPage(Page):
         from pathlib import Path
 
         from hol2lfd_qt.app.outputs import OutputExistsError, check_target, staged_folder
-        from hol2lfd_qt.optics.sweep import write_sweep
+        from hol2lfd_qt.app.views import write_sweep
 
         final = Path(folder).resolve()
         if overwrite is None:
@@ -296,7 +322,7 @@ class RunPage(Page):
         self.begin("write views", f"writing {len(result.views)} views to {folder}…")
         self.save_views_button.setEnabled(False)
         self.start_worker(
-            Worker(job, name="write views"),
+            make_job(job, name="write views"),
             result=self._views_written,
             error=lambda err: self.report_error("write views", err),
             done=self._update_enabled,

@@ -23,6 +23,7 @@ from hol2lfd_qt.gui.sht_jobs import KERNEL_CHOICES, SOURCES
 from hol2lfd_qt.gui.widgets import (
     ImageView,
     PathField,
+    ScrollContentLayout,
     combo,
     double_spin,
     error_label,
@@ -46,7 +47,7 @@ class ShtForm:
     def _controls_column(self, outer: QHBoxLayout) -> QVBoxLayout:
         """The controls in a scroll area (usable at 800 × 600), beside the pictures."""
         left_w = QWidget()
-        left = QVBoxLayout(left_w)
+        left = ScrollContentLayout(left_w)  # no resize recursion (issue 26, 1)
         left.setContentsMargins(0, 0, 4, 0)
         scroll = QScrollArea()
         scroll.setObjectName("sht_scroll")
@@ -106,7 +107,7 @@ class ShtForm:
         self.lmax.setSpecialValueText("auto (band limit)")
         self.lmax.setKeyboardTracking(False)
         self.kernel = combo("sht_kernel", KERNEL_CHOICES)
-        from hol2lfd_qt.sht import BACKENDS
+        from hol2lfd_qt.app.sht import BACKENDS
 
         self.backend = combo("sht_backend", [(k, k) for k in BACKENDS])
         sf.addRow("Wavelength λ:", self.wavelength)
