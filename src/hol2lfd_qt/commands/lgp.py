@@ -249,7 +249,7 @@ def cmd_send(args) -> int:
     from hol2lfd_qt.errors import ParameterError
     from hol2lfd_qt.lgp import Calibration, open_display
     from hol2lfd_qt.lgp.models import get_model
-    from hol2lfd_qt.quilt.io import quilt_layout_of
+    from hol2lfd_qt.app.quilts import quilt_layout_of
 
     if not args.quilt.is_file():
         raise ParameterError(f"{args.quilt}: no such quilt file", field="quilt")

@@ -15,11 +15,13 @@ globalThis.fetch = (url, options) =>
   realFetch(String(url).startsWith(FIXED) ? target + String(url).slice(FIXED.length) : url, options);
 globalThis.window = globalThis;
 const FIXED_WS = 'ws://localhost:9724/event_source';
+const sockets = []; // the event-stream sockets bridge.js opened
 if (process.env.H2L_NO_WEBSOCKET !== '1') {
   const RealWebSocket = require(require.resolve('ws', { paths: [process.env.H2L_NODE_MODULES] }));
   class Redirected extends RealWebSocket {
     constructor(url, protocols, options) {
       super(url === FIXED_WS && process.env.H2L_BRIDGE_WS ? process.env.H2L_BRIDGE_WS : url, protocols, options);
+      sockets.push(this);
     }
   }
   // defineProperty: Node 22's own global WebSocket is replaced too (the same class on every Node)
@@ -37,6 +39,14 @@ async function main() {
   client.setVerbosity(0);
   const connected = await client.connect();
   log({ step: 'connect', success: connected.success, version: connected.response.version, orchestration: connected.response.orchestration });
+  // bridge.js opens its event stream from connect() without awaiting it: wait until the
+  // stream is open, or has failed and bridge.js has disconnected itself, as a page that
+  // casts a moment later would see it (else the test would race the socket's outcome)
+  for (let i = 0; i < 250 && globalThis.WebSocket; i++) {
+    if (sockets.length && sockets.every((s) => s.readyState === 1)) break;
+    if (sockets.some((s) => s.readyState === 3) && !client.isConnected) break;
+    await new Promise((r) => setTimeout(r, 20));
+  }
   const heard = []; // what the library's own event handlers receive
   const playing = [];
   if (globalThis.WebSocket) {
