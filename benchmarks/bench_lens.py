@@ -1,0 +1,81 @@
+"""Virtual-lens look-around step, before and after the prepared lens, measured in one run.
+
+A 2048-high Portrait quilt (8 × 6 views, 3360 × 3360, each tile a different picture) is
+interleaved into the 1536 × 2048 native image (Portrait calibration), then one look-around
+step (one viewing angle) is timed three ways:
+
+- ``reference``: :func:`virtual_lens_view_reference`, the lens computed from scratch (what
+  the Quilt page did at every step before);
+- ``prepared, full``: :meth:`LensModel.view` at panel resolution (what
+  :func:`virtual_lens_view` now does once its model is prepared);
+- ``prepared, side 1024``: :meth:`LensModel.view` sampling every 2nd row and column, the
+  1024-pixel picture the Quilt page keeps (``gui.display_jobs.LENS_SIDE``).
+
+The one-time preparation (:func:`prepare_lens`) is timed too, and every result is checked
+equal to the reference's. Run: ``.venv/bin/python benchmarks/bench_lens.py [--repeat N]``.
+Absolute figures depend on the machine (and on what else runs on it): compare within one
+run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+
+def timed(fn, repeat):
+    times, result = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - t0)
+    return result, statistics.median(times), min(times)
+
+
+def portrait_native():
+    """The native image of a 3360² Portrait quilt whose tiles differ (stripes per view)."""
+    from hol2lfd_qt.lgp.calibration import Calibration
+    from hol2lfd_qt.quilt import QuiltLayout, native_image, tile_origin
+
+    cal = Calibration.portrait_mock()
+    layout = QuiltLayout(8, 6, 3360, 3360, quilt_aspect=cal.aspect)
+    quilt = np.zeros((layout.height, layout.width, 3), np.uint8)
+    yy, xx = np.mgrid[: layout.tile_height, : layout.tile_width]
+    for i in range(layout.n_views):
+        x, y = tile_origin(i, layout)
+        tile = np.stack([(xx + 5 * i) % 256, (yy + 3 * i) % 256, (xx + yy) // 4 % 256], -1)
+        quilt[y : y + layout.tile_height, x : x + layout.tile_width] = tile
+    return cal, layout, native_image(quilt, layout, cal)
+
+
+def main() -> None:
+    from hol2lfd_qt.quilt.lens import (
+        LensModel,
+        view_angle_deg,
+        virtual_lens_view_reference,
+    )
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    cal, layout, native = portrait_native()
+    n = layout.n_views
+    print(f"panel {cal.screen_w} × {cal.screen_h}, quilt {layout.width}², {n} views")
+    alphas = [view_angle_deg(k, view_cone_deg=cal.view_cone_deg, n_views=n) for k in (5, 29)]
+    ref, med, low = timed(lambda: virtual_lens_view_reference(native, cal, n, alphas[1]), 1)
+    print(f"reference step          median {med:7.3f} s  min {low:7.3f} s")
+    for label, step in (("full", 1), ("side 1024", 2)):
+        model, med, low = timed(lambda s=step: LensModel(cal, n, step=s), 1)
+        print(f"prepare, {label:<14} median {med:7.3f} s  min {low:7.3f} s")
+        got, med, low = timed(lambda m=model: m.view(native, alphas[1]), args.repeat)
+        assert np.array_equal(got, ref[::step, ::step]), "prepared lens differs"
+        print(f"prepared step, {label:<9} median {med:7.3f} s  min {low:7.3f} s")
+        _, med, low = timed(lambda m=model: m.view(native, alphas[0]), args.repeat)
+        print(f"  (another angle)       median {med:7.3f} s  min {low:7.3f} s")
+
+
+if __name__ == "__main__":
+    main()
