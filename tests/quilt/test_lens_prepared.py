@@ -194,3 +194,19 @@ def test_bad_input_is_refused_by_name(call, field):
     with pytest.raises(ParameterError) as err:
         call()
     assert err.value.field == field
+
+
+def test_the_quilt_pages_picture_is_the_shrunk_lens_from_scratch(monkeypatch):
+    """gui.display_jobs.lens_view (the prepared lens, sampled) gives the picture it gave
+    before: the full lens from scratch, shrunk by striding."""
+    from hol2lfd_qt.gui import display_jobs
+
+    for name in ("portrait", "gen3-landscape"):
+        cal, n = CALIBRATIONS[name]
+        native = random_native(cal, seed=5)
+        for side in (100, 1024):
+            monkeypatch.setattr(display_jobs, "LENS_SIDE", side)
+            for alpha in angles(cal, n)[:3]:
+                full = virtual_lens_view_reference(native, cal, n, alpha)
+                before = display_jobs.shrink(full, side)
+                assert np.array_equal(display_jobs.lens_view(native, cal, n, alpha), before)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hol2lfd_qt.app.quilts import native_image, view_angle_deg, virtual_lens_view
+from hol2lfd_qt.app.quilts import native_image, prepare_lens, view_angle_deg
 from hol2lfd_qt.lgp import discovery
 from hol2lfd_qt.lgp.factory import open_display
 
@@ -49,7 +49,7 @@ def shrink(image: np.ndarray, side: int) -> np.ndarray:
 
 def lens_view(native_img, calibration, n_views: int, alpha_deg: float) -> np.ndarray:
     """What an eye at ``alpha_deg`` sees on the panel, shrunk for display."""
-    return shrink(virtual_lens_view(native_img, calibration, n_views, alpha_deg), LENS_SIDE)
+    return prepare_lens(calibration, n_views, side=LENS_SIDE).view(native_img, alpha_deg)
 
 
 def lens_views(native_img, calibration, n_views: int, first: int = 0):
