@@ -11,7 +11,8 @@ step (one viewing angle) is timed three ways:
 - ``prepared, side 1024``: :meth:`LensModel.view` sampling every 2nd row and column, the
   1024-pixel picture the Quilt page keeps (``gui.display_jobs.LENS_SIDE``).
 
-The one-time preparation (:func:`prepare_lens`) is timed too, and every result is checked
+and every view's look-around picture, as the Quilt page makes them once per quilt
+(``gui.display_jobs.lens_views``: before, 48 reference steps). The one-time preparation (:func:`prepare_lens`) is timed too, and every result is checked
 equal to the reference's. Run: ``.venv/bin/python benchmarks/bench_lens.py [--repeat N]``.
 Absolute figures depend on the machine (and on what else runs on it): compare within one
 run.
@@ -75,6 +76,19 @@ def main() -> None:
         print(f"prepared step, {label:<9} median {med:7.3f} s  min {low:7.3f} s")
         _, med, low = timed(lambda m=model: m.view(native, alphas[0]), args.repeat)
         print(f"  (another angle)       median {med:7.3f} s  min {low:7.3f} s")
+    every_view(native, cal, n)
+
+
+def every_view(native, cal, n) -> None:
+    """All n pictures the Quilt page keeps, through display_jobs (prepared lens)."""
+    from hol2lfd_qt.gui import display_jobs
+    from hol2lfd_qt.quilt.lens import _cached_lens
+
+    _cached_lens.cache_clear()  # the preparation counts
+    t0 = time.perf_counter()
+    pictures = [ev.payload[1] for ev in display_jobs.lens_views(native, cal, n)]
+    elapsed = time.perf_counter() - t0
+    print(f"every view's picture ({len(pictures)}, side {display_jobs.LENS_SIDE}): {elapsed:.2f} s")
 
 
 if __name__ == "__main__":

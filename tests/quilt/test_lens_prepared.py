@@ -159,20 +159,26 @@ def test_side_samples_like_the_pages_shrink():
 
 
 def test_memory_stays_within_the_stated_bound():
-    """4 bytes per sample + 4 per sampled pixel + the tables + ≤ 40 bytes per edge
-    sample (the class docstring's figures)."""
+    """The class docstring's figures: 4 bytes per sample, 4 per sampled pixel,
+    (3·cell classes + 1)·2Q·4 bytes of tables, about 28 bytes per edge sample (plus each
+    edge group's small table); and no per-view maps."""
+    from hol2lfd_qt.quilt.lens import search_window
+    from hol2lfd_qt.quilt.native import cell_periods
+
     cal, n = CALIBRATIONS["gen3-portrait"]
+    py, px = cell_periods(cal)
+    window = len(search_window(cal, n))
     for step in (1, 2):
         model = LensModel(cal, n, step=step)
         samples = int(np.prod(model.shape))
-        edge = sum(len(g[0]) for g in model._border)
-        arrays = [model._pre, model._rowcol, model._lut]
-        arrays += [a for g in model._border for a in g]
-        used = sum(a.nbytes for a in arrays)
         assert model._pre.nbytes == 4 * samples
-        assert used <= 4 * samples + 4 * samples / 3 + model._lut.nbytes + 40 * edge + 4096 * len(
-            model._border
-        )
+        assert model._rowcol.nbytes == 4 * samples // 3
+        assert model._lut.nbytes == (3 * py * px + 1) * 2 * model._q * 4
+        edge = sum(len(g[0]) for g in model._border)
+        per_edge = sum(g[0].nbytes + g[1].nbytes + g[4].nbytes for g in model._border)
+        tables = sum(g[2].nbytes + g[3].nbytes for g in model._border)
+        assert per_edge <= 28 * edge
+        assert tables <= 12 * (window + 2) * len(model._border)
         assert edge < 0.2 * samples
 
 
