@@ -16,6 +16,11 @@ lenticule) for its phase offsets to leave no gap wider than one view (``1 / N``)
 rows on the Portrait. In that window the subpixel whose phase is closest to the centre of
 view ``k(α)``'s phase bin is taken. Near the panel edges only the part of the window on the
 panel is searched, so a few edge pixels may show a neighbouring view.
+
+That search depends only on the calibration and the number of views, not on the quilt:
+:func:`prepare_lens` does it once (:class:`LensModel`, lookup tables per colour channel and
+cell class), after which each viewing angle is a lookup and a gather giving exactly the
+picture :func:`virtual_lens_view_reference` computes from scratch.
 """
 
 from __future__ import annotations
