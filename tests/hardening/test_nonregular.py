@@ -18,6 +18,7 @@ import contextlib
 import io
 import os
 import resource
+import shutil
 import signal
 import socket
 import tempfile
@@ -36,6 +37,15 @@ GUARD_S = 20
 KINDS = ["fifo", "dir", "socket", "dev-zero-link", "dev-null-link", "fifo-link", "dir-link"]
 _DIR = Path(tempfile.mkdtemp(prefix="hol2lfd-odd-"))
 _SOCKETS: list[socket.socket] = []
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _close_odd_files():
+    """The bound sockets closed and the odd files' folder removed after this module."""
+    yield
+    while _SOCKETS:
+        _SOCKETS.pop().close()
+    shutil.rmtree(_DIR, ignore_errors=True)
 
 
 def odd_file(kind: str, name: str) -> Path:
