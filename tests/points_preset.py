@@ -1,6 +1,7 @@
-"""The one small recipe the identical-quilt tests share (CLI, batch, direct, window).
+"""The small point holograms the tests share: the identical-quilt recipe (CLI, batch,
+direct, window) and the one-point pair of the render/sweep CLI tests.
 
-A preset of a 128² RGB point hologram whose outer views (±40°) leave the hologram and are
+The recipe is a preset of a 128² RGB point hologram whose outer views (±40°) leave the hologram and are
 skipped, so its 4 × 1 quilt has two black tiles.
 """
 
@@ -69,3 +70,25 @@ width = 168
 height = 56
 """)
     return path
+
+
+def points_pair_args(d, bit_depth: int = 8) -> list[str]:
+    """One point source at ``N``² written as an EXR pair and config in ``d``: the CLI's
+    input flags for them."""
+    h = point_cloud_hologram([PointSource(6e-6, 0, Z)], shape=(N, N), name="pts")
+    real, imag = write_pair(h, d, name="pts")
+    cfg = d / "pts_000.txt"
+    save_config(
+        NRSHConfig(
+            wlen=h.wavelengths,
+            pixel_pitch=(0.4e-6,),
+            zero_pad=True,
+            apod=True,
+            perc_clip=True,
+            perc_value=97,
+            hist_stretch=True,
+            bit_depth=bit_depth,
+        ),
+        cfg,
+    )
+    return ["--real", str(real), "--imag", str(imag), "--config", str(cfg)]

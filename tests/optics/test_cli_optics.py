@@ -4,37 +4,12 @@ import json
 
 import numpy as np
 import pytest
+from tests.points_preset import N, Z, points_pair_args
 
 from hol2lfd_qt.cli import main
 from hol2lfd_qt.io.exr import write_pair
-from hol2lfd_qt.io.nrsh_config import NRSHConfig, save_config
 from hol2lfd_qt.io.png import read_png
-from hol2lfd_qt.synth.points import PointSource, point_cloud_hologram, scaled_distance
-
-N = 128
-Z = scaled_distance(N)
-
-
-def points_pair_args(d, bit_depth: int = 8) -> list[str]:
-    """One point source at ``N``² written as an EXR pair and config in ``d``: the CLI's
-    input flags for them."""
-    h = point_cloud_hologram([PointSource(6e-6, 0, Z)], shape=(N, N), name="pts")
-    real, imag = write_pair(h, d, name="pts")
-    cfg = d / "pts_000.txt"
-    save_config(
-        NRSHConfig(
-            wlen=h.wavelengths,
-            pixel_pitch=(0.4e-6,),
-            zero_pad=True,
-            apod=True,
-            perc_clip=True,
-            perc_value=97,
-            hist_stretch=True,
-            bit_depth=bit_depth,
-        ),
-        cfg,
-    )
-    return ["--real", str(real), "--imag", str(imag), "--config", str(cfg)]
+from hol2lfd_qt.synth.points import PointSource, point_cloud_hologram
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 import pytest
-from tests.optics.test_cli_optics import Z, points_pair_args
+from tests.points_preset import Z, points_pair_args
 
 from hol2lfd_qt.cli import main
 from hol2lfd_qt.io.nrsh_config import NRSHConfig, save_config
