@@ -22,15 +22,18 @@ if TYPE_CHECKING:
     from hol2lfd_qt.io.nrsh_config import NRSHConfig
 
 
-def load_inputs(real, imag, config_path=None, preset=None, data_dir=None):
-    """Read the EXR pair with the config's pitch and wavelengths: ``(hologram, config)``.
+def load_inputs(
+    real, imag, config_path=None, preset=None, data_dir=None, *, variable=None, family=None
+):
+    """Read the hologram with the config's pitch and wavelengths: ``(hologram, config)``.
 
-    The config comes from ``config_path``, else from ``preset``, else NRSH defaults with the
-    BCOM pitch (0.4 µm) and wavelengths. Raises the io errors (HologramFileError,
-    ConfigError) unchanged, so the window can show them.
+    ``real`` and ``imag`` are an EXR pair; ``imag`` None means ``real`` is one hologram
+    file (.mat, .npy/.npz, a BMP family file: app.sources, with ``variable`` and
+    ``family``, else the preset's dataset's). The config comes from ``config_path``, else
+    from ``preset``, else NRSH defaults around the file's (else BCOM's) sampling. Raises the
+    io errors (HologramFileError, ConfigError) unchanged, so the window can show them.
     """
-    from hol2lfd_qt.io.exr import check_pair
-    from hol2lfd_qt.io.nrsh_config import load_config
+    from hol2lfd_qt.io.nrsh_config import NRSHConfig, load_config
 
     preset_cfg = getattr(getattr(preset, "config", None), "path", None)
     if (
@@ -45,17 +48,32 @@ def load_inputs(real, imag, config_path=None, preset=None, data_dir=None):
         cfg = preset.config
     else:
         cfg = None
-    ri, _ = check_pair(real, imag)
     name = None
+    ds = getattr(preset, "dataset", None)
     if preset is not None:
-        p_real, _ = preset.hologram_files(data_dir)
-        if Path(p_real).resolve() == Path(real).resolve():
+        p_first = preset.hologram_files(data_dir)[0]
+        if Path(p_first).resolve() == Path(real).resolve():
             name = preset.hologram_name
-    return load_pair(real, imag, cfg, name=name)  # the one loader the CLI and batch use
+        else:
+            ds = None
+    if imag is not None:
+        from hol2lfd_qt.io.exr import check_pair
+
+        check_pair(real, imag)
+        return load_pair(real, imag, cfg, name=name)  # the one loader the CLI and batch use
+    from hol2lfd_qt.app.sources import load_source
+
+    variable = variable or (ds.variable if ds is not None else "") or None
+    family = family or (ds.family if ds is not None else "") or None
+    holo = load_source(real, variable=variable, family=family, config=cfg, name=name)
+    if cfg is None:
+        cfg = NRSHConfig(wlen=holo.wavelengths, pixel_pitch=holo.pitch, name=holo.name)
+    return holo, cfg
 
 
-def preset_files(preset, data_dir: str | Path | None = None) -> tuple[Path, Path]:
-    """The preset's (real, imag) files, checked to exist.
+def preset_files(preset, data_dir: str | Path | None = None) -> tuple[Path, ...]:
+    """The preset's files, checked to exist: ``(real, imag)`` of an EXR pair, or
+    ``(file,)`` of a single-file dataset (.mat, .npy, BMP).
 
     The files are looked up by the preset (``data_dir``, else ``$HOL2LFD_DATA_DIR``, else
     beside the preset file; a synthetic demo is made on first use).
@@ -65,8 +83,8 @@ def preset_files(preset, data_dir: str | Path | None = None) -> tuple[Path, Path
     HologramFileError
         Naming every missing file and the folder it was looked for in.
     """
-    real, imag = (Path(p) for p in preset.hologram_files(data_dir))
-    missing = [p for p in (real, imag) if not p.exists()]
+    files = tuple(Path(p) for p in preset.hologram_files(data_dir))
+    missing = [p for p in files if not p.exists()]
     if missing:
         names = " and ".join(p.name for p in missing)
         folders = sorted({str(p.parent) for p in missing})
@@ -76,34 +94,43 @@ def preset_files(preset, data_dir: str | Path | None = None) -> tuple[Path, Path
             "or pass --data-dir / set HOL2LFD_DATA_DIR)",
             *missing,
         )
-    return real, imag
+    return files
 
 
 def open_preset(source, data_dir: str | Path | None = None, cancel=None):
-    """Load a preset (a name, a file or a Preset) and find its files: ``(preset, real, imag)``."""
+    """Load a preset (a name, a file or a Preset) and find its files: ``(preset, real,
+    imag)``; ``imag`` is None for a single-file dataset (``real`` is that file)."""
     from hol2lfd_qt.app.presets import load_preset
 
     preset = load_preset(source) if isinstance(source, str | Path) else source
-    real, imag = preset_files(preset, data_dir)
-    check_preset_size(preset, real, imag)
+    files = preset_files(preset, data_dir)
+    real, imag = files[0], (files[1] if len(files) == 2 else None)
+    check_preset_size(preset, real, imag, data_dir)
     return preset, real, imag
 
 
-def check_preset_size(preset, real, imag) -> None:
-    """Refuse a pair whose size is not the preset's dataset's (as ``presets check``
+def check_preset_size(preset, real, imag, data_dir=None) -> None:
+    """Refuse a file whose size is not the preset's dataset's (as ``presets check``
     reports it): its distance and angles are made for that size, so the sweep would fail
     later with an angle message. Raises HologramFileError naming the file."""
-    from hol2lfd_qt.io.exr import check_pair
-
     ds = getattr(preset, "dataset", None)
     if ds is None or not all(isinstance(n, int) for n in (ds.width, ds.height)):
         return  # "unknown": nothing to compare
-    ri, _ = check_pair(real, imag)
-    if (ri.width, ri.height) != (ds.width, ds.height):
+    if imag is not None:
+        from hol2lfd_qt.io.exr import check_pair
+
+        ri, _ = check_pair(real, imag)
+        width, height = ri.width, ri.height
+    else:
+        from hol2lfd_qt.app.sources import recipe_source
+
+        card = recipe_source(preset, data_dir).describe()
+        width, height = card["width"], card["height"]
+    if (width, height) != (ds.width, ds.height):
         raise HologramFileError(
-            f"{Path(real).name} is {ri.width} × {ri.height}, but preset {preset.name} is "
+            f"{Path(real).name} is {width} × {height}, but preset {preset.name} is "
             f"made for {ds.width} × {ds.height} (its distance and angles would not fit): "
-            "choose the preset's own files in the data folder, or load the pair without "
+            "choose the preset's own files in the data folder, or load the file without "
             "a preset",
             Path(real),
         )

@@ -194,11 +194,15 @@ class SessionModel:
         getattr(self.events, name).emit(*args)
 
     # -- inputs ---------------------------------------------------------------------------
-    def set_inputs(self, real=None, imag=None, config=None) -> None:
+    def set_inputs(self, real=None, imag=None, config=None, variable="", family="") -> None:
+        """The files of the hologram loaded: an EXR pair, or one file (``imag`` None) with
+        the variable and family chosen for it."""
         st = self.state
         st.real = Path(real) if real else None
         st.imag = Path(imag) if imag else None
         st.config_path = Path(config) if config else None
+        st.variable = variable or ""
+        st.family = family or ""
 
     def set_preset(self, preset: Preset | None) -> None:
         self.state.preset = preset

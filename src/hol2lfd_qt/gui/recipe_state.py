@@ -1,7 +1,7 @@
 """The session's recipe, part by part, as one evented dataclass (psygnal).
 
 :class:`RecipeState` holds what the window's fields say a run is — the preset chosen, the
-EXR pair and config file, the config, the sweep, the colour and the display model — with
+hologram file(s) (an EXR pair, or one .mat/.npy/BMP file with its variable and family) and config file, the config, the sweep, the colour and the display model — with
 one typed signal per field (``state.events.sweep.connect(cb)``: ``cb(new, old)``), emitted
 only when the value changes. :meth:`RecipeState.recipe` makes of it the
 :class:`~hol2lfd_qt.app.recipe.Recipe` the CLI and batch run (the same rules: a preset's
@@ -43,10 +43,21 @@ class RecipeState:
     real: Path | None = None
     imag: Path | None = None
     config_path: Path | None = None
+    variable: str = ""
+    family: str = ""
     config: NRSHConfig | None = None
     sweep: SweepParams | None = None
     colour: str = "rgb"
     device: str | None = None
+
+    def _files(self) -> dict:
+        """The Recipe fields of the inputs: ``real``/``imag`` of an EXR pair, or
+        ``hologram`` (+ ``variable``/``family`` when chosen) of one hologram file."""
+        if self.real is None or self.imag is not None:
+            return {"real": self.real, "imag": self.imag}
+        out = {"hologram": self.real, "real": None, "imag": None}
+        out.update({k: v for k in ("variable", "family") if (v := getattr(self, k))})
+        return out
 
     def recipe(self, hologram_name: str | None = None) -> Recipe:
         """The Recipe of these parts. With a display model its ``device`` is that model
@@ -54,7 +65,7 @@ class RecipeState:
         loaded (no config or sweep yet)."""
         if self.sweep is None or self.config is None:
             raise ParameterError("load a hologram first (Input page)", field="hologram")
-        files = {"real": self.real, "imag": self.imag}
+        files = self._files()
         if self.preset is not None:
             device = self.device or self.preset.device
             quilt = self.preset.quilt

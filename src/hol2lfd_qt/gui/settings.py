@@ -58,12 +58,17 @@ class Settings:
 
     # -- recent files -------------------------------------------------------------------
     def recent_pairs(self) -> list[dict]:
-        """Recently loaded inputs, newest first: dicts with ``real``, ``imag``, ``config``."""
+        """Recently loaded inputs, newest first: dicts with ``real``, ``imag`` ('' for one
+        hologram file), ``config``."""
         items = self.get("input/recent", [])
-        return [d for d in items if isinstance(d, dict) and d.get("real") and d.get("imag")]
+        return [d for d in items if isinstance(d, dict) and d.get("real") and "imag" in d]
 
     def add_recent_pair(self, real, imag, config=None) -> None:
-        entry = {"real": str(real), "imag": str(imag), "config": str(config) if config else ""}
+        entry = {
+            "real": str(real),
+            "imag": str(imag or ""),
+            "config": str(config) if config else "",
+        }
         items = [
             d
             for d in self.recent_pairs()

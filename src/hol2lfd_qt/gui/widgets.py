@@ -242,6 +242,7 @@ class PathField(QWidget):
         lay.addWidget(self.edit, 1)
         lay.addWidget(self.button)
         self.setAcceptDrops(True)
+        self.drop_sets_text = True  # False: only ``dropped`` is emitted (the owner decides)
         self.button.clicked.connect(self.browse)
         self.edit.editingFinished.connect(lambda: self.changed.emit(self.text()))
         self.edit.returnPressed.connect(self.submitted.emit)
@@ -279,7 +280,7 @@ class PathField(QWidget):
         if not paths:
             return
         event.acceptProposedAction()
-        if len(paths) == 1:
+        if len(paths) == 1 and self.drop_sets_text:
             self.set_text(paths[0])
         self.dropped.emit(paths)
 

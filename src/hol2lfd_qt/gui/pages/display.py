@@ -28,6 +28,7 @@ from PySide6.QtWidgets import (
 from hol2lfd_qt.errors import DeviceError
 from hol2lfd_qt.gui import display_jobs
 from hol2lfd_qt.gui.pages.base import Page
+from hol2lfd_qt.gui.pages.display_live import LiveSwitch
 from hol2lfd_qt.gui.pages.display_parts import CalibrationTable, DeviceList, ShownImages
 from hol2lfd_qt.gui.workers import Job, make_job
 
@@ -140,6 +141,8 @@ class DisplayPage(Page):
         for b in (self.send_button, self.hide_button, self.disconnect_button):
             srow.addWidget(b)
         form.addRow(srow)
+        self.live = LiveSwitch(self)
+        form.addRow("Live:", self.live)
         return box
 
     def _devices_box(self) -> QGroupBox:
@@ -356,6 +359,7 @@ class DisplayPage(Page):
         """Close the connection (a dead one is logged, not raised)."""
         if self.display is None:
             return
+        self.live.stop()  # the session shows on this display
         try:
             self.display.close()
         except Exception as err:  # closing a dead connection: report, carry on

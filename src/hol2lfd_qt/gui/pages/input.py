@@ -1,4 +1,5 @@
-"""Input page: preset, data folder, EXR pair, config, recent files; the dataset card."""
+"""Input page: preset, data folder, the hologram (an EXR pair or one .mat/.npy/BMP file, by
+the dialog or dropped), its variable and family, config, recent files; the dataset card."""
 
 from __future__ import annotations
 
@@ -19,6 +20,17 @@ from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.gui.jobs import load_inputs, open_preset
 from hol2lfd_qt.gui.models import dataset_card, hologram_thumbnail
 from hol2lfd_qt.gui.pages.base import Page
+from hol2lfd_qt.gui.pages.input_source import (
+    HOLOGRAM_FILTER,
+    chooser,
+    config_beside,
+    fill_families,
+    fill_variables,
+    partner,
+    single_file,
+    source_rows,
+    split_pair,
+)
 from hol2lfd_qt.gui.widgets import ComboBox, ImageView, PathField, card_label
 from hol2lfd_qt.gui.workers import Job, make_job
 from hol2lfd_qt.progress import CancelToken
@@ -29,6 +41,9 @@ NO_PRESET = "(no preset)"
 CARD_ROWS = (
     "Preset",
     "Name",
+    "Family",
+    "Format",
+    "Variable",
     "Size",
     "Pitch",
     "Physical size",
@@ -37,45 +52,6 @@ CARD_ROWS = (
     "Config",
     "Files",
 )
-
-
-def partner(path: str) -> str | None:
-    """The other part of an EXR pair named like ``path`` (``…_real.exr`` ↔ ``…_imag.exr``,
-    ``_re``/``_im``) when that file exists, else None."""
-    p = Path(path)
-    for a, b in (("_real", "_imag"), ("_imag", "_real"), ("_re", "_im"), ("_im", "_re")):
-        if p.stem.lower().endswith(a):
-            other = p.with_name(p.stem[: -len(a)] + (b.upper() if p.stem.endswith(a.upper())
-                                                         else b) + p.suffix)  # fmt: skip
-            return str(other) if other.is_file() else None
-    return None
-
-
-def config_beside(real: str) -> str | None:
-    """The NRSH config written beside an EXR pair (``<name>.txt`` for ``<name>_real.exr``,
-    as ``hol2lfd synth`` writes it), when it exists."""
-    p = Path(real)
-    stem = p.stem
-    for tail in ("_real", "_re"):
-        if stem.lower().endswith(tail):
-            stem = stem[: -len(tail)]
-            break
-    cfg = p.with_name(stem + ".txt")
-    return str(cfg) if cfg.is_file() else None
-
-
-def split_pair(paths: list[str]) -> tuple[str | None, str | None]:
-    """Tell the real and the imaginary file apart by name (``_real``/``_imag``, ``re``/``im``)."""
-    real = imag = None
-    for p in paths:
-        stem = Path(p).stem.lower()
-        if stem.endswith(("_imag", "_im", "imag")) or "imag" in stem:
-            imag = p
-        elif stem.endswith(("_real", "_re", "real")) or "real" in stem:
-            real = p
-    if real is None and imag is None and len(paths) == 2:
-        real, imag = sorted(paths)
-    return real, imag
 
 
 class InputPage(Page):
@@ -121,19 +97,32 @@ class InputPage(Page):
         )
         form.addRow("Data folder:", self.data_dir_field)
         self.real_field = PathField(
-            "Real part (EXR)", EXR_FILTER, settings=self.settings, settings_key="exr"
+            "Hologram file", HOLOGRAM_FILTER, settings=self.settings, settings_key="exr"
+        )
+        self.real_field.edit.setPlaceholderText(
+            "an EXR real part, or one .mat / .npy / .npz / BMP hologram file (or drop it here)"
         )
         self.imag_field = PathField(
             "Imaginary part (EXR)", EXR_FILTER, settings=self.settings, settings_key="exr"
         )
+        self.imag_field.edit.setPlaceholderText("only for an EXR pair")
         self.config_field = PathField(
             "NRSH config", CONFIG_FILTER, settings=self.settings, settings_key="config"
         )
         self.config_field.edit.setPlaceholderText(
             "optional: NRSH .txt (else the preset's, else BCOM defaults)"
         )
-        form.addRow("Real part:", self.real_field)
+        form.addRow("Hologram / real part:", self.real_field)
         form.addRow("Imaginary part:", self.imag_field)
+        self.variable_combo = chooser("variable", "The array of the file that holds the hologram")
+        self.variable_combo.setEnabled(False)
+        self.family_combo = chooser("family", "The NRSH dataset family (its loader rules)")
+        fill_families(self.family_combo)
+        choose = QHBoxLayout()
+        choose.addWidget(self.variable_combo, 1)
+        choose.addWidget(QLabel("Family:"))
+        choose.addWidget(self.family_combo, 1)
+        form.addRow("Variable:", choose)
         form.addRow("Config:", self.config_field)
         self.recent_combo = ComboBox()
         self.recent_combo.setObjectName("recent")
@@ -176,9 +165,12 @@ class InputPage(Page):
         self.preset_combo.activated.connect(self._preset_chosen)
         self.recent_combo.activated.connect(self._recent_chosen)
         for f in (self.real_field, self.imag_field):
+            f.drop_sets_text = False  # _dropped fills both fields at once
             f.dropped.connect(self._dropped)
         self.real_field.changed.connect(self._files_changed)
         self.imag_field.changed.connect(self._files_changed)
+        self.variable_combo.activated.connect(self._files_changed)
+        self.family_combo.activated.connect(self._files_changed)
         for f in (self.real_field, self.imag_field, self.config_field):
             f.submitted.connect(self.submit)  # Enter loads (the user guide says so)
         self.data_dir_field.changed.connect(lambda t: self.model.set_data_dir(t or None))
@@ -217,7 +209,8 @@ class InputPage(Page):
         self.recent_combo.addItem("(recent files)" if items else "(none yet)", None)
         for d in items:
             real = Path(d["real"])
-            self.recent_combo.addItem(f"{real.name}  +  {Path(d['imag']).name}  ({real.parent})", d)
+            both = f"{real.name}  +  {Path(d['imag']).name}" if d["imag"] else real.name
+            self.recent_combo.addItem(f"{both}  ({real.parent})", d)
             self.recent_combo.setItemData(
                 self.recent_combo.count() - 1,
                 f"{d['real']}\n{d['imag']}",
@@ -232,12 +225,25 @@ class InputPage(Page):
         self.load()
 
     def _dropped(self, paths: list[str]) -> None:
-        if len(paths) >= 2:
-            real, imag = split_pair(paths)
-            if real:
-                self.real_field.set_text(real)
-            if imag:
-                self.imag_field.set_text(imag)
+        """Files dropped on a field: an EXR pair (in either order, or one half: its partner
+        by name), or one hologram file / folder / set (app.sources.open_dropped)."""
+        if all(p.lower().endswith(".exr") for p in paths) and len(paths) <= 2:
+            real, imag = split_pair(paths) if len(paths) == 2 else (paths[0], None)
+            if len(paths) == 1 and partner(paths[0]) is not None:
+                real, imag = split_pair([paths[0], partner(paths[0])])
+            if real and imag:
+                self.set_files(real, imag)
+            elif len(paths) == 1:
+                self.real_field.set_text(paths[0])  # the imaginary part is still to come
+            return
+        from hol2lfd_qt.app.sources import open_dropped
+
+        try:
+            src = open_dropped(paths)
+        except Hol2LFDError as err:
+            self.report_error("input files", err)
+            return
+        self.set_files(str(src.paths[0]), "")
 
     def _preset_chosen(self, index: int) -> None:
         path = self.preset_combo.itemData(index)
@@ -292,7 +298,7 @@ class InputPage(Page):
             f"{preset.name}: {preset.description}" if preset.description else preset.name
         )
         cfg = preset.config.path
-        self.set_files(str(real), str(imag), str(Path(cfg).resolve()) if cfg else "")
+        self.set_files(str(real), str(imag or ""), str(Path(cfg).resolve()) if cfg else "")
         self.finish("preset", f"{preset.name}: {preset.description or 'files found'}")
         self.load()
 
@@ -303,6 +309,8 @@ class InputPage(Page):
         one: a spurious "differ in size")."""
         self._filling = True
         try:
+            for box in (self.variable_combo, self.family_combo):
+                box.setCurrentIndex(0)
             self.real_field.set_text(real)
             self.imag_field.set_text(imag)
             if config is not None:
@@ -316,7 +324,12 @@ class InputPage(Page):
         says the loaded hologram is not the one named until Load. A pair that checks out
         replaces an earlier error about the files."""
         real, imag = self.real_field.text(), self.imag_field.text()
-        if not (real and imag) or getattr(self, "_filling", False):
+        if getattr(self, "_filling", False):
+            return
+        if single_file(real, imag):
+            self._source_changed(real)
+            return
+        if not (real and imag):
             return
         from hol2lfd_qt.io.exr import check_pair
 
@@ -331,6 +344,8 @@ class InputPage(Page):
         if self.model.status.state == "error" and self.model.status.page == self.key:
             self.finish("input files", f"{Path(real).name} + {Path(imag).name}: "
                         f"{ri.width} × {ri.height}, not loaded yet", log=False)  # fmt: skip
+        for key, text in (("Family", "—"), ("Format", "exr-pair"), ("Variable", "—")):
+            self.card_labels[key].setText(text)
         self._fill_card(
             name=Path(real).stem,
             width=ri.width,
@@ -343,18 +358,55 @@ class InputPage(Page):
             self.thumb.set_image(None)
             self.card_labels["Config"].setText("—")
 
+    def _source_changed(self, path: str) -> None:
+        """One hologram file named: its header's card (family, format, variable, size,
+        the file's sampling) and the variable chooser of its arrays."""
+        from hol2lfd_qt.app.sources import open_source
+
+        try:
+            src = open_source(path, variable=self.variable() or None,
+                              family=self.family() or None)  # fmt: skip
+        except (Hol2LFDError, OSError) as err:
+            self._pair_error = True
+            self.report_error("input files", err)
+            fill_variables(self.variable_combo, None)
+            self._clear_card()
+            return
+        self._pair_error = False
+        card = src.describe()
+        fill_variables(self.variable_combo, card)
+        if self.model.status.state == "error" and self.model.status.page == self.key:
+            self.finish("input files", f"{Path(path).name}: {card['width']} × "
+                        f"{card['height']}, not loaded yet", log=False)  # fmt: skip
+        rows = dict(source_rows(card))
+        for key, lab in self.card_labels.items():
+            if key not in ("Config", "Preset"):
+                lab.setText(rows.get(key, "—"))
+        if self._shows_other_files(path, ""):
+            self.thumb.set_placeholder("not loaded yet: Load hologram")
+            self.thumb.set_image(None)
+            self.card_labels["Config"].setText("—")
+
+    def variable(self) -> str:
+        """The variable chosen ('' = the family's own)."""
+        return self.variable_combo.currentData() or ""
+
+    def family(self) -> str:
+        """The family chosen ('' = from the file's loader rules)."""
+        return self.family_combo.currentData() or ""
+
     def _shows_other_files(self, real: str, imag: str) -> bool:
         m = self.model
-        if m.hologram is None or m.real_path is None or m.imag_path is None:
+        if m.hologram is None or m.real_path is None:
             return True
-        return (Path(real).resolve(), Path(imag).resolve()) != (
-            m.real_path.resolve(),
-            m.imag_path.resolve(),
-        )
+        loaded = (m.real_path.resolve(), m.imag_path.resolve() if m.imag_path else None)
+        return (Path(real).resolve(), Path(imag).resolve() if imag else None) != loaded
 
     def submit(self) -> None:
-        """Enter in a file field: load the pair; with a part still empty, go to it."""
-        for f in (self.real_field, self.imag_field):
+        """Enter in a file field: load the pair (or the one file); with a part still empty,
+        go to it."""
+        one = single_file(self.real_field.text(), self.imag_field.text())
+        for f in (self.real_field,) if one else (self.real_field, self.imag_field):
             if not f.text():
                 f.edit.setFocus()
                 return
@@ -368,7 +420,8 @@ class InputPage(Page):
             self._load_again = named != self._loading_files
             return
         m = self.model
-        loaded = tuple(str(p) if p else None for p in (m.real_path, m.imag_path, m.config_path))
+        loaded = tuple(str(p) if p else "" for p in (m.real_path, m.imag_path))
+        loaded += (str(m.config_path) if m.config_path else None,)
         if m.hologram is not None and named == loaded:
             return  # that pair is what is loaded
         self.load()
@@ -378,23 +431,29 @@ class InputPage(Page):
 
     def load(self) -> None:
         real, imag = self.real_field.text(), self.imag_field.text()
-        if not (real and imag):
-            self.report_error("load", ValueError("choose both the real and the imaginary EXR file"))
+        one = single_file(real, imag)
+        if not (real and (imag or one)):
+            self.report_error(
+                "load", ValueError("choose a hologram file, or both parts of an EXR pair")
+            )
             return
         if self._loading is not None:
             return
         self._leave_preset_for_other_files(real)
         config = self.config_field.text() or None
         self._loading_files = self._named_files()
-        self.begin("load", f"loading {Path(real).name} + {Path(imag).name}…")
+        names = Path(real).name if one else f"{Path(real).name} + {Path(imag).name}"
+        self.begin("load", f"loading {names}…")
         self.load_button.setEnabled(False)
         w = make_job(
             load_inputs,
             real,
-            imag,
+            None if one else imag,
             config,
             self.model.preset,
             self.model.data_dir,
+            variable=self.variable() or None,
+            family=self.family() or None,
             name="load",
         )
         self._loading = self.start_worker(
@@ -408,7 +467,7 @@ class InputPage(Page):
         if preset is None:
             return
         try:
-            p_real, _ = preset.hologram_files(self.model.data_dir)
+            p_real = preset.hologram_files(self.model.data_dir)[0]
         except Hol2LFDError:
             p_real = None
         if p_real is not None and Path(p_real).resolve() == Path(real).resolve():
@@ -438,7 +497,11 @@ class InputPage(Page):
         self._load_done()  # idle again before anyone hears about the new hologram
         holo, cfg = out
         self.model.set_inputs(
-            self.real_field.text(), self.imag_field.text(), self.config_field.text() or None
+            self.real_field.text(),
+            self.imag_field.text() or None,
+            self.config_field.text() or None,
+            variable=self.variable(),
+            family=self.family(),
         )
         self.model.set_hologram(holo, cfg)
         self._show_hologram(holo, cfg)
@@ -463,6 +526,10 @@ class InputPage(Page):
             zero_pad=cfg.zero_pad,
             source="\n".join(str(s) for s in holo.source),
         )
+        kind = getattr(holo, "kind", "complex")
+        self.card_labels["Family"].setText(getattr(holo, "family", "") or "not known")
+        fmt = self.card_labels["Format"].text().split(",")[0]
+        self.card_labels["Format"].setText(f"{fmt}, {kind} samples")
         cfg_text = (
             f"{cfg.name}: {cfg.method}, zero_pad {int(cfg.zero_pad)}, apod "
             f"{int(cfg.apod)}, clip {cfg.perc_value:g} % ({'on' if cfg.perc_clip else 'off'}), "
@@ -481,7 +548,7 @@ class InputPage(Page):
         for key, lab in self.card_labels.items():
             if key in rows:
                 lab.setText(rows[key])
-            elif key not in ("Config", "Preset"):
+            elif key not in ("Config", "Preset", "Family", "Format", "Variable"):
                 lab.setText("—")
 
     def _clear_card(self) -> None:
@@ -491,12 +558,15 @@ class InputPage(Page):
         self.thumb.set_image(None)
 
     def open_files(self) -> None:
-        """Ctrl+O: pick the real part; the imaginary part named like it is taken (else
-        asked for), so the pair always matches."""
+        """Ctrl+O: pick a hologram file, or an EXR real part: the imaginary part named like
+        it is taken (else asked for), so the pair always matches."""
         before = self.real_field.text()
         self.real_field.browse()
         real = self.real_field.text()
         if not real or real == before and self.imag_field.text():
+            return
+        if single_file(real, ""):
+            self.set_files(real, "")  # one hologram file: no second part to ask for
             return
         other = partner(real)
         if other is not None:

@@ -1,0 +1,145 @@
+"""The Input page takes every hologram file (issue 22, item 1), driven as a person does:
+a MATLAB v7.3 file written by hdf5storage (an independent writer) chosen with Ctrl+O and
+by dropping it, its dataset card, its variable chooser, a Run and a Preview on it; a .npy
+file dropped; every preset in the list, the single-file CTC presets loading without a
+traceback."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl
+from PySide6.QtGui import QDropEvent
+from PySide6.QtWidgets import QFileDialog
+
+pytestmark = pytest.mark.gui
+
+WAIT_MS = 60_000
+
+
+@pytest.fixture(scope="module")
+def mat73(tmp_path_factory, pair128):
+    """The 128² scene as a v7.3 .mat (hdf5storage, MATLAB-compatible) with two arrays."""
+    hdf5storage = pytest.importorskip("hdf5storage")
+    from hol2lfd_qt.io.exr import read_pair
+
+    real, imag, cfg = pair128
+    field = read_pair(real, imag).field.astype(np.complex64)
+    path = tmp_path_factory.mktemp("mat") / "scene128.mat"
+    hdf5storage.savemat(
+        str(path),
+        {"H": field, "mask": np.ones((8, 8), np.float32)},
+        format="7.3",
+        matlab_compatible=True,
+    )
+    return path, cfg, field
+
+
+def drop(widget, paths) -> None:
+    mime = QMimeData()
+    mime.setUrls([QUrl.fromLocalFile(str(p)) for p in paths])
+    ev = QDropEvent(
+        QPointF(5, 5),
+        Qt.DropAction.CopyAction,
+        mime,
+        Qt.MouseButton.LeftButton,
+        Qt.KeyboardModifier.NoModifier,
+    )
+    widget.dropEvent(ev)  # the handler Qt calls at the drop (sendEvent needs a drag in flight)
+
+
+def card(page, key) -> str:
+    return page.card_labels[key].text()
+
+
+def test_a_v73_mat_file_by_ctrl_o_shows_its_card_and_runs(qtbot, window, mat73, monkeypatch):
+    path, cfg, field = mat73
+    page = window.pages["input"]
+    monkeypatch.setattr(
+        QFileDialog, "getOpenFileName", staticmethod(lambda *a, **k: (str(path), ""))
+    )
+    qtbot.keyClick(window, Qt.Key.Key_O, Qt.KeyboardModifier.ControlModifier)
+    assert page.real_field.text() == str(path) and page.imag_field.text() == ""
+    assert card(page, "Format").startswith("mat-v7.3")
+    assert card(page, "Variable") == "H"
+    assert card(page, "Size").startswith("128 × 128 px, 3 channel")
+    assert "from the config" in card(page, "Format")  # the file has no pitch
+    # the variable chooser offers the file's arrays
+    items = [page.variable_combo.itemText(i) for i in range(page.variable_combo.count())]
+    assert "H" in items and "mask" in items and page.variable_combo.isEnabled()
+    page.config_field.set_text(str(cfg))
+    qtbot.mouseClick(page.load_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(lambda: window.model.hologram is not None, timeout=WAIT_MS)
+    holo = window.model.hologram
+    assert holo.shape == (128, 128)
+    np.testing.assert_array_equal(holo.field, field)
+    recipe = window.model.recipe()
+    assert recipe.hologram_files() == (path,) and recipe.imag is None
+    # Preview and Run on it
+    prev = window.pages["preview"]
+    with qtbot.waitSignal(prev.rendered, timeout=WAIT_MS):
+        qtbot.keyClick(window, Qt.Key.Key_3, Qt.KeyboardModifier.AltModifier)
+    params, run = window.pages["params"], window.pages["run"]
+    params.cols.setValue(2)
+    params.rows.setValue(1)
+    params.theta_min.setValue(-3)
+    params.theta_max.setValue(3)
+    qtbot.waitUntil(lambda: not params._timer.isActive() and params.ok, timeout=WAIT_MS)
+    with qtbot.waitSignal(run.finished, timeout=WAIT_MS):
+        qtbot.keyClick(window, Qt.Key.Key_R, Qt.KeyboardModifier.ControlModifier)
+    assert window.model.quilt is not None
+    assert window.model.result is not None and len(window.model.result.views) == 2
+
+
+def test_choosing_the_other_variable_reopens_the_file(qtbot, window, mat73):
+    path, _cfg, _ = mat73
+    page = window.pages["input"]
+    drop(page.real_field, [path])
+    assert card(page, "Variable") == "H"
+    i = page.variable_combo.findText("mask")
+    page.variable_combo.setCurrentIndex(i)
+    page.variable_combo.activated.emit(i)  # what a click on the entry emits
+    assert card(page, "Variable") == "mask"
+    assert card(page, "Size").startswith("8 × 8 px")
+
+
+def test_a_dropped_npy_file_and_a_dropped_exr_half(qtbot, window, tmp_path, pair128):
+    real, imag, _cfg = pair128
+    page = window.pages["input"]
+    npy = tmp_path / "field.npy"
+    np.save(npy, np.ones((16, 24), np.complex64))
+    drop(page.imag_field, [npy])
+    assert page.real_field.text() == str(npy) and page.imag_field.text() == ""
+    assert card(page, "Format").startswith("npy")
+    assert card(page, "Size").startswith("24 × 16 px")
+    drop(page.real_field, [imag])  # one half of a pair: the partner is found by name
+    assert (page.real_field.text(), page.imag_field.text()) == (str(real), str(imag))
+    assert card(page, "Format") == "exr-pair"
+    bad = tmp_path / "notes.txt"
+    bad.write_text("x")
+    n = len(window.errors)
+    drop(page.real_field, [bad])
+    assert len(window.errors) == n + 1 and "unsupported file type" in window.status_text()
+
+
+def test_every_preset_is_listed_and_single_file_ctc_presets_load_cleanly(
+    qtbot, window, tmp_path, monkeypatch
+):
+    from hol2lfd_qt.app.presets import list_presets, load_preset
+
+    monkeypatch.delenv("HOL2LFD_PRESETS_DIR")  # the shipped presets
+    page = window.pages["input"]
+    page.refresh_presets()
+    listed = {page.preset_combo.itemText(i) for i in range(page.preset_combo.count())}
+    shipped = list_presets()
+    assert {p.stem for p in shipped} <= listed
+    single = [p for p in shipped if len(load_preset(p).hologram_files(tmp_path)) == 1]
+    assert len(single) >= 19
+    page.data_dir_field.set_text(str(tmp_path))  # an empty data folder
+    for p in single[:3]:
+        n = len(window.errors)
+        page.select_preset(p.stem)
+        qtbot.waitUntil(lambda n=n: len(window.errors) > n, timeout=WAIT_MS)
+        err = window.errors[-1][1]
+        assert "not found in" in str(err) and "\n" not in str(err)
+        assert page.preset_combo.currentText() == "(no preset)"

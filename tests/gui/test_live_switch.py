@@ -1,0 +1,67 @@
+"""The Display page's Live switch (issue 24, item 2), driven as a person does: start the
+mock device, load a hologram, tick "Live", change the sweep several times quickly; the
+quilts arrive on the mock in order (coarse, then full), superseded changes are
+cancelled, the page says which quilt is coarse, and nothing is written to the folders."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+from PySide6.QtCore import Qt
+
+pytestmark = pytest.mark.gui
+
+WAIT_MS = 120_000
+
+
+def test_live_follows_the_sweep_and_cancels_stale_quilts(qtbot, window, pair128, tmp_path):
+    real, imag, cfg = pair128
+    before = sorted(os.listdir(real.parent))
+    os.chdir(tmp_path)  # nothing may appear in the working folder either
+    inp, params, disp = (window.pages[k] for k in ("input", "params", "display"))
+    inp.set_files(str(real), str(imag), str(cfg))
+    qtbot.mouseClick(inp.load_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(lambda: window.model.hologram is not None, timeout=WAIT_MS)
+    window.show_page("display")
+    live = disp.live
+    live.check.click()  # not connected yet: refused, says why
+    assert not live.check.isChecked() and "connect to a display first" in live.label.text()
+    with qtbot.waitSignal(disp.connected, timeout=WAIT_MS):
+        qtbot.mouseClick(disp.mock_button, Qt.MouseButton.LeftButton)
+    params.cols.setValue(8)  # more views than the coarse quilt's 6
+    params.rows.setValue(1)
+    params.theta_min.setValue(-4)
+    params.theta_max.setValue(4)
+    params.validate()  # what its change timer does
+    live.check.click()
+    assert live.on
+    qtbot.waitUntil(lambda: any(e.kind == "full" for e in live.events), timeout=WAIT_MS)
+    first = [e.kind for e in live.events]
+    assert first[0] == "coarse" and first[-1] == "full"
+    assert "coarse" in live.events[0].quilt.note
+    # three changes in a row, as fast as a person dragging a slider
+    for t in (5, 6, 7):
+        params.theta_max.setValue(t)
+        params.validate()
+    qtbot.waitUntil(
+        lambda: live.events[-1].kind == "full" and live.events[-1].change == 4, timeout=WAIT_MS
+    )
+    evs = live.events[len(first) :]
+    changes = [e.change for e in evs]
+    assert changes == sorted(changes)  # in order
+    ends = {c: [e.kind for e in evs if e.change == c][-1] for c in set(changes)}
+    assert ends[4] == "full" and "cancelled" in (ends.get(2), ends.get(3))
+    for c, kinds in ((c, [e.kind for e in evs if e.change == c]) for c in set(changes)):
+        assert kinds in (["coarse", "full"], ["cancelled"], ["coarse", "cancelled"]), (c, kinds)
+    last = live.events[-1]
+    assert last.recipe.sweep.h_range_deg == (-4.0, 7.0)
+    assert last.quilt.note.startswith("full") and "full" in live.label.text()
+    # the mock received every quilt shown: coarse and full ones, the last the full one
+    shown = [e for e in live.events if e.kind in ("coarse", "full")]
+    assert len(disp.mock.shown) >= len(shown)
+    # off, and nothing was written to the hologram's folder or the working folder
+    live.check.click()
+    assert not live.on and live.label.text() == "off"
+    assert sorted(os.listdir(real.parent)) == before
+    assert os.listdir(tmp_path) == [] or set(os.listdir(tmp_path)) <= {"settings", "presets"}
