@@ -11,9 +11,15 @@ from hol2lfd_qt.lgp import discovery
 from hol2lfd_qt.lgp.factory import open_display
 
 
-def open_transport(transport, address, calibration=None):
-    """``(display, info)`` of ``transport`` at ``address`` (closed again if its info fails)."""
-    disp = open_display(transport, address or None, calibration=calibration)
+def open_transport(transport, address, calibration=None, events=None):
+    """``(display, info)`` of ``transport`` at ``address`` (closed again if its info fails);
+    ``events``: a Bridge's event-stream address (the mock's own port)."""
+    if transport == "bridge" and events:
+        from hol2lfd_qt.lgp.bridge import BridgeDisplay
+
+        disp = BridgeDisplay(address, events=events)
+    else:
+        disp = open_display(transport, address or None, calibration=calibration)
     try:
         info = disp.info()
     except BaseException:
@@ -30,6 +36,14 @@ def discover():
 def call(func, *args):
     """``func(*args)`` (a display's show/hide, run off the GUI thread)."""
     return func(*args)
+
+
+def show(display, quilt, layout, progress=None):
+    """``display.show(quilt, layout)``; a Bridge also reports its loading ``progress``
+    and waits for "New Item Playing" naming the cast."""
+    if progress is not None and getattr(display, "events", None) is not None:
+        return display.show(quilt, layout, progress=progress)
+    return display.show(quilt, layout)
 
 
 def native(quilt, layout, calibration):

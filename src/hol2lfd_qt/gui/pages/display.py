@@ -11,7 +11,7 @@ in the GUI thread. See docs/looking_glass.md, "The Display page".
 from __future__ import annotations
 
 import numpy as np
-from PySide6.QtCore import Signal
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
     QBoxLayout,
     QComboBox,
@@ -28,6 +28,7 @@ from PySide6.QtWidgets import (
 from hol2lfd_qt.errors import DeviceError
 from hol2lfd_qt.gui import display_jobs
 from hol2lfd_qt.gui.pages.base import Page
+from hol2lfd_qt.gui.pages.display_bridge import BridgeRelay, shown_text
 from hol2lfd_qt.gui.pages.display_live import LiveSwitch
 from hol2lfd_qt.gui.pages.display_parts import CalibrationTable, DeviceList, ShownImages
 from hol2lfd_qt.gui.workers import Job, make_job
@@ -41,10 +42,11 @@ TRANSPORTS = [
     ("Automatic (first that answers)", "auto", ""),
 ]
 MOCK_LABEL = "Mock device (in-process)"
+MOCK_BRIDGE_LABEL = "Mock Bridge (in-process, with its event stream)"
 #: below this page width the device list goes under the transport box
 NARROW_PX = 1000
 #: The mock's first choice: a real Portrait unit's calibration (not the model template).
-MOCK_UNIT = ("Portrait (a real unit's calibration)", None)
+MOCK_UNIT = ("Looking Glass Portrait (portrait: a real unit's calibration)", None)
 
 
 class DisplayPage(Page):
@@ -79,6 +81,11 @@ class DisplayPage(Page):
         self._sending = None
         self._discovered_cal = None
         self._busy: Job | None = None
+        self.bridge = BridgeRelay(self)
+        self.bridge.displayChanged.connect(self._display_changed)
+        self.bridge.loading.connect(
+            lambda f: self.model.progress("send", f, "Bridge is loading the quilt…", page=self.key)
+        )
         self._wire()
         self._restore(settings.get("display/transport"))
         self._update_enabled()
@@ -117,6 +124,13 @@ class DisplayPage(Page):
 
         for m in models():
             self.model_combo.addItem(f"{m.name} ({m.key})", m.key)
+        # one Portrait entry in the list (issue 26, 7): the real unit's calibration; the
+        # catalogue template stays selectable by a saved setting, not listed twice
+        row = self.model_combo.findData("portrait")
+        if row >= 0:
+            self.model_combo.view().setRowHidden(row, True)
+            item = self.model_combo.model().item(row)
+            item.setFlags(item.flags() & ~Qt.ItemFlag.ItemIsEnabled)  # the keys skip it
         form.addRow("Model:", self.model_combo)
         row = QHBoxLayout()
         self.connect_button = QPushButton("Connect")
@@ -282,6 +296,11 @@ class DisplayPage(Page):
             self.transport.addItem(MOCK_LABEL, ("service", self.mock.address))
             i = self.transport.findText(MOCK_LABEL)
         self.transport.setItemData(i, ("service", self.mock.address))
+        if self.transport.findText(MOCK_BRIDGE_LABEL) < 0:
+            self.transport.insertItem(i + 1, MOCK_BRIDGE_LABEL, ("bridge", ""))
+        self.transport.setItemData(
+            self.transport.findText(MOCK_BRIDGE_LABEL), ("bridge", self.mock_bridge.address)
+        )
         self.transport.setCurrentIndex(i)
         self.address.setText(self.mock.address)
         name = self.mock.model.name if key else "Portrait"
@@ -303,9 +322,10 @@ class DisplayPage(Page):
         self.log("mock device stopped")
         self.mock = self.mock_bridge = None
         self.mock_button.setText("Start mock device")
-        i = self.transport.findText(MOCK_LABEL)
-        if i >= 0:
-            self.transport.removeItem(i)
+        for label in (MOCK_BRIDGE_LABEL, MOCK_LABEL):
+            i = self.transport.findText(label)
+            if i >= 0:
+                self.transport.removeItem(i)
 
     # -- connect ------------------------------------------------------------------------
     def connect_display(self) -> None:
@@ -328,9 +348,10 @@ class DisplayPage(Page):
             except Exception as err:  # shown on the page and in the Log, not swallowed
                 self._failed("connect", err)
             return
-        self._run(
-            display_jobs.open_transport, kind, address, on_result=self._connected, what="connect"
-        )
+        mb = self.mock_bridge
+        events = mb.events_address if mb is not None and address == mb.address else None
+        self._run(display_jobs.open_transport, kind, address, None, events,
+                  on_result=self._connected, what="connect")  # fmt: skip
 
     def _connected(self, out) -> None:
         self.display, self.info = out
@@ -339,6 +360,8 @@ class DisplayPage(Page):
             self.shown.clear()  # what another display showed is not on this one
             self.last_sent = self.native = None
         self._shown_for = (info.model or "", info.address)
+        if self.bridge.attach(self.display):
+            self.log("Bridge event stream: listening (displays plugged in or out, casts shown)")
         self._publish_calibration()
         self.devices.show_devices(info)
         self.model_label.setText(info.summary())
@@ -360,6 +383,7 @@ class DisplayPage(Page):
         if self.display is None:
             return
         self.live.stop()  # the session shows on this display
+        self.bridge.detach()
         try:
             self.display.close()
         except Exception as err:  # closing a dead connection: report, carry on
@@ -397,6 +421,29 @@ class DisplayPage(Page):
         else:  # nothing found is a warning (amber), as the Log says
             self.model.warn("discover", msg, page=self.key)
 
+    def _display_changed(self, connected: bool, name: str) -> None:
+        """Bridge says a display was plugged in or out: ask it again, list what it says."""
+        if self.display is None:
+            return
+        what = "plugged in" if connected else "unplugged"
+        self.log(f"Bridge: display {name + ' ' if name else ''}{what}")
+        if not connected:  # Bridge now answers "no Looking Glass connected"
+            from dataclasses import replace
+
+            self.info = replace(self.info, state="unplugged")
+            self.devices.show_devices(self.info)
+            self.model_label.setText(f"Bridge reports the display {name or ''} unplugged")
+            self.model.warn("display info", f"Bridge: display {name} unplugged", page=self.key)
+            return
+        self._run(display_jobs.call, self.display.info, on_result=self._info_again,
+                  what="display info")  # fmt: skip
+
+    def _info_again(self, info) -> None:
+        self.info = info
+        self.devices.show_devices(info)
+        self.model_label.setText(info.summary())
+        self.finish("display info", f"display {info.state}: {info.name or info.transport}")
+
     # -- send / hide --------------------------------------------------------------------
     def send(self) -> None:
         """Send the session's current quilt (its file when saved, else the array)."""
@@ -420,9 +467,8 @@ class DisplayPage(Page):
             except Exception as err:  # shown on the page and in the Log, not swallowed
                 self._failed("send", err)
             return
-        self._run(
-            display_jobs.call, self.display.show, quilt, layout, on_result=self._sent, what="send"
-        )
+        self._run(display_jobs.show, self.display, quilt, layout, self.bridge.progress,
+                  on_result=self._sent, what="send")  # fmt: skip
 
     def aspect_mismatch(self, layout) -> str | None:
         """:func:`hol2lfd_qt.lgp.models.stretch_warning` for the connected display."""
@@ -436,6 +482,8 @@ class DisplayPage(Page):
         quilt, layout = self._sending
         self.log(f"send: reply {reply!r}"[:300])
         text = f"quilt ({layout.cols} × {layout.rows}) sent to {self.info.transport} {where}"
+        if shown := shown_text(self.display):
+            text += f" — {shown}"
         if self.aspect_mismatch(layout):  # a warning, with the advice (not only in the Log)
             self.model.warn("send", text + " — stretched: made for another aspect; run the "
                             "sweep again for this display (Ctrl+R)", page=self.key)  # fmt: skip
