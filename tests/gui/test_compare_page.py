@@ -232,3 +232,31 @@ def test_a_filled_page_does_not_scroll_sideways_at_800_by_600(page, qtbot, monke
     bar = page.scroll.horizontalScrollBar()
     assert not bar.isVisible(), (page.scroll.widget().minimumSizeHint(), bar.maximum())
     assert page.viewpoint_combo.toolTip() == page.viewpoint_combo.currentText()
+
+
+def test_bd_psnr_and_bd_rate_columns_against_the_first_codec(page, qtbot, monkeypatch, ctc_data):
+    """Issue 25, 9: the metrics table has BD-PSNR and BD-rate columns. The same three
+    files added again as a second codec: its curve is the first codec's, so both deltas
+    are zero (the closed form); the first codec's rows have none."""
+    from hol2lfd_qt.gui.pages.compare_tables import METRIC_COLUMNS
+
+    _pick(page, qtbot, monkeypatch, ctc_data)
+    qtbot.mouseClick(page.add_folder_button, _left())  # the same folder again
+    assert page.decoded.rowCount() == 6
+    for r in range(3, 6):
+        page.decoded.item(r, 2).setText("again")  # typed into the codec cell
+    qtbot.mouseClick(page.compare_button, _left())
+    qtbot.waitUntil(lambda: page.worker is None, timeout=240_000)
+    assert page.result is not None, page.model.status
+    headers = [page.table.horizontalHeaderItem(j).text() for j in range(page.table.columnCount())]
+    assert headers[-2:] == ["BD-PSNR [dB]", "BD-rate [%]"] == [h for h, _ in METRIC_COLUMNS][-2:]
+    codec = headers.index("codec")
+    for r in range(page.table.rowCount()):
+        bd_psnr, bd_rate = (
+            page.table.item(r, j).text() for j in (len(headers) - 2, len(headers) - 1)
+        )
+        if page.table.item(r, codec).text() == "again":
+            assert float(bd_psnr) == pytest.approx(0.0, abs=1e-3)
+            assert float(bd_rate) == pytest.approx(0.0, abs=1e-2)
+        else:
+            assert (bd_psnr, bd_rate) == ("", "")

@@ -22,6 +22,19 @@ def _rate(d, _k) -> str:
     return "" if d.rate_bpp is None else f"{d.rate_bpp:g}"
 
 
+def _bd(key: str, spec: str):
+    """A BD column: the decoded result's codec against the first codec
+    (:func:`hol2lfd_qt.ctc.compare.annotate_bd`); empty for the first codec, without
+    rates, or where the delta is refused."""
+
+    def cell(d, k) -> str:
+        bd = getattr(d, "bd", None)
+        v = bd[key][k] if bd else None
+        return "" if v is None else format(v, spec)
+
+    return cell
+
+
 #: (header, cell text of decoded result ``d`` for colour ``k``); the colour column is
 #: filled by the table itself (the result's colour names)
 METRIC_COLUMNS = (
@@ -34,6 +47,8 @@ METRIC_COLUMNS = (
     ("VIFp", lambda d, k: f"{d.mean['vifp'][k]:.5f}"),
     ("holo SNR [dB]", lambda d, k: f"{d.hologram['snr_hol'][k]:.3f}"),
     ("holo SSIM", lambda d, k: f"{d.hologram['ssim_hol'][k]:.5f}"),
+    ("BD-PSNR [dB]", _bd("psnr_db", "+.3f")),  # vs the first codec
+    ("BD-rate [%]", _bd("rate_percent", "+.2f")),
 )
 
 
