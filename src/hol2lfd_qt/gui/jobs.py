@@ -253,8 +253,20 @@ def batch_jobs(source, data_dir=None, cancel=None):
     return jobs
 
 
+#: what a GUI user does about a job whose views fall outside its hologram (the error's
+#: own text names the command line's flag)
+OUT_OF_BOUNDS_ADVICE = (
+    "some views fall outside the hologram: tick “Skip views outside the hologram” "
+    "below and Run all again, or narrow the preset's angles (Parameters page: “Use the "
+    "largest valid angle”)"
+)
+
+
 def job_result_text(rep, out_dir) -> str:
-    """What the batch table shows for a finished job: its quilt file, or why it failed."""
+    """What the batch table shows for a finished job: its quilt file, or why it failed
+    (told by the error's class, not its text, where the window has its own remedy)."""
+    if rep.state == "failed" and getattr(rep, "error_type", "") == "ApertureOutOfBounds":
+        return OUT_OF_BOUNDS_ADVICE
     if rep.state in ("failed", "cancelled"):
         return rep.reason or rep.state
     files = [o.file if hasattr(o, "file") else o.get("file") for o in rep.outputs]

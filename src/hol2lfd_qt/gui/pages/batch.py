@@ -8,6 +8,7 @@ from pathlib import Path
 from PySide6.QtCore import QUrl, Signal
 from PySide6.QtWidgets import (
     QAbstractItemView,
+    QCheckBox,
     QFileDialog,
     QFormLayout,
     QHBoxLayout,
@@ -118,6 +119,12 @@ class BatchPage(Page):
         self.open_button.setObjectName("batch_open")
         for b in (self.run_button, self.cancel_button, self.open_button):
             brow.addWidget(b)
+        self.skip_box = QCheckBox("Skip views outside the hologram")
+        self.skip_box.setObjectName("batch_skip")
+        self.skip_box.setToolTip(
+            "Render the views that fit and skip the others (each job's sweep, this run only)"
+        )
+        brow.addWidget(self.skip_box)
         brow.addStretch(1)
         return brow
 
@@ -265,6 +272,10 @@ class BatchPage(Page):
         for i in range(len(self.jobs)):
             self.set_job(i, state="queued", fraction=0.0, result="")
         jobs = [j["job"] for j in self.jobs]
+        if self.skip_box.isChecked():
+            from dataclasses import replace
+
+            jobs = [replace(j, sweep=replace(j.sweep, skip_out_of_bounds=True)) for j in jobs]
         self.begin("batch", f"running {len(jobs)} job(s) into {out_dir}…")
         self.worker = self.start_worker(
             make_job(run_batch, jobs, out_dir=out_dir, cancel=CancelToken(), name="batch"),
@@ -319,7 +330,8 @@ class BatchPage(Page):
             self.finish("batch", msg)
         else:
             failed = [j for j in report.jobs if j.state == "failed"]
-            reason = f" ({failed[0].name}: {failed[0].reason})" if failed else ""
+            why = job_result_text(failed[0], report.out_dir) if failed else ""
+            reason = f" ({failed[0].name}: {why})" if failed else ""
             self.report_error("batch", RuntimeError(msg + reason))
 
     def _error(self, err) -> None:

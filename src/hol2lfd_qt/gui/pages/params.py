@@ -473,8 +473,11 @@ class ParamsPage(Page):
         mv = abs(mv) if mv is not None else m
         # the spin boxes show 2 decimals: round towards zero so the shown value still fits
         m, mv = (int(x * 100) / 100 for x in (m, mv))
-        self.theta_min.setValue(max(self.theta_min.value(), -m))
-        self.theta_max.setValue(min(self.theta_max.value(), m))
+        # θ: both ends to ±m (issue 26, 7: not only the end that was out), in the range's
+        # own direction; φ only where it was out (a horizontal-only sweep stays so)
+        sign = -1.0 if self.theta_min.value() > self.theta_max.value() else 1.0
+        self.theta_min.setValue(-sign * m)
+        self.theta_max.setValue(sign * m)
         self.phi_min.setValue(max(self.phi_min.value(), -mv))
         self.phi_max.setValue(min(self.phi_max.value(), mv))
         self.validate()
