@@ -506,6 +506,8 @@ def hologram_thumbnail(hologram, max_size: int = 256) -> tuple[np.ndarray, int]:
     h, w = hologram.shape
     step = max(1, int(np.ceil(max(h, w) / max_size)))
     amp = np.abs(hologram.field[::step, ::step, 0])
+    if amp.dtype == np.bool_ or amp.dtype.kind in "iu":  # a binary (0/1) or integer field
+        amp = amp.astype(np.float32)
     hi = float(np.percentile(amp, 99)) if amp.size else 1.0
     hi = hi if hi > 0 else 1.0
     return np.clip(amp * (255.0 / hi), 0, 255).astype(np.uint8), step

@@ -22,6 +22,7 @@ from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.gui.models import hologram_thumbnail
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.pages.param_fields import CHOICE_LABELS, sweep_fields, widgets_for
+from hol2lfd_qt.gui.pages.param_nrsh13 import NRSH13Box
 from hol2lfd_qt.gui.widgets import ImageView, combo, error_label, set_status
 
 ENGINES = CHOICE_LABELS["engine"]
@@ -108,6 +109,8 @@ class ParamsPage(Page):
         self.fix_button.setObjectName("use_max_angle")
         self.fix_button.setVisible(False)
         left.addWidget(self.fix_button)
+        self.nrsh13 = NRSH13Box()
+        left.addWidget(self.nrsh13)
         left.addStretch(1)
         row.addLayout(self._footprint_column(), 3)
         self._thumb_step = 1
@@ -205,6 +208,7 @@ class ParamsPage(Page):
         self.view.activated.connect(self._view_picked)
         self.model.on("preset", self._preset_changed)
         self.model.on("hologram", self._hologram_changed)
+        self.model.on("hologram", lambda h: self.nrsh13.show_for(h, self.model.config))
         self.model.on("device", self.device_changed)
         self._show_device(self.model.device)
 
