@@ -60,6 +60,16 @@ def test_live_follows_the_sweep_and_cancels_stale_quilts(qtbot, window, pair128,
     # the mock received every quilt shown: coarse and full ones, the last the full one
     shown = [e for e in live.events if e.kind in ("coarse", "full")]
     assert len(disp.mock.shown) >= len(shown)
+    # the fit beside the switch: one more change, its full quilt cropped
+    n = len(live.events)
+    live.fit.setCurrentIndex(live.fit.findData("crop"))
+    qtbot.waitUntil(
+        lambda: live.events[-1].kind == "full" and live.events[-1].change == 5, timeout=WAIT_MS
+    )
+    assert all(e.change == 5 for e in live.events[n:])
+    assert live.events[-1].recipe.quilt.fit == "crop"
+    letterboxed, cropped = live.events[n - 1].quilt.quilt, live.events[-1].quilt.quilt
+    assert letterboxed.shape == cropped.shape and (letterboxed != cropped).any()
     # off, and nothing was written to the hologram's folder or the working folder
     live.check.click()
     assert not live.on and live.label.text() == "off"

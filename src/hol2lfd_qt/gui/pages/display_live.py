@@ -1,5 +1,6 @@
 """The Display page's "Live" switch (issue 24, item 2): while it is on, every change of
-the sweep (z, θ/φ ranges, ψ, view model, colour, the display model) re-renders the quilt
+the sweep (z, θ/φ ranges, ψ, view model, colour, the display model, the fit chosen beside
+the switch) re-renders the quilt
 in the background (:class:`hol2lfd_qt.app.live.LiveSession`) and shows it on the connected
 display — a coarse quilt first (the page says so), then the full one; a newer change
 cancels the one in flight. The session writes nothing to the user's folders (the Bridge
@@ -13,7 +14,7 @@ in order.
 from __future__ import annotations
 
 from PySide6.QtCore import Signal
-from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QWidget
+from PySide6.QtWidgets import QCheckBox, QComboBox, QHBoxLayout, QLabel, QWidget
 
 from hol2lfd_qt.errors import Hol2LFDError
 
@@ -46,9 +47,16 @@ class LiveSwitch(QWidget):
         self.label = QLabel("off")
         self.label.setObjectName("live_status")
         self.label.setWordWrap(True)
+        self.fit = QComboBox()
+        self.fit.setObjectName("live_fit")
+        self.fit.setToolTip("How each view fills its tile in the live quilt")
+        for name in ("letterbox", "crop"):
+            self.fit.addItem(name, name)
         row.addWidget(self.check)
+        row.addWidget(self.fit)
         row.addWidget(self.label, 1)
         self.check.toggled.connect(self._toggled)
+        self.fit.currentIndexChanged.connect(self._changed)
         st = page.model.state.events
         for name in ("sweep", "colour", "device"):
             getattr(st, name).connect(self._changed)
@@ -78,7 +86,7 @@ class LiveSwitch(QWidget):
         recipe = None
         if why is None:
             try:
-                recipe = page.model.recipe()
+                recipe = self.recipe()
             except Hol2LFDError as err:
                 why = str(err)
         if why is not None:
@@ -110,12 +118,19 @@ class LiveSwitch(QWidget):
             self.check.setChecked(False)
             self.check.blockSignals(False)
 
+    def recipe(self):
+        """The session's recipe with the fit chosen here (ParameterError before a load)."""
+        from dataclasses import replace
+
+        r = self.page.model.recipe()
+        return replace(r, quilt=replace(r.quilt, fit=self.fit.currentData()))
+
     # -- changes ----------------------------------------------------------------------
     def _changed(self, *_args) -> None:
         if self.session is None:
             return
         try:
-            recipe = self.page.model.recipe()
+            recipe = self.recipe()
         except Hol2LFDError as err:
             self.label.setText(f"on, waiting: {err}")
             return
