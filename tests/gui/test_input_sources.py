@@ -143,3 +143,64 @@ def test_every_preset_is_listed_and_single_file_ctc_presets_load_cleanly(
         err = window.errors[-1][1]
         assert "not found in" in str(err) and "\n" not in str(err)
         assert page.preset_combo.currentText() == "(no preset)"
+
+
+def _single_file_preset(folder, name, mat, cfg, size):
+    from hol2lfd_qt.synth import scaled_distance
+
+    text = f"""format = 1
+name = "{name}"
+description = "single-file test preset"
+data_dir = "{mat.parent}"
+[dataset]
+name = "{name}"
+file = "{mat.name}"
+variable = "H"
+family = "bcom32"
+width = {size}
+height = {size}
+[config]
+file = "{cfg}"
+[sweep]
+distance_m = {scaled_distance(128)!r}
+h_range_deg = [-3.0, 3.0]
+v_range_deg = [0.0, 0.0]
+cols = 2
+rows = 1
+aperture_deg = 6.0
+view = "perspective"
+engine = "fast"
+[quilt]
+width = 128
+height = 64
+[output]
+name = "{name}"
+views = false
+"""
+    (folder / f"{name}.toml").write_text(text, encoding="utf-8")
+
+
+def test_a_single_file_preset_loads_and_a_wrong_size_one_is_refused(qtbot, mat73, presets_dir):
+    from hol2lfd_qt.gui.main_window import MainWindow
+
+    path, cfg, field = mat73
+    _single_file_preset(presets_dir, "matpreset", path, cfg, 128)
+    _single_file_preset(presets_dir, "matwrong", path, cfg, 256)
+    win = MainWindow()  # after the presets are written: its list holds them
+    qtbot.addWidget(win)
+    win.show()
+    page = win.pages["input"]
+    page.select_preset("matpreset")
+    qtbot.waitUntil(lambda: win.model.hologram is not None, timeout=WAIT_MS)
+    assert win.model.hologram.shape == (128, 128) and win.model.hologram.family == "bcom32"
+    np.testing.assert_array_equal(win.model.hologram.field, field)
+    assert page.real_field.text() == str(path) and page.imag_field.text() == ""
+    assert win.model.recipe().hologram_files() == (path,)
+    assert card(page, "Variable") == "H"
+    n = len(win.errors)
+    page.select_preset("matwrong")
+    qtbot.waitUntil(lambda: len(win.errors) > n, timeout=WAIT_MS)
+    msg = str(win.errors[-1][1])
+    assert "is 128 × 128, but preset matwrong is made for 256 × 256" in msg and "\n" not in msg
+    assert page.preset_combo.currentText() == "matpreset"  # the refused one changed nothing
+    win.close()

@@ -24,7 +24,13 @@ def load_family(qtbot, window, tmp_path, family):
     qtbot.mouseClick(page.load_button, Qt.MouseButton.LeftButton)
     qtbot.waitUntil(lambda: window.model.hologram is not None, timeout=WAIT_MS)
     window.show_page("params")
-    return window.pages["params"].nrsh13.labels
+    params = window.pages["params"]
+    params.distance.setValue(made["distance_m"] * 1e3)  # the family's own distance (mm)
+    params.aperture.setValue(1.0)
+    params.theta_min.setValue(-1)
+    params.theta_max.setValue(1)
+    params.validate()
+    return params.nrsh13.labels
 
 
 def test_wut_display_set_shows_the_dc_filter_and_the_reference_engine(qtbot, window, tmp_path):
@@ -43,6 +49,11 @@ def test_binary_mat_shows_the_pre_filter(qtbot, window, tmp_path):
     assert rows["Binary pre-filter"].text() == "on (offaxisfilter h)"
     assert rows["DC filter"].text() == "not used"
     assert rows["Engine"].text().startswith("any (the BCOM path")
+    # the binary (bool) hologram previews: the views show it, no traceback
+    prev = window.pages["preview"]
+    with qtbot.waitSignal(prev.rendered, timeout=WAIT_MS):
+        qtbot.keyClick(window, Qt.Key.Key_3, Qt.KeyboardModifier.AltModifier)
+    assert window.model.hologram.kind == "binary" and not window.errors
 
 
 def test_a_bcom_pair_uses_none(qtbot, window, pair128):
