@@ -64,6 +64,14 @@ def test_bridge_events_on_the_display_page(qtbot, window, pair128):
     assert disp.display.shown.fields["playlist_name"] in window.status_text()
     qtbot.waitUntil(lambda: bool(fractions), timeout=WAIT_MS)
     assert all(0.0 <= f <= 1.0 for f in fractions)
+    # a Bridge that never says "New Item Playing": one line, after its timeout
+    disp.mock_bridge.silence.add("New Item Playing")
+    n = len(window.errors)
+    qtbot.mouseClick(disp.send_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(lambda: len(window.errors) > n, timeout=WAIT_MS)
+    msg = str(window.errors[-1][1])
+    assert "reported no 'New Item Playing'" in msg and "\n" not in msg
+    assert "New Item Playing" in window.status_text()
 
 
 def test_one_portrait_entry_in_the_model_list(qtbot, window):
