@@ -101,6 +101,22 @@ def test_choosing_the_other_variable_reopens_the_file(qtbot, window, mat73):
     page.variable_combo.activated.emit(i)  # what a click on the entry emits
     assert card(page, "Variable") == "mask"
     assert card(page, "Size").startswith("8 × 8 px")
+    # the family chooser overrides the loader rules' tag
+    assert card(page, "Family") != "interfere"
+    j = page.family_combo.findData("interfere")
+    page.family_combo.setCurrentIndex(j)
+    page.family_combo.activated.emit(j)
+    assert card(page, "Family") == "interfere"
+    # … and the hologram loaded with it carries that tag and that variable
+    page.config_field.set_text("")  # no config: 1 channel, 1 wavelength (the scene's has 3)
+    qtbot.mouseClick(page.load_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(
+        lambda: window.model.hologram is not None or bool(window.errors), timeout=WAIT_MS
+    )
+    assert not window.errors, window.errors
+    assert window.model.hologram.family == "interfere" and window.model.hologram.shape == (8, 8)
+    r = window.model.recipe()
+    assert (r.variable, r.family) == ("mask", "interfere")
 
 
 def test_a_dropped_npy_file_and_a_dropped_exr_half(qtbot, window, tmp_path, pair128):
