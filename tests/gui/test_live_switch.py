@@ -75,3 +75,27 @@ def test_live_follows_the_sweep_and_cancels_stale_quilts(qtbot, window, pair128,
     assert not live.on and live.label.text() == "off"
     assert sorted(os.listdir(real.parent)) == before
     assert os.listdir(tmp_path) == [] or set(os.listdir(tmp_path)) <= {"settings", "presets"}
+
+
+def test_the_preview_slider_names_the_tile_the_display_shows(qtbot, window, pair128):
+    """Issue 24, 2: the Preview slider's view and the display agree on which view is which:
+    at each sweep angle θ_i the Preview page names quilt tile i (the tile the quilt, live
+    or run, puts the view of θ_i in)."""
+    real, imag, cfg = pair128
+    inp, params, prev = (window.pages[k] for k in ("input", "params", "preview"))
+    inp.set_files(str(real), str(imag), str(cfg))
+    qtbot.mouseClick(inp.load_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(lambda: window.model.hologram is not None, timeout=WAIT_MS)
+    params.cols.setValue(8)
+    params.rows.setValue(1)
+    params.theta_min.setValue(-4)
+    params.theta_max.setValue(4)
+    params.validate()
+    window.show_page("preview")
+    angles = window.model.recipe().sweep.angles_deg()
+    assert len(angles) == 8
+    for i, (theta, _phi) in enumerate(angles):
+        prev.slider.setFocus()
+        prev.slider.setValue(round(theta * 10))  # what the arrow keys reach (0.1° steps)
+        assert prev.tile() == i
+        assert prev.angle_label.text().endswith(f"quilt tile {i}")

@@ -25,6 +25,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.gui.jobs import PreviewSession, autofocus_range, run_autofocus
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.widgets import FocusPlot, ImageView, card_label
@@ -179,9 +180,22 @@ class PreviewPage(Page):
         self.slider.setValue(int(round(theta_deg * STEPS_PER_DEG)))
         self.request(coarse=False)
 
+    def tile(self) -> int | None:
+        """The quilt tile (0 = the first view) whose view the slider shows: the tile the
+        display (and the Display page's Live quilt) shows it in; None before a load."""
+        try:
+            recipe = self.model.recipe()
+        except Hol2LFDError:
+            return None
+        from hol2lfd_qt.app.live_render import tile_for_angle
+
+        return tile_for_angle(recipe, self.angle_deg()[0])
+
     def _show_angle(self) -> None:
         t, ph = self.angle_deg()
-        self.angle_label.setText(f"{t:.1f}°" + (f", φ {ph:.1f}°" if ph else ""))
+        k = self.tile()
+        where = f" · quilt tile {k}" if k is not None else ""
+        self.angle_label.setText(f"{t:.1f}°" + (f", φ {ph:.1f}°" if ph else "") + where)
 
     def _slider_moved(self, _v: int) -> None:
         self._show_angle()
