@@ -38,7 +38,7 @@ class LiveSwitch(QWidget):
         self.events: list = []  # what this switch received (the page's history of it)
         row = QHBoxLayout(self)
         row.setContentsMargins(0, 0, 0, 0)
-        self.check = QCheckBox("Live")
+        self.check = QCheckBox("re-render at every change")
         self.check.setObjectName("live")
         self.check.setToolTip(
             "Re-render the quilt and show it on the display at every change of the sweep "
