@@ -14,6 +14,17 @@ pytestmark = pytest.mark.gui
 WAIT_MS = 120_000
 
 
+def file_names(obj):
+    """Every string in the mock Bridge's recorded calls that names a .png file."""
+    if isinstance(obj, str):
+        return [obj.removeprefix("file://")] if obj.endswith(".png") else []
+    if isinstance(obj, dict):
+        obj = list(obj.values())
+    if isinstance(obj, list | tuple):
+        return [p for x in obj for p in file_names(x)]
+    return []
+
+
 def devices_text(disp) -> str:
     tree = disp.devices
     return " | ".join(
@@ -64,6 +75,19 @@ def test_bridge_events_on_the_display_page(qtbot, window, pair128):
     assert disp.display.shown.fields["playlist_name"] in window.status_text()
     qtbot.waitUntil(lambda: bool(fractions), timeout=WAIT_MS)
     assert all(0.0 <= f <= 1.0 for f in fractions)
+    # Live over the Bridge: its quilts are temporary files, removed once the next is shown
+    # and on close; none lands beside the hologram
+    import os
+
+    before = sorted(os.listdir(real.parent))
+    disp.live.check.click()
+    qtbot.waitUntil(lambda: any(e.kind == "full" for e in disp.live.events), timeout=WAIT_MS)
+    assert [e.kind for e in disp.live.events][0] in ("coarse", "full")
+    disp.live.check.click()
+    assert not disp.live.on
+    assert sorted(os.listdir(real.parent)) == before
+    casts = [p for p in file_names(disp.mock_bridge.calls) if "hol2lfd-live" in p]
+    assert casts and not any(os.path.exists(p) for p in casts)  # temporary, removed
     # a Bridge that never says "New Item Playing": one line, after its timeout
     disp.mock_bridge.silence.add("New Item Playing")
     n = len(window.errors)
