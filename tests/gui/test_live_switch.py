@@ -15,10 +15,12 @@ pytestmark = pytest.mark.gui
 WAIT_MS = 120_000
 
 
-def test_live_follows_the_sweep_and_cancels_stale_quilts(qtbot, window, pair128, tmp_path):
+def test_live_follows_the_sweep_and_cancels_stale_quilts(
+    qtbot, window, pair128, tmp_path, monkeypatch
+):
     real, imag, cfg = pair128
     before = sorted(os.listdir(real.parent))
-    os.chdir(tmp_path)  # nothing may appear in the working folder either
+    monkeypatch.chdir(tmp_path)  # nothing may appear in the working folder either
     inp, params, disp = (window.pages[k] for k in ("input", "params", "display"))
     inp.set_files(str(real), str(imag), str(cfg))
     qtbot.mouseClick(inp.load_button, Qt.MouseButton.LeftButton)
@@ -74,7 +76,7 @@ def test_live_follows_the_sweep_and_cancels_stale_quilts(qtbot, window, pair128,
     live.check.click()
     assert not live.on and live.label.text() == "off"
     assert sorted(os.listdir(real.parent)) == before
-    assert os.listdir(tmp_path) == [] or set(os.listdir(tmp_path)) <= {"settings", "presets"}
+    assert set(os.listdir(tmp_path)) <= {"settings", "presets"}  # the fixtures' own
 
 
 def test_the_preview_slider_names_the_tile_the_display_shows(qtbot, window, pair128):
