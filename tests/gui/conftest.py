@@ -164,3 +164,27 @@ class AfterCancel:
 def after_cancel():
     """An :class:`AfterCancel` counter (monkeypatch its ``wrap`` over a page's function)."""
     return AfterCancel()
+
+
+def drop_paths(widget, paths) -> None:
+    """Drop ``paths`` (local files) on ``widget``: the handler Qt calls at the drop
+    (``QApplication.sendEvent`` needs a drag in flight)."""
+    from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl
+    from PySide6.QtGui import QDropEvent
+
+    mime = QMimeData()
+    mime.setUrls([QUrl.fromLocalFile(str(p)) for p in paths])
+    ev = QDropEvent(
+        QPointF(5, 5),
+        Qt.DropAction.CopyAction,
+        mime,
+        Qt.MouseButton.LeftButton,
+        Qt.KeyboardModifier.NoModifier,
+    )
+    widget.dropEvent(ev)
+
+
+@pytest.fixture
+def drop():
+    """``drop(widget, paths)``: files dropped on a widget, as a person drags them there."""
+    return drop_paths

@@ -8,8 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl
-from PySide6.QtGui import QDropEvent
+from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QFileDialog
 
 pytestmark = pytest.mark.gui
@@ -33,19 +32,6 @@ def mat73(tmp_path_factory, pair128):
         matlab_compatible=True,
     )
     return path, cfg, field
-
-
-def drop(widget, paths) -> None:
-    mime = QMimeData()
-    mime.setUrls([QUrl.fromLocalFile(str(p)) for p in paths])
-    ev = QDropEvent(
-        QPointF(5, 5),
-        Qt.DropAction.CopyAction,
-        mime,
-        Qt.MouseButton.LeftButton,
-        Qt.KeyboardModifier.NoModifier,
-    )
-    widget.dropEvent(ev)  # the handler Qt calls at the drop (sendEvent needs a drag in flight)
 
 
 def card(page, key) -> str:
@@ -91,7 +77,7 @@ def test_a_v73_mat_file_by_ctrl_o_shows_its_card_and_runs(qtbot, window, mat73, 
     assert window.model.result is not None and len(window.model.result.views) == 2
 
 
-def test_choosing_the_other_variable_reopens_the_file(qtbot, window, mat73):
+def test_choosing_the_other_variable_reopens_the_file(qtbot, window, mat73, drop):
     path, _cfg, _ = mat73
     page = window.pages["input"]
     drop(page.real_field, [path])
@@ -119,7 +105,7 @@ def test_choosing_the_other_variable_reopens_the_file(qtbot, window, mat73):
     assert (r.variable, r.family) == ("mask", "interfere")
 
 
-def test_a_dropped_npy_file_and_a_dropped_exr_half(qtbot, window, tmp_path, pair128):
+def test_a_dropped_npy_file_and_a_dropped_exr_half(qtbot, window, tmp_path, pair128, drop):
     real, imag, _cfg = pair128
     page = window.pages["input"]
     npy = tmp_path / "field.npy"

@@ -7,14 +7,13 @@ from __future__ import annotations
 
 import pytest
 from PySide6.QtCore import Qt
-from tests.gui.test_input_sources import drop
 
 pytestmark = pytest.mark.gui
 
 WAIT_MS = 60_000
 
 
-def load_family(qtbot, window, tmp_path, family):
+def load_family(qtbot, window, tmp_path, family, drop):
     from hol2lfd_qt.app.sources import write_family
 
     made = write_family(family, tmp_path / family, size=64)
@@ -33,8 +32,10 @@ def load_family(qtbot, window, tmp_path, family):
     return params.nrsh13.labels
 
 
-def test_wut_display_set_shows_the_dc_filter_and_the_reference_engine(qtbot, window, tmp_path):
-    rows = load_family(qtbot, window, tmp_path, "wut")
+def test_wut_display_set_shows_the_dc_filter_and_the_reference_engine(
+    qtbot, window, tmp_path, drop
+):
+    rows = load_family(qtbot, window, tmp_path, "wut", drop)
     assert window.model.hologram.family == "wut_disp"
     assert rows["DC filter"].text() == "wut, size 0.5"
     assert rows["Colour alignment"].text().startswith("shift_yx_r (0, 0) m")
@@ -44,8 +45,8 @@ def test_wut_display_set_shows_the_dc_filter_and_the_reference_engine(qtbot, win
         assert "not the sweep's" in rows[name].text()
 
 
-def test_binary_mat_shows_the_pre_filter(qtbot, window, tmp_path):
-    rows = load_family(qtbot, window, tmp_path, "binary")
+def test_binary_mat_shows_the_pre_filter(qtbot, window, tmp_path, drop):
+    rows = load_family(qtbot, window, tmp_path, "binary", drop)
     assert rows["Binary pre-filter"].text() == "on (offaxisfilter h)"
     assert rows["DC filter"].text() == "not used"
     assert rows["Engine"].text().startswith("any (the BCOM path")
