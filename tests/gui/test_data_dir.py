@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import pytest
 from PySide6.QtCore import Qt
-from tests.gui.test_main_window import WAIT_MS, load_ok, type_path
+from tests.gui.helpers import WAIT_MS, load_ok, type_path
 
 pytestmark = pytest.mark.gui
 

@@ -12,7 +12,7 @@ import re
 import numpy as np
 import pytest
 from PySide6.QtCore import Qt
-from tests.gui.test_main_window import WAIT_MS, load_ok, wait_valid
+from tests.gui.helpers import WAIT_MS, load_ok, wait_valid
 
 pytestmark = pytest.mark.gui
 
@@ -153,7 +153,7 @@ def test_the_model_and_the_persons_own_views_survive_a_restart(qtbot, pair128):
 
 
 def test_the_sht_quilt_follows_the_display_model(qtbot, window):
-    from tests.gui.test_sht_page import run_job, wait_plan
+    from tests.gui.helpers import run_job, wait_plan
 
     from hol2lfd_qt.gui.models import quilt_layout
 
@@ -181,8 +181,7 @@ def test_the_sht_quilt_follows_the_display_model(qtbot, window):
 def test_a_quilt_for_another_panel_is_sent_with_a_warning(qtbot, window, pair128):
     """A quilt made for the Portrait (aspect 0.75) sent to a Go (0.5625) is stretched:
     the person is told, and told how to make the right one."""
-    from tests.gui.test_main_window import set_sweep
-    from tests.gui.test_results_kept import run_sweep
+    from tests.gui.helpers import run_sweep, set_sweep
 
     load_ok(qtbot, window, pair128)
     set_sweep(qtbot, window, cols=2, rows=1, theta=5)

@@ -9,50 +9,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from PySide6.QtCore import Qt, QTimer
+from tests.gui.helpers import WAIT_MS, load_ok, load_pair, set_sweep, wait_valid
 
 pytestmark = pytest.mark.gui
-
-WAIT_MS = 60_000  # generous: the machine is shared
-
-
-def type_path(qtbot, field, path) -> None:
-    field.edit.clear()
-    qtbot.keyClicks(field.edit, str(path))
-    qtbot.keyClick(field.edit, Qt.Key.Key_Return)
-
-
-def load_pair(qtbot, win, real, imag, cfg=None) -> None:
-    page = win.pages["input"]
-    type_path(qtbot, page.real_field, real)
-    type_path(qtbot, page.imag_field, imag)
-    if cfg is not None:
-        type_path(qtbot, page.config_field, cfg)
-    qtbot.mouseClick(page.load_button, Qt.MouseButton.LeftButton)
-
-
-def load_ok(qtbot, win, pair) -> None:
-    load_pair(qtbot, win, *pair)
-    page = win.pages["input"]  # Enter loads too: wait until the last of the loads is done
-    qtbot.waitUntil(
-        lambda: win.model.hologram is not None and page._loading is None and not page._load_again,
-        timeout=WAIT_MS,
-    )
-
-
-def wait_valid(qtbot, win, expected: bool) -> None:
-    params = win.pages["params"]
-    qtbot.waitUntil(lambda: not params._timer.isActive(), timeout=WAIT_MS)
-    qtbot.waitUntil(lambda: params.ok is expected, timeout=WAIT_MS)
-
-
-def set_sweep(qtbot, win, *, cols, rows, theta=None, engine="reference") -> None:
-    p = win.pages["params"]
-    p.cols.setValue(cols)
-    p.rows.setValue(rows)
-    if theta is not None:
-        p.theta_min.setValue(-theta)
-        p.theta_max.setValue(theta)
-    p.engine.setCurrentIndex(p.engine.findData(engine))
 
 
 # -- input --------------------------------------------------------------------------------

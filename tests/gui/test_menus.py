@@ -138,7 +138,7 @@ def test_every_button_of_every_page(qtbot, window, no_dialogs, key):
 def test_every_button_with_a_hologram_and_a_quilt(qtbot, window, no_dialogs, pair128):
     """The same after loading a hologram and making a quilt, when most buttons are enabled."""
     from PySide6.QtWidgets import QAbstractButton, QTabBar
-    from tests.gui.test_main_window import load_ok, set_sweep, wait_valid
+    from tests.gui.helpers import load_ok, set_sweep, wait_valid
 
     load_ok(qtbot, window, pair128)
     set_sweep(qtbot, window, cols=2, rows=1, theta=5)

@@ -10,18 +10,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from PySide6.QtCore import Qt
-from tests.gui.test_main_window import WAIT_MS, load_ok, set_sweep, wait_valid
-from tests.gui.test_sht_page import run_job, use_points_csv, wait_plan
+from tests.gui.helpers import (
+    WAIT_MS,
+    load_ok,
+    run_job,
+    run_sweep,
+    set_sweep,
+    use_points_csv,
+    wait_plan,
+    wait_valid,
+)
 
 pytestmark = pytest.mark.gui
-
-
-def run_sweep(qtbot, win) -> str:
-    run = win.pages["run"]
-    win.show_page("run")
-    with qtbot.waitSignal(run.finished, timeout=WAIT_MS) as fin:
-        qtbot.mouseClick(run.run_button, Qt.MouseButton.LeftButton)
-    return fin.args[0]
 
 
 def test_cancelled_second_run_keeps_the_first_quilt(qtbot, window, pair128):

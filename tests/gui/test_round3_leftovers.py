@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 from PySide6.QtCore import Qt
-from tests.gui.test_main_window import WAIT_MS, load_ok, wait_valid
+from tests.gui.helpers import WAIT_MS, load_ok, wait_valid
 
 pytestmark = pytest.mark.gui
 

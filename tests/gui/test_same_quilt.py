@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from PySide6.QtCore import Qt
-from tests.gui.test_main_window import WAIT_MS, type_path
+from tests.gui.helpers import WAIT_MS, type_path
 from tests.points_preset import QUILT, write_points_preset
 
 from hol2lfd_qt.cli import main

@@ -7,8 +7,7 @@ import json
 
 import pytest
 from PySide6.QtWidgets import QMessageBox
-from tests.gui.test_main_window import WAIT_MS, load_ok, set_sweep, wait_valid
-from tests.gui.test_results_kept import run_sweep
+from tests.gui.helpers import WAIT_MS, load_ok, run_sweep, set_sweep, wait_valid
 
 pytestmark = pytest.mark.gui
 

@@ -13,13 +13,11 @@ import math
 import numpy as np
 import pytest
 from PySide6.QtCore import Qt
+from tests.gui.helpers import POINTS_UM, WAIT_MS, click, run_job, use_points_csv, wait_plan
 
 pytestmark = pytest.mark.gui
 
-WAIT_MS = 60_000  # generous: the machine is shared
 LAMBDA = 0.5e-6
-#: behind (+y, z < 0), at the centre, in front (−y, z > 0); a = 1.60 µm, k·a = 20.1
-POINTS_UM = np.array([[0.6, 1.1, -1.0], [0.0, 0.0, 0.0], [-0.6, -1.1, 1.0]])
 
 
 @pytest.fixture
@@ -28,38 +26,6 @@ def sht(qtbot, window):
     window.show_page("sht")
     wait_plan(qtbot, page)
     return page
-
-
-def wait_plan(qtbot, page) -> None:
-    qtbot.waitUntil(
-        lambda: not page._timer.isActive() and page._obj_worker is None, timeout=WAIT_MS
-    )
-    qtbot.waitUntil(lambda: page.current_plan is not None or bool(page.plan_error), timeout=WAIT_MS)
-
-
-def click(qtbot, button) -> None:
-    assert button.isEnabled(), button.objectName()
-    qtbot.mouseClick(button, Qt.MouseButton.LeftButton)
-
-
-def run_job(qtbot, page, button, job: str) -> str:
-    with qtbot.waitSignal(
-        page.finished, timeout=WAIT_MS, check_params_cb=lambda j, _o: j == job
-    ) as blocker:
-        click(qtbot, button)
-    return blocker.args[1]
-
-
-def use_points_csv(qtbot, page, tmp_path, points_um=POINTS_UM):
-    path = tmp_path / "points.csv"
-    rows = ["x,y,z,amplitude"] + [
-        f"{float(x) * 1e-6!r},{float(y) * 1e-6!r},{float(z) * 1e-6!r},1.0" for x, y, z in points_um
-    ]
-    path.write_text("\n".join(rows) + "\n", encoding="utf-8")
-    page.source.setCurrentIndex(page.source.findData("csv"))
-    page.csv_field.set_text(str(path))
-    wait_plan(qtbot, page)
-    return path
 
 
 def rule(ka: float) -> int:

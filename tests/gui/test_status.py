@@ -14,7 +14,7 @@ import re
 
 import pytest
 from PySide6.QtCore import Qt
-from tests.gui.test_main_window import WAIT_MS, load_ok, set_sweep, type_path, wait_valid
+from tests.gui.helpers import WAIT_MS, load_ok, set_sweep, type_path, wait_valid
 
 pytestmark = pytest.mark.gui
 

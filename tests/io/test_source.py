@@ -4,11 +4,11 @@ numpy for .npy/.npz), with the families' own variable names and NRSH's loader ru
 
 from __future__ import annotations
 
-import hdf5storage
 import numpy as np
 import pytest
 import scipy.io
 from PIL import Image
+from tests.io.mat_cases import MAT_CASES, cfield, mat_value, save73
 
 from hol2lfd_qt.errors import HologramFileError, ParameterError
 from hol2lfd_qt.hologram import Hologram
@@ -17,59 +17,12 @@ from hol2lfd_qt.io.nrsh_config import NRSHConfig
 from hol2lfd_qt.io.source import open_source
 
 
-def _cfield(shape, seed=0):
-    rng = np.random.default_rng(seed)
-    return rng.normal(size=shape) + 1j * rng.normal(size=shape)
-
-
-def _save73(path, data):
-    hdf5storage.savemat(str(path), data, format="7.3", matlab_compatible=True)
-
-
-# one case per database layout: (writer, file name, variables, expected variable, family)
-MAT_CASES = [
-    ("73", "Dice8K4K.mat", {"data": "c3"}, "data", "bcom32"),
-    ("73", "DeepDices2K_bin.mat", {"Hbin": "b"}, "Hbin", "bcom32_bin"),
-    ("73", "CGH_Biplane16k_rgb.mat", {"CGH": "cgh"}, "CGH.Hol", "interfere"),
-    ("5", "HolD8K_earth32.mat", {"Hol": "c1"}, "Hol", "interfere"),
-    ("5", "BallColor.mat", {"H": "c3"}, "H", "interfere"),
-    ("73", "interfere_bin.mat", {"Hbin": "b", "CGH": "cgh"}, "Hbin", "interfere_bin"),
-    ("73", "DeepChess.mat", {"cghF": "c1", "pp": 3.45e-6, "wlen": 532e-9}, "cghF", "interfere4"),
-    ("5", "opt_Sphere.mat", {"dh": "c1"}, "dh", "interfere4"),
-    ("73", "cgh_ball_bin.mat", {"Hbin": "b", "cghF": "c1"}, "Hbin", "interfere4_bin"),
-    (
-        "73",
-        "Astronaut_Hol_v2.mat",
-        {"u1": "c1", "pitch": 2.2e-6, "lambda": 632.8e-9},
-        "u1",
-        "emergimg",
-    ),
-    ("5", "horse_bin.mat", {"Hbin": "b", "u1": "c1"}, "Hbin", "emergimg_bin"),
-    ("73", "opt_Warsaw_Lowiczanka_Doll.mat", {"dh": "r3"}, "dh", "wut_disp_on_axis"),
-    ("5", "opt_Warsaw_Mermaid.mat", {"dh": "r1"}, "dh", "wut_disp_on_axis"),
-    ("73", "opt_Warsaw_Mermaid_bin.mat", {"Hbin": "b"}, "Hbin", "wut_disp_on_axis_bin"),
-]
-
-
-def _value(spec, shape=(6, 8)):
-    if not isinstance(spec, str):
-        return np.array(spec)
-    if spec == "cgh":
-        return {"Hol": _cfield((*shape, 3)), "setup": {"pp": np.array([1e-6, 1e-6]),
-                "wlen": np.array([633e-9, 532e-9, 460e-9])}}  # fmt: skip
-    if spec == "b":
-        return _cfield(shape, 5).real > 0
-    nch = int(spec[1])
-    arr = _cfield((*shape, nch) if nch > 1 else shape, seed=nch)
-    return arr.real * 100 if spec[0] == "r" else arr
-
-
 @pytest.mark.parametrize("writer,fname,variables,variable,family", MAT_CASES)
 def test_mat_families_by_their_variable_names(tmp_path, writer, fname, variables, variable, family):
-    data = {k: _value(v) for k, v in variables.items()}
+    data = {k: mat_value(v) for k, v in variables.items()}
     p = tmp_path / fname
     if writer == "73":
-        _save73(p, data)
+        save73(p, data)
     else:
         scipy.io.savemat(p, data, do_compression=True)
     src = open_source(p)
@@ -92,7 +45,7 @@ def test_mat_families_by_their_variable_names(tmp_path, writer, fname, variables
 
 def test_file_sampling_is_used_and_checked_against_the_config(tmp_path):
     p = tmp_path / "CGH.mat"
-    _save73(p, {"CGH": _value("cgh")})
+    save73(p, {"CGH": mat_value("cgh")})
     src = open_source(p)
     d = src.describe()
     assert d["pitch_m"] == [1e-6, 1e-6] and d["wavelengths_m"] == [633e-9, 532e-9, 460e-9]
@@ -114,8 +67,8 @@ def test_file_sampling_is_used_and_checked_against_the_config(tmp_path):
 def test_more_channels_than_wavelengths_keeps_the_first(tmp_path):
     """The CTC's Piano16KR: the red channel of an RGB file."""
     p = tmp_path / "piano.mat"
-    f = _cfield((6, 8, 3))
-    _save73(p, {"data": f})
+    f = cfield((6, 8, 3))
+    save73(p, {"data": f})
     holo = open_source(p).load(NRSHConfig(wlen=(640e-9,), pixel_pitch=(0.4e-6, 0.4e-6)))
     assert holo.channels == 1 and np.array_equal(
         holo.field[:, :, 0], f[:, :, 0].astype(np.complex64)
@@ -124,7 +77,7 @@ def test_more_channels_than_wavelengths_keeps_the_first(tmp_path):
 
 def test_explicit_variable_and_family(tmp_path):
     p = tmp_path / "two.mat"
-    scipy.io.savemat(p, {"A": _cfield((4, 4)), "B": _cfield((5, 5), 1)})
+    scipy.io.savemat(p, {"A": cfield((4, 4)), "B": cfield((5, 5), 1)})
     with pytest.raises(HologramFileError, match="2 candidate arrays .*--variable"):
         open_source(p)
     src = open_source(p, variable="B", family="interfere")
@@ -136,7 +89,7 @@ def test_explicit_variable_and_family(tmp_path):
 
 
 def test_npy_and_npz(tmp_path):
-    f = _cfield((6, 7, 3)).astype(np.complex64)
+    f = cfield((6, 7, 3)).astype(np.complex64)
     np.save(tmp_path / "h.npy", f)
     src = open_source(tmp_path / "h.npy")
     assert src.format == "npy" and src.shape == (6, 7, 3) and src.kind == "complex"
@@ -205,7 +158,7 @@ def test_wut_display_rgb_set_and_mono(tmp_path):
 
 
 def test_exr_pair_either_file(tmp_path):
-    f = _cfield((8, 6, 3)).astype(np.complex64)
+    f = cfield((8, 6, 3)).astype(np.complex64)
     write_pair(
         Hologram(field=f, pitch=1e-6, wavelengths=(6.4e-7, 5.32e-7, 4.73e-7)), tmp_path, name="x"
     )
@@ -222,7 +175,7 @@ def test_exr_pair_either_file(tmp_path):
 
 def test_describe_is_the_dataset_card(tmp_path):
     p = tmp_path / "Astronaut_Hol_v2.mat"
-    _save73(p, {"u1": _cfield((6, 8)), "pitch": np.array(2.2e-6), "lambda": np.array(632.8e-9)})
+    save73(p, {"u1": cfield((6, 8)), "pitch": np.array(2.2e-6), "lambda": np.array(632.8e-9)})
     d = open_source(p).describe()
     assert d == {
         "name": "Astronaut_Hol_v2",
@@ -266,7 +219,7 @@ def test_hologram_kinds():
 
 
 def test_damaged_npy_says_what_is_wrong(tmp_path):
-    f = _cfield((6, 7)).astype(np.complex64)
+    f = cfield((6, 7)).astype(np.complex64)
     p = tmp_path / "h.npy"
     np.save(p, f)
     data = p.read_bytes()
@@ -293,7 +246,7 @@ def test_open_dropped_files(tmp_path):
     """What the Input page hands over: one file, a pair in either order, a WUT set."""
     from hol2lfd_qt.app.sources import describe_lines, open_dropped
 
-    f = _cfield((8, 6, 3)).astype(np.complex64)
+    f = cfield((8, 6, 3)).astype(np.complex64)
     r, i = write_pair(
         Hologram(field=f, pitch=1e-6, wavelengths=(6.4e-7, 5.32e-7, 4.73e-7)), tmp_path, name="x"
     )

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import scipy.io
 from PIL import Image
-from tests.io.test_source import MAT_CASES, _value
+from tests.io.mat_cases import MAT_CASES, mat_value
 
 from hol2lfd_qt.cli import main
 from hol2lfd_qt.hologram import Hologram
@@ -174,7 +174,7 @@ def test_info_names_every_family_of_the_database(
     tmp_path, capsys, writer, fname, variables, variable, family
 ):
     """``hol2lfd info FILE`` on each family's .mat layout (hdf5storage v7.3 / scipy v7)."""
-    data = {k: _value(v) for k, v in variables.items()}
+    data = {k: mat_value(v) for k, v in variables.items()}
     p = tmp_path / fname
     if writer == "73":
         hdf5storage.savemat(str(p), data, format="7.3", matlab_compatible=True)
