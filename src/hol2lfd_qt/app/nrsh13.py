@@ -248,3 +248,90 @@ def check_nrsh_table(table: dict, *, path=None, where: str = "nrsh") -> dict:
         else:
             out[key] = fields[key].check(v, where=at, path=path, error=PresetError)
     return out
+
+
+@dataclass(frozen=True)
+class SweepPlan:
+    """How a sweep runs NRSH 13's steps (:func:`sweep_plan`).
+
+    Attributes
+    ----------
+    hologram : Hologram
+        The hologram for the sweep (B1/B2 applied when no reference is needed; the raw
+        hologram for the reference engine, which applies them itself).
+    config : NRSHConfig
+        The config (absolute clip levels in its ``extra`` when given).
+    sweep : SweepParams
+        The sweep, with ``engine="reference"`` when the steps need it.
+    engine_options : dict
+        Keywords for the engine (``steps``, ``options``); empty for the usual route.
+    note : str or None
+        The line to log: why the reference engine runs, or which steps were applied to
+        the hologram; None when no NRSH 13 step applies.
+    """
+
+    hologram: object
+    config: object
+    sweep: object
+    engine_options: dict
+    note: str | None
+
+
+def sweep_plan(hologram, config, sweep, values: dict, *, family: str = "", engine=None):
+    """NRSH 13's steps for a sweep: the engine that runs them and why (before any work).
+
+    ``engine`` is the engine asked for: None or ``auto`` gives the reference engine when
+    :func:`~hol2lfd_qt.optics.kernels.nrsh13.reference_reason` says so (``sweep.engine``
+    ``fast`` is then what ``auto`` resolved to), ``fast`` for such a step is one error.
+
+    Parameters
+    ----------
+    hologram : Hologram
+    config : NRSHConfig
+    sweep : SweepParams
+    values : dict
+        The ``[nrsh]`` table's values (:func:`check_nrsh_table`) or the flags'.
+    family : str
+        The dataset tag (the recipe's, else the hologram's).
+    engine : str, optional
+        ``auto``, ``fast`` or ``reference`` as asked; None: ``auto``.
+
+    Returns
+    -------
+    SweepPlan
+
+    Raises
+    ------
+    ParameterError
+        ``--engine fast`` for a reference-only step; a low-resolution mode, lists of
+        clip levels or a usage mode other than exhaustive (one view per quilt tile is what
+        a sweep is: those are ``nrsh-run``'s); NRSH's validation errors.
+    """
+    opts = options_from(values, family=family or getattr(hologram, "family", "") or "")
+    if opts.usagemode != "exhaustive":
+        raise ParameterError(
+            f"a sweep renders one view per tile: usagemode {opts.usagemode} is nrsh-run's",
+            field="usagemode",
+        )
+    if len(opts.clip_min) > 1 or len(opts.clip_max) > 1:
+        raise ParameterError(
+            "a sweep takes one clip level each (lists are nrsh-run's)", field="clip_min"
+        )
+    pl = plan(hologram, config, opts, engine=engine or "auto")
+    if pl.reason is None:
+        done = [w for w, on in (("binary pre-filter", pl.steps.binary),
+                                ("on-axis conversion", pl.steps.on_axis)) if on]  # fmt: skip
+        note = (
+            f"NRSH 13: {' and '.join(done)} applied to the hologram (any engine)" if done else None
+        )
+        return SweepPlan(pl.hologram, pl.config, sweep, {}, note)
+    if pl.steps.lowresmode != "disable":
+        raise ParameterError(
+            f"a sweep keeps the hologram's resolution: resize_fun {opts.resize_fun} changes each "
+            "view's aperture (use render or nrsh-run)",
+            field="resize_fun",
+        )
+    if sweep.engine != "reference":
+        sweep = replace(sweep, engine="reference")
+    kw = {"steps": pl.steps, "options": opts}
+    return SweepPlan(hologram, pl.config, sweep, kw, f"engine: reference ({pl.reason})")

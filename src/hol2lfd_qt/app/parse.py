@@ -20,6 +20,7 @@ from hol2lfd_qt.app.checks import (
     join,
     read_document,
 )
+from hol2lfd_qt.app.nrsh13 import check_nrsh_table
 from hol2lfd_qt.app.recipe import (
     RECIPE_KEYS,
     Recipe,
@@ -138,8 +139,18 @@ def _device(d: dict, base: Recipe | None, *, path, where: str) -> str | None:
     return device_model(d["device"], path=path, field=join(where, "device")).key
 
 
+def _nrsh(d: dict, base: Recipe | None, *, path, where: str) -> dict:
+    """The ``[nrsh]`` table checked, over ``base``'s (NRSH 13's options)."""
+    nrsh = dict(base.nrsh) if base is not None else {}
+    if "nrsh" in d:
+        at = join(where, "nrsh")
+        table = expect_table(d["nrsh"], path=path, field=at)
+        nrsh.update(check_nrsh_table(table, path=path, where=at))
+    return nrsh
+
+
 def _parts(d: dict, base: Recipe | None, *, path, where: str):
-    """(sweep, quilt, output, colour) of a recipe table over ``base``'s."""
+    """(sweep, quilt, output, colour, nrsh) of a recipe table over ``base``'s."""
     sw, base_quilt = d.get("sweep", {}), base.quilt if base else QuiltSpec()
     if d.get("device") is not None:  # the model's views and quilt unless given here
         if isinstance(sw, dict):
@@ -161,7 +172,7 @@ def _parts(d: dict, base: Recipe | None, *, path, where: str):
         raise PresetError(
             f"expected rgb, R, G or B, got {colour!r:.40}", path=path, field=join(where, "colour")
         )
-    return sweep, quilt, output, colour
+    return sweep, quilt, output, colour, _nrsh(d, base, path=path, where=where)
 
 
 def recipe_from_dict(
@@ -219,7 +230,7 @@ def recipe_from_dict(
     name = expect_name(name, path=path, field=join(where, "name"))
     device = _device(d, base, path=path, where=where)
     config, _, _ = _config(d, base, path=path, base_dir=base_dir, where=where, name=name)
-    sweep, quilt, output, colour = _parts(d, base, path=path, where=where)
+    sweep, quilt, output, colour, nrsh = _parts(d, base, path=path, where=where)
     if colour != "rgb" and len(config.wlen) != 3:  # Recipe refuses it: name the field here
         raise PresetError(
             "a single colour needs an RGB config", path=path, field=join(where, "colour")
@@ -239,6 +250,7 @@ def recipe_from_dict(
             source=f"{path or '<dict>'}" + (f":{where}" if where else ""),
             path=path if base is None or "dataset" in d or real is not None else base.path,
             device=device,
+            nrsh=nrsh,
             **single,
         )
     except PresetError as err:

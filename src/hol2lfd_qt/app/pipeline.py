@@ -37,6 +37,7 @@ from hol2lfd_qt.app.loading import (  # noqa: F401 (the loading API, re-exported
     read_hologram,
     select_colour,
 )
+from hol2lfd_qt.app.nrsh13 import sweep_plan
 from hol2lfd_qt.app.recipe import Recipe
 from hol2lfd_qt.errors import ParameterError
 from hol2lfd_qt.progress import CancelToken, Progress, check, relay
@@ -267,25 +268,40 @@ def quilt_metadata(recipe: Recipe, hologram: Hologram, sweep_result: SweepResult
     }
 
 
-def _sweep_stage(holo, config, recipe: Recipe, cancel, views_dir=None, reduce_image=None):
+def _sweep_stage(
+    holo, config, recipe: Recipe, cancel, views_dir=None, reduce_image=None, nrsh=None
+):
     """Forward the optics sweep's events as "views" events; returns the SweepResult.
 
     With ``views_dir`` the view files are written there by the sweep's writer pool while
     the next views compute (removed again if the sweep fails or is cancelled); with
-    ``reduce_image`` the result keeps what it makes of each view (the quilt's tiles)."""
+    ``reduce_image`` the result keeps what it makes of each view (the quilt's tiles);
+    ``nrsh`` (a :class:`~hol2lfd_qt.app.nrsh13.SweepPlan`) gives the hologram, config,
+    sweep and engine keywords of NRSH 13's steps."""
     from hol2lfd_qt.optics.sweep import run_sweep
 
+    params, engine_options = recipe.sweep, None
+    if nrsh is not None:
+        holo, config, params, engine_options = (
+            nrsh.hologram,
+            nrsh.config,
+            nrsh.sweep,
+            nrsh.engine_options,
+        )
     gen = run_sweep(
         holo,
         config,
-        recipe.sweep,
+        params,
+        engine_options=engine_options,
         cancel=cancel,
         out_dir=views_dir,
         npy=recipe.output.npy,
         reduce_image=reduce_image,
         png_compression=recipe.output.png_compression,
     )
-    return (yield from relay(gen, _as_views_event))
+    result = yield from relay(gen, _as_views_event)
+    check(cancel)
+    return result
 
 
 def _as_views_event(ev: Progress) -> Progress:
@@ -302,13 +318,24 @@ def _views_folder(out_dir, views_dir) -> Path | None:
     return Path(views_dir) if views_dir is not None else Path(out_dir) / VIEWS_DIR
 
 
-def _load_stage(recipe: Recipe, hologram, data_dir):
-    """The given hologram, else the recipe's files read (with "load" events)."""
+def _load_stage(recipe: Recipe, hologram, data_dir, engine=None, cancel=None):
+    """(hologram, config, NRSH 13 sweep plan) of the recipe's colour: the given hologram,
+    else the recipe's files read (with "load" events; one more names the engine that runs
+    NRSH 13's steps and why, :func:`~hol2lfd_qt.app.nrsh13.sweep_plan`); ``cancel`` is
+    checked before and after."""
+    check(cancel)
     if hologram is None:
         yield Progress("load", 0, 1, f"reading {recipe.hologram_name}")
         hologram = load_hologram(recipe, data_dir)
         yield Progress("load", 1, 1, f"{hologram.name} loaded")
-    return hologram
+    holo, config = select_colour(hologram, recipe.config, recipe.colour)
+    nrsh = sweep_plan(
+        holo, config, recipe.sweep, recipe.nrsh, family=recipe.family_tag, engine=engine
+    )
+    if nrsh.note is not None:
+        yield Progress("load", 1, 1, nrsh.note)
+    check(cancel)
+    return holo, config, nrsh
 
 
 def _write_stage(recipe, holo, sweep, quilt, layout, out_dir, vdir):
@@ -390,6 +417,7 @@ def run_recipe(
     cancel: CancelToken | None = None,
     data_dir: str | Path | None = None,
     keep_views: bool = False,
+    engine: str | None = None,
 ):
     """Run ``recipe``: load -> views -> quilt -> optional send (a generator; ``drive`` it).
 
@@ -416,6 +444,8 @@ def run_recipe(
         Keep the full-size views in ``result.sweep`` (the GUI shows and saves them); else
         a quilt run keeps each view's tile (``result.tiles``) and a run that only writes
         the views keeps empty (0, 0, C) images (the files hold them).
+    engine : str, optional
+        As asked (None: auto, NRSH 13's reference-only steps run there; fast: refused).
 
     Yields
     ------
@@ -436,22 +466,19 @@ def run_recipe(
         The display refused the quilt.
     """
     t0 = time.perf_counter()
-    check(cancel)
-    hologram = yield from _load_stage(recipe, hologram, data_dir)
-    holo, config = select_colour(hologram, recipe.config, recipe.colour)
-    check(cancel)
+    holo, config, nrsh = yield from _load_stage(recipe, hologram, data_dir, engine, cancel)
     t1 = time.perf_counter()
     vdir = _views_folder(out_dir, views_dir) if write_views else None
     layout = recipe.layout()
     make_quilt = write_quilt or display is not None
     tiles = make_quilt and not keep_views  # each view becomes its tile as it is computed
     reduce = _reducer(recipe, layout, tiles, keep_views or vdir is None)
-    sweep = yield from _sweep_stage(holo, config, recipe, cancel, vdir, reduce)
+    sweep = yield from _sweep_stage(holo, config, recipe, cancel, vdir, reduce, nrsh)
     t2 = time.perf_counter()
-    check(cancel)
     quilt = (yield from _quilt_stage(recipe, sweep, layout, cancel, tiles)) if make_quilt else None
-    q = quilt if write_quilt else None
-    files = yield from _write_stage(recipe, holo, sweep, q, layout, out_dir, vdir)
+    files = yield from _write_stage(
+        recipe, holo, sweep, quilt if write_quilt else None, layout, out_dir, vdir
+    )
     t3 = time.perf_counter()
     if display is not None:
         yield from send(display, quilt, layout, cancel=cancel)

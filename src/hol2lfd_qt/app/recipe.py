@@ -47,7 +47,7 @@ from hol2lfd_qt.app.specs import (
     QuiltSpec,
 )
 from hol2lfd_qt.errors import Hol2LFDError, PresetError
-from hol2lfd_qt.io.nrsh_config import NRSHConfig, format_config, parse_config
+from hol2lfd_qt.io.nrsh_config import NRSHConfig, override
 from hol2lfd_qt.optics.params import SweepParams
 from hol2lfd_qt.quilt.layout import QuiltLayout
 
@@ -71,6 +71,7 @@ RECIPE_KEYS = frozenset(
         "output",
         "colour",
         "device",
+        "nrsh",
     }
 )
 
@@ -113,6 +114,10 @@ class Recipe:
         name works too and is stored as the key): the quilt layout is that model's
         default quilt (see :meth:`layout`); :func:`device_sweep_defaults` gives the sweep
         it implies. None: the Portrait layout rule.
+    nrsh : dict
+        NRSH 13's options beyond the BCOM path (a ``[nrsh]`` table checked by
+        :func:`hol2lfd_qt.app.nrsh13.check_nrsh_table`: ``resize_fun``, ``clip_min``…);
+        empty: none (the config and the family may still ask for NRSH 13 steps).
 
     Raises
     ------
@@ -137,6 +142,7 @@ class Recipe:
     hologram: Path | None = None
     variable: str = ""
     family: str = ""
+    nrsh: dict = field(default_factory=dict)
 
     def __post_init__(self):
         expect_name(self.name, path=self.path, field="name")
@@ -273,7 +279,14 @@ class Recipe:
             "colour": self.colour,
             **({"device": self.device} if self.device is not None else {}),
             **{k: v for k, v in self._source_parameters().items() if v},
+            **({"nrsh": dict(self.nrsh)} if self.nrsh else {}),
         }
+
+    @property
+    def family_tag(self) -> str:
+        """The NRSH dataset tag: the recipe's ``family``, the ``[nrsh]`` table's, the
+        dataset's, else '' (the hologram's own then)."""
+        return self.family or self.nrsh.get("family", "") or getattr(self.dataset, "family", "")
 
     def _source_parameters(self) -> dict:
         """The variable and family read (they change the views); empty for EXR pairs."""
@@ -511,14 +524,14 @@ def sweep_from_table(sw, base: SweepParams | None, *, path, where: str = "sweep"
     return SweepParams.from_dict(d)  # every value checked above, by the same fields
 
 
-def _nrsh_value(v: Any, *, path, field: str) -> str:
-    """A TOML/JSON value as NRSH config text (refusing what NRSH text cannot carry)."""
+def _override_value(v: Any, *, path, field: str):
+    """A TOML/JSON override value checked (a number, a list of numbers or a word)."""
     if isinstance(v, bool):
-        return "1" if v else "0"
+        return v
     if isinstance(v, int | float):
-        return repr(expect_number(v, path=path, field=field))
+        return expect_number(v, path=path, field=field)
     if isinstance(v, list):
-        return ", ".join(repr(x) for x in expect_numbers(v, path=path, field=field))
+        return expect_numbers(v, path=path, field=field)
     s = expect_str(v, path=path, field=field, max_chars=1000)
     if any(c in s for c in "\n\r:#") or not s.strip():
         raise PresetError(
@@ -529,6 +542,9 @@ def _nrsh_value(v: Any, *, path, field: str) -> str:
 
 def override_config(base: NRSHConfig | None, overrides: dict, *, path, field: str, name: str):
     """``base`` with NRSH keys overridden (or, without a base, a config from the keys alone).
+
+    The values go through the config parser's own key rules and value checks
+    (:func:`hol2lfd_qt.io.nrsh_config.override`), not through NRSH text.
 
     Parameters
     ----------
@@ -554,28 +570,14 @@ def override_config(base: NRSHConfig | None, overrides: dict, *, path, field: st
     """
     if base is not None and not overrides:
         return base
-    keys = {str(k).lower() for k in overrides}
-    kept = []
-    if base is not None:
-        kept = [
-            ln
-            for ln in format_config(base).splitlines(keepends=True)
-            if ln.split(":", 1)[0].strip().lower() not in keys
-        ]
     for k in overrides:
         if not str(k).replace("_", "").isalnum():
             raise PresetError(
                 f"not an NRSH key: {str(k)!r:.60}", path=path, field=join(field, str(k)[:60])
             )
-    text = "".join(kept) + "".join(
-        f"{k} : {_nrsh_value(v, path=path, field=join(field, k))}\n" for k, v in overrides.items()
-    )
+    values = {k: _override_value(v, path=path, field=join(field, k)) for k, v in overrides.items()}
     try:
-        return parse_config(
-            text,
-            path=base.path if base is not None else path,
-            name=base.name if base is not None else name,
-        )
+        return override(base, values, path=path, name=name)
     except Hol2LFDError as err:
         raise PresetError(f"config: {err}", path=path, field=field) from err
 

@@ -42,6 +42,24 @@ def add_render_flags(p) -> None:
             add_flag(g, f.name)
 
 
+#: How the lines the NRSH 13 steps log begin (render prints them; sweep's "load" events).
+NOTES = ("engine: reference (", "NRSH 13: ")
+
+
+def flag_values(args) -> dict:
+    """The NRSH 13 flags given (field names; ``--clip-min`` needs ``--clip-max``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+
+    Returns
+    -------
+    dict
+    """
+    return _values(args)
+
+
 def _values(args) -> dict:
     from hol2lfd_qt.app.fields import flag_values
     from hol2lfd_qt.app.nrsh13 import NRSH13_FIELDS

@@ -116,6 +116,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     _file_flags(p)
     p.add_argument("-o", "--out", type=Path, required=True, help="output folder")
+    nrsh13.add_render_flags(p)
     p.set_defaults(func=cmd_sweep)
 
 
@@ -252,6 +253,9 @@ class SweepClock:
 
 def cmd_sweep(args) -> int:
     recipe = sweep_recipe(args)
+    values = nrsh13.flag_values(args)
+    if values:  # the NRSH 13 flags over the preset's [nrsh] table
+        recipe = recipe.replace(nrsh={**recipe.nrsh, **values})
     signals = getattr(args, "cancel", None)  # the CLI's SIGINT/SIGTERM token
     if signals is not None:
         signals.cooperative = True
@@ -261,6 +265,8 @@ def cmd_sweep(args) -> int:
     def on_event(ev) -> None:
         if ev.stage == "views" and ev.payload is not None:
             views[0] = ev.done
+        if ev.stage == "load" and ev.message.startswith(nrsh13.NOTES):
+            print(("\n" if bar.enabled else "") + ev.message, file=sys.stderr)
         clock(ev)
         bar(ev)
 
@@ -272,6 +278,7 @@ def cmd_sweep(args) -> int:
         write_quilt=args.quilt or args.quilt_only or not recipe.output.views,
         data_dir=args.data_dir,
         cancel=signals.token if signals is not None else None,
+        engine=args.engine,
     )
     try:
         result = drive(gen, on_event)

@@ -26,7 +26,7 @@ from pathlib import Path
 
 from hol2lfd_qt.errors import ConfigError, FileRefusedError
 from hol2lfd_qt.io.atomic import write_text
-from hol2lfd_qt.io.nrsh_config_parse import MAX_LIST_ITEMS, is_number, raw_values
+from hol2lfd_qt.io.nrsh_config_parse import MAX_LIST_ITEMS, is_number, override_values, raw_values
 from hol2lfd_qt.io.readfile import read_limited
 
 __all__ = [
@@ -38,6 +38,7 @@ __all__ = [
     "format_config",
     "is_number",
     "load_config",
+    "override",
     "parse_config",
     "save_config",
 ]
@@ -325,6 +326,70 @@ def parse_config(
     if name is None:
         name = path.stem if path is not None else "config"
     return NRSHConfig(**kw, extra=extra, name=name, path=path)
+
+
+def override(
+    base: NRSHConfig | None, values: dict, *, path: str | Path | None = None, name: str = "config"
+) -> NRSHConfig:
+    """``base`` with typed NRSH keys overridden, by the parser's key rules and checks.
+
+    The result is the config :func:`parse_config` makes of ``base``'s lines with those
+    keys' lines replaced by ``key : value`` lines of ``values`` (the same checks, errors
+    and warnings, without the line numbers), made without writing any text: each value is
+    converted as its line would be (:func:`~hol2lfd_qt.io.nrsh_config_parse.typed_value`),
+    an empty list removes the key (the default applies), and the config is built again.
+
+    Parameters
+    ----------
+    base : NRSHConfig or None
+        The config overridden; None: a config of ``values`` alone.
+    values : dict
+        NRSH keys and their values (bool, number, list of numbers or a word).
+    path : path, optional
+        Without a base: the config's path (named in messages).
+    name : str
+        Without a base: the config's name.
+
+    Returns
+    -------
+    NRSHConfig
+
+    Raises
+    ------
+    ConfigError
+        What the parser refuses in those lines, a missing mandatory key, a value out of
+        range; names the key.
+
+    Warns
+    -----
+    UserWarning
+        A key NRSH 13 does not accept in a config (skipped), or one given twice.
+    """
+    src = base.path if base is not None else (Path(path) if path is not None else None)
+    raw = override_values(values, path=src)
+    kw: dict = {}
+    extra: dict = {}
+    if base is not None:
+        kw = {f.name: getattr(base, f.name) for f in fields(base)}
+        extra = dict(kw.pop("extra"))
+        kw.pop("path"), kw.pop("name")
+    for key in raw:
+        kw.pop(key, None)
+        extra.pop(key, None)
+    given = {k: v for k, v in raw.items() if v is not None}  # empty numeric: not given
+    for key in ("wlen", "pixel_pitch", "method"):
+        if key not in kw and key not in given:
+            raise ConfigError(f"mandatory key '{key}' is missing", path=src, field=key)
+    for key, v in given.items():
+        _typed(key, v, {"path": src, "line": None}, kw, extra)
+    if "pixel_pitch" in given and len(kw["pixel_pitch"]) not in (1, 2):
+        raise ConfigError(
+            f"expected one or two values, got {len(kw['pixel_pitch'])}",
+            path=src,
+            field="pixel_pitch",
+        )
+    name = base.name if base is not None else name
+    return NRSHConfig(**kw, extra=extra, name=name, path=src)
 
 
 def load_config(path: str | Path) -> NRSHConfig:

@@ -268,13 +268,133 @@ def raw_values(text: str, path, *, max_line_chars: int) -> dict[str, tuple]:
             )
             continue
         value = parse_value(key, line.split(":", 1)[1], path=path, line=lineno, kind=kind)
-        if key == "method" and isinstance(value, str) and value.lower() in PRINT_METHODS:
-            raise ConfigError(
-                f"method '{value}' is NRSH's print-hologram renderer (nrsh_print.m), which does "
-                "not run in NRSH 13 (it does not parse); print holograms are not supported",
-                path=path,
-                field="method",
-                line=lineno,
-            )
+        check_method(key, value, path=path, line=lineno)
         raw[key] = (value, lineno)
+    return raw
+
+
+def check_method(key: str, value, *, path, line=None) -> None:
+    """Refuse ``method : RAYS`` (NRSH's print-hologram renderer).
+
+    Parameters
+    ----------
+    key : str
+    value : tuple, str or None
+        The parsed value.
+    path, line
+        Where it came from (for the message).
+
+    Raises
+    ------
+    ConfigError
+        The print method.
+    """
+    if key == "method" and isinstance(value, str) and value.lower() in PRINT_METHODS:
+        raise ConfigError(
+            f"method '{value}' is NRSH's print-hologram renderer (nrsh_print.m), which does "
+            "not run in NRSH 13 (it does not parse); print holograms are not supported",
+            path=path,
+            field="method",
+            line=line,
+        )
+
+
+def typed_value(key: str, value, *, path=None, kind: str = "numeric"):
+    """A typed override (bool, number, list of numbers or a word) as the parser's raw value.
+
+    The same conversion as a ``key : value`` line of it: a bool is 1 or 0, a number or a
+    list a tuple of floats (at most :data:`MAX_LIST_ITEMS`, all finite), an empty list
+    "not given" (None; "" for a string key), a word the text rules of :func:`parse_value`.
+
+    Parameters
+    ----------
+    key : str
+        The key (named in messages).
+    value : bool, int, float, list of numbers or str
+    path : Path or None
+        Named in messages.
+    kind : str
+        "numeric" or "string" (:func:`key_kind`).
+
+    Returns
+    -------
+    tuple of float, str or None
+
+    Raises
+    ------
+    ConfigError
+        Too many numbers, a number out of range, or what :func:`parse_value` refuses.
+    """
+    if isinstance(value, bool):
+        return (1.0 if value else 0.0,)
+    if isinstance(value, int | float):
+        value = [value]
+    if not isinstance(value, list | tuple):
+        return parse_value(key, str(value), path=path, line=None, kind=kind)
+    if not value:
+        return None if kind == "numeric" else ""
+    if len(value) > MAX_LIST_ITEMS:
+        raise ConfigError(
+            f"{len(value)} numbers; a list holds at most {MAX_LIST_ITEMS}", path=path, field=key
+        )
+    try:
+        nums = tuple(float(x) for x in value)
+    except OverflowError:
+        nums = (math.inf,)
+    if not all(math.isfinite(x) for x in nums):
+        text = ",".join(repr(x) for x in value)
+        raise ConfigError(f"number out of range in '{text[:80]}'", path=path, field=key)
+    return nums
+
+
+def override_values(values: dict, *, path=None) -> dict:
+    """key -> raw value of typed overrides, by the line rules of :func:`raw_values`.
+
+    Keys are case-insensitive; a key NRSH 13 does not accept warns with NRSH's message and
+    is skipped, the first of two spellings of one key wins (warned), ``method : RAYS`` is
+    refused; each value is converted by :func:`typed_value`.
+
+    Parameters
+    ----------
+    values : dict
+        Keys and typed values (in the order given).
+    path : Path or None
+        The config they override (named in messages).
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ConfigError
+        A bad value or the print method.
+
+    Warns
+    -----
+    UserWarning
+        An unknown key, or one given twice.
+    """
+    raw: dict = {}
+    where = path or "<config>"
+    for k, v in values.items():
+        key = compact(str(k)).lower()
+        kind = key_kind(key)
+        if kind is None:
+            warnings.warn(
+                f"{where}: unknown key '{key[:80]}' ignored ({invalid_key_message(key)})",
+                UserWarning,
+                stacklevel=3,
+            )
+            continue
+        if key in raw:
+            warnings.warn(
+                f"{where}: key '{key[:80]}' given again; the first value is kept, as NRSH does",
+                UserWarning,
+                stacklevel=3,
+            )
+            continue
+        value = typed_value(key, v, path=path, kind=kind)
+        check_method(key, value, path=path)
+        raw[key] = value
     return raw

@@ -148,6 +148,7 @@ def run_sweep(
     npy: bool = False,
     reduce_image=None,
     png_compression: str = "auto",
+    engine_options: dict | None = None,
 ):
     """Render every view of ``params`` (a generator; ``drive`` it).
 
@@ -176,6 +177,8 @@ def run_sweep(
         ``image -> smaller image`` applied to each clipped float32 (H, W, C) image before
         the result keeps it (the quilt path's tile resize); files and events get the
         full image. It runs in a helper thread while the next view computes.
+    engine_options : dict or None
+        More keywords for the engine (NRSH 13's ``steps`` and ``options``).
 
     Yields
     ------
@@ -196,9 +199,7 @@ def run_sweep(
     """
     todo, skipped = yield from _prepare(hologram, params)
     check(cancel)
-    engine = get_engine(params.engine)(
-        hologram, config, distance_m=params.distance_m, float64_phase=params.float64_phase
-    )
+    engine = _engine(hologram, config, params, engine_options)
     files = None
     if out_dir is not None:
         files = SweepFiles(out_dir, config, params, todo, npy, png_compression)
@@ -214,6 +215,17 @@ def run_sweep(
             files.abort()
         raise
     return result
+
+
+def _engine(hologram, config, params, engine_options):
+    """The sweep's engine (``engine_options``: more keywords, e.g. NRSH 13's steps)."""
+    return get_engine(params.engine)(
+        hologram,
+        config,
+        distance_m=params.distance_m,
+        float64_phase=params.float64_phase,
+        **(engine_options or {}),
+    )
 
 
 def _prepare(hologram, params):
