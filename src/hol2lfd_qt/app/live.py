@@ -34,6 +34,7 @@ from concurrent.futures import wait as futures_wait
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+from hol2lfd_qt.app.device_quilt import display_info, for_display
 from hol2lfd_qt.app.fields import FIELDS, SWEEP_FIELDS
 from hol2lfd_qt.app.live_display import LiveSink, encode_stored_png
 from hol2lfd_qt.app.live_render import (
@@ -267,8 +268,9 @@ class LiveSession:
         exact: bool = True,
         on_event=None,
     ):
-        self.recipe = recipe
         self.sink = display if isinstance(display, LiveSink) else LiveSink(display)
+        self.device_info = display_info(self.sink)  # its reported quilt is rendered for
+        self.recipe = for_display(recipe, self.device_info)[0]
         self.hologram = hologram
         self.data_dir = data_dir
         self.coarse_views = coarse_views
@@ -305,7 +307,8 @@ class LiveSession:
         with self._cond:
             if self._closed:
                 raise ParameterError("the live session is closed", field="live")
-            self.recipe = recipe if recipe is not None else self.recipe
+            if recipe is not None:
+                self.recipe = for_display(recipe, self.device_info)[0]
             self._count += 1
             if self._pending is not None:  # never started: told by the thread, in order
                 self._dropped.append(self._pending)
@@ -480,6 +483,7 @@ class LiveSession:
                 coarse_views=self.coarse_views,
                 coarse_scale=self.coarse_scale,
                 exact=self.exact,
+                device_info=self.device_info,
             )
         self.sink.focus = job.display.get("focus", self.sink.focus)
         self.sink.zoom = job.display.get("zoom", self.sink.zoom)

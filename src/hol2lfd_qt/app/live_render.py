@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hol2lfd_qt.app.device_quilt import for_display
 from hol2lfd_qt.app.loading import select_colour
 from hol2lfd_qt.app.pipeline import view_to_tile
 from hol2lfd_qt.app.recipe import Recipe
@@ -210,6 +211,9 @@ class LiveRenderer:
     exact : bool
         Every full quilt the batch quilt's bytes (a fresh perspective engine per angle
         or ψ change); False: the perspective engine kept too (see :meth:`engine`).
+    device_info : DisplayInfo or None
+        What the connected display reports: its quilt is the layout rendered for
+        (:func:`~hol2lfd_qt.app.device_quilt.for_display`); None: the recipe's layout.
     """
 
     def __init__(
@@ -219,8 +223,10 @@ class LiveRenderer:
         coarse_views: int = COARSE_VIEWS,
         coarse_scale: int = COARSE_SCALE,
         exact: bool = True,
+        device_info=None,
     ):
         self.hologram = hologram
+        self.device_info = device_info
         self.exact = bool(exact)
         self.coarse_views = int(coarse_views)
         self.coarse_scale = int(coarse_scale)
@@ -314,7 +320,7 @@ class LiveRenderer:
         from hol2lfd_qt.optics.sweep import validate_sweep
 
         holo, config = self.selected(recipe)
-        layout = recipe.layout()
+        recipe, layout, _ = for_display(recipe, self.device_info)
         res = validate_sweep(holo, recipe.sweep)
         todo = [v for v in res.views if v.valid]
         if not todo:

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from hol2lfd_qt.app.device_quilt import display_info, for_display
 from hol2lfd_qt.app.loading import (  # noqa: F401 (the loading API, re-exported here)
     CHANNELS,
     load_hologram,
@@ -435,7 +436,7 @@ def run_recipe(
     views_dir : path, optional
         Folder of the views (default ``<out_dir>/views``).
     display : Display, optional
-        A Looking Glass display (``hol2lfd_qt.lgp``) that is shown the quilt.
+        A Looking Glass display (``hol2lfd_qt.lgp``), shown the quilt it reports.
     cancel : CancelToken, optional
         Checked between stages and between FFT steps.
     data_dir : path, optional
@@ -466,10 +467,10 @@ def run_recipe(
         The display refused the quilt.
     """
     t0 = time.perf_counter()
+    recipe, layout, _ = for_display(recipe, display_info(display))  # a display's own quilt
     holo, config, nrsh = yield from _load_stage(recipe, hologram, data_dir, engine, cancel)
     t1 = time.perf_counter()
     vdir = _views_folder(out_dir, views_dir) if write_views else None
-    layout = recipe.layout()
     make_quilt = write_quilt or display is not None
     tiles = make_quilt and not keep_views  # each view becomes its tile as it is computed
     reduce = _reducer(recipe, layout, tiles, keep_views or vdir is None)
