@@ -1,5 +1,6 @@
 """Quilts as user actions: the layout for (cols, rows, device), a quilt from views, the
-quilt's file, its native (interleaved) image, a Go export, and sending it to a display.
+quilt's file, its native (interleaved) image, a Go export, the codec of a quilt video
+(:func:`quilt_video_codec`, Looking Glass's rule), and sending it to a display.
 
 Every route that makes a quilt comes here: ``hol2lfd sweep --quilt`` and ``batch``
 through :func:`hol2lfd_qt.app.pipeline.run_recipe`, ``hol2lfd quilt`` and the Quilt page
@@ -38,10 +39,12 @@ from hol2lfd_qt.quilt import (
     view_for_angle,
     virtual_lens_view,
 )
+from hol2lfd_qt.quilt.video_codec import VideoCodec, quilt_video_codec
 
 __all__ = [
     "GoExport",
     "QuiltLayout",
+    "VideoCodec",
     "assemble",
     "export_go",
     "layout_for",
@@ -53,6 +56,7 @@ __all__ = [
     "quilt_from_tiles",
     "quilt_from_views",
     "quilt_layout_of",
+    "quilt_video_codec",
     "save_quilt",
     "send",
     "split",

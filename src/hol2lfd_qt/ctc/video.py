@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hol2lfd_qt.app.quilts import quilt_from_tiles, view_to_tile
+from hol2lfd_qt.app.quilts import quilt_from_tiles, quilt_video_codec, view_to_tile
 from hol2lfd_qt.app.views import sweep_views
 from hol2lfd_qt.ctc.holograms import Viewpoint
 from hol2lfd_qt.ctc.render import render_views
@@ -73,15 +73,21 @@ class VideoWriter:
 
     ``lossless_rgb`` codes RGB itself (``libx264rgb -qp 0``: decoded frames equal the
     input exactly, fewer players know it); the default is NRSH's ``libx264 -qp 0`` in
-    4:4:4 YUV (lossless coding of the colour-converted frames).
+    4:4:4 YUV (lossless coding of the colour-converted frames). ``codec`` (a
+    :class:`~hol2lfd_qt.app.quilts.VideoCodec`, e.g. the quilt video rule's
+    :func:`~hol2lfd_qt.app.quilts.quilt_video_codec`) gives the encoder, pixel format and
+    options instead.
     """
 
-    def __init__(self, path: str | Path, *, fps: float = 10.0, lossless_rgb: bool = False):
+    def __init__(
+        self, path: str | Path, *, fps: float = 10.0, lossless_rgb: bool = False, codec=None
+    ):
         if not 0 < fps <= 240:
             raise ParameterError(f"expected frames per second in (0, 240], got {fps}", field="fps")
         self.path = Path(path)
         self.fps = float(fps)
         self.lossless_rgb = bool(lossless_rgb)
+        self.codec = codec
         self.frames = 0
         self._gen = None
         self._size = None
@@ -93,6 +99,10 @@ class VideoWriter:
         except ImportError:
             raise VideoError(f"{self.path}: ffmpeg needs the imageio-ffmpeg package") from None
         codec, pix = ("libx264rgb", "rgb24") if self.lossless_rgb else ("libx264", "yuv444p")
+        params = ["-qp", "0", "-preset", "veryfast"]
+        if self.codec is not None:
+            codec, pix = self.codec.encoder, self.codec.pix_fmt
+            params = list(self.codec.output_params)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._gen = imageio_ffmpeg.write_frames(
             str(self._tmp),
@@ -103,7 +113,7 @@ class VideoWriter:
             pix_fmt_out=pix,
             quality=None,
             macro_block_size=1,
-            output_params=["-qp", "0", "-preset", "veryfast"],
+            output_params=params,
             ffmpeg_log_level="error",
         )
         self._gen.send(None)
@@ -214,7 +224,9 @@ def write_quilt_video(
 ):
     """One quilt per distance (the recipe's sweep at that distance) as a video (a
     generator; ``drive`` it). The first frame's clip levels are reused for every frame,
-    so brightness does not pump. Returns the path written.
+    so brightness does not pump. The codec is Looking Glass's rule for quilt videos
+    (:func:`~hol2lfd_qt.app.quilts.quilt_video_codec`: H.264 below 8K, HEVC from 8192²,
+    CRF 20). Returns the path written.
 
     Parameters
     ----------
@@ -228,7 +240,7 @@ def write_quilt_video(
     layout = recipe.layout()
     to_tile = view_to_tile(layout, colour=recipe.colour, fit=recipe.quilt.fit)
     config = recipe.config
-    writer = VideoWriter(path, fps=fps)
+    writer = VideoWriter(path, fps=fps, codec=quilt_video_codec(layout.width, layout.height))
     try:
         for i, z in enumerate(distances_m):
             check(cancel)
