@@ -8,8 +8,9 @@ to them. Hypothesis picks (reader or command, kind of file); each case must end 
 (an interval timer turns a block into a failure) with the reader's domain error naming the
 file, and through the CLI with one line on stderr and exit status 2.
 
-Not covered here: the quilt sidecar and calibration readers (``quilt/io.py``, ``lgp/``),
-whose hardening is another helper's.
+The quilt image and its sidecar (``quilt/io.py``), the display calibration
+(``lgp/calibration.py``) and the CTC's quantised files (``ctc/quantise.py``) are covered
+too.
 """
 
 from __future__ import annotations
@@ -97,6 +98,18 @@ def _vm_bytes() -> int:
 
 # -- the readers ----------------------------------------------------------------------------
 
+#: A quilt file name (2 x 1 views); its sidecar is ``QUILT + ".json"``.
+QUILT = "q_qs2x1a0.75.png"
+
+
+def quilt_beside(sidecar: Path) -> Path:
+    """A plain PNG quilt (no text chunk: its sidecar is read) beside ``sidecar``."""
+    from PIL import Image
+
+    q = sidecar.with_name(sidecar.name.removesuffix(".json"))
+    Image.new("RGB", (84, 56)).save(q)
+    return q
+
 
 def _readers(holo) -> dict:
     """name -> (file name, call(path), error types accepted, quiet: returns instead)."""
@@ -107,17 +120,24 @@ def _readers(holo) -> dict:
     from hol2lfd_qt.batch.manifest import MANIFEST_NAME, Manifest
     from hol2lfd_qt.ctc.files import load_field
     from hol2lfd_qt.ctc.holograms import load_hologram
+    from hol2lfd_qt.ctc.quantise import load_quantised
     from hol2lfd_qt.io.exr import read_exr_info
     from hol2lfd_qt.io.nrsh_config import load_config
     from hol2lfd_qt.io.png import read_png
     from hol2lfd_qt.io.readfile import load_npy, read_limited
     from hol2lfd_qt.io.views import load_views_json, read_views
     from hol2lfd_qt.io.views import sha256_file as views_sha
+    from hol2lfd_qt.lgp.calibration import Calibration
+    from hol2lfd_qt.quilt.io import load_quilt
     from hol2lfd_qt.sht.decode import load_field_npz
     from hol2lfd_qt.sht.objects import load_points_csv
 
     cfg = load_config(holo["dir"] / "pts_000.txt")
     return {
+        "quilt-image": (QUILT, load_quilt, ()),
+        "quilt-sidecar": (QUILT + ".json", lambda p: load_quilt(quilt_beside(p)), ()),
+        "calibration": ("visual.json", Calibration.from_visual_json, ()),
+        "quantised": ("q.npz", load_quantised, ()),
         "read_limited": ("x.bin", lambda p: read_limited(p, limit=100), ()),
         "nrsh-config": ("c.txt", load_config, ()),
         "preset": ("p.toml", load_preset, ()),
@@ -163,6 +183,7 @@ def _check_reader(readers, name: str, kind: str) -> None:
 
 
 _NAMES = [
+    *("quilt-image", "quilt-sidecar", "calibration", "quantised"),
     *("read_limited", "nrsh-config", "preset", "job-file-json", "job-file-toml"),
     *("views.json", "views-folder", "ctc-hologram", "npy", "png", "exr", "points-csv"),
     *("field-npz", "ctc-npy", "ctc-mat", "sha256-preset", "sha256-views", "manifest"),
@@ -211,7 +232,20 @@ def _commands(holo, tmp: Path) -> dict:
     """name -> (odd file name, argv with the odd file as ``{}``)."""
     r, i, c, z = holo["real"], holo["imag"], holo["dir"] / "pts_000.txt", holo["z"]
     sweep = ["--distance", z, "--aperture", 4, "--cols", 2, "--rows", 1, "--h-range", -5, 5]
+    quilt = quilt_beside(tmp / (QUILT + ".json"))
     return {
+        "interleave-quilt": (
+            QUILT,
+            ["interleave", "{}", "--calibration", "mock", "-o", tmp / "n.png"],
+        ),
+        "interleave-sidecar": (
+            QUILT + ".json",
+            ["interleave", "{quilt}", "--calibration", "mock", "-o", tmp / "n2.png"],
+        ),  # fmt: skip
+        "interleave-calibration": (
+            "visual.json",
+            ["interleave", quilt, "--calibration", "{}", "-o", tmp / "n3.png"],
+        ),  # fmt: skip
         "info-config": ("c.txt", ["info", r, i, "--config", "{}"]),
         "info-real": ("r.exr", ["info", "{}", i]),
         "info-imag": ("i.exr", ["info", r, "{}"]),
@@ -245,6 +279,7 @@ def _commands(holo, tmp: Path) -> dict:
 
 
 _CMDS = [
+    *("interleave-quilt", "interleave-sidecar", "interleave-calibration"),
     *("info-config", "info-real", "info-imag", "presets-show", "batch-json", "batch-toml"),
     *("render-preset", "render-config", "sweep-config", "sweep-real", "focus-config"),
     *("ctc-show", "ctc-quantise", "sht-field"),
@@ -259,7 +294,7 @@ def commands(holo, tmp_path_factory):
 def _check_command(commands, name: str, kind: str) -> None:
     fname, argv = commands[name]
     p = odd_file(kind, fname)
-    rc, err = _cli([p if a == "{}" else a for a in argv])
+    rc, err = _cli([p if a == "{}" else quilt_beside(p) if a == "{quilt}" else a for a in argv])
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert rc == 2 and len(lines) == 1, (name, kind, rc, err)
     assert "internal error" not in err and "Traceback" not in err
@@ -297,3 +332,17 @@ def test_non_regular_files_slow(readers, commands, which, kind):
         _check_reader(readers, which[1], kind)
     else:
         _check_command(commands, which[1], kind)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.parametrize("name", ["quilt-image", "quilt-sidecar", "calibration", "quantised"])
+def test_the_quilt_calibration_and_quantised_readers_refuse_every_kind(readers, name, kind):
+    _check_reader(readers, name, kind)
+
+
+@pytest.mark.parametrize("kind", ["fifo", "dev-zero-link"])
+@pytest.mark.parametrize(
+    "name", ["interleave-quilt", "interleave-sidecar", "interleave-calibration"]
+)
+def test_a_fifo_or_dev_zero_quilt_sidecar_or_calibration_is_one_line(commands, name, kind):
+    _check_command(commands, name, kind)

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-from hol2lfd_qt.errors import ParameterError, PresetError
+from hol2lfd_qt.errors import ConfigError, ParameterError, PresetError
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
 from hol2lfd_qt.io.readfile import read_limited
 
@@ -335,10 +335,9 @@ def _config(path, t: dict) -> NRSHConfig:
         return NRSHConfig(**kw, extra=dict(extra), name=name, path=None)
     except PresetError:
         raise
-    except Exception as err:  # NRSHConfig's own ConfigError, re-raised with this file
-        msg = getattr(err, "reason", None) or str(err)
-        fld = getattr(err, "field", None) or "config"
-        raise _err(path, f"config.{fld}", msg) from None
+    except ConfigError as err:  # NRSHConfig's own, re-raised with this file
+        fld = f"config.{err.field or 'config'}"
+        raise err.relabel(PresetError, path=path, field=fld, line=None) from None
 
 
 _TOP = {

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.io.readfile import require_regular
 
 GOLDEN = (1 + math.sqrt(5)) / 2
 
@@ -233,12 +234,13 @@ def _check_members(m: dict[str, np.ndarray]) -> Quantised:
 
 
 def _open_members(path, fn):
-    """``fn(zipfile)`` on the archive, its failures as ValueError saying what."""
+    """``fn(zipfile)`` on the archive, its failures as ValueError saying what (a FIFO, a
+    device or a directory is refused first: FileRefusedError, an OSError)."""
     import zipfile
     import zlib
 
     try:
-        with zipfile.ZipFile(path) as zf:
+        with zipfile.ZipFile(require_regular(path, what="quantised file")) as zf:
             names = set(zf.namelist())
             missing = [k for k in MEMBERS if k + ".npy" not in names]
             if missing:

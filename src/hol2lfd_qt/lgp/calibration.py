@@ -21,8 +21,9 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from hol2lfd_qt.errors import ConfigError, DeviceError
+from hol2lfd_qt.errors import ConfigError, DeviceError, FileRefusedError
 from hol2lfd_qt.io.jsontext import json_depth
+from hol2lfd_qt.io.readfile import read_limited
 
 #: visual.json key → (Calibration field, type)
 _NUMERIC_KEYS = {
@@ -212,7 +213,7 @@ class Calibration:
             return cls(**kwargs)
         except ConfigError as err:
             if path is not None and err.path is None:
-                raise ConfigError(str(err), path=path) from err
+                raise err.relabel(path=path) from err
             raise
 
     def to_visual_json(self) -> dict:
@@ -419,14 +420,17 @@ _CELL_KEYS = ("ROffsetX", "ROffsetY", "GOffsetX", "GOffsetY", "BOffsetX", "BOffs
 
 
 def _read_text(path: Path) -> str:
-    """The UTF-8 text of a calibration file, with its size checked first."""
+    """The UTF-8 text of a calibration file, with its size checked first (on the bytes
+    read too: a FIFO or a device is refused before any read)."""
     try:
         size = path.stat().st_size
         if size > MAX_FILE_BYTES:
             raise ConfigError(
                 f"{size} bytes; a calibration file is at most {MAX_FILE_BYTES} bytes", path=path
             )
-        raw = path.read_bytes()
+        raw = read_limited(path, limit=MAX_FILE_BYTES, what="calibration")
+    except FileRefusedError as err:
+        raise err.relabel(ConfigError, path=path) from err
     except OSError as err:
         raise ConfigError(f"cannot read calibration: {err.strerror or err}", path=path) from err
     try:

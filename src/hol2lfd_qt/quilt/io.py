@@ -27,9 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.errors import FileRefusedError, ParameterError
 from hol2lfd_qt.io.atomic import atomic_path
 from hol2lfd_qt.io.jsontext import json_depth
+from hol2lfd_qt.io.readfile import read_limited, require_regular
 from hol2lfd_qt.quilt.layout import MAX_SIDE, QuiltLayout
 from hol2lfd_qt.quilt.naming import parse_quilt_filename
 
@@ -305,9 +306,12 @@ def _record_from(path: Path, image) -> dict | None:
                     f"{side}: {side.stat().st_size} bytes, a sidecar is at most {MAX_RECORD_BYTES}",
                     field="sidecar",
                 )
-            record = parse_record(side.read_bytes(), side, "sidecar")
+            data = read_limited(side, limit=MAX_RECORD_BYTES, what="sidecar")
+        except FileRefusedError as err:  # a FIFO, a device, a directory; grown past the limit
+            raise ParameterError(f"{side}: {err.reason}", field="sidecar") from err
         except OSError as err:
             raise ParameterError(f"{side}: cannot read: {err}", field="sidecar") from err
+        record = parse_record(data, side, "sidecar")
         if "layout" not in record and isinstance(record.get("quilt_settings"), dict):
             return {"go": record["quilt_settings"], "metadata": {}}
     if "layout" not in record:
@@ -399,9 +403,11 @@ def _open(path: Path):
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)
-            image = Image.open(path)
+            image = Image.open(require_regular(path, what="quilt"))
     except FileNotFoundError as err:
         raise ParameterError(f"{path}: no such file", field="path") from err
+    except FileRefusedError as err:  # a FIFO would block Pillow, a device read for ever
+        raise ParameterError(f"{path}: {err.reason}", field="path") from err
     except Image.DecompressionBombError as err:
         raise ParameterError(
             f"{path}: the image claims more pixels than is safe to decode ({err})",
