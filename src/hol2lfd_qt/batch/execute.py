@@ -24,6 +24,7 @@ from pathlib import Path
 from hol2lfd_qt.app.outputs import files_under, staged_folder
 from hol2lfd_qt.app.pipeline import VIEWS_DIR, run_recipe
 from hol2lfd_qt.errors import Cancelled, Hol2LFDError
+from hol2lfd_qt.progress import drive
 
 __all__ = ["VIEWS_DIR", "JobOutcome", "execute_job", "worker_label"]
 
@@ -88,13 +89,12 @@ def worker_label() -> str:
 def _render(job, staging: Path, emit, cancel):
     """Run the job's recipe into ``staging``; returns the RecipeResult."""
     gen = run_recipe(job, out_dir=staging, write_views=job.output.views, cancel=cancel)
-    while True:
-        try:
-            ev = next(gen)
-        except StopIteration as stop:
-            return stop.value
+
+    def on_event(ev) -> None:
         if ev.stage == "views" and ev.payload is not None:
             emit(("view", job.name, ev.done, job.n_views))
+
+    return drive(gen, on_event)
 
 
 def _failure(job, err: BaseException, timings: dict) -> JobOutcome:

@@ -15,6 +15,7 @@ The results equal the straightforward full-size computation to float rounding (t
 
 from __future__ import annotations
 
+import itertools
 import warnings
 
 import numpy as np
@@ -35,7 +36,7 @@ from hol2lfd_qt.optics.kernels import fresnel as fres
 from hol2lfd_qt.optics.kernels import propagation as prop
 from hol2lfd_qt.optics.kernels.backend import fft, fft2_copy
 from hol2lfd_qt.optics.kernels.postprocess import amplitude
-from hol2lfd_qt.progress import Progress
+from hol2lfd_qt.progress import Progress, relay
 
 VIEWS = ("perspective", "orthographic", "nrsh-orthographic")
 
@@ -329,22 +330,17 @@ class ReferenceEngine(Nrsh13Mixin, OrthographicMixin, EngineBase):
         out = None
         if self.method == "asm":  # amplitudes straight into the (H, W, C) result
             out = np.empty((*holo.shape, nch), dtype=np.float32)
-        done = 0
+        done = itertools.count(1)
         for c in range(nch):
             if view == "nrsh-orthographic":
                 gen = self._nrsh_orthographic_channel(c, win, check)
             else:
                 gen = self._propagate_channel(c, win, check)
-            while True:
-                try:
-                    step = next(gen)
-                except StopIteration as stop:
-                    u = stop.value
-                    break
-                done += 1
-                yield Progress(
-                    "fft", min(done, total), total, f"{holo.wavelengths[c] * 1e9:g} nm {step}"
-                )
+            nm = f"{holo.wavelengths[c] * 1e9:g} nm"
+            u = yield from relay(
+                gen,
+                lambda step, nm=nm: Progress("fft", min(next(done), total), total, f"{nm} {step}"),
+            )
             if view != "nrsh-orthographic":  # there it comes before the spectrum mask
                 u = self.after_propagation(u)
             square = self.config.save_intensity and not self.defers_square
@@ -359,14 +355,10 @@ class ReferenceEngine(Nrsh13Mixin, OrthographicMixin, EngineBase):
         return out if out is not None else np.stack(channels, axis=2)
 
     def _wrap(self, gen, total):
-        done = 0
-        while True:
-            try:
-                step = next(gen)
-            except StopIteration as stop:
-                return stop.value
-            done += 1
-            yield Progress("fft", min(done, total), total, step)
+        done = itertools.count(1)
+        return (
+            yield from relay(gen, lambda step: Progress("fft", min(next(done), total), total, step))
+        )
 
     def _to_common_grid(self, c: int, a: np.ndarray) -> np.ndarray:
         if self.method == "asm" or self.distance_m == 0:

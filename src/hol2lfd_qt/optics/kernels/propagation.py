@@ -33,6 +33,7 @@ from hol2lfd_qt.optics.kernels.transfer import (  # noqa: F401  (re-exported)
     multiply_transfer,
     nrsh_frequencies,
 )
+from hol2lfd_qt.progress import drive
 
 
 def asm_padded_shape(shape: tuple[int, int], zero_pad: bool) -> tuple[int, int]:
@@ -284,12 +285,7 @@ def asm(field: np.ndarray, **kw) -> np.ndarray:
     complex64 ndarray (H, W)
         The field at z.
     """
-    gen = asm_steps(field, **kw)
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
+    return drive(asm_steps(field, **kw))
 
 
 def asm_inverse(
