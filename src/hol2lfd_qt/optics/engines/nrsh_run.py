@@ -154,8 +154,8 @@ def _targetres(views, hologram, config, steps, o):
         return views, None
     ap, ratio = lowres.targetres_setup(
         shape=hologram.shape,
-        wlen=config.wlen,
-        pixel_pitch=config.pixel_pitch,
+        wlen=hologram.wavelengths,
+        pixel_pitch=hologram.pitch,
         targetres=o.targetres,
         distances=[z for z, *_ in views],
     )
@@ -322,7 +322,7 @@ def _video(res: RunResult, config, o: RunOptions, out: Path, ffmpeg: str, lr: st
 
 def _complex_field(hologram, config, z: float, steps, c: int) -> np.ndarray:
     f = hologram.channel(c)
-    lam = config.wlen[c]
+    lam = hologram.wavelengths[c]
     inverse = steps.direction == "inverse"
     if config.method == "asm":
         return prop.asm(

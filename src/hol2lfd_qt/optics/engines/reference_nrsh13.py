@@ -122,9 +122,11 @@ def check_steps(hologram, config, steps: Steps) -> None:
     shape = tuple(np.shape(hologram.field))
     if steps.binary:
         binary_k.check_binary_shape(shape, steps.offaxisfilter)
-    px, py = config.pixel_pitch
+    # the kernels take the hologram's pitch; NRSH fails on the config's: either two-valued
+    px, py = config.pixel_pitch if len(set(config.pixel_pitch)) == 2 else hologram.pitch
     two = px != py
-    if steps.wut and len(config.wlen) == 3 and two:
+    colours = len(hologram.wavelengths)
+    if steps.wut and colours == 3 and two:
         raise ParameterError(
             f"colour alignment (dataset wut_disp) needs one pixel pitch, got ({px:g}, {py:g}) "
             "(NRSH: operator *: nonconformant arguments)",
@@ -137,7 +139,7 @@ def check_steps(hologram, config, steps: Steps) -> None:
             field="pixel_pitch",
         )
     if steps.wut:
-        _check_wut_sizes(shape, config, steps)
+        _check_wut_sizes(shape, config, steps, colours)
 
 
 def _field_shape(shape: tuple, config, steps: Steps) -> tuple[int, int]:
@@ -150,13 +152,13 @@ def _field_shape(shape: tuple, config, steps: Steps) -> tuple[int, int]:
     return r, c
 
 
-def _check_wut_sizes(shape: tuple, config, steps: Steps) -> None:
+def _check_wut_sizes(shape: tuple, config, steps: Steps, colours: int) -> None:
     """The WUT DC filter and colour alignment on an odd-sized field fail in NRSH."""
     from hol2lfd_qt.optics.kernels.dc_filter import dc_mask
 
     r, c = _field_shape(shape, config, steps)
     dc_mask((r, c), steps.dc_filter_type, steps.dc_filter_size)  # raises for odd sizes
-    if len(config.wlen) == 3 and (r % 2 or c % 2):
+    if colours == 3 and (r % 2 or c % 2):
         raise ParameterError(
             f"colour alignment needs an even-sized field, got {r}x{c} (NRSH: padarray: "
             "PADSIZE must be a vector of non-negative integers)",
@@ -228,9 +230,9 @@ class Nrsh13Mixin:
             if a.shape[2] == 3:
                 a = wut.colour_align(
                     a,
-                    wlen=cfg.wlen,
+                    wlen=self.hologram.wavelengths,
                     ref_wave_rad=float(cfg.ref_wave_rad or 0.0),
-                    pixel_pitch=cfg.pixel_pitch[0],
+                    pixel_pitch=self.hologram.pitch[0],
                     shift_yx_r=s.shift_yx_r,
                     shift_yx_g=s.shift_yx_g,
                 )
@@ -242,7 +244,7 @@ class Nrsh13Mixin:
         return np.ascontiguousarray(a), pitch
 
     def _resize(self, a, pitch, distance_m, aperture):
-        s, cfg = self.steps, self.config
+        s = self.steps
         mode = s.lowresmode
         if mode == "disable":
             return a, pitch
@@ -260,9 +262,9 @@ class Nrsh13Mixin:
                         field="resize_fun",
                     )
                 ratio = lowres.aperture_ratio(
-                    wlen=cfg.wlen,
+                    wlen=self.hologram.wavelengths,
                     distance_m=distance_m,
-                    pixel_pitch=cfg.pixel_pitch,
+                    pixel_pitch=self.hologram.pitch,
                     aperture_px=aperture,
                 )
             else:
