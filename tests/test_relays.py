@@ -8,10 +8,6 @@ import ast
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "hol2lfd_qt"
-#: Modules another helper switches (the GUI's worker, gui helper's branch).
-PENDING = {"gui/workers.py"}
-
-
 def relays(tree: ast.AST) -> list[int]:
     """Lines of ``except StopIteration as <name>`` handlers in ``tree``."""
     return [
@@ -29,7 +25,7 @@ def test_hand_written_relays_are_progress_drive_and_relay_only():
         str(p.relative_to(SRC)): relays(ast.parse(p.read_text(encoding="utf-8")))
         for p in sorted(SRC.rglob("*.py"))
     }
-    found = {k: v for k, v in found.items() if v and k not in PENDING}
+    found = {k: v for k, v in found.items() if v}
     assert list(found) == ["progress.py"] and len(found["progress.py"]) == 2
 
 
