@@ -6,14 +6,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from hol2lfd_qt.app.quilts import native_image, view_angle_deg, virtual_lens_view
+from hol2lfd_qt.app.quilts import native_image, prepare_lens, view_angle_deg
 from hol2lfd_qt.lgp import discovery
 from hol2lfd_qt.lgp.factory import open_display
 
 
-def open_transport(transport, address, calibration=None):
-    """``(display, info)`` of ``transport`` at ``address`` (closed again if its info fails)."""
-    disp = open_display(transport, address or None, calibration=calibration)
+def open_transport(transport, address, calibration=None, events=None):
+    """``(display, info)`` of ``transport`` at ``address`` (closed again if its info fails);
+    ``events``: a Bridge's event-stream address (the mock's own port)."""
+    if transport == "bridge" and events:
+        from hol2lfd_qt.lgp.bridge import BridgeDisplay
+
+        disp = BridgeDisplay(address, events=events)
+    else:
+        disp = open_display(transport, address or None, calibration=calibration)
     try:
         info = disp.info()
     except BaseException:
@@ -30,6 +36,14 @@ def discover():
 def call(func, *args):
     """``func(*args)`` (a display's show/hide, run off the GUI thread)."""
     return func(*args)
+
+
+def show(display, quilt, layout, progress=None):
+    """``display.show(quilt, layout)``; a Bridge also reports its loading ``progress``
+    and waits for "New Item Playing" naming the cast."""
+    if progress is not None and getattr(display, "events", None) is not None:
+        return display.show(quilt, layout, progress=progress)
+    return display.show(quilt, layout)
 
 
 def native(quilt, layout, calibration):
@@ -49,7 +63,7 @@ def shrink(image: np.ndarray, side: int) -> np.ndarray:
 
 def lens_view(native_img, calibration, n_views: int, alpha_deg: float) -> np.ndarray:
     """What an eye at ``alpha_deg`` sees on the panel, shrunk for display."""
-    return shrink(virtual_lens_view(native_img, calibration, n_views, alpha_deg), LENS_SIDE)
+    return prepare_lens(calibration, n_views, side=LENS_SIDE).view(native_img, alpha_deg)
 
 
 def lens_views(native_img, calibration, n_views: int, first: int = 0):
