@@ -61,11 +61,11 @@ def flag_values(args) -> dict:
 
 
 def _values(args) -> dict:
-    from hol2lfd_qt.app.fields import flag_values
+    from hol2lfd_qt.app import fields
     from hol2lfd_qt.app.nrsh13 import NRSH13_FIELDS
     from hol2lfd_qt.errors import ParameterError
 
-    v = flag_values(args, NRSH13_FIELDS)
+    v = fields.flag_values(args, NRSH13_FIELDS)
     if ("clip_min" in v) != ("clip_max" in v):
         raise ParameterError("give --clip-min and --clip-max together", field="--clip-min")
     return v
@@ -213,14 +213,15 @@ def cmd_nrsh_run(args) -> int:
     """
     from dataclasses import replace
 
-    from hol2lfd_qt.app import nrsh13
-    from hol2lfd_qt.app.fields import flag_values
+    from hol2lfd_qt.app import fields, nrsh13
     from hol2lfd_qt.app.nrsh13 import FIELDS, NRSH13_FIELDS
     from hol2lfd_qt.io.nrsh_config import load_config
     from hol2lfd_qt.io.source import open_source
 
     config = load_config(args.config)
-    values = flag_values(args, [f for f in NRSH13_FIELDS if f.name in ("resize_fun", "target_res")])
+    values = fields.flag_values(
+        args, [f for f in NRSH13_FIELDS if f.name in ("resize_fun", "target_res")]
+    )
     for key in ("clip_min", "clip_max"):
         given = getattr(args, key)
         if given is not None:
