@@ -1,8 +1,9 @@
 """The ``hol2lfd`` command line.
 
 Each command group lives in ``hol2lfd_qt.commands.<group>`` and exposes
-``register(subparsers)``; heavy imports happen inside the command functions so that
-``hol2lfd --help`` starts fast. Every command function takes the parsed ``args`` and
+``register(subparsers)``; the heavy third-party packages (scipy, pyshtools, Dask, pynng,
+Qt) are imported inside the functions that use them so that ``hol2lfd --help`` starts
+fast. Every command function takes the parsed ``args`` and
 returns an exit status.
 
 Errors (docs/user_guide.md and docs/batch.md describe what each command refuses):

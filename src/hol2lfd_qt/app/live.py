@@ -34,6 +34,7 @@ from concurrent.futures import wait as futures_wait
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+from hol2lfd_qt.app import loading
 from hol2lfd_qt.app.device_quilt import display_info, for_display
 from hol2lfd_qt.app.fields import FIELDS, SWEEP_FIELDS
 from hol2lfd_qt.app.live_display import LiveSink, encode_stored_png
@@ -474,8 +475,6 @@ class LiveSession:
     def _render(self, job: _Pending, token: CancelToken) -> None:
         if self.renderer is None:
             if self.hologram is None:
-                from hol2lfd_qt.app import loading
-
                 self.hologram = loading.load_hologram(job.recipe, self.data_dir)
             token.check()
             self.renderer = LiveRenderer(

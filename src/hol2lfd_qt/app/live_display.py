@@ -26,6 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hol2lfd_qt.quilt.naming import quilt_filename
+
 
 def encode_stored_png(quilt: np.ndarray) -> bytes:
     """PNG file bytes of a uint8 (H, W, 3) array, stored (no deflate, no row filter).
@@ -86,8 +88,6 @@ class LiveSink:
         self._count = 0
 
     def _file(self, quilt: np.ndarray, layout) -> Path:
-        from hol2lfd_qt.quilt.naming import quilt_filename
-
         if self.folder is None:
             self.folder = Path(tempfile.mkdtemp(prefix="hol2lfd-live-"))
         self._count += 1

@@ -44,7 +44,12 @@ from hol2lfd_qt.app.loading import select_colour
 from hol2lfd_qt.app.pipeline import view_to_tile
 from hol2lfd_qt.app.recipe import Recipe
 from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.optics.engines import get_engine
+from hol2lfd_qt.optics.kernels.postprocess import apply_clip, clip_levels
+from hol2lfd_qt.optics.sweep import validate_sweep
 from hol2lfd_qt.progress import CancelToken, check, relay
+from hol2lfd_qt.quilt import QuiltLayout
+from hol2lfd_qt.quilt.assemble import place_tiles
 
 #: Distinct views of the coarse quilt (each repeated over its neighbours).
 COARSE_VIEWS = 6
@@ -126,7 +131,6 @@ def coarse_layout(layout, scale: int = COARSE_SCALE):
     >>> (c.width, c.height, c.tile_width, c.tile_height, round(c.aspect, 4))
     (1680, 1680, 210, 280, 0.75)
     """
-    from hol2lfd_qt.quilt import QuiltLayout
 
     if scale <= 1:
         return layout
@@ -281,7 +285,6 @@ class LiveRenderer:
         -------
         Engine
         """
-        from hol2lfd_qt.optics.engines import get_engine
 
         p = recipe.sweep
         key = (recipe.colour, recipe.config, p.distance_m, p.engine, p.float64_phase, p.view)
@@ -317,7 +320,6 @@ class LiveRenderer:
         Cancelled
             ``cancel`` was set.
         """
-        from hol2lfd_qt.optics.sweep import validate_sweep
 
         holo, config = self.selected(recipe)
         recipe, layout, _ = for_display(recipe, self.device_info)
@@ -361,7 +363,6 @@ class LiveRenderer:
         """One view's tile (a future: fitted in the tile thread while the next computes),
         or with ``fit`` None its clipped image; the clip levels are the first computed
         view's, as in the batch sweep."""
-        from hol2lfd_qt.optics.kernels.postprocess import apply_clip, clip_levels
 
         check(cancel)
         t0 = time.perf_counter()
@@ -387,7 +388,6 @@ class LiveRenderer:
     def _quilt(self, kind: str, futures: dict, layout, todo, state) -> LiveQuilt:
         """Place the tiles: each computed view in its own tile, the others (coarse) the
         nearest computed view, skipped views black."""
-        from hol2lfd_qt.quilt.assemble import place_tiles
 
         t0 = time.perf_counter()
         tiles = {i: np.ascontiguousarray(f.result()) for i, f in futures.items()}

@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from hol2lfd_qt.app.recipe import Recipe
+from hol2lfd_qt.app.sources import load_recipe_source
 from hol2lfd_qt.hologram import Hologram
 from hol2lfd_qt.io.exr import read_pair
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
@@ -67,8 +68,6 @@ def load_hologram(recipe: Recipe, data_dir: str | Path | None = None) -> Hologra
     """
     files = recipe.hologram_files(data_dir)
     if len(files) == 1:  # one hologram file: .mat, .npy/.npz, BMP families
-        from hol2lfd_qt.app.sources import load_recipe_source
-
         return load_recipe_source(recipe, data_dir)
     real, imag = files
     holo = read_hologram(real, imag, recipe.config, name=recipe.hologram_name)

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.app.checks import check_keys, join
+from hol2lfd_qt.errors import ParameterError, PresetError
 from hol2lfd_qt.optics.engines.nrsh_run import RunResult, nrsh_run, view_table
 from hol2lfd_qt.optics.engines.reference_nrsh13 import prepare_hologram, steps_for
 from hol2lfd_qt.optics.fields import FIELDS, NRSH13_FIELDS
@@ -189,8 +190,6 @@ _RUN_KEYS = {
 
 
 def _run_value(key: str, v, *, path, where: str):
-    from hol2lfd_qt.errors import PresetError
-
     kind, choices = _RUN_KEYS[key]
     ok = {
         "choice": isinstance(v, str) and choices is not None and v.lower() in choices,
@@ -231,8 +230,6 @@ def check_nrsh_table(table: dict, *, path=None, where: str = "nrsh") -> dict:
     PresetError
         An unknown key or a bad value: ``"<path>, field '<where>.<key>': expected …"``.
     """
-    from hol2lfd_qt.app.checks import check_keys, join
-    from hol2lfd_qt.errors import PresetError
 
     fields = {f.name: f for f in NRSH13_FIELDS}
     check_keys(table, set(fields) | set(_RUN_KEYS), path=path, field=where)

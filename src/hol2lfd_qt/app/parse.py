@@ -30,6 +30,7 @@ from hol2lfd_qt.app.recipe import (
     resolve_path,
     sweep_from_table,
 )
+from hol2lfd_qt.app.sources import source_from_table
 from hol2lfd_qt.app.specs import (
     COLOURS,
     OutputSpec,
@@ -41,6 +42,7 @@ from hol2lfd_qt.app.specs import (
 )
 from hol2lfd_qt.errors import Hol2LFDError, PresetError
 from hol2lfd_qt.io.nrsh_config import load_config
+from hol2lfd_qt.paths import presets_dir
 
 PRESET_FORMAT = 1
 _PRESET_KEYS = RECIPE_KEYS | {"format", "description", "version"}
@@ -100,7 +102,6 @@ def _inputs(d: dict, base: Recipe | None, dataset, *, path, base_dir: Path, data
     (:func:`_files`) or one hologram file with its variable and family
     (:func:`hol2lfd_qt.app.sources.source_from_table`; a dataset's ``file`` is looked for
     in ``data_dir``)."""
-    from hol2lfd_qt.app.sources import source_from_table
 
     single = source_from_table(d, path=path, base_dir=base_dir, data_dir=data_dir, where=where)
     if "hologram" in single:
@@ -376,8 +377,6 @@ def load_preset(path_or_name: str | Path) -> Preset:
     """
     p = Path(path_or_name)
     if not p.suffix and not file_exists(p):
-        from hol2lfd_qt.paths import presets_dir
-
         try:
             p = presets_dir() / f"{str(path_or_name)[:255]}.toml"
         except FileNotFoundError as err:

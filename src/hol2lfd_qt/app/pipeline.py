@@ -39,9 +39,13 @@ from hol2lfd_qt.app.loading import (  # noqa: F401 (the loading API, re-exported
     select_colour,
 )
 from hol2lfd_qt.app.nrsh13 import sweep_plan
+from hol2lfd_qt.app.outputs import staged_folder
 from hol2lfd_qt.app.recipe import Recipe
 from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.optics import sweep as optics_sweep
 from hol2lfd_qt.progress import CancelToken, Progress, check, relay
+from hol2lfd_qt.quilt import assemble, quilt_filename, save_quilt
+from hol2lfd_qt.quilt.assemble import FITS, fit_tile, place_tiles
 
 if TYPE_CHECKING:
     from hol2lfd_qt.hologram import Hologram
@@ -167,7 +171,6 @@ def quilt_from_sweep(
     ParameterError
         The layout does not match the sweep, or no view was computed.
     """
-    from hol2lfd_qt.quilt import assemble
 
     n = _check_layout(sweep_result, layout)
     c = CHANNELS.get(colour)
@@ -202,7 +205,6 @@ def view_to_tile(layout: QuiltLayout, *, colour: str = "rgb", fit: str = "letter
     ParameterError
         An unknown ``fit`` (at once, not at the first view).
     """
-    from hol2lfd_qt.quilt.assemble import FITS, fit_tile
 
     if fit not in FITS:
         raise ParameterError(f"expected one of {FITS}, got {fit!r}", field="fit")
@@ -234,7 +236,6 @@ def quilt_from_tiles(sweep_result: SweepResult, layout: QuiltLayout) -> np.ndarr
     ParameterError
         The layout does not match the sweep or its tiles, or no view was computed.
     """
-    from hol2lfd_qt.quilt.assemble import place_tiles
 
     n = _check_layout(sweep_result, layout)
     tiles = tile_views({v.index: v.image for v in sweep_result.views}, n)
@@ -279,7 +280,6 @@ def _sweep_stage(
     ``reduce_image`` the result keeps what it makes of each view (the quilt's tiles);
     ``nrsh`` (a :class:`~hol2lfd_qt.app.nrsh13.SweepPlan`) gives the hologram, config,
     sweep and engine keywords of NRSH 13's steps."""
-    from hol2lfd_qt.optics import sweep as optics_sweep
 
     params, engine_options = recipe.sweep, None
     if nrsh is not None:
@@ -341,7 +341,6 @@ def _load_stage(recipe: Recipe, hologram, data_dir, engine=None, cancel=None):
 
 def _write_stage(recipe, holo, sweep, quilt, layout, out_dir, vdir):
     """Write the quilt (when given) and name the views.json; nothing without ``out_dir``."""
-    from hol2lfd_qt.quilt import quilt_filename, save_quilt
 
     files: dict[str, Path] = {}
     if out_dir is None:
@@ -534,7 +533,6 @@ def run_recipe_staged(
     Cancelled
         ``cancel`` was set (``out_dir`` untouched).
     """
-    from hol2lfd_qt.app.outputs import staged_folder
 
     final = Path(out_dir).resolve()
     with staged_folder(final, overwrite=overwrite) as staging:

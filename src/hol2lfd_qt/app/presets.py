@@ -37,8 +37,14 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 from hol2lfd_qt.app.parse import PRESET_FORMAT, Preset, file_exists, load_preset, preset_from_dict
+from hol2lfd_qt.app.sources import check_file_dataset
 from hol2lfd_qt.app.specs import UNKNOWN, DatasetSpec, OutputSpec, QuiltSpec
+from hol2lfd_qt.errors import HologramFileError
+from hol2lfd_qt.io.atomic import write_text
+from hol2lfd_qt.io.exr import check_pair
 from hol2lfd_qt.io.readfile import require_regular
+from hol2lfd_qt.paths import presets_dir
+from hol2lfd_qt.progress import Progress
 
 __all__ = [
     "PRESET_FORMAT",
@@ -70,7 +76,6 @@ def list_presets(folder: str | Path | None = None) -> list[Path]:
     -------
     list of Path
     """
-    from hol2lfd_qt.paths import presets_dir
 
     folder = Path(folder) if folder is not None else presets_dir()
     return sorted(folder.glob("*.toml"))
@@ -143,8 +148,6 @@ def save_preset(preset: Preset, path: str | Path) -> Path:
     """
     import tomli_w
 
-    from hol2lfd_qt.io.atomic import write_text
-
     return write_text(path, tomli_w.dumps(preset_to_dict(preset)))
 
 
@@ -202,9 +205,6 @@ def _compare(item: str, want, got, what: str, p: Path) -> FileCheck:
 
 
 def _pair_checks(ds: DatasetSpec, real: Path, imag: Path) -> list[FileCheck]:
-    from hol2lfd_qt.errors import HologramFileError
-    from hol2lfd_qt.io.exr import check_pair
-
     try:
         ri, _ = check_pair(real, imag)
     except HologramFileError as err:
@@ -250,13 +250,10 @@ def check_dataset(preset: Preset, data_dir: str | Path | None = None, *, checksu
     list of FileCheck
         Existence, EXR pair, width, height, channels, byte sizes and checksums.
     """
-    from hol2lfd_qt.progress import Progress
 
     ds = preset.dataset
     files = preset.hologram_files(data_dir)
     if len(files) == 1:  # one hologram file (.mat, .npy/.npz, BMP): app.sources
-        from hol2lfd_qt.app.sources import check_file_dataset
-
         found = yield from check_file_dataset(ds, files[0], checksums=checksums)
         return [FileCheck(*c) for c in found]
     real, imag = files

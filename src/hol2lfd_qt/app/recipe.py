@@ -48,8 +48,10 @@ from hol2lfd_qt.app.specs import (
 )
 from hol2lfd_qt.errors import Hol2LFDError, PresetError
 from hol2lfd_qt.io.nrsh_config import NRSHConfig, override
+from hol2lfd_qt.lgp.models import model_keys, models
 from hol2lfd_qt.optics.params import SweepParams
 from hol2lfd_qt.quilt.layout import QuiltLayout
+from hol2lfd_qt.synth.demo import demo_files
 
 #: Environment variable naming the folder of the datasets' files (after ``data_dir``).
 DATA_DIR_ENV = "HOL2LFD_DATA_DIR"
@@ -223,8 +225,6 @@ class Recipe:
         if ds is None:
             raise PresetError("no hologram files and no dataset", path=self.path, field="real")
         if ds.synthetic:
-            from hol2lfd_qt.synth.demo import demo_files
-
             real, imag, _ = demo_files(ds.size, ds.seed)
             return real, imag
         base = data_dir_for(data_dir, self.path)
@@ -428,7 +428,6 @@ def device_model(
     PresetError or error
         Not a string or not a known model (the message lists the keys).
     """
-    from hol2lfd_qt.lgp.models import model_keys, models  # lgp/ loads only when asked for
 
     key = expect_str(key, path=path, field=field, max_chars=100)
     wanted = key.strip().lower()

@@ -10,9 +10,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from hol2lfd_qt.app.checks import expect_str, join
+from hol2lfd_qt.errors import Hol2LFDError, HologramFileError, ParameterError, PresetError
 from hol2lfd_qt.hologram import Hologram
 from hol2lfd_qt.io.families import FAMILIES, SYNTH_FAMILIES, VARIABLES, check_family
 from hol2lfd_qt.io.source import FORMATS, HologramSource, open_source
+from hol2lfd_qt.progress import Progress
+from hol2lfd_qt.synth.families import write_family as write
 
 __all__ = [
     "FAMILIES",
@@ -46,7 +50,6 @@ def write_family(family: str, out_dir, *, size: int = 256, seed: int = 0) -> dic
     dict
         ``files``, ``config``, ``tag``, ``distance_m``, ``name``.
     """
-    from hol2lfd_qt.synth.families import write_family as write
 
     return write(family, out_dir, size=size, seed=seed)
 
@@ -103,7 +106,6 @@ def open_dropped(paths, *, variable: str | None = None, family: str | None = Non
     HologramFileError
         No path, more than 3, or three that are not one WUT set (naming them).
     """
-    from hol2lfd_qt.errors import HologramFileError
 
     ps = [Path(p) for p in paths]
     if not 1 <= len(ps) <= 3:
@@ -176,8 +178,6 @@ def check_source_text(key: str, value, *, path, field: str) -> str:
     """
     import re
 
-    from hol2lfd_qt.errors import ParameterError, PresetError
-
     if not isinstance(value, str):
         raise PresetError(f"expected a string, got {value!r:.60}", path=path, field=field)
     if key == "family":
@@ -216,8 +216,6 @@ def source_from_table(d: dict, *, path, base_dir: Path, data_dir, where: str) ->
     PresetError
         ``hologram`` beside ``real``/``imag``; a bad variable name or family tag.
     """
-    from hol2lfd_qt.app.checks import expect_str, join
-    from hol2lfd_qt.errors import PresetError
 
     out: dict = {}
     if d.get("hologram"):
@@ -293,9 +291,6 @@ def check_file_dataset(ds, path: Path, *, checksums: bool = True):
         FileCheck records).
     """
     import hashlib
-
-    from hol2lfd_qt.errors import Hol2LFDError
-    from hol2lfd_qt.progress import Progress
 
     def compare(item, want, got, what=""):
         if want in (UNKNOWN, ""):

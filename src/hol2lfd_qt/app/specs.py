@@ -18,7 +18,9 @@ from hol2lfd_qt.app.checks import (
     expect_table,
     join,
 )
+from hol2lfd_qt.app.sources import check_source_text
 from hol2lfd_qt.errors import PresetError
+from hol2lfd_qt.io.png import PNG_COMPRESSION
 
 UNKNOWN = "unknown"
 COLOURS = ("rgb", "R", "G", "B")
@@ -151,8 +153,6 @@ def _dataset_value(key: str, v, *, path, where: str):
     if key in ("real", "imag", "file"):
         return expect_name(v, path=path, field=f) if v != "" else v
     if key in ("variable", "family"):
-        from hol2lfd_qt.app.sources import check_source_text
-
         return check_source_text(key, v, path=path, field=f)
     if key in _INT_OR_UNKNOWN:
         if v == UNKNOWN:
@@ -319,8 +319,6 @@ def output_from_table(table, base: OutputSpec, *, path, where: str = "output") -
         if k in table:
             values[k] = expect_bool(table[k], path=path, field=join(where, k))
     if "png_compression" in table:
-        from hol2lfd_qt.io.png import PNG_COMPRESSION
-
         f = join(where, "png_compression")
         v = expect_str(table["png_compression"], path=path, field=f, max_chars=16)
         if v not in PNG_COMPRESSION:

@@ -19,14 +19,13 @@ import time
 import uuid
 from pathlib import Path
 
+from hol2lfd_qt.batch.execute import JobOutcome, execute_job, worker_label
+from hol2lfd_qt.batch.local import EventCancel, cpu_count
 from hol2lfd_qt.errors import ParameterError
 
 
 def _dask_task(job, out_dir: str, queue_name: str, event_name: str, ours=(), overwrite=False):
     from distributed import Event, Queue
-
-    from hol2lfd_qt.batch.execute import execute_job, worker_label
-    from hol2lfd_qt.batch.local import EventCancel
 
     q = Queue(queue_name)
     q.put(("started", job.name, worker_label()))
@@ -103,8 +102,6 @@ def open_client(
     from distributed import Client, LocalCluster
 
     if scheduler == "local":
-        from hol2lfd_qt.batch.local import cpu_count
-
         n = workers or cpu_count()
         with _workers_ignore_sigint(processes):
             cluster = LocalCluster(
@@ -203,7 +200,6 @@ _ENDED = ("finished", "error", "cancelled", "lost")
 
 def _outcome(f, job, cancelled: bool):
     """The JobOutcome of an ended Dask future (never waits on a lost one)."""
-    from hol2lfd_qt.batch.execute import JobOutcome
 
     if f.status == "finished":
         return f.result()

@@ -23,6 +23,7 @@ from pathlib import Path
 
 from hol2lfd_qt.app.outputs import files_under, staged_folder
 from hol2lfd_qt.app.pipeline import VIEWS_DIR, run_recipe
+from hol2lfd_qt.batch.manifest import describe_outputs
 from hol2lfd_qt.errors import Cancelled, Hol2LFDError
 from hol2lfd_qt.progress import drive
 
@@ -151,7 +152,6 @@ def execute_job(
     JobOutcome
         Never raises for the job's own failure (KeyboardInterrupt and SystemExit pass).
     """
-    from hol2lfd_qt.batch.manifest import describe_outputs
 
     out_dir = Path(out_dir)
     t0 = time.perf_counter()

@@ -41,6 +41,7 @@ from hol2lfd_qt.app.parse import recipe_from_dict
 from hol2lfd_qt.app.presets import Preset, load_preset
 from hol2lfd_qt.app.recipe import RECIPE_KEYS, Recipe
 from hol2lfd_qt.errors import PresetError
+from hol2lfd_qt.io.exr import find_pairs
 
 JOB_FILE_FORMAT = 1
 #: Names a job cannot take: the batch's own files in the output folder.
@@ -98,7 +99,6 @@ def jobs_from_folder(folder: str | Path, preset: Preset | str | Path) -> list[Re
     PresetError
         Not a folder, no pairs in it, or a bad preset.
     """
-    from hol2lfd_qt.io.exr import find_pairs
 
     folder = Path(folder)
     if not folder.is_dir():

@@ -25,7 +25,12 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
-from hol2lfd_qt.errors import Cancelled
+from hol2lfd_qt.app.outputs import clean_stale, restore_stale_old
+from hol2lfd_qt.app.sources import open_source
+from hol2lfd_qt.batch.execute import JobOutcome, execute_job, worker_label
+from hol2lfd_qt.errors import Cancelled, HologramFileError
+from hol2lfd_qt.hologram import memory_needed
+from hol2lfd_qt.io.exr import read_exr_info
 
 #: Memory headroom factor over the estimate of one job's peak.
 _MEM_MARGIN = 1.5
@@ -66,15 +71,10 @@ def job_memory_bytes(job) -> int:
     """Estimated peak memory of rendering ``job`` (from its EXR header; 0 if unreadable):
     the reconstruction's work arrays plus the views the sweep result holds (images only;
     beyond 2 GiB they go to temporary files, see optics.sweep)."""
-    from hol2lfd_qt.errors import HologramFileError
-    from hol2lfd_qt.hologram import memory_needed
-    from hol2lfd_qt.io.exr import read_exr_info
 
     files = job.hologram_files()
     try:
         if len(files) == 1:  # one hologram file: its header through app.sources
-            from hol2lfd_qt.app.sources import open_source
-
             h, w, c = open_source(files[0], variable=job.variable or None).shape
         else:
             info = read_exr_info(files[0])
@@ -165,8 +165,6 @@ def _pool_init(q, ev, fft_workers: int, parent: int) -> None:
 
 
 def _pool_run(job, out_dir: str, ours: tuple = (), overwrite: bool = False):
-    from hol2lfd_qt.batch.execute import execute_job, worker_label
-
     _queue.put(("started", job.name, worker_label()))
     return execute_job(
         job,
@@ -240,8 +238,6 @@ def run_local(
 
 
 def _cancelled_outcome(job):
-    from hol2lfd_qt.batch.execute import JobOutcome
-
     return JobOutcome(
         job.name, False, error="cancelled before it started", error_type="Cancelled", cancelled=True
     )
@@ -249,7 +245,6 @@ def _cancelled_outcome(job):
 
 def _result(f, job):
     """The JobOutcome of a finished future (a dead worker or a pickling problem is data)."""
-    from hol2lfd_qt.batch.execute import JobOutcome
 
     try:
         return f.result()
@@ -281,7 +276,6 @@ def _watch(futures, pending, q, ev, cancel, poll_s):
 
 def _stop_pool(pool, ev, pending, jobs, out_dir: Path) -> None:
     """Stop the pool at once: kill its workers, then tidy their staging folders."""
-    from hol2lfd_qt.app.outputs import clean_stale, restore_stale_old
 
     ev.set()
     for f in pending:

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.io.atomic import write_text
 from hol2lfd_qt.io.readfile import read_limited
 
 REPORT_FORMAT = 1
@@ -164,7 +165,6 @@ class BatchReport:
 
     def write(self, path: str | Path) -> Path:
         """Write the JSON report atomically."""
-        from hol2lfd_qt.io.atomic import write_text
 
         return write_text(path, json.dumps(self.to_dict(), indent=2) + "\n")
 

@@ -26,8 +26,10 @@ import time
 from pathlib import Path
 
 from hol2lfd_qt.app.outputs import OutputExistsError, clean_stale, prepare, restore_stale_old
+from hol2lfd_qt.batch.dask_runner import run_dask
 from hol2lfd_qt.batch.jobs import check_unique
-from hol2lfd_qt.batch.manifest import Manifest
+from hol2lfd_qt.batch.local import cpu_count, default_workers, run_local
+from hol2lfd_qt.batch.manifest import Manifest, OutputFile
 from hol2lfd_qt.batch.report import BatchReport, JobReport
 from hol2lfd_qt.errors import ParameterError
 from hol2lfd_qt.progress import Progress
@@ -85,7 +87,6 @@ class _Run:
 
     def plan(self, force: bool):
         """Check every job's inputs and the manifest; fill ``to_run`` (yields events)."""
-        from hol2lfd_qt.batch.manifest import OutputFile
 
         for i, job in enumerate(self.jobs):
             yield Progress("plan", i, len(self.jobs), f"checking {job.name}")
@@ -183,16 +184,12 @@ def _runner(run: _Run, *, scheduler, workers, processes, dashboard=None):
     to_run, out_dir, cancel = run.to_run, run.out_dir, run.cancel
     targets = {"owned": run.owned, "overwrite": run.overwrite}
     if scheduler is None:
-        from hol2lfd_qt.batch.local import default_workers, run_local
-
         n = workers or default_workers(to_run)
         return "local-pool", n, run_local(to_run, out_dir, workers=n, cancel=cancel, **targets)
     if not isinstance(scheduler, str) or not scheduler:
         raise ParameterError(
             f"expected 'local' or a scheduler address, got {scheduler!r}", field="scheduler"
         )
-    from hol2lfd_qt.batch.dask_runner import run_dask
-    from hol2lfd_qt.batch.local import cpu_count
 
     n = workers or (cpu_count() if scheduler == "local" else 0)
     label = "dask-local" if scheduler == "local" else f"dask:{scheduler}"

@@ -20,7 +20,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from hol2lfd_qt.progress import drive
+from hol2lfd_qt.batch import jobs_from_args, run_batch
+from hol2lfd_qt.batch.report import BatchReport
+from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.progress import CancelToken, TerminalBar, drive
 
 
 def dashboard_address(text: str) -> str:
@@ -125,11 +128,6 @@ def _drive(gen, bar, cancel):
 
 
 def cmd_batch(args) -> int:
-    from hol2lfd_qt.batch import jobs_from_args, run_batch
-    from hol2lfd_qt.batch.report import BatchReport
-    from hol2lfd_qt.errors import ParameterError
-    from hol2lfd_qt.progress import CancelToken, TerminalBar
-
     if args.workers is not None and args.workers < 1:
         raise ParameterError(f"expected at least 1, got {args.workers}", field="workers")
     jobs = jobs_from_args(args.jobs, preset=args.preset, data_dir=args.data_dir)

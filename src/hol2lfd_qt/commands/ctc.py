@@ -21,6 +21,23 @@ import os
 import sys
 from pathlib import Path
 
+from hol2lfd_qt.app.presets import load_preset
+from hol2lfd_qt.app.quilts import quilt_filename
+from hol2lfd_qt.ctc import list_holograms, load_hologram
+from hol2lfd_qt.ctc.compare import Decoded, _finite, compare, load_curves
+from hol2lfd_qt.ctc.example import write_example
+from hol2lfd_qt.ctc.files import default_codecs, expand_paths, load_field, rate_from_name
+from hol2lfd_qt.ctc.outputs import ViewWriter, bd_csv, bd_report, summary_lines
+from hol2lfd_qt.ctc.probe import check_inputs, check_outputs
+from hol2lfd_qt.ctc.quantise import quantise_field, save_quantised
+from hol2lfd_qt.ctc.rates import parse_rates, read_rates_file
+from hol2lfd_qt.ctc.rdplot import save_rd_plot
+from hol2lfd_qt.ctc.render import check_supported, read_clip, render_views, write_views
+from hol2lfd_qt.ctc.video import video_name, write_quilt_video, write_scan_video
+from hol2lfd_qt.errors import Hol2LFDError, HologramFileError, ParameterError
+from hol2lfd_qt.io.atomic import atomic_path, write_text
+from hol2lfd_qt.progress import TerminalBar, drive
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("ctc", help="JPEG Pleno CTC: views, compare (PSNR/SSIM/VIFp, RD), videos")
@@ -124,21 +141,16 @@ def _source_args(s) -> None:
 
 
 def _ctc(name):
-    from hol2lfd_qt.ctc import load_hologram
-
     return load_hologram(name)
 
 
 def _bar(label):
-    from hol2lfd_qt.progress import TerminalBar
-
     return TerminalBar(label)
 
 
 def hologram_path(ctc, data_dir: Path | None, file: Path | None) -> Path:
     """The hologram file: ``file`` (relative to ``data_dir``), else the first of the
     CTC hologram's expected files found in ``data_dir`` (or $HOL2LFD_DATA_DIR)."""
-    from hol2lfd_qt.errors import HologramFileError
 
     if data_dir is None and os.environ.get("HOL2LFD_DATA_DIR"):
         data_dir = Path(os.environ["HOL2LFD_DATA_DIR"])
@@ -161,8 +173,6 @@ def hologram_path(ctc, data_dir: Path | None, file: Path | None) -> Path:
 
 
 def cmd_list(args) -> int:
-    from hol2lfd_qt.ctc import list_holograms
-
     rows = [("name", "family", "cfg", "views", "subj", "frames", "method", "colours")]
     for n in list_holograms():
         h = _ctc(n)
@@ -217,15 +227,10 @@ def cmd_show(args) -> int:
 
 
 def _load(ctc, path, variable=None):
-    from hol2lfd_qt.ctc.files import load_field
-
     return load_field(path, ctc.config, variable=variable)
 
 
 def cmd_views(args) -> int:
-    from hol2lfd_qt.ctc.render import check_supported, read_clip, render_views, write_views
-    from hol2lfd_qt.progress import drive
-
     ctc = _ctc(args.preset)
     check_supported(ctc)
     path = hologram_path(ctc, args.data_dir, args.file)
@@ -243,11 +248,6 @@ def cmd_views(args) -> int:
 
 
 def _decoded_items(args, ctc, files):
-    from hol2lfd_qt.ctc.compare import Decoded
-    from hol2lfd_qt.ctc.files import default_codecs, rate_from_name
-    from hol2lfd_qt.ctc.rates import parse_rates, read_rates_file
-    from hol2lfd_qt.errors import ParameterError
-
     n, nc = len(files), len(ctc.config.wlen)
     if args.rates is not None and args.rates_file is not None:
         raise ParameterError("give --rates or --rates-file, not both", field="--rates-file")
@@ -285,10 +285,6 @@ def _write_results(args, ctc, res, anchor, sink) -> tuple[dict, list[str]]:
     report and the flags written."""
     import json
 
-    from hol2lfd_qt.ctc.compare import _finite
-    from hol2lfd_qt.ctc.outputs import bd_csv, bd_report
-    from hol2lfd_qt.io.atomic import write_text
-
     report = bd_report(res, anchor)
     done = []
     if sink is not None:
@@ -306,8 +302,6 @@ def _write_results(args, ctc, res, anchor, sink) -> tuple[dict, list[str]]:
         write_text(args.json, json.dumps(_finite(doc), indent=2) + "\n")
         done.append("--json")
     if args.plot:
-        from hol2lfd_qt.ctc.rdplot import save_rd_plot
-
         curves = {
             **({f"anchor {k}": v for k, v in anchor.items()} if anchor else {}),
             **res.curves(),
@@ -322,7 +316,6 @@ def _write_results(args, ctc, res, anchor, sink) -> tuple[dict, list[str]]:
 
 def _partial_error(err, res, written: list[str]):
     """``err`` with what was written before it (the decoded files rated so far)."""
-    from hol2lfd_qt.errors import HologramFileError, ParameterError
 
     where = f" ({', '.join(written)})" if written else " (no output was asked for)"
     msg = f"{err}; the {len(res.decoded)} decoded file(s) rated before it are written{where}"
@@ -334,7 +327,6 @@ def _partial_error(err, res, written: list[str]):
 def _check_view_folders(files: list[Path]) -> None:
     """``--save-views`` puts each file's views in a folder named by its stem (the
     original's in ``GT``): refuse two files that would share one."""
-    from hol2lfd_qt.errors import ParameterError
 
     seen: dict[str, Path] = {}
     for f in files:
@@ -348,14 +340,6 @@ def _check_view_folders(files: list[Path]) -> None:
 
 
 def cmd_compare(args) -> int:
-    from hol2lfd_qt.ctc.compare import compare, load_curves
-    from hol2lfd_qt.ctc.files import expand_paths
-    from hol2lfd_qt.ctc.outputs import ViewWriter, summary_lines
-    from hol2lfd_qt.ctc.probe import check_inputs, check_outputs
-    from hol2lfd_qt.ctc.render import check_supported
-    from hol2lfd_qt.errors import Hol2LFDError
-    from hol2lfd_qt.progress import drive
-
     ctc = _ctc(args.preset)
     check_supported(ctc)
     check_outputs(_outputs(args))
@@ -387,9 +371,6 @@ def cmd_compare(args) -> int:
 def cmd_quantise(args) -> int:
     import numpy as np
 
-    from hol2lfd_qt.ctc.quantise import quantise_field, save_quantised
-    from hol2lfd_qt.io.atomic import atomic_path
-
     ctc = _ctc(args.preset)
     holo = _load(ctc, args.hologram, args.variable)
     q = quantise_field(holo.field, args.bits, method=args.method)
@@ -403,10 +384,6 @@ def cmd_quantise(args) -> int:
 
 
 def cmd_video(args) -> int:
-    from hol2lfd_qt.ctc.video import video_name, write_quilt_video, write_scan_video
-    from hol2lfd_qt.errors import ParameterError
-    from hol2lfd_qt.progress import drive
-
     ctc = _ctc(args.preset)
     if ctc.scan is None and not (args.quilt and args.focus):
         raise ParameterError(
@@ -415,9 +392,6 @@ def cmd_video(args) -> int:
     holo = _load(ctc, hologram_path(ctc, args.data_dir, args.file), args.variable)
     fps = args.fps or (ctc.scan.fps if ctc.scan else 10.0)
     if args.quilt:
-        from hol2lfd_qt.app.presets import load_preset
-        from hol2lfd_qt.app.quilts import quilt_filename
-
         recipe = load_preset(args.quilt)
         if args.focus:
             import numpy as np
@@ -431,8 +405,6 @@ def cmd_video(args) -> int:
         path = args.out / quilt_filename(f"{ctc.cfg_name}_nFrames{len(zs)}", recipe.layout(), "mp4")
         out = drive(write_quilt_video(holo, recipe, zs, path, fps=fps), _bar("quilt video"))
     else:
-        from hol2lfd_qt.ctc.render import check_supported
-
         check_supported(ctc)
         frames = ctc.scan.frames()
         decoded = _load(ctc, args.decoded, args.variable) if args.decoded else None
@@ -448,9 +420,6 @@ def cmd_video(args) -> int:
 
 
 def cmd_example(args) -> int:
-    from hol2lfd_qt.ctc.example import write_example
-    from hol2lfd_qt.progress import drive
-
     ex = drive(
         write_example(args.out, size=args.size, bits=tuple(args.bits), methods=tuple(args.method)),
         _bar("example"),

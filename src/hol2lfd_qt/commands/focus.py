@@ -11,6 +11,7 @@ import argparse
 from pathlib import Path
 
 from hol2lfd_qt.app.fields import add_flag
+from hol2lfd_qt.app.focus import find_focus, plot_focus
 from hol2lfd_qt.app.pipeline import load_hologram
 from hol2lfd_qt.app.views import AngleAperture, ViewAngles
 from hol2lfd_qt.commands.inputs import add_input_flags, recipe_from_args
@@ -53,8 +54,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_focus(args) -> int:
-    from hol2lfd_qt.app.focus import find_focus, plot_focus
-
     if args.out is not None and args.out.suffix.lower() != ".png":
         raise ParameterError(f"the plot is a PNG file, got {args.out}", field="out")
     at = ViewAngles(args.h_angle_deg or 0.0)

@@ -11,8 +11,23 @@ import json
 import sys
 from pathlib import Path
 
+from hol2lfd_qt.app.pipeline import load_hologram, read_hologram, run_recipe_staged
+from hol2lfd_qt.app.presets import load_preset
+from hol2lfd_qt.app.sources import describe_lines, open_source, write_family
+from hol2lfd_qt.app.synth import (
+    PointSource,
+    demo_config,
+    demo_files,
+    demo_geometry,
+    make_demo_hologram,
+    point_cloud_hologram,
+)
 from hol2lfd_qt.commands.inputs import add_source_flags, pair_of
 from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.hologram import memory_needed
+from hol2lfd_qt.io.exr import write_pair
+from hol2lfd_qt.io.nrsh_config import load_config, save_config
+from hol2lfd_qt.progress import TerminalBar, drive
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -74,8 +89,6 @@ def hologram_report(holo, *, zero_pad: bool = True) -> dict:
     """Summary of a hologram with value ranges and memory estimates (JSON-ready)."""
     import numpy as np
 
-    from hol2lfd_qt.hologram import memory_needed
-
     d = holo.summary()
     f = holo.field
     d["ranges"] = []
@@ -122,9 +135,6 @@ def print_report(d: dict, out=None) -> None:
 
 
 def cmd_info(args) -> int:
-    from hol2lfd_qt.app.pipeline import read_hologram
-    from hol2lfd_qt.io.nrsh_config import load_config
-
     pair_of(args)
     cfg = load_config(args.config) if args.config else None
     if args.hologram is not None or args.variable is not None or args.family is not None:
@@ -148,7 +158,6 @@ def cmd_info(args) -> int:
 def _info_source(args, cfg) -> int:
     """``info`` of one hologram file (or a pair with --variable/--family): the usual
     report, then the dataset card (app.sources)."""
-    from hol2lfd_qt.app.sources import describe_lines, open_source
 
     if args.hologram is not None and (args.real or args.imag):
         raise ParameterError("give either FILE/--hologram or --real/--imag", field="--hologram")
@@ -168,16 +177,6 @@ def _info_source(args, cfg) -> int:
 
 
 def cmd_synth(args) -> int:
-    from hol2lfd_qt.app.synth import (
-        PointSource,
-        demo_config,
-        demo_geometry,
-        make_demo_hologram,
-        point_cloud_hologram,
-    )
-    from hol2lfd_qt.io.exr import write_pair
-    from hol2lfd_qt.io.nrsh_config import save_config
-
     if getattr(args, "family", None):
         return _synth_family(args)
     if args.size is None:
@@ -222,7 +221,6 @@ def cmd_synth(args) -> int:
 
 def _synth_family(args) -> int:
     """``synth --family``: a small hologram in the family's layout, with its config."""
-    from hol2lfd_qt.app.sources import write_family
 
     size = 256 if args.size is None else args.size
     if not 16 <= size <= 4096 or size % 4:
@@ -242,9 +240,6 @@ def demo_recipe(size: int):
     """The demo preset's recipe for a ``size``-sample demo hologram: files made (or reused)
     in the cache, the geometry scaled to the size, config and quilt named after it."""
     from dataclasses import replace
-
-    from hol2lfd_qt.app.presets import load_preset
-    from hol2lfd_qt.app.synth import demo_files, demo_geometry
 
     real, imag, _ = demo_files(size)
     name = real.name[: -len("_real.exr")]
@@ -266,9 +261,6 @@ def cmd_demo(args) -> int:
     the recipe pipeline; writes the NRSH-named views and views.json to
     ``<out>/<name>_views/`` and the quilt ``<name>_qs8x6a0.75.png``.
     """
-    from hol2lfd_qt.app.pipeline import load_hologram, run_recipe_staged
-    from hol2lfd_qt.app.synth import demo_files, demo_geometry
-    from hol2lfd_qt.progress import TerminalBar, drive
 
     recipe = demo_recipe(args.size)
     holo = load_hologram(recipe)

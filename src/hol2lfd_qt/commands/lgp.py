@@ -9,6 +9,13 @@ import sys
 import time
 from pathlib import Path
 
+from hol2lfd_qt.app.quilts import quilt_layout_of
+from hol2lfd_qt.errors import DeviceError, Hol2LFDError, ParameterError
+from hol2lfd_qt.lgp import Calibration, discover_devices, open_display
+from hol2lfd_qt.lgp.mock import MockBridge, MockService, make_fake_calibration_drive
+from hol2lfd_qt.lgp.models import get_model, models, stretch_warning
+from hol2lfd_qt.lgp.service import pick_service_device
+
 
 def seconds(text: str) -> float:
     """``--timeout`` values: a finite number of seconds above 0 (at most a day)."""
@@ -145,9 +152,6 @@ def _register_mock(sub) -> None:
 
 
 def _probe(transport: str, address: str | None, timeout_s: float) -> dict:
-    from hol2lfd_qt.errors import Hol2LFDError
-    from hol2lfd_qt.lgp import open_display
-
     try:
         with open_display(transport, address, timeout_s=timeout_s) as display:
             info = display.info()
@@ -172,7 +176,6 @@ def model_table() -> list[dict]:
     -------
     list of dict
     """
-    from hol2lfd_qt.lgp.models import models
 
     rows = []
     for m in models():
@@ -192,8 +195,6 @@ def model_table() -> list[dict]:
 
 
 def _print_models(as_json: bool) -> int:
-    from hol2lfd_qt.lgp.models import models
-
     if as_json:
         print(json.dumps({"models": [m.to_dict() for m in models()]}, indent=2))
         return 0
@@ -207,8 +208,6 @@ def _print_models(as_json: bool) -> int:
 
 
 def cmd_devices(args) -> int:
-    from hol2lfd_qt.lgp import discover_devices
-
     if args.models:
         return _print_models(args.json)
     devices = discover_devices(drive_roots=args.drive_root)
@@ -246,11 +245,6 @@ def cmd_devices(args) -> int:
 
 
 def cmd_send(args) -> int:
-    from hol2lfd_qt.errors import ParameterError
-    from hol2lfd_qt.lgp import Calibration, open_display
-    from hol2lfd_qt.lgp.models import get_model
-    from hol2lfd_qt.app.quilts import quilt_layout_of
-
     if not args.quilt.is_file():
         raise ParameterError(f"{args.quilt}: no such quilt file", field="quilt")
     layout, _ = quilt_layout_of(args.quilt)  # a clear error for unreadable quilts first
@@ -312,9 +306,6 @@ def _warn_stretched(display, layout) -> None:
     """On stderr: the quilt was made for another panel shape than the display's (as far
     as it is known without another request: the service's connect-time reply, the
     window's calibration)."""
-    from hol2lfd_qt.errors import Hol2LFDError
-    from hol2lfd_qt.lgp.models import stretch_warning
-    from hol2lfd_qt.lgp.service import pick_service_device
 
     cal = getattr(display, "calibration", None) if display.transport == "window" else None
     if display.transport == "service" and getattr(display, "init_reply", None):
@@ -327,7 +318,6 @@ def _warn_stretched(display, layout) -> None:
 
 def _check_model(display, model) -> None:
     """Refuse to send to a connected display of another model than ``--device`` names."""
-    from hol2lfd_qt.errors import DeviceError
 
     info = display.info()
     if info.model and info.model != model.key:
@@ -344,8 +334,6 @@ def _interrupt(signum, frame):
 
 def cmd_mock_device(args) -> int:
     import signal
-
-    from hol2lfd_qt.lgp.mock import MockBridge, MockService, make_fake_calibration_drive
 
     # stop cleanly on Ctrl-C even when started in the background (where shells ignore
     # SIGINT), and on SIGTERM

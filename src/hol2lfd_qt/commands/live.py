@@ -18,9 +18,12 @@ import sys
 import threading
 
 from hol2lfd_qt.app.fields import SWEEP_FIELDS, add_flag
+from hol2lfd_qt.app.live import COARSE_VIEWS, LiveSession
 from hol2lfd_qt.commands.inputs import add_aperture_flag, add_input_flags
 from hol2lfd_qt.commands.lgp import seconds
-from hol2lfd_qt.errors import Hol2LFDError
+from hol2lfd_qt.commands.optics import sweep_recipe
+from hol2lfd_qt.errors import DeviceError, Hol2LFDError, ParameterError
+from hol2lfd_qt.lgp import open_display
 
 _QUIT = ("quit", "exit", "q")
 
@@ -86,8 +89,6 @@ class _Printer:
 def _open(args):
     """The display: the transport asked for; ``auto``: the service, else the Bridge (the
     window needs the Qt GUI thread: the Display page's Live switch drives it)."""
-    from hol2lfd_qt.errors import DeviceError
-    from hol2lfd_qt.lgp import open_display
 
     if args.transport != "auto":
         return open_display(args.transport, args.address, timeout_s=args.timeout)
@@ -101,10 +102,6 @@ def _open(args):
 
 
 def cmd_live(args) -> int:
-    from hol2lfd_qt.app.live import COARSE_VIEWS, LiveSession
-    from hol2lfd_qt.commands.optics import sweep_recipe
-    from hol2lfd_qt.errors import ParameterError
-
     if args.coarse_views is not None and not 0 <= args.coarse_views <= 256:
         raise ParameterError(
             f"expected 0 <= N <= 256, got {args.coarse_views}", field="--coarse-views"

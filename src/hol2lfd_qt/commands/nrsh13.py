@@ -9,6 +9,13 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from hol2lfd_qt.app import fields, nrsh13
+from hol2lfd_qt.app.fields import add_flag
+from hol2lfd_qt.app.nrsh13 import DIRECTIONS, FIELDS, NRSH13_FIELDS, USAGE_MODES
+from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.io.nrsh_config import load_config
+from hol2lfd_qt.io.source import open_source
+
 
 def _aperture(text: str):
     """``6`` (degrees) or NRSH's pixel mode ``2048x2048``."""
@@ -31,8 +38,6 @@ def add_render_flags(p) -> None:
     ----------
     p : argparse.ArgumentParser
     """
-    from hol2lfd_qt.app.fields import add_flag
-    from hol2lfd_qt.app.nrsh13 import NRSH13_FIELDS
 
     g = p.add_argument_group("NRSH 13 (low resolution, absolute clip levels)")
     for f in NRSH13_FIELDS:
@@ -61,10 +66,6 @@ def flag_values(args) -> dict:
 
 
 def _values(args) -> dict:
-    from hol2lfd_qt.app import fields
-    from hol2lfd_qt.app.nrsh13 import NRSH13_FIELDS
-    from hol2lfd_qt.errors import ParameterError
-
     v = fields.flag_values(args, NRSH13_FIELDS)
     if ("clip_min" in v) != ("clip_max" in v):
         raise ParameterError("give --clip-min and --clip-max together", field="--clip-min")
@@ -120,7 +121,6 @@ def render_view(args, config, holo, *, distance_m, h, v, aperture, engine, float
         The exit code when the view was written here (reference-only steps), else None
         with the hologram and config for the usual route.
     """
-    from hol2lfd_qt.app import nrsh13
 
     family = getattr(args, "family", None) or getattr(holo, "family", "") or ""
     opts = nrsh13.options_from(_values(args), family=family)
@@ -158,8 +158,6 @@ def register(sub) -> None:
     ----------
     sub : argparse._SubParsersAction
     """
-    from hol2lfd_qt.app.fields import add_flag
-    from hol2lfd_qt.app.nrsh13 import DIRECTIONS, USAGE_MODES
 
     p = sub.add_parser(
         "nrsh-run",
@@ -212,11 +210,6 @@ def cmd_nrsh_run(args) -> int:
         0.
     """
     from dataclasses import replace
-
-    from hol2lfd_qt.app import fields, nrsh13
-    from hol2lfd_qt.app.nrsh13 import FIELDS, NRSH13_FIELDS
-    from hol2lfd_qt.io.nrsh_config import load_config
-    from hol2lfd_qt.io.source import open_source
 
     config = load_config(args.config)
     values = fields.flag_values(

@@ -14,6 +14,9 @@ import json
 import sys
 from pathlib import Path
 
+from hol2lfd_qt.app.presets import check_dataset, list_presets, load_preset, preset_to_dict
+from hol2lfd_qt.progress import TerminalBar, drive
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("presets", help="list, show and check the preset library (BCOM datasets)")
@@ -42,8 +45,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _load(name, folder):
-    from hol2lfd_qt.app.presets import load_preset
-
     p = Path(name)
     if folder is not None and not p.suffix and not p.exists():
         p = Path(folder) / f"{name}.toml"
@@ -51,8 +52,6 @@ def _load(name, folder):
 
 
 def cmd_list(args) -> int:
-    from hol2lfd_qt.app.presets import list_presets, load_preset
-
     rows = []
     for path in list_presets(args.dir):
         pr = load_preset(path)
@@ -92,8 +91,6 @@ def cmd_list(args) -> int:
 
 
 def cmd_show(args) -> int:
-    from hol2lfd_qt.app.presets import preset_to_dict
-
     pr = _load(args.name, getattr(args, "dir", None))
     d = preset_to_dict(pr)
     d["path"] = str(pr.path) if pr.path else None
@@ -120,9 +117,6 @@ def cmd_show(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from hol2lfd_qt.app.presets import check_dataset
-    from hol2lfd_qt.progress import TerminalBar, drive
-
     pr = _load(args.name, getattr(args, "dir", None))
     checks = drive(
         check_dataset(pr, args.data_dir, checksums=not args.no_checksum),

@@ -6,9 +6,24 @@ import argparse
 import re
 from pathlib import Path
 
+from hol2lfd_qt.app.quilts import (
+    export_go,
+    load_quilt,
+    native_image,
+    quilt_filename,
+    quilt_from_views,
+    save_quilt,
+    virtual_lens_view,
+)
 from hol2lfd_qt.app.recipe import device_model, layout_for
 from hol2lfd_qt.errors import InputFileError, ParameterError
+from hol2lfd_qt.io.atomic import atomic_path
+from hol2lfd_qt.io.png import read_png
 from hol2lfd_qt.io.readfile import load_npy
+from hol2lfd_qt.io.views import verify_views_folder
+from hol2lfd_qt.lgp.calibration import Calibration
+from hol2lfd_qt.lgp.discovery import find_calibration
+from hol2lfd_qt.lgp.models import get_model
 
 PLAYLIST_NAME = "playlist.m3u"
 _IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".npy")
@@ -128,8 +143,6 @@ def _read_view(path: Path):
         if path.suffix.lower() == ".npy":
             return load_npy(path)
         if path.suffix.lower() == ".png":
-            from hol2lfd_qt.io.png import read_png
-
             try:
                 return read_png(path)
             except (ValueError, KeyError, TypeError, struct.error, zlib.error):
@@ -152,8 +165,6 @@ def collect_views(views_dir: Path) -> tuple[list[Path], dict]:
     if not views_dir.is_dir():
         raise ParameterError(f"{views_dir}: not a folder", field="views_dir")
     if (views_dir / "views.json").is_file():
-        from hol2lfd_qt.io.views import verify_views_folder
-
         # validated (types, ranges) and every file checked against its recorded sha256,
         # so a folder mixing two runs is refused
         doc = verify_views_folder(views_dir)
@@ -217,8 +228,6 @@ def _layout(args, doc: dict):
 
 
 def cmd_quilt(args) -> int:
-    from hol2lfd_qt.app.quilts import quilt_filename, quilt_from_views, save_quilt
-
     files, doc = collect_views(args.views_dir)
     layout = _layout(args, doc)
     images = _view_images(files, doc, layout, args.views_dir)
@@ -249,19 +258,12 @@ def cmd_quilt(args) -> int:
 def cmd_interleave(args) -> int:
     from PIL import Image
 
-    from hol2lfd_qt.app.quilts import load_quilt, native_image, virtual_lens_view
-    from hol2lfd_qt.io.atomic import atomic_path
-    from hol2lfd_qt.lgp.calibration import Calibration
-    from hol2lfd_qt.lgp.discovery import find_calibration
-
     quilt, layout, _ = load_quilt(args.quilt)
     if args.calibration == "mock":
         cal = Calibration.portrait_mock()
     elif args.calibration:
         cal = Calibration.from_visual_json(Path(args.calibration))
     elif args.device:
-        from hol2lfd_qt.lgp.models import get_model
-
         cal = get_model(args.device).calibration
     else:
         cal = find_calibration()
@@ -280,8 +282,6 @@ def cmd_interleave(args) -> int:
 
 
 def cmd_export_go(args) -> int:
-    from hol2lfd_qt.app.quilts import export_go
-
     result = export_go(
         args.out,
         args.quilts,

@@ -7,6 +7,20 @@ import sys
 from pathlib import Path
 
 from hol2lfd_qt.app.fields import FIELDS
+from hol2lfd_qt.app.sht import (
+    SHTSpec,
+    default_view_pixels,
+    direct_field,
+    load_points_csv,
+    save_field_maps,
+    save_field_npz,
+    sht_field,
+    sht_layout,
+    sht_plan,
+    sht_quilt,
+    sht_views,
+    write_sht_views,
+)
 from hol2lfd_qt.app.views import AngleAperture
 from hol2lfd_qt.errors import SHTError
 from hol2lfd_qt.progress import TerminalBar, drive
@@ -144,8 +158,6 @@ def _register_views(ssub) -> None:
 
 
 def _compute(args):
-    from hol2lfd_qt.app.sht import SHTSpec, load_points_csv, sht_field, sht_plan
-
     spec = SHTSpec(
         wavelength_m=args.wavelength,
         radius_m=args.radius,
@@ -164,8 +176,6 @@ def _compute(args):
 
 def cmd_field(args) -> int:
     import numpy as np
-
-    from hol2lfd_qt.app.sht import direct_field, save_field_maps, save_field_npz
 
     if args.out.suffix != ".npz":
         raise SHTError(f"{args.out}: the output must be an .npz file")
@@ -190,14 +200,6 @@ def cmd_field(args) -> int:
 
 def cmd_views(args) -> int:
     import numpy as np
-
-    from hol2lfd_qt.app.sht import (
-        default_view_pixels,
-        sht_layout,
-        sht_quilt,
-        sht_views,
-        write_sht_views,
-    )
 
     if args.cols < 1 or args.rows < 1:
         raise SHTError(f"--cols/--rows: must be >= 1, got {args.cols} x {args.rows}")

@@ -21,10 +21,12 @@ from pathlib import Path
 import numpy as np
 
 from hol2lfd_qt.ctc import metrics as M
+from hol2lfd_qt.ctc.bd import bd_tables
 from hol2lfd_qt.ctc.files import load_field
 from hol2lfd_qt.ctc.holograms import Viewpoint
+from hol2lfd_qt.ctc.probe import check_inputs
 from hol2lfd_qt.ctc.render import RenderResult, check_supported, render_views
-from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.errors import HologramFileError, ParameterError
 from hol2lfd_qt.hologram import Hologram
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
 from hol2lfd_qt.progress import CancelToken, Progress, check, relay
@@ -412,7 +414,6 @@ def annotate_bd(res: Comparison) -> None:
     """Set each decoded result's ``bd``: its codec's BD-PSNR and BD-rate of the
     mean-over-views PSNR per colour against the first codec (what the Compare page
     shows; ``ctc compare`` writes the full tables), ``None`` where refused."""
-    from hol2lfd_qt.ctc.bd import bd_tables
 
     curves = res.curves()
     names = list(curves)
@@ -436,14 +437,12 @@ def bd_table(anchor: dict, test: dict, colours: list[str], *, metrics=None) -> l
     colour of two curves from :meth:`Comparison.curves` (:func:`hol2lfd_qt.ctc.bd.bd_tables`
     gives the per-view table and the reasons of the refused entries too); entries where
     neither delta could be computed are left out."""
-    from hol2lfd_qt.ctc.bd import bd_tables
 
     return bd_tables(anchor, test, colours, metrics=metrics)["mean"]
 
 
 def load_curves(path: str | Path) -> dict[str, dict]:
     """The curves stored in a ``ctc compare --json`` file (to use as the anchor)."""
-    from hol2lfd_qt.errors import HologramFileError
 
     p = Path(path)
     try:
@@ -493,7 +492,6 @@ def compare_files(
         for p, rate, codec in decoded
     ]
     check_rates(items)
-    from hol2lfd_qt.ctc.probe import check_inputs
 
     check_inputs(Path(original), [Path(p) for p, _r, _c in decoded], ctc.config, variable=variable)
     yield Progress("load", 0, 1, f"reading {Path(original).name}")

@@ -17,7 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from hol2lfd_qt.app.synth import demo_geometry, demo_name, make_demo_hologram
+from hol2lfd_qt.ctc.quantise import quantise_field, save_quantised
 from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.io.atomic import atomic_path, write_text
 from hol2lfd_qt.progress import CancelToken, Progress, check
 
 DEFAULT_BITS = (2, 3, 4, 6, 8)
@@ -150,8 +152,6 @@ def write_example(
     ParameterError
         A size outside 64..2048 or an empty ``bits``.
     """
-    from hol2lfd_qt.ctc.quantise import quantise_field, save_quantised
-    from hol2lfd_qt.io.atomic import atomic_path, write_text
 
     if int(size) != size or not 64 <= size <= 2048:
         raise ParameterError(f"expected a size 64..2048, got {size}", field="size")

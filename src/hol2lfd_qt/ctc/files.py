@@ -18,10 +18,15 @@ from pathlib import Path
 
 import numpy as np
 
+from hol2lfd_qt.ctc.quantise import load_quantised
 from hol2lfd_qt.errors import HologramFileError
 from hol2lfd_qt.hologram import Hologram
+from hol2lfd_qt.io.exr import read_pair
+from hol2lfd_qt.io.mat import read_variable
+from hol2lfd_qt.io.npyfile import read_npy
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
 from hol2lfd_qt.io.readfile import require_regular
+from hol2lfd_qt.io.source_mat import open_mat
 
 SUFFIXES = (".exr", ".npy", ".npz", ".mat")
 _RATE_RE = re.compile(r"(\d+(?:(?:dot|\.)\d+)?)bpp", re.IGNORECASE)
@@ -109,8 +114,6 @@ def _imag_partner(real: Path) -> Path:
 def _from_mat(path: Path, variable: str | None) -> np.ndarray:
     """The hologram array of a MATLAB v5/v6/v7 or v7.3 (HDF5) file: ``variable``, else the
     JPEG Pleno families' names (io.families.VARIABLES), else its only 2-D/3-D array."""
-    from hol2lfd_qt.io.mat import read_variable
-    from hol2lfd_qt.io.source_mat import open_mat
 
     require_regular(path, what="MATLAB file")
     return read_variable(path, open_mat(path, variable)["variable"])
@@ -119,12 +122,8 @@ def _from_mat(path: Path, variable: str | None) -> np.ndarray:
 def _read_array(path: Path, variable: str | None) -> np.ndarray:
     suffix = path.suffix.lower()
     if suffix == ".npy":
-        from hol2lfd_qt.io.npyfile import read_npy
-
         return read_npy(path)
     if suffix == ".npz":
-        from hol2lfd_qt.ctc.quantise import load_quantised
-
         try:
             return load_quantised(path).dequantise()
         except (OSError, KeyError, ValueError) as err:
@@ -163,8 +162,6 @@ def load_field(
         )
     nch = len(config.wlen)
     if suffix == ".exr":
-        from hol2lfd_qt.io.exr import read_pair
-
         imag = _imag_partner(path)
         holo = read_pair(path, imag, pitch=config.pixel_pitch, name=name)
         field = holo.field

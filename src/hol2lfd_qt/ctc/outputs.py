@@ -10,8 +10,11 @@ import json
 import math
 from pathlib import Path
 
+from hol2lfd_qt.ctc.bd import bd_tables
 from hol2lfd_qt.ctc.render import VIEWS_JSON, RenderedView
+from hol2lfd_qt.io.atomic import write_text
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.io.png import write_png
 
 
 class ViewWriter:
@@ -32,8 +35,6 @@ class ViewWriter:
         return self.out_dir / sub / self.config.name
 
     def __call__(self, label: str | None, rv: RenderedView) -> None:
-        from hol2lfd_qt.io.png import write_png
-
         folder = self.folder(label)
         folder.mkdir(parents=True, exist_ok=True)
         img = rv.image[:, :, 0] if rv.image.shape[2] == 1 else rv.image
@@ -43,7 +44,6 @@ class ViewWriter:
 
     def finish(self, clip: tuple[float, float], skipped_original=()) -> None:
         """Write ``ctc_views.json`` beside the views of every hologram written."""
-        from hol2lfd_qt.io.atomic import write_text
 
         for label, views in self.written.items():
             skipped = skipped_original if label is None else ()
@@ -72,7 +72,6 @@ def bd_report(res, anchor_curves: dict | None) -> dict:
     (``--anchor``), else every further codec against the first. Keys: ``bd`` (the
     mean-over-views curves and the hologram-plane SNR), ``bd_views`` (per view and
     colour), ``bd_views_summary``, ``bd_refused``; each row names its anchor and test."""
-    from hol2lfd_qt.ctc.bd import bd_tables
 
     curves = res.curves()
     names = list(curves)

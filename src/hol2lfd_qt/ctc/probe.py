@@ -15,15 +15,15 @@ import math
 import os
 from pathlib import Path
 
+from hol2lfd_qt.ctc.quantise import probe_quantised
 from hol2lfd_qt.errors import HologramFileError, ParameterError
+from hol2lfd_qt.io.exr import check_pair
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
 
 SUFFIXES = (".exr", ".npy", ".npz", ".mat")
 
 
 def _exr_header(path: Path) -> tuple[tuple[int, ...], str]:
-    from hol2lfd_qt.io.exr import check_pair
-
     stem = path.name[: -len(".exr")]
     for a, b in (("_real", "_imag"), ("_re", "_im"), ("_Real", "_Imag")):
         if stem.endswith(a):
@@ -65,8 +65,6 @@ def _npy_header(path: Path) -> tuple[tuple[int, ...], str]:
 
 
 def _npz_header(path: Path) -> tuple[tuple[int, ...], str]:
-    from hol2lfd_qt.ctc.quantise import probe_quantised
-
     try:
         shape, bits = probe_quantised(path)
     except (OSError, ValueError) as err:

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.io.atomic import atomic_path
 from hol2lfd_qt.io.readfile import require_regular
 
 GOLDEN = (1 + math.sqrt(5)) / 2
@@ -152,7 +153,6 @@ def quantise_field(field: np.ndarray, bits: int = 16, *, method: str = "hybrid")
 
 def save_quantised(q: Quantised, path) -> None:
     """Write ``q`` as an ``.npz`` (real, imag, clip_points, bits), atomically."""
-    from hol2lfd_qt.io.atomic import atomic_path
 
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:
         np.savez_compressed(

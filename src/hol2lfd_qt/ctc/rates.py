@@ -14,6 +14,7 @@ import csv
 import math
 from pathlib import Path
 
+from hol2lfd_qt.ctc.compare import colour_names
 from hol2lfd_qt.errors import HologramFileError, ParameterError
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
 
@@ -71,7 +72,6 @@ def read_rates_file(path: str | Path, config: NRSHConfig) -> dict[str, Rate]:
         colour's column, a value that is not a positive number (file and line named), a
         file named twice.
     """
-    from hol2lfd_qt.ctc.compare import colour_names
 
     p = Path(path)
     colours = colour_names(len(config.wlen))

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from hol2lfd_qt.io.atomic import atomic_path
+
 LABELS = {
     "psnr": "PSNR [dB] (mean over views)",
     "ssim": "SSIM (mean over views)",
@@ -74,8 +76,6 @@ def rd_figure(curves: dict[str, dict], colours: list[str], *, metrics=None, figu
 def save_rd_plot(path: str | Path, curves: dict[str, dict], colours: list[str], **kw) -> Path:
     """Write :func:`rd_figure` as PNG (or any format matplotlib knows by suffix)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-
-    from hol2lfd_qt.io.atomic import atomic_path
 
     fig = rd_figure(curves, colours, **kw)
     FigureCanvasAgg(fig)

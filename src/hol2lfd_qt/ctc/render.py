@@ -22,8 +22,10 @@ from hol2lfd_qt.app.views import AngleAperture, PixelAperture, PixelPosition
 from hol2lfd_qt.ctc.holograms import CTCHologram, Viewpoint
 from hol2lfd_qt.errors import ApertureOutOfBounds, HologramFileError, ParameterError
 from hol2lfd_qt.hologram import Hologram
+from hol2lfd_qt.io.atomic import write_text
 from hol2lfd_qt.io.naming import nrsh_name
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.io.png import write_png
 from hol2lfd_qt.io.readfile import read_limited
 from hol2lfd_qt.io.views import MAX_FILE_BYTES as MAX_VIEWS_BYTES
 from hol2lfd_qt.progress import CancelToken, Progress, check, relay
@@ -182,8 +184,6 @@ def write_views(
     Returns the PNG paths. Existing files of the same names are replaced atomically;
     nothing else in the folder is touched.
     """
-    from hol2lfd_qt.io.atomic import write_text
-    from hol2lfd_qt.io.png import write_png
 
     folder = Path(out_dir) / config.name
     folder.mkdir(parents=True, exist_ok=True)

@@ -7,7 +7,10 @@ import sys
 import time
 from pathlib import Path
 
+from hol2lfd_qt.app.presets import load_preset
+from hol2lfd_qt.app.synth import demo_geometry, demo_name
 from hol2lfd_qt.errors import Hol2LFDError
+from hol2lfd_qt.gui.main_window import MainWindow
 
 _T_START = time.perf_counter()
 
@@ -52,9 +55,6 @@ def demo_preset(size: int = 2048):
     (``--demo-size`` in docs/user_guide.md) so that the same angles fit.
     """
     from dataclasses import replace
-
-    from hol2lfd_qt.app.presets import load_preset
-    from hol2lfd_qt.app.synth import demo_geometry, demo_name
 
     preset = load_preset("demo")
     if size == preset.dataset.size:
@@ -169,8 +169,6 @@ def run_gui(
     from PySide6.QtCore import QTimer
 
     logging.captureWarnings(True)  # warnings go to the Log page too
-
-    from hol2lfd_qt.gui.main_window import MainWindow
 
     win = MainWindow(data_dir=data_dir or os.environ.get("HOL2LFD_DATA_DIR") or None)
     win.show()

@@ -8,15 +8,15 @@ import numpy as np
 
 from hol2lfd_qt.app.quilts import native_image, prepare_lens, view_angle_deg
 from hol2lfd_qt.lgp import discovery
+from hol2lfd_qt.lgp.bridge import BridgeDisplay
 from hol2lfd_qt.lgp.factory import open_display
+from hol2lfd_qt.progress import Progress
 
 
 def open_transport(transport, address, calibration=None, events=None):
     """``(display, info)`` of ``transport`` at ``address`` (closed again if its info fails);
     ``events``: a Bridge's event-stream address (the mock's own port)."""
     if transport == "bridge" and events:
-        from hol2lfd_qt.lgp.bridge import BridgeDisplay
-
         disp = BridgeDisplay(address, events=events)
     else:
         disp = open_display(transport, address or None, calibration=calibration)
@@ -70,7 +70,6 @@ def lens_views(native_img, calibration, n_views: int, first: int = 0):
     """The look-around picture of every view of a quilt, view ``first`` and its
     neighbours first (a generator: each event's payload is ``(k, picture)``). Run once per
     quilt, so that looking around afterwards only picks a picture."""
-    from hol2lfd_qt.progress import Progress
 
     order = sorted(range(n_views), key=lambda k: (abs(k - first), k))
     cone = calibration.view_cone_deg

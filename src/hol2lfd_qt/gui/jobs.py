@@ -13,8 +13,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from hol2lfd_qt.app.focus import autofocus
 from hol2lfd_qt.app.loading import load_pair
+from hol2lfd_qt.app.presets import load_preset
+from hol2lfd_qt.app.sources import load_source, recipe_source
+from hol2lfd_qt.app.views import Previewer
+from hol2lfd_qt.batch import jobs_from_args
 from hol2lfd_qt.errors import HologramFileError
+from hol2lfd_qt.io.exr import check_pair
+from hol2lfd_qt.io.nrsh_config import NRSHConfig, load_config
 
 if TYPE_CHECKING:
     from hol2lfd_qt.app.views import SweepParams
@@ -33,7 +40,6 @@ def load_inputs(
     from ``preset``, else NRSH defaults around the file's (else BCOM's) sampling. Raises the
     io errors (HologramFileError, ConfigError) unchanged, so the window can show them.
     """
-    from hol2lfd_qt.io.nrsh_config import NRSHConfig, load_config
 
     preset_cfg = getattr(getattr(preset, "config", None), "path", None)
     if (
@@ -57,11 +63,8 @@ def load_inputs(
         else:
             ds = None
     if imag is not None:
-        from hol2lfd_qt.io.exr import check_pair
-
         check_pair(real, imag)
         return load_pair(real, imag, cfg, name=name)  # the one loader the CLI and batch use
-    from hol2lfd_qt.app.sources import load_source
 
     variable = variable or (ds.variable if ds is not None else "") or None
     family = family or (ds.family if ds is not None else "") or None
@@ -100,7 +103,6 @@ def preset_files(preset, data_dir: str | Path | None = None) -> tuple[Path, ...]
 def open_preset(source, data_dir: str | Path | None = None, cancel=None):
     """Load a preset (a name, a file or a Preset) and find its files: ``(preset, real,
     imag)``; ``imag`` is None for a single-file dataset (``real`` is that file)."""
-    from hol2lfd_qt.app.presets import load_preset
 
     preset = load_preset(source) if isinstance(source, str | Path) else source
     files = preset_files(preset, data_dir)
@@ -117,13 +119,9 @@ def check_preset_size(preset, real, imag, data_dir=None) -> None:
     if ds is None or not all(isinstance(n, int) for n in (ds.width, ds.height)):
         return  # "unknown": nothing to compare
     if imag is not None:
-        from hol2lfd_qt.io.exr import check_pair
-
         ri, _ = check_pair(real, imag)
         width, height = ri.width, ri.height
     else:
-        from hol2lfd_qt.app.sources import recipe_source
-
         card = recipe_source(preset, data_dir).describe()
         width, height = card["width"], card["height"]
     if (width, height) != (ds.width, ds.height):
@@ -168,7 +166,6 @@ class PreviewSession:
         cancel=None,
     ) -> np.ndarray:
         """The view at (θ, φ) as a float image in [0, 1], (h, w, C)."""
-        from hol2lfd_qt.app.views import Previewer
 
         key = (id(hologram), id(config), params.distance_m)
         if self._key != key:
@@ -216,7 +213,6 @@ def run_autofocus(hologram, config, params, roi=None, *, cancel=None):
     aperture has too little resolution to rank distances on small holograms. ``roi``
     (x0, y0, x1, y1 fractions, y down) restricts it to a part of the picture — the part the
     preview is zoomed on."""
-    from hol2lfd_qt.app.focus import autofocus
 
     kwargs = {"roi": tuple(roi)} if roi is not None else {}
     return (
@@ -237,7 +233,6 @@ def run_autofocus(hologram, config, params, roi=None, *, cancel=None):
 def batch_jobs(source, data_dir=None, cancel=None):
     """The jobs (recipes) of one preset, preset file or job file, their files looked up in
     ``data_dir``; raises HologramFileError naming the files that are missing and where."""
-    from hol2lfd_qt.batch import jobs_from_args
 
     jobs = jobs_from_args([str(source)], data_dir=data_dir)
     for job in jobs:

@@ -15,6 +15,7 @@ from PySide6.QtCore import Qt, QUrl
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QMainWindow, QMessageBox, QProgressBar, QTabWidget
 
+from hol2lfd_qt import __version__
 from hol2lfd_qt.gui.models import SessionModel, Status
 from hol2lfd_qt.gui.pages.base import open_location
 from hol2lfd_qt.gui.pages.batch import BatchPage
@@ -30,6 +31,8 @@ from hol2lfd_qt.gui.pages.sht import ShtPage
 from hol2lfd_qt.gui.settings import Settings
 from hol2lfd_qt.gui.widgets import STATE_COLOURS, ElidedLabel
 from hol2lfd_qt.gui.workers import WorkerPool
+from hol2lfd_qt.lgp.models import models
+from hol2lfd_qt.paths import project_root
 
 USER_GUIDE_URL = "https://github.com/hol2lfd/hol2lfd_qt/blob/main/docs/user_guide.md"
 #: the pages in workflow order (Alt+1 … Alt+9, then Alt+0, follow it); the log is built first
@@ -51,7 +54,6 @@ DEFAULT_SIZE = (1280, 820)
 
 def user_guide_url() -> QUrl:
     """The local docs/user_guide.md when running from a checkout, else the web copy."""
-    from hol2lfd_qt.paths import project_root
 
     root = project_root()
     if root is not None and (root / "docs" / "user_guide.md").exists():
@@ -261,9 +263,6 @@ class MainWindow(QMainWindow):
         return False
 
     def about(self) -> None:
-        from hol2lfd_qt import __version__
-        from hol2lfd_qt.lgp.models import models
-
         url = user_guide_url().toString()
         displays = ", ".join(m.name for m in models())
         QMessageBox.about(

@@ -28,9 +28,11 @@ import numpy as np
 from psygnal import Signal, SignalGroup
 
 from hol2lfd_qt.app import layout_for
+from hol2lfd_qt.app.pipeline import select_colour
 from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.gui.recipe_state import RecipeState
 from hol2lfd_qt.hologram import memory_needed
+from hol2lfd_qt.lgp.models import get_model
 
 if TYPE_CHECKING:
     from hol2lfd_qt.app.focus import FocusResult
@@ -251,8 +253,6 @@ class SessionModel:
         Emits ``device`` only when the model changes; an unknown model raises
         ParameterError."""
         if key:
-            from hol2lfd_qt.lgp.models import get_model
-
             key = get_model(key).key  # a display name ("Go") as its key
         key = key or None
         if key == self.device:
@@ -412,7 +412,6 @@ class SessionModel:
         if cached is not None and cached[0] is holo and cached[1] is cfg:
             if cached[2] == self.colour:
                 return cached[3]
-        from hol2lfd_qt.app.pipeline import select_colour
 
         out = select_colour(holo, cfg, self.colour)
         self._colour_cache = (holo, cfg, self.colour, out)

@@ -12,6 +12,20 @@ from pathlib import Path
 
 import numpy as np
 
+from hol2lfd_qt.app.quilts import assemble
+from hol2lfd_qt.app.sht import (
+    PointCloud,
+    equirect_maps,
+    iter_views,
+    load_points_csv,
+    map_pictures,
+    points_from_layers,
+    random_voxel_ball,
+    rotate_field,
+    save_field_maps,
+    save_field_npz,
+)
+from hol2lfd_qt.app.synth import demo_layers
 from hol2lfd_qt.errors import InvalidValue
 from hol2lfd_qt.progress import Progress, check
 
@@ -37,7 +51,6 @@ def example_object(kind: str, *, size_m: float, wavelength_m: float, cancel=None
     phases (coherent surfaces: the dice stay recognisable in the views, where random
     phases would give speckle at this sampling).
     """
-    from hol2lfd_qt.app.sht import PointCloud, points_from_layers, random_voxel_ball
 
     if kind == "three":
         pos = np.asarray(THREE_POINTS, np.float64) * size_m
@@ -47,8 +60,6 @@ def example_object(kind: str, *, size_m: float, wavelength_m: float, cancel=None
             radius_m=size_m, pitch_m=wavelength_m / 2, rng=np.random.default_rng(0)
         )
     if kind == "layers":
-        from hol2lfd_qt.app.synth import demo_layers
-
         n, pitch = 128, 0.4e-6
         # depths 0.8, 1.0, 1.25 z: z = n·pitch / 0.9 makes the depth range half the width
         layers = demo_layers(n, focus_m=n * pitch / 0.9)
@@ -59,15 +70,12 @@ def example_object(kind: str, *, size_m: float, wavelength_m: float, cancel=None
 
 
 def load_object(path, cancel=None):
-    from hol2lfd_qt.app.sht import load_points_csv
-
     return load_points_csv(path)
 
 
 def field_and_maps(gen, cancel=None):
     """Drive a :func:`spherical_field` generator, then resample the maps: returns
     ``(sph, amplitude, phase)`` (pictures from :func:`hol2lfd_qt.sht.decode.map_pictures`)."""
-    from hol2lfd_qt.app.sht import equirect_maps, map_pictures
 
     sph = yield from gen
     check(cancel)
@@ -81,7 +89,6 @@ def rotate_and_maps(
     sph, *, alpha_deg: float, beta_deg: float, gamma_deg: float, backend: str, cancel=None
 ):
     """:func:`rotate_field` (degrees at this edge) and the maps of the result."""
-    from hol2lfd_qt.app.sht import equirect_maps, map_pictures, rotate_field
 
     out = rotate_field(
         sph,
@@ -99,8 +106,6 @@ def views_and_quilt(
 ):
     """Decode the views (:func:`iter_views`; its events carry each raw view) and assemble
     them into a quilt: returns ``(views, quilt)``."""
-    from hol2lfd_qt.app.quilts import assemble
-    from hol2lfd_qt.app.sht import iter_views
 
     views = yield from iter_views(sph, h_angles_deg=h_angles_deg, cancel=cancel, **view_kwargs)
     check(cancel)
@@ -110,7 +115,6 @@ def views_and_quilt(
 
 def save_field(sph, path, cancel=None) -> list[Path]:
     """Write ``path`` (npz) and ``<stem>_amplitude.png`` / ``<stem>_phase.png`` beside it."""
-    from hol2lfd_qt.app.sht import save_field_maps, save_field_npz
 
     path = Path(path)
     if path.suffix != ".npz":

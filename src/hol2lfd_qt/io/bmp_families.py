@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from hol2lfd_qt.errors import HologramFileError
+from hol2lfd_qt.io import exr
 
 _WUT_RE = re.compile(r"_([RGB])(?=[._-]|$)")
 
@@ -49,8 +50,6 @@ def _bmp_size(path: Path) -> tuple[int, int, int]:
 def _read_bmp(path: Path) -> np.ndarray:
     """The pixels of a BMP as (H, W) or (H, W, 3) numbers (indices for palette images)."""
     from PIL import Image, UnidentifiedImageError
-
-    from hol2lfd_qt.io import exr
 
     h, w, nch = _bmp_size(path)
     need = h * w * nch * 9

@@ -25,6 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from hol2lfd_qt.errors import HologramFileError
+from hol2lfd_qt.io import exr
+from hol2lfd_qt.io.mat5_check import check_v5
 
 #: Bytes of one v7.3 slab read by a worker (the extra memory is about workers x this).
 SLAB_BYTES = 32 * 2**20
@@ -256,8 +258,6 @@ def _out_dtype(mclass: str, cplx: bool, dtype) -> np.dtype:
 
 
 def _check_memory(path: Path, name: str, shape, dtype: np.dtype) -> None:
-    from hol2lfd_qt.io import exr
-
     need = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
     avail = exr.available_memory_bytes()
     if need > avail:
@@ -304,7 +304,6 @@ _CHECKED: dict[tuple, bool] = {}
 
 def _v5_checked(path: Path) -> None:
     """Run io.mat5_check on ``path`` once per (size, mtime) before scipy reads it."""
-    from hol2lfd_qt.io.mat5_check import check_v5
 
     st = path.stat()
     key = (str(path.resolve()), st.st_size, st.st_mtime_ns)

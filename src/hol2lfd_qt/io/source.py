@@ -20,7 +20,12 @@ import numpy as np
 
 from hol2lfd_qt.errors import HologramFileError
 from hol2lfd_qt.hologram import BCOM_WAVELENGTHS_M, Hologram
+from hol2lfd_qt.io import bmp_families as bmp
 from hol2lfd_qt.io import families as fam
+from hol2lfd_qt.io.exr import check_pair, read_pair
+from hol2lfd_qt.io.mat import read_variable
+from hol2lfd_qt.io.npyfile import NPY_VARIABLE, npy_arrays, read_npy
+from hol2lfd_qt.io.source_mat import open_mat
 
 #: Formats a source can have.
 FORMATS = ("exr-pair", "mat-v5", "mat-v7.3", "npy", "npz", "bmp-bcom8", "bmp-wut")
@@ -170,8 +175,6 @@ class HologramSource:
         pitch, wavelengths = self.sampling(config, pitch=pitch, wavelengths=wavelengths)
         name = name or self.name
         if self.format == "exr-pair":
-            from hol2lfd_qt.io.exr import read_pair
-
             holo = read_pair(*self.paths, pitch=pitch, wavelengths=wavelengths)
             return replace(holo, name=name, family=self.family)
         arr = self._read(threads)
@@ -205,14 +208,9 @@ class HologramSource:
 
     def _read(self, threads) -> np.ndarray:
         if self.format.startswith("mat"):
-            from hol2lfd_qt.io.mat import read_variable
-
             return read_variable(self.paths[0], self.variable, threads=threads)
         if self.format in ("npy", "npz"):
-            from hol2lfd_qt.io.npyfile import read_npy
-
             return read_npy(self.paths[0], self.variable if self.format == "npz" else None)
-        from hol2lfd_qt.io import bmp_families as bmp
 
         if self.format == "bmp-bcom8":
             return bmp.read_bcom8(*self.paths)
@@ -297,8 +295,6 @@ def open_source(
     elif suffix == ".bmp":
         src = _open_bmp(path, Path(imag) if imag is not None else None)
     elif suffix == ".mat":
-        from hol2lfd_qt.io.source_mat import open_mat
-
         src = HologramSource(**open_mat(path, variable))
     else:
         src = _open_npy(path, variable)
@@ -342,8 +338,6 @@ def _strip(stem: str, parts) -> str:
 
 
 def _open_exr(path: Path, imag: Path | None) -> HologramSource:
-    from hol2lfd_qt.io.exr import check_pair
-
     if imag is None:
         real, imag = _exr_partner(path)
     elif "imag" in path.name.lower() and "imag" not in imag.name.lower():
@@ -363,8 +357,6 @@ def _open_exr(path: Path, imag: Path | None) -> HologramSource:
 
 
 def _open_bmp(path: Path, other: Path | None) -> HologramSource:
-    from hol2lfd_qt.io import bmp_families as bmp
-
     if other is None and ("ampli" in path.name.lower() or "phase" in path.name.lower()):
         other = bmp.bcom8_partner(path)
         if other is None:
@@ -398,8 +390,6 @@ def _open_bmp(path: Path, other: Path | None) -> HologramSource:
 
 
 def _open_npy(path: Path, variable: str | None) -> HologramSource:
-    from hol2lfd_qt.io.npyfile import NPY_VARIABLE, npy_arrays
-
     arrays = npy_arrays(path)
     fmt = "npy" if path.suffix.lower() == ".npy" else "npz"
     if fmt == "npy":

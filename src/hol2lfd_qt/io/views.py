@@ -25,6 +25,7 @@ import re
 from pathlib import Path
 
 from hol2lfd_qt.errors import ConfigError, FileRefusedError
+from hol2lfd_qt.io.atomic import write_text
 from hol2lfd_qt.io.readfile import read_limited, require_regular
 
 FORMAT = 1
@@ -327,7 +328,6 @@ def write_views(folder: str | Path, doc: dict, sha256: dict | None = None) -> Pa
     ViewsFileError
         When the document is invalid or a listed file is missing.
     """
-    from hol2lfd_qt.io.atomic import write_text
 
     folder = Path(folder)
     path = folder / "views.json"

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hol2lfd_qt.io import exr, png
 from hol2lfd_qt.io.atomic import atomic_path
 
 #: Fixed bound of the bytes held by queued and running jobs (``$HOL2LFD_WRITER_BYTES``);
@@ -46,7 +47,6 @@ def default_max_bytes() -> int:
     int
         Bytes.
     """
-    from hol2lfd_qt.io import exr
 
     return int(min(2 * 2**30, max(256 * 2**20, exr.available_memory_bytes() // 10)))
 
@@ -203,7 +203,6 @@ class ViewWriter:
         Future
             Resolves to the written Path.
         """
-        from hol2lfd_qt.io import png
 
         a = np.asarray(array) if not isinstance(array, np.ndarray) else array
 

@@ -37,10 +37,15 @@ from urllib.parse import urlsplit
 import numpy as np
 
 from hol2lfd_qt.errors import DeviceError
+from hol2lfd_qt.io.png import write_png
 from hol2lfd_qt.lgp.bridge_events import BridgeEvent, BridgeEvents, events_url_for
 from hol2lfd_qt.lgp.interface import BaseDisplay, DisplayInfo, prepare_quilt
+from hol2lfd_qt.lgp.models import recognise
 from hol2lfd_qt.lgp.replies import bridge_device, parse_bridge_reply, unwrap
+from hol2lfd_qt.paths import cache_dir
+from hol2lfd_qt.quilt.io import save_quilt
 from hol2lfd_qt.quilt.layout import QuiltLayout
+from hol2lfd_qt.quilt.naming import quilt_filename
 
 DEFAULT_ADDRESS = "http://localhost:33334"
 __all__ = ["DEFAULT_ADDRESS", "BridgeDisplay", "http_exchange", "unwrap"]
@@ -319,7 +324,6 @@ class BridgeDisplay(BaseDisplay):
         DisplayInfo
             Calibration, default quilt (the device's, else its model's) and recognised model.
         """
-        from hol2lfd_qt.lgp.models import recognise
 
         reply = self.call("available_output_devices", {"orchestration": self.orchestration})
         device = bridge_device(unwrap(reply.get("payload")))
@@ -344,16 +348,11 @@ class BridgeDisplay(BaseDisplay):
         prepared = prepare_quilt(quilt, layout, need_bytes=False)
         if prepared.path is not None:
             return prepared.path.resolve(), prepared.layout
-        from hol2lfd_qt.paths import cache_dir
-        from hol2lfd_qt.quilt.io import save_quilt
-        from hol2lfd_qt.quilt.naming import quilt_filename
 
         path = Path(cache_dir()) / "bridge" / quilt_filename("hol2lfd", prepared.layout)
         if encoding == "png":
             save_quilt(path, prepared.array, prepared.layout, {"sent_to": "bridge"})
         elif encoding in ("libdeflate-1", "stored"):  # fast: no metadata, Bridge gets the call's
-            from hol2lfd_qt.io.png import write_png
-
             write_png(path, np.ascontiguousarray(prepared.array), compress=encoding)
         else:
             raise DeviceError(

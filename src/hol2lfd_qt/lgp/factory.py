@@ -1,15 +1,18 @@
 """Open a Looking Glass display by transport name (docs/looking_glass.md, "Transports").
 
-The factory sits above the transports: it imports them (lazily, so pynng, urllib and Qt
-load only when their transport is used); they import only
+The factory sits above the transports: it imports them (the window transport, on Qt,
+only when it is used; pynng loads when the service transport connects); they import only
 :mod:`hol2lfd_qt.lgp.interface`.
 """
 
 from __future__ import annotations
 
 from hol2lfd_qt.errors import DeviceError, Hol2LFDError, ParameterError
+from hol2lfd_qt.lgp.bridge import BridgeDisplay
 from hol2lfd_qt.lgp.calibration import Calibration
+from hol2lfd_qt.lgp.file import FileDisplay
 from hol2lfd_qt.lgp.interface import Display
+from hol2lfd_qt.lgp.service import ServiceDisplay
 
 TRANSPORTS = ("auto", "service", "bridge", "window", "file")
 
@@ -54,20 +57,14 @@ def open_display(
     if transport not in TRANSPORTS:
         raise ParameterError(f"expected one of {TRANSPORTS}, got {transport!r}", field="transport")
     if transport == "service":
-        from hol2lfd_qt.lgp.service import ServiceDisplay
-
         return ServiceDisplay(address, timeout_s=timeout_s, **options)
     if transport == "bridge":
-        from hol2lfd_qt.lgp.bridge import BridgeDisplay
-
         return BridgeDisplay(address, timeout_s=timeout_s, **options)
     if transport == "window":
         from hol2lfd_qt.lgp.window import WindowDisplay
 
         return WindowDisplay(calibration=calibration, screen_name=address, **options)
     if transport == "file":
-        from hol2lfd_qt.lgp.file import FileDisplay
-
         return FileDisplay(address, calibration=calibration, **options)
     reasons = []
     for name in ("service", "bridge", "window"):

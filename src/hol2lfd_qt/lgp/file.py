@@ -8,7 +8,9 @@ from pathlib import Path
 from hol2lfd_qt.io.atomic import atomic_path
 from hol2lfd_qt.lgp.calibration import Calibration
 from hol2lfd_qt.lgp.interface import BaseDisplay, DisplayInfo, prepare_quilt
+from hol2lfd_qt.quilt.io import load_quilt, save_quilt
 from hol2lfd_qt.quilt.layout import QuiltLayout
+from hol2lfd_qt.quilt.naming import quilt_filename
 
 
 class FileDisplay(BaseDisplay):
@@ -56,8 +58,6 @@ class FileDisplay(BaseDisplay):
         )
 
     def _path_for(self, layout: QuiltLayout, source: Path | None) -> Path:
-        from hol2lfd_qt.quilt.naming import quilt_filename
-
         if self.target.suffix.lower() in (".png", ".jpg", ".jpeg"):
             return self.target
         ext = source.suffix.lstrip(".") if source is not None else "png"
@@ -90,8 +90,6 @@ class FileDisplay(BaseDisplay):
                 with atomic_path(path) as tmp:
                     shutil.copyfile(prepared.path, tmp)
         else:
-            from hol2lfd_qt.quilt.io import load_quilt, save_quilt
-
             array = prepared.array
             if array is None:
                 array = load_quilt(prepared.path)[0]

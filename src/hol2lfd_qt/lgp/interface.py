@@ -20,7 +20,10 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.io.png import encode_png as encode_png_fast
 from hol2lfd_qt.lgp.calibration import Calibration
+from hol2lfd_qt.lgp.models import get_model
+from hol2lfd_qt.quilt.io import load_quilt, quilt_layout_of
 from hol2lfd_qt.quilt.layout import QuiltLayout
 
 
@@ -65,7 +68,6 @@ class DisplayInfo:
         -------
         str
         """
-        from hol2lfd_qt.lgp.models import get_model
 
         parts = [f"{get_model(self.model).name} ({self.model})" if self.model else self.name]
         parts[0] = parts[0] or "unknown model"
@@ -246,8 +248,6 @@ def encode_quilt(quilt: np.ndarray, encoding: str = "png") -> bytes:
     if encoding == "bmp":
         return encode_bmp(quilt)
     if encoding in ("libdeflate-1", "stored"):
-        from hol2lfd_qt.io.png import encode_png as encode_png_fast
-
         return encode_png_fast(np.ascontiguousarray(quilt), compress=encoding)
     raise ParameterError(f"expected one of {ENCODINGS}, got {encoding!r}", field="encoding")
 
@@ -296,13 +296,9 @@ def prepare_quilt(
             raise ParameterError(f"{path}: no such quilt file", field="quilt")
         array = None
         if need_array:
-            from hol2lfd_qt.quilt.io import load_quilt
-
             array, found, _ = load_quilt(path)
             layout = layout or found
         elif layout is None:
-            from hol2lfd_qt.quilt.io import quilt_layout_of
-
             layout = quilt_layout_of(path)[0]
         data = path.read_bytes() if need_bytes else b""
         return PreparedQuilt(data, layout, path, array)

@@ -32,6 +32,8 @@ import numpy as np
 from hol2lfd_qt.errors import DeviceError
 from hol2lfd_qt.lgp.addresses import address_problem
 from hol2lfd_qt.lgp.interface import BaseDisplay, DisplayInfo, prepare_quilt
+from hol2lfd_qt.lgp.models import recognise
+from hol2lfd_qt.lgp.probe import probe_peer
 from hol2lfd_qt.lgp.replies import ERROR_CODES, decode_reply, pick_service_device
 from hol2lfd_qt.quilt.layout import QuiltLayout
 
@@ -320,7 +322,6 @@ class ServiceDisplay(BaseDisplay):
 
     def _probe_tcp(self, deadline: float) -> None:
         """For tcp:// and ws:// addresses: :func:`hol2lfd_qt.lgp.probe.probe_peer`."""
-        from hol2lfd_qt.lgp.probe import probe_peer
 
         probe_peer(self.address, deadline, self.timeout_s, self._not_running, self._silent)
 
@@ -464,7 +465,6 @@ class ServiceDisplay(BaseDisplay):
         DisplayInfo
             Calibration, default quilt (the device's, else its model's) and recognised model.
         """
-        from hol2lfd_qt.lgp.models import recognise
 
         reply = self.request("info", {})
         device = pick_service_device(reply, self.target_display)

@@ -20,8 +20,10 @@ from PySide6.QtWidgets import QApplication, QWidget
 
 from hol2lfd_qt.errors import DeviceError
 from hol2lfd_qt.lgp.calibration import Calibration
+from hol2lfd_qt.lgp.discovery import find_calibration
 from hol2lfd_qt.lgp.interface import BaseDisplay, DisplayInfo, prepare_quilt
 from hol2lfd_qt.quilt.layout import QuiltLayout
+from hol2lfd_qt.quilt.native import native_image
 
 
 def ensure_application() -> QGuiApplication:
@@ -197,8 +199,6 @@ class WindowDisplay(BaseDisplay):
         drive_roots=None,
     ):
         if calibration is None:
-            from hol2lfd_qt.lgp.discovery import find_calibration
-
             calibration = find_calibration(usb_backend, drive_roots)
         self.calibration = calibration
         self.app = ensure_application()
@@ -243,7 +243,6 @@ class WindowDisplay(BaseDisplay):
         ParameterError
             See :func:`~hol2lfd_qt.lgp.interface.prepare_quilt`.
         """
-        from hol2lfd_qt.quilt.native import native_image
 
         prepared = prepare_quilt(quilt, layout, need_bytes=False, need_array=True)
         self.native = native_image(prepared.array, prepared.layout, self.calibration)

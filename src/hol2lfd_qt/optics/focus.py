@@ -30,6 +30,7 @@ import numpy as np
 
 from hol2lfd_qt.errors import ParameterError
 from hol2lfd_qt.hologram import Hologram
+from hol2lfd_qt.io.atomic import atomic_path
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
 from hol2lfd_qt.optics.fields import FOCUS_METRICS
 from hol2lfd_qt.optics.kernels import propagation as prop
@@ -466,8 +467,6 @@ def plot_focus(result: FocusResult, path, *, title: str = "") -> None:
 
     matplotlib.use("Agg", force=False)
     from matplotlib.figure import Figure
-
-    from hol2lfd_qt.io.atomic import atomic_path
 
     fig = Figure(figsize=(6, 3.6), dpi=100)
     ax = fig.add_subplot(1, 1, 1)

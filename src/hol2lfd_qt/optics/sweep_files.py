@@ -16,9 +16,15 @@ from pathlib import Path
 import numpy as np
 
 from hol2lfd_qt.hologram import Hologram
+from hol2lfd_qt.io.atomic import atomic_path
+from hol2lfd_qt.io.naming import nrsh_name, unique_names
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.io.png import PNG_COMPRESSION, Scanlines, write_png
 from hol2lfd_qt.io.readfile import read_limited
 from hol2lfd_qt.io.views import MAX_FILE_BYTES as MAX_VIEWS_BYTES
+from hol2lfd_qt.io.views import write_views
+from hol2lfd_qt.io.writer import ViewWriter
+from hol2lfd_qt.optics.kernels.postprocess import quantise
 from hol2lfd_qt.optics.params import SweepParams
 from hol2lfd_qt.optics.sweep_types import SweepResult, ViewResult, release_pages
 
@@ -44,9 +50,6 @@ class SweepFiles:
     """
 
     def __init__(self, out_dir, config, params, todo, npy: bool, png_compression: str = "auto"):
-        from hol2lfd_qt.io.png import PNG_COMPRESSION
-        from hol2lfd_qt.io.writer import ViewWriter
-
         self.out = Path(out_dir)
         # the folders this sweep makes (outermost first), removed again by abort()
         self.made = [p for p in (self.out, *self.out.parents) if not p.exists()][::-1]
@@ -92,7 +95,6 @@ class SweepFiles:
         Path
             The views.json.
         """
-        from hol2lfd_qt.io.views import write_views
 
         self.writer.close()
         files = [f"{s}.png" for s in self.stems]
@@ -110,8 +112,6 @@ class SweepFiles:
 
 
 def _stems(config: NRSHConfig, params: SweepParams, angles) -> list[str]:
-    from hol2lfd_qt.io.naming import nrsh_name, unique_names
-
     prefix = str(config.extra.get("name_prefix", "") or "")
     return unique_names(
         [
@@ -167,8 +167,6 @@ def png_scanlines(image: np.ndarray, bits: int):
         Ready for :func:`hol2lfd_qt.io.png.encode_png_parts`; the same bytes as
         encoding ``quantise(image, bits)``.
     """
-    from hol2lfd_qt.io.png import Scanlines
-    from hol2lfd_qt.optics.kernels.postprocess import quantise
 
     shape = image.shape[:2] if image.ndim == 3 and image.shape[2] == 1 else image.shape
     lines = Scanlines.empty(shape, bits)
@@ -269,9 +267,6 @@ def write_sweep(
     Path
         The views.json.
     """
-    from hol2lfd_qt.io.png import PNG_COMPRESSION
-    from hol2lfd_qt.io.views import write_views
-    from hol2lfd_qt.io.writer import ViewWriter
 
     out = Path(out_dir)
     done = result.views_json
@@ -322,8 +317,6 @@ def write_view(
     Path
         The PNG.
     """
-    from hol2lfd_qt.io.atomic import atomic_path
-    from hol2lfd_qt.io.png import write_png
 
     path = Path(path)
     write_png(path, png_scanlines(view.image, config.bit_depth), compress="auto")

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from hol2lfd_qt.errors import SHTError
+from hol2lfd_qt.io.atomic import atomic_path
 from hol2lfd_qt.io.readfile import require_regular
 from hol2lfd_qt.progress import CancelToken, Progress, ProgressGen, check, drive
 from hol2lfd_qt.sht import transform as tr
@@ -412,8 +413,6 @@ def save_field_maps(
     """
     from PIL import Image
 
-    from hol2lfd_qt.io.atomic import atomic_path
-
     f, _, _ = equirect_maps(sph, n_lat=n_lat)
     amp, ph = map_pictures(f)
     prefix = Path(prefix)
@@ -444,7 +443,6 @@ def save_field_npz(sph: SphericalField, path: str | Path) -> Path:
     Path
         ``path``.
     """
-    from hol2lfd_qt.io.atomic import atomic_path
 
     path = Path(path)
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:

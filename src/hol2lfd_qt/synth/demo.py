@@ -9,6 +9,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from hol2lfd_qt.hologram import BCOM_WAVELENGTHS_M, Hologram
+from hol2lfd_qt.io.exr import read_pair, write_pair
+from hol2lfd_qt.io.nrsh_config import NRSHConfig, save_config
+from hol2lfd_qt.paths import cache_dir
 from hol2lfd_qt.synth.layered import demo_layers, layered_hologram
 from hol2lfd_qt.synth.points import scaled_distance
 
@@ -104,9 +107,6 @@ def demo_files(
     tuple of 3 Path
         ``<name>_real.exr``, ``<name>_imag.exr``, ``<name>.txt`` in ``folder``.
     """
-    from hol2lfd_qt.io.exr import write_pair
-    from hol2lfd_qt.io.nrsh_config import save_config
-    from hol2lfd_qt.paths import cache_dir
 
     folder = Path(folder) if folder is not None else cache_dir() / f"demo-v{DEMO_VERSION}"
     name = demo_name(size, seed)
@@ -140,7 +140,6 @@ def demo_config(name: str = "demo2048"):
         BCOM wavelengths, 0.4 µm pitch, ASM with zero padding and apodisation, 97 %
         percentile clip, histogram stretch, 16-bit output.
     """
-    from hol2lfd_qt.io.nrsh_config import NRSHConfig
 
     return NRSHConfig(
         wlen=BCOM_WAVELENGTHS_M,
@@ -173,7 +172,6 @@ def demo_hologram(size: int = 2048, seed: int = 0) -> Hologram:
     Hologram
         complex (size, size, 3) at 0.4 µm pitch, BCOM wavelengths.
     """
-    from hol2lfd_qt.io.exr import read_pair
 
     real, imag, _ = demo_files(size, seed)
     return read_pair(

@@ -26,7 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
+from hol2lfd_qt.hologram import Hologram
+from hol2lfd_qt.io.atomic import atomic_path
+from hol2lfd_qt.io.exr import write_pair
 from hol2lfd_qt.io.families import SYNTH_FAMILIES
+from hol2lfd_qt.io.mat_write import write_mat73
 from hol2lfd_qt.io.nrsh_config import NRSHConfig, save_config
 from hol2lfd_qt.synth.points import PointSource, point_cloud_hologram, scaled_distance
 
@@ -96,8 +100,6 @@ def write_family(family: str, out_dir: str | Path, *, size: int = 256, seed: int
         ``files`` (the hologram files), ``config`` (its path), ``tag``, ``distance_m``,
         ``name``.
     """
-    from hol2lfd_qt.io.exr import write_pair
-    from hol2lfd_qt.io.mat_write import write_mat73
 
     if family not in SPECS:
         raise ValueError(f"unknown family {family!r}; expected one of {', '.join(SYNTH_FAMILIES)}")
@@ -107,8 +109,6 @@ def write_family(family: str, out_dir: str | Path, *, size: int = 256, seed: int
     name = f"{family}{size}"
     obj, z = family_field(family, size, seed)
     if family == "bcom":
-        from hol2lfd_qt.hologram import Hologram
-
         holo = Hologram(field=obj, pitch=spec.pitch_m, wavelengths=spec.wavelengths_m, name=name)
         files = list(write_pair(holo, out, name=name))
     elif family == "interfere":
@@ -153,8 +153,6 @@ def write_family(family: str, out_dir: str | Path, *, size: int = 256, seed: int
 def _write_wut(out: Path, name: str, obj: np.ndarray, spec: FamilySpec) -> list[Path]:
     """The R, G, B BMPs of an 8-bit off-axis intensity hologram |O + R|^2."""
     from PIL import Image
-
-    from hol2lfd_qt.io.atomic import atomic_path
 
     ref = _reference(obj.shape[:2], spec.wavelengths_m, spec.pitch_m)
     scale = 1.0 / max(float(np.abs(obj).max()), 1e-30)

@@ -17,7 +17,7 @@ from PySide6.QtGui import QDesktopServices
 from PySide6.QtWidgets import QApplication, QFrame, QLabel, QScrollArea, QVBoxLayout, QWidget
 
 from hol2lfd_qt.errors import Cancelled
-from hol2lfd_qt.gui.models import SessionModel
+from hol2lfd_qt.gui.models import SessionModel, Status
 from hol2lfd_qt.gui.settings import Settings
 from hol2lfd_qt.gui.widgets import ScrollContentLayout, StatusBanner
 from hol2lfd_qt.gui.workers import GeneratorJob, Job, WorkerPool
@@ -61,8 +61,6 @@ class Page(QWidget):
         if log:
             self.model.finish(job, message, page=self.key)
         else:
-            from hol2lfd_qt.gui.models import Status
-
             self.model.set_status(Status("done", message, job, self.key, 1.0))
 
     def stopped(self, job: str, message: str) -> None:

@@ -21,6 +21,9 @@ from PySide6.QtWidgets import (
     QTableWidgetItem,
 )
 
+from hol2lfd_qt.app.presets import list_presets
+from hol2lfd_qt.batch import run_batch
+from hol2lfd_qt.gui.jobs import batch_event, batch_jobs, job_result_text
 from hol2lfd_qt.gui.pages.base import Page, open_location
 from hol2lfd_qt.gui.widgets import ComboBox, PathField
 from hol2lfd_qt.gui.workers import Job, make_job
@@ -147,8 +150,6 @@ class BatchPage(Page):
 
     # -- queue --------------------------------------------------------------------------
     def _fill_presets(self) -> None:
-        from hol2lfd_qt.app.presets import list_presets
-
         self.preset_combo.clear()
         try:
             for p in list_presets():
@@ -174,7 +175,6 @@ class BatchPage(Page):
     def add_job(self, source: str | Path) -> None:
         """Queue the job(s) of a preset name, preset file or job file (resolved in a worker:
         a synthetic dataset is made on first use; missing files are named)."""
-        from hol2lfd_qt.gui.jobs import batch_jobs
 
         source = str(source)
         self.begin("batch", f"adding {Path(source).stem}…")
@@ -265,7 +265,6 @@ class BatchPage(Page):
     def run_all(self) -> None:
         if self.worker is not None or not self.jobs:
             return
-        from hol2lfd_qt.batch import run_batch
 
         out_dir = Path(self.out_dir.text().strip() or "out").resolve()
         self._run_out_dir = out_dir
@@ -299,8 +298,6 @@ class BatchPage(Page):
             self.progress("batch", None, "cancelling the batch…")
 
     def _progress(self, ev) -> None:
-        from hol2lfd_qt.gui.jobs import batch_event
-
         info = batch_event(ev, self._run_out_dir)
         if info is None:
             return
@@ -311,8 +308,6 @@ class BatchPage(Page):
             self.progress("batch", None, f"{name}: {state}")
 
     def _result(self, report) -> None:
-        from hol2lfd_qt.gui.jobs import job_result_text
-
         self.report = report
         for rep in report.jobs:
             self.set_job(

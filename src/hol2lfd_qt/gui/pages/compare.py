@@ -29,10 +29,16 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from hol2lfd_qt.ctc import compare as ctc_compare
+from hol2lfd_qt.ctc import list_holograms, load_hologram
+from hol2lfd_qt.ctc.files import expand_paths
+from hol2lfd_qt.ctc.rdplot import rd_figure, save_rd_plot
+from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.pages.compare_tables import DecodedTable, MetricsTable
 from hol2lfd_qt.gui.widgets import ImageView, PathField, combo, double_spin
 from hol2lfd_qt.gui.workers import Job, make_job
+from hol2lfd_qt.io.atomic import write_text
 from hol2lfd_qt.progress import CancelToken
 
 HOLO_FILTER = "Holograms (*_real.exr *.npy *.npz *.mat);;All files (*)"
@@ -67,8 +73,6 @@ class ComparePage(Page):
 
     # -- building -----------------------------------------------------------------------
     def _inputs(self) -> QGridLayout:
-        from hol2lfd_qt.ctc import list_holograms
-
         g = QGridLayout()
         g.addWidget(QLabel("CTC hologram:"), 0, 0)
         self.holo_combo = combo("ctc_hologram", [(n, n) for n in list_holograms()])
@@ -201,9 +205,6 @@ class ComparePage(Page):
 
     # -- inputs -------------------------------------------------------------------------
     def choose_hologram(self, name_or_path: str) -> None:
-        from hol2lfd_qt.ctc import load_hologram
-        from hol2lfd_qt.errors import Hol2LFDError
-
         if not name_or_path:
             return
         try:
@@ -262,9 +263,6 @@ class ComparePage(Page):
         self._add([Path(p) for p in paths])
 
     def add_folder(self) -> None:
-        from hol2lfd_qt.ctc.files import expand_paths
-        from hol2lfd_qt.errors import Hol2LFDError
-
         folder = QFileDialog.getExistingDirectory(self, "Folder of rate points", self._start_dir())
         if folder:
             try:
@@ -297,9 +295,6 @@ class ComparePage(Page):
 
     # -- work ---------------------------------------------------------------------------
     def run(self) -> None:
-        from hol2lfd_qt.ctc import compare as ctc_compare
-        from hol2lfd_qt.errors import Hol2LFDError
-
         if self.worker is not None or self.ctc is None:
             return
         try:
@@ -366,8 +361,6 @@ class ComparePage(Page):
         self.table.fill(self.result)
 
     def draw_plot(self) -> None:
-        from hol2lfd_qt.ctc.rdplot import rd_figure
-
         curves = self.result.curves() if self.result is not None else {}
         if curves:
             rd_figure(curves, self.result.colours, figure=self.figure, title=self.ctc.title)
@@ -426,8 +419,6 @@ class ComparePage(Page):
         self.show_views()
 
     def save(self, kind: str) -> None:
-        from hol2lfd_qt.io.atomic import write_text
-
         if self.result is None:
             return
         filt = {"csv": "CSV (*.csv)", "json": "JSON (*.json)", "png": "PNG (*.png);;SVG (*.svg)"}[
@@ -444,8 +435,6 @@ class ComparePage(Page):
             elif kind == "json":
                 write_text(path, self.result.to_json())
             else:
-                from hol2lfd_qt.ctc.rdplot import save_rd_plot
-
                 save_rd_plot(path, self.result.curves(), self.result.colours, title=self.ctc.title)
         except OSError as err:
             self.report_error(f"save {kind}", err)

@@ -25,13 +25,15 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
 )
 
-from hol2lfd_qt.errors import DeviceError
+from hol2lfd_qt.errors import DeviceError, Hol2LFDError
 from hol2lfd_qt.gui import display_jobs
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.pages.display_bridge import BridgeRelay, shown_text
 from hol2lfd_qt.gui.pages.display_live import LiveSwitch
 from hol2lfd_qt.gui.pages.display_parts import CalibrationTable, DeviceList, ShownImages
 from hol2lfd_qt.gui.workers import Job, make_job
+from hol2lfd_qt.lgp.mock import MockBridge, MockService
+from hol2lfd_qt.lgp.models import get_model, models, stretch_warning
 
 TRANSPORTS = [
     ("HoloPlay Service (CBOR over NNG)", "service", "ipc:///tmp/holoplay-driver.ipc"),
@@ -120,7 +122,6 @@ class DisplayPage(Page):
             "used while no display is connected or discovered"
         )
         self.model_combo.addItem(*MOCK_UNIT)
-        from hol2lfd_qt.lgp.models import models
 
         for m in models():
             self.model_combo.addItem(f"{m.name} ({m.key})", m.key)
@@ -226,7 +227,6 @@ class DisplayPage(Page):
 
     def chosen_model(self):
         """The catalogue model picked in the Model box, or ``None`` for the mock unit."""
-        from hol2lfd_qt.lgp.models import get_model
 
         key = self.model_combo.currentData()
         return get_model(key) if key else None
@@ -279,8 +279,6 @@ class DisplayPage(Page):
         if self.mock is not None:
             self.stop_mock()
             return
-        from hol2lfd_qt.errors import Hol2LFDError
-        from hol2lfd_qt.lgp.mock import MockBridge, MockService
 
         key = self.model_combo.currentData()
         try:
@@ -472,7 +470,6 @@ class DisplayPage(Page):
 
     def aspect_mismatch(self, layout) -> str | None:
         """:func:`hol2lfd_qt.lgp.models.stretch_warning` for the connected display."""
-        from hol2lfd_qt.lgp.models import stretch_warning
 
         warning = stretch_warning(layout, self.info.calibration if self.info else None)
         return warning and warning + " (run the sweep again: Ctrl+R)"

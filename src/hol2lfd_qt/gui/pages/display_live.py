@@ -16,6 +16,7 @@ from __future__ import annotations
 from PySide6.QtCore import Signal
 from PySide6.QtWidgets import QCheckBox, QComboBox, QHBoxLayout, QLabel, QWidget
 
+from hol2lfd_qt.app.live import LiveSession
 from hol2lfd_qt.errors import Hol2LFDError
 
 
@@ -75,7 +76,6 @@ class LiveSwitch(QWidget):
 
     def start(self) -> None:
         """Open a live session on the connected display with the session's recipe."""
-        from hol2lfd_qt.app.live import LiveSession
 
         page = self.page
         why = None

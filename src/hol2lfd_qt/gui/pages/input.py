@@ -16,6 +16,8 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
 )
 
+from hol2lfd_qt.app.presets import list_presets
+from hol2lfd_qt.app.sources import open_dropped, open_source
 from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.gui.jobs import load_inputs, open_preset
 from hol2lfd_qt.gui.models import dataset_card, hologram_thumbnail
@@ -33,6 +35,7 @@ from hol2lfd_qt.gui.pages.input_source import (
 )
 from hol2lfd_qt.gui.widgets import ComboBox, ImageView, PathField, card_label
 from hol2lfd_qt.gui.workers import Job, make_job
+from hol2lfd_qt.io.exr import check_pair
 from hol2lfd_qt.progress import CancelToken
 
 EXR_FILTER = "OpenEXR files (*.exr);;All files (*)"
@@ -191,8 +194,6 @@ class InputPage(Page):
 
     # -- presets and recent files -------------------------------------------------------
     def refresh_presets(self) -> None:
-        from hol2lfd_qt.app.presets import list_presets
-
         self.preset_combo.clear()
         self.preset_combo.addItem(NO_PRESET, None)
         try:
@@ -236,7 +237,6 @@ class InputPage(Page):
             elif len(paths) == 1:
                 self.real_field.set_text(paths[0])  # the imaginary part is still to come
             return
-        from hol2lfd_qt.app.sources import open_dropped
 
         try:
             src = open_dropped(paths)
@@ -331,7 +331,6 @@ class InputPage(Page):
             return
         if not (real and imag):
             return
-        from hol2lfd_qt.io.exr import check_pair
 
         try:
             ri, _ = check_pair(real, imag)
@@ -361,7 +360,6 @@ class InputPage(Page):
     def _source_changed(self, path: str) -> None:
         """One hologram file named: its header's card (family, format, variable, size,
         the file's sampling) and the variable chooser of its arrays."""
-        from hol2lfd_qt.app.sources import open_source
 
         try:
             src = open_source(path, variable=self.variable() or None,

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from hol2lfd_qt.app.sources import FAMILIES
 from hol2lfd_qt.gui.models import dataset_card
 from hol2lfd_qt.gui.widgets import ComboBox
 
@@ -113,7 +114,5 @@ def fill_variables(box: ComboBox, card: dict | None) -> None:
 
 
 def fill_families(box: ComboBox) -> None:
-    from hol2lfd_qt.app.sources import FAMILIES
-
     for tag in FAMILIES:
         box.addItem(tag, tag)

@@ -16,6 +16,7 @@ from PySide6.QtWidgets import (
 )
 
 from hol2lfd_qt.gui.pages.base import Page
+from hol2lfd_qt.io.atomic import write_text
 
 
 class _Relay(QObject):
@@ -97,8 +98,6 @@ class LogPage(Page):
             self.save_to(path)
 
     def save_to(self, path) -> None:
-        from hol2lfd_qt.io.atomic import write_text
-
         try:
             write_text(path, self.text.toPlainText() + "\n")
         except OSError as err:

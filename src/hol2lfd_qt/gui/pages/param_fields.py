@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from PySide6.QtWidgets import QCheckBox
 
+import hol2lfd_qt.app.fields as table
 from hol2lfd_qt.app.fields import SWEEP_FIELDS, Field, flag_help, spin_range
 from hol2lfd_qt.gui.widgets import combo, double_spin, int_spin
 
@@ -104,6 +105,5 @@ def widgets_for(f: Field):
 
 def sweep_fields() -> tuple[Field, ...]:
     """The table's sweep fields (looked up when called: a test may add one)."""
-    import hol2lfd_qt.app.fields as table
 
     return tuple(getattr(table, "SWEEP_FIELDS", SWEEP_FIELDS))

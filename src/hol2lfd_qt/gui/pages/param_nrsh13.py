@@ -11,6 +11,9 @@ from __future__ import annotations
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QFormLayout, QGroupBox, QLabel
 
+from hol2lfd_qt.app import nrsh13
+from hol2lfd_qt.app.nrsh13 import NRSH13_FIELDS
+
 #: the step rows, in the order of NRSH's pipeline
 STEP_ROWS = (
     "Binary pre-filter",
@@ -27,7 +30,6 @@ NOT_USED = "not used"
 def step_texts(hologram, config) -> dict[str, str]:
     """The text of each step row for ``hologram`` (its family) and ``config``; raises
     the NRSH validation errors (ParameterError) unchanged."""
-    from hol2lfd_qt.app import nrsh13
 
     s = nrsh13.steps_for(hologram, config)
     rows = dict.fromkeys(STEP_ROWS, NOT_USED)
@@ -63,7 +65,6 @@ class NRSH13Box(QGroupBox):
         self.labels: dict[str, QLabel] = {}
         for key in STEP_ROWS:
             self.labels[key] = self._row(form, key)
-        from hol2lfd_qt.app.nrsh13 import NRSH13_FIELDS
 
         self.fields = {f.name: f for f in NRSH13_FIELDS}
         for f in NRSH13_FIELDS:

@@ -18,12 +18,16 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
 )
 
+from hol2lfd_qt.app.recipe import device_sweep_defaults
+from hol2lfd_qt.app.synth import scaled_distance
+from hol2lfd_qt.app.views import SweepParams, check_sweep
 from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.gui.models import hologram_thumbnail
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.pages.param_fields import CHOICE_LABELS, sweep_fields, widgets_for
 from hol2lfd_qt.gui.pages.param_nrsh13 import NRSH13Box
 from hol2lfd_qt.gui.widgets import ImageView, combo, error_label, set_status
+from hol2lfd_qt.lgp.models import get_model
 
 ENGINES = CHOICE_LABELS["engine"]
 VIEWS = CHOICE_LABELS["view"]
@@ -220,8 +224,6 @@ class ParamsPage(Page):
 
     # -- the display's model --------------------------------------------------------------
     def _show_device(self, key) -> None:
-        from hol2lfd_qt.lgp.models import get_model
-
         if not key:
             self.device_label.setText("Portrait layout (420 × 560 tiles)")
             self.device_label.setToolTip("pick another model on the Display page")
@@ -241,7 +243,6 @@ class ParamsPage(Page):
         self._show_device(key)
         if not key:
             return
-        from hol2lfd_qt.app.recipe import device_sweep_defaults
 
         d = device_sweep_defaults(key)
         spins = (self.cols, self.rows, self.theta_min, self.theta_max)
@@ -340,8 +341,6 @@ class ParamsPage(Page):
             self.footprints.set_image(None)
             return
         if self.model.preset is None and not self.settings.get("params/last"):
-            from hol2lfd_qt.app.synth import scaled_distance
-
             self._put(self.distance, scaled_distance(holo.shape[1], pitch_m=holo.pitch[0]), 1e3)
         thumb, self._thumb_step = hologram_thumbnail(holo, 384)
         self.footprints.set_image(thumb, fit=True)
@@ -364,7 +363,6 @@ class ParamsPage(Page):
     # -- reading ------------------------------------------------------------------------
     def params(self):
         """The SweepParams of the fields (raises ParameterError when a value is wrong)."""
-        from hol2lfd_qt.app.views import SweepParams
 
         sweep_attrs = {f.name for f in dataclass_fields(SweepParams)}
         return SweepParams(
@@ -407,7 +405,6 @@ class ParamsPage(Page):
             return self._result(False, "load a hologram first (Input page)", "plain")
         if params.distance_m == 0:
             return self._result(False, ZERO_DISTANCE, "error")
-        from hol2lfd_qt.app.views import check_sweep
 
         holo_c, _ = self.model.colour_inputs()
         try:
@@ -491,7 +488,6 @@ class ParamsPage(Page):
         d = self.settings.get("params/last")
         if not isinstance(d, dict) or "sweep" not in d:
             return
-        from hol2lfd_qt.app.views import SweepParams
 
         try:
             params = SweepParams.from_dict(d["sweep"])

@@ -25,6 +25,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from hol2lfd_qt.app.live_render import tile_for_angle
 from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.gui.jobs import PreviewSession, autofocus_range, run_autofocus
 from hol2lfd_qt.gui.pages.base import Page
@@ -187,7 +188,6 @@ class PreviewPage(Page):
             recipe = self.model.recipe()
         except Hol2LFDError:
             return None
-        from hol2lfd_qt.app.live_render import tile_for_angle
 
         return tile_for_angle(recipe, self.angle_deg()[0])
 

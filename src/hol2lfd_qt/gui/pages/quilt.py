@@ -20,22 +20,21 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
 )
 
-from hol2lfd_qt.app.quilts import view_for_angle
+from hol2lfd_qt.app import pipeline
+from hol2lfd_qt.app.quilts import QuiltLayout, assemble, quilt_filename, save_quilt, view_for_angle
 from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.gui import display_jobs
 from hol2lfd_qt.gui.pages.base import Page
 from hol2lfd_qt.gui.widgets import ComboBox, ImageView, combo, int_spin
 from hol2lfd_qt.gui.workers import Job, make_job
+from hol2lfd_qt.lgp.calibration import Calibration
 
 
 def reassemble_item(item, layout, fit: str, cancel=None):
     """``item``'s views as a quilt of ``layout``: a sweep through the one sweep → quilt step
     (:func:`hol2lfd_qt.app.pipeline.quilt_from_sweep`), SHT views tile by tile."""
     if item.sweep is not None:
-        from hol2lfd_qt.app import pipeline
-
         return pipeline.quilt_from_sweep(item.sweep, layout, colour=item.colour, fit=fit)
-    from hol2lfd_qt.app.quilts import assemble
 
     return assemble(item.views, layout, fit=fit)
 
@@ -141,8 +140,6 @@ class QuiltPage(Page):
         """The display's calibration (connected or discovered), else the Portrait's."""
         cal = self.model.calibration
         if cal is None:
-            from hol2lfd_qt.lgp.calibration import Calibration
-
             cal = Calibration.portrait_mock()
         return cal
 
@@ -203,7 +200,6 @@ class QuiltPage(Page):
 
     def reassemble(self) -> None:
         """The selected item at the size and fit of the fields (in a worker)."""
-        from hol2lfd_qt.app.quilts import QuiltLayout
 
         item = self.model.current_quilt()
         if item is None:
@@ -339,7 +335,6 @@ class QuiltPage(Page):
     # -- saving -------------------------------------------------------------------------
     def default_filename(self) -> str:
         """The selected item's file name: ``<item name>_qs<cols>x<rows>a<aspect>.<fmt>``."""
-        from hol2lfd_qt.app.quilts import quilt_filename
 
         item = self.model.current_quilt()
         if item is None:
@@ -363,7 +358,6 @@ class QuiltPage(Page):
 
     def save_to(self, path) -> None:
         """Save the selected quilt (and its JSON sidecar) to ``path`` in a worker."""
-        from hol2lfd_qt.app.quilts import save_quilt
 
         item = self.model.current_quilt()
         if item is None:

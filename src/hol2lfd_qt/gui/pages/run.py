@@ -23,7 +23,9 @@ from PySide6.QtWidgets import (
     QPushButton,
 )
 
-from hol2lfd_qt.app.pipeline import run_recipe
+from hol2lfd_qt.app.outputs import OutputExistsError, check_target, staged_folder
+from hol2lfd_qt.app.pipeline import quilt_metadata, run_recipe
+from hol2lfd_qt.app.views import write_sweep
 from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.gui.models import QuiltItem
 from hol2lfd_qt.gui.pages.base import Page
@@ -203,8 +205,6 @@ class RunPage(Page):
         self.thumbs.addItem(item)
 
     def _result(self, res) -> None:
-        from hol2lfd_qt.app.pipeline import quilt_metadata
-
         dt = time.perf_counter() - self._t0
         if self.model.hologram is not self._run_hologram:  # another hologram was loaded
             self.stopped(
@@ -292,9 +292,6 @@ class RunPage(Page):
         and files this program did not make are kept. A folder holding such files is
         written only after the person agrees (``overwrite`` None: ask)."""
         from pathlib import Path
-
-        from hol2lfd_qt.app.outputs import OutputExistsError, check_target, staged_folder
-        from hol2lfd_qt.app.views import write_sweep
 
         final = Path(folder).resolve()
         if overwrite is None:

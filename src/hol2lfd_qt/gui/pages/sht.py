@@ -29,7 +29,7 @@ from PySide6.QtWidgets import (
     QHBoxLayout,
 )
 
-from hol2lfd_qt.app.sht import default_view_pixels
+from hol2lfd_qt.app.sht import SHTAccuracyWarning, default_view_pixels, radius, spherical_field
 from hol2lfd_qt.errors import Hol2LFDError
 from hol2lfd_qt.gui.models import QuiltItem, quilt_layout
 from hol2lfd_qt.gui.pages.base import Page
@@ -171,7 +171,6 @@ class ShtPage(ShtPlanning, ShtForm, Page):
         """Compute the field on the sphere (in a worker) and show its maps."""
         if self.worker is not None or not self.run_button.isEnabled():
             return
-        from hol2lfd_qt.app.sht import SHTAccuracyWarning, spherical_field
 
         pl = self.update_plan()
         if pl is None:
@@ -239,7 +238,6 @@ class ShtPage(ShtPlanning, ShtForm, Page):
 
     def view_settings(self) -> dict:
         """The decoding parameters of the fields (fov and pixels resolved when 'auto')."""
-        from hol2lfd_qt.app.sht import radius
 
         sph = self.sph
         a = radius(self.sph_obj)  # the object the field was computed for

@@ -19,6 +19,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from hol2lfd_qt.app.sht import BACKENDS
 from hol2lfd_qt.gui.sht_jobs import KERNEL_CHOICES, SOURCES
 from hol2lfd_qt.gui.widgets import (
     ImageView,
@@ -107,7 +108,6 @@ class ShtForm:
         self.lmax.setSpecialValueText("auto (band limit)")
         self.lmax.setKeyboardTracking(False)
         self.kernel = combo("sht_kernel", KERNEL_CHOICES)
-        from hol2lfd_qt.app.sht import BACKENDS
 
         self.backend = combo("sht_backend", [(k, k) for k in BACKENDS])
         sf.addRow("Wavelength λ:", self.wavelength)

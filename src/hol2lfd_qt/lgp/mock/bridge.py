@@ -32,6 +32,7 @@ from typing import Any
 from hol2lfd_qt.errors import DeviceError
 from hol2lfd_qt.lgp.calibration import Calibration
 from hol2lfd_qt.lgp.mock.events import EventSource
+from hol2lfd_qt.lgp.models import get_model
 
 #: Largest request body the mock reads (bytes).
 MAX_BODY = 1 << 20
@@ -89,8 +90,6 @@ class MockBridge:
         events: bool = True,
         events_port: int = 0,
     ):
-        from hol2lfd_qt.lgp.models import get_model
-
         self.model = get_model(model or "portrait")
         default = Calibration.portrait_mock() if model is None else self.model.calibration
         self.calibration = calibration or default

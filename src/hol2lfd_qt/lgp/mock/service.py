@@ -32,7 +32,9 @@ from typing import Any
 from urllib.parse import urlsplit
 
 from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.lgp.addresses import address_problem
 from hol2lfd_qt.lgp.calibration import Calibration
+from hol2lfd_qt.lgp.models import get_model
 
 LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1", "[::1]")
 VERBS = ("init", "info", "show", "wipe", "hide", "cache", "check", "delete")
@@ -66,7 +68,6 @@ def check_loopback(address: str) -> str:
     ParameterError
         For a tcp:// or ws:// address on any other interface (0.0.0.0, a LAN address).
     """
-    from hol2lfd_qt.lgp.addresses import address_problem
 
     problem = address_problem(address)
     if problem:
@@ -147,8 +148,6 @@ class MockService:
         version: str = "1.2.4-mock",
         max_message_bytes: int = 0,
     ):
-        from hol2lfd_qt.lgp.models import get_model
-
         self.requested_address = check_loopback(address or short_ipc_address())
         self.address = self.requested_address
         self.model = get_model(model or "portrait")

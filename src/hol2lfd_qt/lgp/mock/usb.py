@@ -8,6 +8,7 @@ import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from hol2lfd_qt.io.atomic import write_text
 from hol2lfd_qt.lgp.calibration import HID_PAGE_SIZE, Calibration
 
 HOLOPLAY_VENDOR_ID = 0x04D8
@@ -38,7 +39,6 @@ def make_fake_calibration_drive(
     Path
         The drive root, ``folder/<label>``.
     """
-    from hol2lfd_qt.io.atomic import write_text
 
     cal = calibration or Calibration.portrait_mock()
     root = Path(folder) / label

@@ -26,6 +26,7 @@ import numpy as np
 
 from hol2lfd_qt.errors import ParameterError
 from hol2lfd_qt.optics.kernels import aperture as ap
+from hol2lfd_qt.progress import drive
 
 #: ``iter_view_image(window=COMPUTE)``: the engine computes the view's window itself;
 #: callers that checked the view already (``optics.sweep``) hand their window in.
@@ -301,7 +302,6 @@ class EngineBase:
         ------
         ApertureOutOfBounds, ParameterError, Cancelled
         """
-        from hol2lfd_qt.progress import drive
 
         return drive(
             self.iter_view_image(

@@ -27,12 +27,14 @@ from hol2lfd_qt.io.nrsh_config import NRSHConfig
 from hol2lfd_qt.optics.engines import COMPUTE, EngineBase
 from hol2lfd_qt.optics.engines.orthographic import OrthographicViews
 from hol2lfd_qt.optics.engines.perspective import PerspectiveViews, residual_transfer
+from hol2lfd_qt.optics.engines.reference import ReferenceEngine
 from hol2lfd_qt.optics.engines.sampling import bin_to_grid
 from hol2lfd_qt.optics.kernels import aperture as ap
 from hol2lfd_qt.optics.kernels import propagation as prop
 from hol2lfd_qt.optics.kernels.backend import workers
 from hol2lfd_qt.optics.kernels.backend import workers as _all_workers
 from hol2lfd_qt.optics.kernels.cache import ByteCache, engine_budget
+from hol2lfd_qt.progress import Progress
 
 VIEWS = ("perspective", "orthographic")
 #: Output samples per band width when none is given. Orthographic views are exact and
@@ -174,7 +176,6 @@ class FastEngine(EngineBase):
         Progress
             "prepare" per colour.
         """
-        from hol2lfd_qt.progress import Progress
 
         holo = self.hologram
         n = holo.channels
@@ -346,8 +347,6 @@ class FastEngine(EngineBase):
 
     def _reference_engine(self):
         if self._reference is None:
-            from hol2lfd_qt.optics.engines.reference import ReferenceEngine
-
             self._reference = ReferenceEngine(
                 self.hologram, self.config, distance_m=self.distance_m, float64_phase=True
             )

@@ -22,11 +22,12 @@ from pathlib import Path
 
 import numpy as np
 
-from hol2lfd_qt.errors import ApertureOutOfBounds, ParameterError
+from hol2lfd_qt.errors import ApertureOutOfBounds, Hol2LFDError, ParameterError
 from hol2lfd_qt.io.naming import fmt_aperture, fmt_g, nrsh_name
 from hol2lfd_qt.optics.engines.reference import ReferenceEngine
 from hol2lfd_qt.optics.engines.reference_nrsh13 import check_steps, prepare_hologram, steps_for
 from hol2lfd_qt.optics.kernels import emergimg, lowres
+from hol2lfd_qt.optics.kernels import fresnel as fres
 from hol2lfd_qt.optics.kernels import propagation as prop
 from hol2lfd_qt.optics.kernels.aperture import is_pixel_aperture
 from hol2lfd_qt.optics.kernels.nrsh13 import RunOptions
@@ -342,7 +343,6 @@ def _complex_field(hologram, config, z: float, steps, c: int) -> np.ndarray:
         return emergimg.emergimg_fresnel(
             f, pixel_pitch=hologram.pitch[0], wavelength_m=lam, distance_m=z, inverse=inverse
         )
-    from hol2lfd_qt.optics.kernels import fresnel as fres
 
     if not inverse:
         return fres.fourier_fresnel(
@@ -370,7 +370,6 @@ def _fourier_fresnel_inverse(f, pitch, lam, z, r) -> np.ndarray:
 
 def _complex_run(hologram, config, distances, steps, o, out: Path) -> RunResult:
     """Per distance only step 2 (zero_pad off); the last field is returned."""
-    from hol2lfd_qt.errors import Hol2LFDError
 
     config = replace(config, zero_pad=False)
     hologram = prepare_hologram(hologram, steps)

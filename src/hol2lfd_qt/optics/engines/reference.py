@@ -31,7 +31,7 @@ from hol2lfd_qt.optics.engines.reference_nrsh13 import (
 )
 from hol2lfd_qt.optics.engines.reference_ortho import OrthographicMixin
 from hol2lfd_qt.optics.kernels import aperture as ap
-from hol2lfd_qt.optics.kernels import emergimg
+from hol2lfd_qt.optics.kernels import cache, emergimg
 from hol2lfd_qt.optics.kernels import fresnel as fres
 from hol2lfd_qt.optics.kernels import propagation as prop
 from hol2lfd_qt.optics.kernels.backend import fft, fft2_copy
@@ -220,7 +220,6 @@ class ReferenceEngine(Nrsh13Mixin, OrthographicMixin, EngineBase):
         ParameterError
             (field "engine") naming the memory the view needs and what is available.
         """
-        from hol2lfd_qt.optics.kernels import cache
 
         need = self.memory_needed(view) - self._held_bytes()
         avail = cache.available_bytes()

@@ -15,7 +15,7 @@ import numpy as np
 from hol2lfd_qt.errors import ParameterError
 from hol2lfd_qt.optics.kernels import binary as binary_k
 from hol2lfd_qt.optics.kernels import lowres, wut
-from hol2lfd_qt.optics.kernels.dc_filter import apply_dc_filter
+from hol2lfd_qt.optics.kernels.dc_filter import apply_dc_filter, dc_mask
 from hol2lfd_qt.optics.kernels.nrsh13 import RunOptions, Steps, resolve_steps
 
 
@@ -154,7 +154,6 @@ def _field_shape(shape: tuple, config, steps: Steps) -> tuple[int, int]:
 
 def _check_wut_sizes(shape: tuple, config, steps: Steps, colours: int) -> None:
     """The WUT DC filter and colour alignment on an odd-sized field fail in NRSH."""
-    from hol2lfd_qt.optics.kernels.dc_filter import dc_mask
 
     r, c = _field_shape(shape, config, steps)
     dc_mask((r, c), steps.dc_filter_type, steps.dc_filter_size)  # raises for odd sizes

@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from hol2lfd_qt.errors import ParameterError
+from hol2lfd_qt.optics.kernels.dc_filter import mround
 
 AX = (0, 1)
 
@@ -45,7 +46,6 @@ def fourierpadcrop(x: np.ndarray, f: float) -> np.ndarray:
     -------
     complex128 ndarray
     """
-    from hol2lfd_qt.optics.kernels.dc_filter import mround
 
     d = (mround(f * x.shape[0]), mround(f * x.shape[1]))
     src = x if f > 1 else x * f

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from hol2lfd_qt.errors import ParameterError
 from hol2lfd_qt.optics.kernels.backend import fft, fft2_copy
 from hol2lfd_qt.optics.kernels.cache import TRANSFER
 from hol2lfd_qt.optics.kernels.propagation import check_even
@@ -210,8 +211,6 @@ def fourier_fresnel(
     h, w = u.shape
     z, r = float(distance_m), float(ref_wave_rad)
     if z == 0:
-        from hol2lfd_qt.errors import ParameterError
-
         raise ParameterError("Fourier-Fresnel needs a non-zero distance", field="distance_m")
     z_eff = None if z == r else r * z / (r - z)
     # sizes are even here: fftshift(fft2(·)) = fft2(· × (−1)^(r+c)), folded into the kernel

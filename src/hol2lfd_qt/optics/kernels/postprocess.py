@@ -10,7 +10,9 @@ from dataclasses import replace
 
 import numpy as np
 
+from hol2lfd_qt.errors import ParameterError
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.io.png import write_png as _w
 
 
 def amplitude(u: np.ndarray, *, intensity: bool = False) -> np.ndarray:
@@ -200,7 +202,6 @@ def write_png(path, array: np.ndarray, *, text: dict | None = None):
     Path
         The file.
     """
-    from hol2lfd_qt.io.png import write_png as _w
 
     return _w(path, array, text=text)
 
@@ -227,8 +228,6 @@ class RunClipLevels:
     """
 
     def __init__(self, clip_min, clip_max, n_views: int, *, use_first_frame_reference=True):
-        from hol2lfd_qt.errors import ParameterError
-
         lists = []
         for name, v in (("clip_min", clip_min), ("clip_max", clip_max)):
             vals = [float(x) for x in np.atleast_1d(np.asarray(v, dtype=np.float64))]

@@ -22,6 +22,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from hol2lfd_qt.optics.kernels.aperture import hann2d
 from hol2lfd_qt.optics.kernels.backend import fft
 from hol2lfd_qt.optics.kernels.transfer import (  # noqa: F401  (re-exported)
     _build_asm,
@@ -90,8 +91,6 @@ def _place_masked(
     dst = work[oy + r0 : oy + r1, ox + c0 : ox + c1]
     dst[...] = field[r0:r1, c0:c1]
     if apod:
-        from hol2lfd_qt.optics.kernels.aperture import hann2d
-
         dst *= hann2d(r1 - r0, c1 - c0)
     return c0, c1
 
