@@ -26,6 +26,7 @@ from hol2lfd_qt.progress import CancelToken, Progress, ProgressGen, check, drive
 from hol2lfd_qt.sht import kernels
 from hol2lfd_qt.sht import transform as tr
 from hol2lfd_qt.sht.bandlimit import SHTAccuracyWarning, lmax_for, lmax_rule, near_field_error
+from hol2lfd_qt.sht.estimate import note_run
 from hol2lfd_qt.sht.objects import (
     PointCloud,
     VoxelObject,
@@ -189,6 +190,7 @@ def plan(
     backend: str = tr.DEFAULT_BACKEND,
     memory_limit_bytes: int | None = None,
     rtol: float = 1e-6,
+    spectrum_method: str = "auto",
 ) -> Plan:
     """Validate a run and say what it needs, before anything is computed.
 
@@ -207,6 +209,8 @@ def plan(
     rtol : float
         Relative error promised by the exact kernel (docs/sht.md, "Near-field accuracy");
         predicted above it: :class:`SHTAccuracyWarning` (low ``lmax``, or R too near a).
+    spectrum_method : {"auto", "direct", "nufft"}
+        How the run will sample the spectrum (for the estimate only).
 
     Returns
     -------
@@ -243,7 +247,16 @@ def plan(
         if int(lmax) != lmax or lmax < 0:
             raise SHTError(f"lmax: must be an integer >= 0, got {lmax}")
         lm = int(lmax)
-    est = tr.estimate(lm, n_sources=obj.n, voxels=isinstance(obj, VoxelObject), backend=backend)
+    vox = isinstance(obj, VoxelObject)
+    est = tr.estimate(
+        lm,
+        n_sources=obj.n,
+        voxels=vox,
+        backend=backend,
+        ka=k * a,
+        voxel_shape=obj.values.shape if vox else None,
+        spectrum_method=spectrum_method,
+    )
     tr.check_resources(est, memory_limit_bytes=memory_limit_bytes)
     err = near_field_error(lm, k=k, a=a, radius_m=radius_m) if kernel == "exact" else 0.0
     if kernel == "exact" and err > rtol:
@@ -328,6 +341,7 @@ def spherical_field(
         kernel=kernel,
         backend=backend,
         memory_limit_bytes=memory_limit_bytes,
+        spectrum_method=spectrum_method,
     )
     return _run(obj, p, spectrum_method, cancel)
 
@@ -352,6 +366,7 @@ def _run(obj, p: Plan, spectrum_method: str, cancel) -> ProgressGen[SphericalFie
     yield Progress("sht", 2, 3, "synthesis")
     grid = tr.synthesis(coef, backend=p.backend)
     t2 = time.perf_counter()
+    note_run(p.backend)
     yield Progress("sht", 3, 3, "done")
     theta, phi = tr.glq_grid(p.lmax)
     return SphericalField(

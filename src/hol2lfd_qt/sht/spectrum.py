@@ -109,9 +109,15 @@ def _nufft_pays(pc: PointCloud, n_dirs: int, k: float) -> bool:
     cost about 50 ns per point and direction. Used only when faster and under 1 GiB.
     """
     ka = k * float(np.sqrt((pc.positions**2).sum(axis=1)).max())
-    t_nufft = 2.6 * (ka / 200.0) ** 3 + 1e-7 * (pc.n + n_dirs)
+    return nufft_pays(ka, pc.n, n_dirs)
+
+
+def nufft_pays(ka: float, n: int, n_dirs: int) -> bool:
+    """:func:`_nufft_pays` from the sizes alone: ``k a``, points and directions
+    (also used by the run's estimate, :mod:`hol2lfd_qt.sht.estimate`)."""
+    t_nufft = 2.6 * (ka / 200.0) ** 3 + 1e-7 * (n + n_dirs)
     mem_nufft = 16 * (2.4 * ka) ** 3
-    t_direct = 5e-8 * pc.n * n_dirs
+    t_direct = 5e-8 * n * n_dirs
     return t_nufft < 0.5 * t_direct and mem_nufft < 2**30
 
 

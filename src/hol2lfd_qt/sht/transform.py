@@ -23,12 +23,12 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
 from hol2lfd_qt.errors import SHTError
+from hol2lfd_qt.sht.estimate import Estimate, check_resources, estimate
 
 __all__ = [
     "BACKENDS",
@@ -461,87 +461,6 @@ def rotate(
 
 
 # ------------------------------------------------------------- resources and refusal
-@dataclass(frozen=True)
-class Estimate:
-    """What a spherical-field run will need, from its size alone.
-
-    ``memory_bytes`` is the peak of the grids/coefficients held at once; ``seconds`` a
-    rough 2-core wall time (spectrum + transforms), from the figures in docs/sht.md.
-
-    Parameters
-    ----------
-    lmax : int
-        Expansion degree.
-    n_grid : int
-        Grid points, ``(lmax+1)(2 lmax+1)``.
-    memory_bytes : int
-        Predicted peak memory in bytes.
-    seconds : float
-        Predicted wall time in seconds.
-    """
-
-    lmax: int
-    n_grid: int
-    memory_bytes: int
-    seconds: float
-
-    def describe(self) -> str:
-        """One line for the user: grid points, MiB and seconds.
-
-        Returns
-        -------
-        str
-        """
-        return (
-            f"lmax {self.lmax}: {self.n_grid:,} grid points, about "
-            f"{self.memory_bytes / 2**20:,.0f} MiB and {self.seconds:,.1f} s"
-        )
-
-
-def estimate(
-    lmax: int, *, n_sources: int = 0, voxels: bool = False, backend: str = DEFAULT_BACKEND
-) -> Estimate:
-    """Memory (∝ lmax²) and time (∝ lmax³ for the transforms) of a run.
-
-    Memory: about 8 complex grids plus 64 MiB (and a chunk buffer for direct sums); time:
-    a per-backend constant times ``(lmax+1)^3`` plus the spectrum (docs/sht.md, "Cost",
-    and the "Method" step "Resources").
-
-    Parameters
-    ----------
-    lmax : int
-        Expansion degree.
-    n_sources : int
-        Points (or non-zero voxels) of the object.
-    voxels : bool
-        The object is a voxel grid (NUFFT spectrum) rather than a point cloud (direct sums).
-    backend : {"ducc0", "pyshtools", "pyshtools-fortran"}
-        Transform library.
-
-    Returns
-    -------
-    Estimate
-        Predicted peak bytes and seconds.
-
-    Raises
-    ------
-    SHTError
-        An unknown ``backend``.
-    """
-    _check_backend(backend)
-    n_grid = (lmax + 1) * (2 * lmax + 1)
-    # spectrum grid, field grid, two coefficient arrays, two real maps + work: ~8 grids
-    mem = 8 * 16 * n_grid + 64 * 2**20
-    per_l3 = {"ducc0": 4.0e-10, "pyshtools": 5.0e-10, "pyshtools-fortran": 4.5e-9}[backend]
-    t_sht = per_l3 * (lmax + 1) ** 3 + 3e-8 * n_grid
-    if voxels:
-        t_spec = 3e-7 * n_grid + 2e-7 * n_sources
-    else:
-        t_spec = 1.2e-8 * n_sources * n_grid
-        mem += 16 * min(n_sources, 256) * n_grid // 4
-    return Estimate(int(lmax), int(n_grid), int(mem), float(t_sht + t_spec))
-
-
 def _memory_limit(memory_limit_bytes: int | None) -> int:
     """``memory_limit_bytes``, or half the memory available now (psutil)."""
     if memory_limit_bytes is not None:
@@ -552,27 +471,3 @@ def _memory_limit(memory_limit_bytes: int | None) -> int:
         return int(psutil.virtual_memory().available * 0.5)
     except Exception:  # pragma: no cover - psutil is a dependency
         return 4 * 2**30
-
-
-def check_resources(est: Estimate, *, memory_limit_bytes: int | None = None) -> None:
-    """Refuse a run that needs more memory than allowed.
-
-    Parameters
-    ----------
-    est : Estimate
-        From :func:`estimate`.
-    memory_limit_bytes : int, optional
-        The limit in bytes; default half the memory available now.
-
-    Raises
-    ------
-    SHTError
-        ``est.memory_bytes`` exceeds the limit (the message starts with ``lmax:``).
-    """
-    limit = _memory_limit(memory_limit_bytes)
-    if est.memory_bytes > limit:
-        raise SHTError(
-            f"lmax: {est.describe()}, more than the "
-            f"{limit / 2**30:.1f} GiB allowed; lower lmax (or the wavelength/"
-            "object size ratio)"
-        )
