@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from hol2lfd_qt.errors import SHTError
+from hol2lfd_qt.sht import estimate as es
 from hol2lfd_qt.sht import transform as tr
 
 
@@ -70,15 +71,17 @@ def test_euler_matrix_is_z_y_z():
 
 
 def test_estimate_scales_and_refuses():
-    e1, e2 = tr.estimate(256), tr.estimate(1024)
+    e1, e2 = es.estimate(256), es.estimate(1024)
     # memory ∝ lmax² (x16 for x4 in lmax, beyond a fixed overhead), time ∝ ~lmax³
-    grow = (e2.memory_bytes - tr.estimate(0).memory_bytes) / (
-        e1.memory_bytes - tr.estimate(0).memory_bytes
+    grow = (e2.memory_bytes - es.estimate(0).memory_bytes) / (
+        e1.memory_bytes - es.estimate(0).memory_bytes
     )
     assert 15 < grow < 17
-    assert e2.seconds > 30 * e1.seconds
+    # the transforms' term ∝ lmax³ (the whole estimate adds fixed and first-run costs)
+    assert dict(e2.terms)["sht"] > 30 * dict(e1.terms)["sht"]
+    assert e2.seconds > e1.seconds
     with pytest.raises(SHTError, match="lmax: .*GiB allowed"):
-        tr.check_resources(tr.estimate(100_000))
+        es.check_resources(es.estimate(100_000))
     with pytest.raises(SHTError, match="pyshtools at lmax 1024 needs about 8.0 GiB"):
         tr.rotate(
             np.zeros((2, 1025, 1025), complex),

@@ -23,10 +23,10 @@ import numpy as np
 
 from hol2lfd_qt.errors import SHTError
 from hol2lfd_qt.progress import CancelToken, Progress, ProgressGen, check, drive
+from hol2lfd_qt.sht import estimate as es
 from hol2lfd_qt.sht import kernels
 from hol2lfd_qt.sht import transform as tr
 from hol2lfd_qt.sht.bandlimit import SHTAccuracyWarning, lmax_for, lmax_rule, near_field_error
-from hol2lfd_qt.sht.estimate import note_run
 from hol2lfd_qt.sht.objects import (
     PointCloud,
     VoxelObject,
@@ -163,7 +163,7 @@ class Plan:
     lmax_rule: int
     kernel: str
     backend: str
-    estimate: tr.Estimate
+    estimate: es.Estimate
     predicted_error: float
 
     def describe(self) -> str:
@@ -248,7 +248,7 @@ def plan(
             raise SHTError(f"lmax: must be an integer >= 0, got {lmax}")
         lm = int(lmax)
     vox = isinstance(obj, VoxelObject)
-    est = tr.estimate(
+    est = es.estimate(
         lm,
         n_sources=obj.n,
         voxels=vox,
@@ -257,7 +257,7 @@ def plan(
         voxel_shape=obj.values.shape if vox else None,
         spectrum_method=spectrum_method,
     )
-    tr.check_resources(est, memory_limit_bytes=memory_limit_bytes)
+    es.check_resources(est, memory_limit_bytes=memory_limit_bytes)
     err = near_field_error(lm, k=k, a=a, radius_m=radius_m) if kernel == "exact" else 0.0
     if kernel == "exact" and err > rtol:
         why = (
@@ -366,7 +366,7 @@ def _run(obj, p: Plan, spectrum_method: str, cancel) -> ProgressGen[SphericalFie
     yield Progress("sht", 2, 3, "synthesis")
     grid = tr.synthesis(coef, backend=p.backend)
     t2 = time.perf_counter()
-    note_run(p.backend)
+    es.note_run(p.backend)
     yield Progress("sht", 3, 3, "done")
     theta, phi = tr.glq_grid(p.lmax)
     return SphericalField(

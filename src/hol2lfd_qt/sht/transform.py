@@ -28,7 +28,6 @@ from functools import lru_cache
 import numpy as np
 
 from hol2lfd_qt.errors import SHTError
-from hol2lfd_qt.sht.estimate import Estimate, check_resources, estimate
 
 __all__ = [
     "BACKENDS",
@@ -42,9 +41,6 @@ __all__ = [
     "euler_matrix",
     "cilm_to_pair",
     "pair_to_cilm",
-    "Estimate",
-    "estimate",
-    "check_resources",
 ]
 
 BACKENDS = ("ducc0", "pyshtools", "pyshtools-fortran")
@@ -461,6 +457,7 @@ def rotate(
 
 
 # ------------------------------------------------------------- resources and refusal
+# (the run estimate and its refusal: hol2lfd_qt.sht.estimate)
 def _memory_limit(memory_limit_bytes: int | None) -> int:
     """``memory_limit_bytes``, or half the memory available now (psutil)."""
     if memory_limit_bytes is not None:
