@@ -3,7 +3,7 @@ peak memory for a range of objects, point counts and lmax.
 
 Each case runs in a fresh Python process (as ``hol2lfd sht`` does): the plan's estimate is
 taken there, just before the run, then the run is timed and its peak RSS increase read
-(``ru_maxrss`` against the RSS before the run). The machine's constants are probed once
+(RSS sampled every 2 ms during the run, against the RSS before it). The machine's constants are probed once
 first (cached like the application's). Prints a Markdown table.
 
     PYTHONPATH=src python benchmarks/bench_sht_estimate.py [--quick]
@@ -34,7 +34,7 @@ CASES = [
 ]
 
 CHILD = r"""
-import json, resource, sys, time
+import json, sys, time
 import numpy as np
 import psutil
 kind, size_um, lmax, backend = json.loads(sys.argv[1])
@@ -53,11 +53,22 @@ else:
 kw = dict(wavelength_m=lam, radius_m=3 * size, lmax=lmax or None, backend=backend)
 import warnings; warnings.simplefilter("ignore")
 est = plan(obj, **kw).estimate
-rss0 = psutil.Process().memory_info().rss
+import threading
+proc = psutil.Process()
+rss0 = proc.memory_info().rss
+peak = rss0
+done = threading.Event()
+def watch():
+    global peak
+    while not done.is_set():
+        peak = max(peak, proc.memory_info().rss)
+        done.wait(0.002)
+w = threading.Thread(target=watch); w.start()
 t = time.perf_counter()
 sph = compute_spherical_field(obj, **kw)
 dt = time.perf_counter() - t
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+done.set(); w.join()
+peak = max(peak, proc.memory_info().rss)
 print(json.dumps(dict(kind=kind, n=obj.n, lmax=sph.lmax, backend=backend, est_s=est.seconds,
     real_s=dt, est_mib=est.memory_bytes / 2**20, peak_mib=max(peak - rss0, 0) / 2**20,
     spectrum=est.spectrum, basis=est.basis, timings=sph.timings)))

@@ -17,6 +17,7 @@ from hol2lfd_qt.sht.objects import PointCloud, VoxelObject
 C = {
     "fixed": 0.01,
     "first_run": 0.5,
+    "first_run_bytes": 1e8,
     "grid": 1e-8,
     "sht": 1e-9,
     "direct": 2e-8,

@@ -48,7 +48,8 @@ _BACKENDS = ("ducc0", "pyshtools", "pyshtools-fortran")
 #: Seconds per unit of each term, measured on the development machine (2 shared cores).
 BUILTIN: dict[str, float] = {
     "fixed": 3e-3,  # per run: plan, kernels, progress, small arrays
-    "first_run": 0.12,  # the first run of a process: imports, first calls (ducc0 backend)
+    "first_run": 0.03,  # the first run of a process: imports, first calls (ducc0 backend)
+    "first_run_bytes": 130 * 2**20,  # bytes (not seconds): the libraries the first run loads
     "grid": 6e-8,  # per grid point: directions, layout conversions, multiplier, copies
     "sht": 1.2e-9,  # per (lmax+1)^3: analysis + synthesis of the complex field
     "direct": 4e-8,  # per point and grid direction (ring-pair sums)
@@ -59,9 +60,10 @@ BUILTIN: dict[str, float] = {
 }
 
 #: Bytes: a fixed part, grids of 16 B per point held at once, the NUFFT grids.
-_MEM_FIXED = 16 * 2**20
-_MEM_GRIDS = 8
-_PROBE_VERSION = 1
+_MEM_FIXED = 8 * 2**20
+_MEM_NUFFT = 16 * 2**20  # the NUFFT plans and buffers beyond the fine grid (measured)
+_MEM_GRIDS = 3.5
+_PROBE_VERSION = 2
 #: Set (non-empty) to use the built-in figures without probing; set in the probe's child.
 _NO_PROBE = "HOL2LFD_SHT_NO_PROBE"
 _cache: dict[str, dict[str, float]] = {}
@@ -199,21 +201,22 @@ def estimate(
     nphi = 2 * lm + 1
     kind = _spectrum_kind(n, n_grid, voxels, ka, spectrum_method)
     terms = [("fixed", c["fixed"])]
+    mem = _MEM_FIXED + int(_MEM_GRIDS * 16 * n_grid)
     if backend not in _runs_seen:
         terms.append(("first run", c["first_run"]))
+        mem += int(c["first_run_bytes"])
     terms += [("grid", c["grid"] * n_grid), ("sht", c["sht"] * (lm + 1) ** 3)]
-    mem = _MEM_FIXED + _MEM_GRIDS * 16 * n_grid
     if kind == "direct sums":
         terms.append(("spectrum", c["direct"] * n * n_grid))
         mem += 32 * min(n, max(1, 2_000_000 // nphi)) * nphi if n else 0
     elif kind == "point NUFFT":
         cells = (2.4 * (ka or 0.0)) ** 3
         terms.append(("spectrum", c["nufft3_cells"] * cells + c["nufft3_pts"] * (n + n_grid)))
-        mem += int(6 * cells) + 48 * (n + n_grid)
+        mem += _MEM_NUFFT + int(2 * cells) + 48 * (n + n_grid)
     else:
         cells = float(np.prod(voxel_shape)) if voxel_shape else float(max(n, 1))
         terms.append(("spectrum", c["nufft2_cells"] * cells + c["nufft2_pts"] * n_grid))
-        mem += int(16 * 8 * cells) + 48 * n_grid
+        mem += int(48 * cells) + 48 * n_grid
     seconds = float(sum(t for _, t in terms))
     return Estimate(lm, n_grid, int(mem), seconds, tuple(terms), kind, n, basis)
 
@@ -314,7 +317,8 @@ def machine_constants(backend: str = "ducc0") -> tuple[dict[str, float], str]:
     try:
         consts = probe(backend)
     except Exception as err:  # a probe that cannot run leaves the built-in figures
-        log.warning("SHT estimate: timing probe failed (%s); using built-in figures", err)
+        why = (str(err).strip().splitlines() or [type(err).__name__])[0][:160]
+        log.warning("SHT estimate: timing probe failed (%s); using built-in figures", why)
         return dict(BUILTIN), "built-in figures of the development machine"
     _cache[key] = consts
     data[key] = consts
@@ -328,7 +332,7 @@ def machine_constants(backend: str = "ducc0") -> tuple[dict[str, float], str]:
     return consts, "timed on this machine"
 
 
-def _best(fn, repeat: int = 2) -> float:
+def _best(fn, repeat: int = 3) -> float:
     best = math.inf
     for _ in range(repeat):
         t = time.perf_counter()
@@ -356,7 +360,7 @@ def probe(backend: str = "ducc0") -> dict[str, float]:
         Seconds per unit, the keys of :data:`BUILTIN`.
     """
     c = dict(BUILTIN)
-    c["first_run"] = _probe_first_run(backend)
+    c["first_run"], c["first_run_bytes"] = _probe_first_run(backend)
     from hol2lfd_qt.progress import drive
     from hol2lfd_qt.sht import spectrum as sp
     from hol2lfd_qt.sht import transform as tr
@@ -368,7 +372,7 @@ def probe(backend: str = "ducc0") -> dict[str, float]:
         g = rng.standard_normal((lm + 1, 2 * lm + 1)) + 0j
         return lambda: tr.synthesis(tr.analysis(g, backend=backend), backend=backend)
 
-    lo, hi = (16, 160) if backend != "pyshtools-fortran" else (16, 96)
+    lo, hi = (16, 512) if backend != "pyshtools-fortran" else (16, 160)
     t_lo, t_hi = _best(sht(lo)), _best(sht(hi))
     c["sht"] = _fit2(t_lo, (lo + 1) ** 3, t_hi, (hi + 1) ** 3)
     # grid work: directions and a multiplier on a larger grid than the transforms probe
@@ -399,22 +403,27 @@ def probe(backend: str = "ducc0") -> dict[str, float]:
 
 _FIRST_RUN = """
 import sys, time
-t0 = time.perf_counter()
-from hol2lfd_qt.sht.field import compute_spherical_field
+import psutil
+from hol2lfd_qt.sht.field import compute_spherical_field, plan
 from hol2lfd_qt.sht.objects import PointCloud
 pc = PointCloud([[0.0, 0.0, 1e-6]], [1.0])
+kw = dict(wavelength_m=0.5e-6, radius_m=3e-6, lmax=16, backend=sys.argv[1])
+plan(pc, **kw)  # as the routes do: the plan (and its estimate) first, then the run
+rss0 = rss = psutil.Process().memory_info().rss
 ts = []
 for _ in range(2):
     t = time.perf_counter()
-    compute_spherical_field(pc, wavelength_m=0.5e-6, radius_m=3e-6, lmax=16, backend=sys.argv[1])
+    compute_spherical_field(pc, **kw)
     ts.append(time.perf_counter() - t)
-print(ts[0] - ts[1])
+    rss = rss if ts[1:] else psutil.Process().memory_info().rss
+print(ts[0] - ts[1], max(rss - rss0, 0))
 """
 
 
-def _probe_first_run(backend: str) -> float:
+def _probe_first_run(backend: str) -> tuple[float, float]:
     """Seconds the first run of a fresh process costs beyond the second (imports of the
-    transform libraries and scipy.special, first calls), timed in a child process."""
+    transform libraries, first calls), and the bytes its libraries add, timed in a child
+    process."""
     import subprocess
 
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
@@ -425,9 +434,12 @@ def _probe_first_run(backend: str) -> float:
         text=True,
         timeout=120,
         env=env,
-        check=True,
     )
-    return max(float(out.stdout.strip().splitlines()[-1]), 0.0)
+    if out.returncode:
+        tail = (out.stderr.strip().splitlines() or ["no output"])[-1]
+        raise RuntimeError(f"first-run probe exited {out.returncode}: {tail}")
+    secs, mem = out.stdout.strip().splitlines()[-1].split()
+    return max(float(secs), 0.0), max(float(mem), 0.0)
 
 
 def _probe_nufft(c: dict, rng) -> None:
@@ -438,10 +450,10 @@ def _probe_nufft(c: dict, rng) -> None:
     b = sp.directions(np.linspace(0.1, 3.0, 40), np.linspace(0, 6, 81)).reshape(-1, 3)
     m = b.shape[0]
     times = []
-    for ka in (15.0, 40.0):
+    for ka in (20.0, 70.0):
         pc = PointCloud(rng.uniform(-ka, ka, (2000, 3)) / math.sqrt(3), np.ones(2000))
         times.append(_best(lambda pc=pc: sp._nufft_points(pc, b, 1.0)))
-    cells = [(2.4 * 15.0) ** 3, (2.4 * 40.0) ** 3]
+    cells = [(2.4 * 20.0) ** 3, (2.4 * 70.0) ** 3]
     c["nufft3_cells"] = _fit2(times[0], cells[0], times[1], cells[1])
     c["nufft3_pts"] = max(times[0] - c["nufft3_cells"] * cells[0], 0.1 * times[0]) / (2000 + m)
     times = []
