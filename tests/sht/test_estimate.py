@@ -164,7 +164,7 @@ def test_a_failing_probe_falls_back_to_the_built_in_figures_and_says_so(monkeypa
 @pytest.mark.slow
 @pytest.mark.parametrize(
     "kind, lmax, n",
-    [("points", 64, 5), ("points", 160, 1000), ("points", 512, 3), ("voxels", 120, 0)],
+    [("points", 64, 5), ("points", 160, 1000), ("points", 512, 3), ("voxels", 150, 0)],
 )
 def test_the_estimate_is_within_2x_of_real_runs(kind, lmax, n):
     """Real sizes against the probe of this machine (a loaded machine can break the band)."""

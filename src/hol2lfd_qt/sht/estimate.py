@@ -24,6 +24,7 @@ import platform
 import sys
 import time
 from dataclasses import dataclass
+from functools import lru_cache
 from importlib import metadata
 
 import numpy as np
@@ -47,7 +48,7 @@ _BACKENDS = ("ducc0", "pyshtools", "pyshtools-fortran")
 
 #: Seconds per unit of each term, measured on the development machine (2 shared cores).
 BUILTIN: dict[str, float] = {
-    "fixed": 3e-3,  # per run: plan, kernels, progress, small arrays
+    "fixed": 3e-3,  # per run: a warm lmax-16 run (kernels, progress, small arrays)
     "first_run": 0.03,  # the first run of a process: imports, first calls (ducc0 backend)
     "first_run_bytes": 130 * 2**20,  # bytes (not seconds): the libraries the first run loads
     "grid": 6e-8,  # per grid point: directions, layout conversions, multiplier, copies
@@ -222,6 +223,7 @@ def estimate(
 
 
 # ------------------------------------------------------------- probe and cache
+@lru_cache(maxsize=8)
 def cache_key(backend: str) -> str:
     """The cache key of ``backend``'s constants: machine, Python, libraries, threads.
 
@@ -360,7 +362,7 @@ def probe(backend: str = "ducc0") -> dict[str, float]:
         Seconds per unit, the keys of :data:`BUILTIN`.
     """
     c = dict(BUILTIN)
-    c["first_run"], c["first_run_bytes"] = _probe_first_run(backend)
+    c["first_run"], c["fixed"], c["first_run_bytes"] = _probe_first_run(backend)
     from hol2lfd_qt.progress import drive
     from hol2lfd_qt.sht import spectrum as sp
     from hol2lfd_qt.sht import transform as tr
@@ -396,7 +398,6 @@ def probe(backend: str = "ducc0") -> dict[str, float]:
     c["direct"] = _best(lambda: drive(sp._direct_sum_rings(pc, th, ph, 1.0, None))) / (
         n * th.size * ph.size
     )
-    c["fixed"] = max(t_lo, 1e-4)
     _probe_nufft(c, rng)
     return c
 
@@ -416,14 +417,14 @@ for _ in range(2):
     compute_spherical_field(pc, **kw)
     ts.append(time.perf_counter() - t)
     rss = rss if ts[1:] else psutil.Process().memory_info().rss
-print(ts[0] - ts[1], max(rss - rss0, 0))
+print(ts[0] - ts[1], ts[1], max(rss - rss0, 0))
 """
 
 
-def _probe_first_run(backend: str) -> tuple[float, float]:
+def _probe_first_run(backend: str) -> tuple[float, float, float]:
     """Seconds the first run of a fresh process costs beyond the second (imports of the
-    transform libraries, first calls), and the bytes its libraries add, timed in a child
-    process."""
+    transform libraries, first calls), the seconds of the second (the fixed per-run cost of
+    a tiny run) and the bytes the first run's libraries add, timed in a child process."""
     import subprocess
 
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
@@ -438,8 +439,8 @@ def _probe_first_run(backend: str) -> tuple[float, float]:
     if out.returncode:
         tail = (out.stderr.strip().splitlines() or ["no output"])[-1]
         raise RuntimeError(f"first-run probe exited {out.returncode}: {tail}")
-    secs, mem = out.stdout.strip().splitlines()[-1].split()
-    return max(float(secs), 0.0), max(float(mem), 0.0)
+    first, warm, mem = (float(v) for v in out.stdout.strip().splitlines()[-1].split())
+    return max(first, 0.0), max(warm, 1e-4), max(mem, 0.0)
 
 
 def _probe_nufft(c: dict, rng) -> None:
