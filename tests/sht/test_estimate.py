@@ -99,7 +99,7 @@ def test_plan_says_it_is_an_estimate_and_from_what(fresh_cache):
     pl = plan(pc, wavelength_m=0.5e-6, radius_m=4e-6)
     line = pl.describe()
     assert "estimated about" in line and "direct sums of 2 sources" in line
-    assert "timed on this machine" in line
+    assert "from a timing probe of this computer" in line
     vo = VoxelObject(np.ones((4, 4, 4), complex), pitch_m=0.25e-6)
     assert plan(vo, wavelength_m=0.5e-6, radius_m=4e-6).estimate.spectrum == "voxel NUFFT"
 
@@ -107,7 +107,7 @@ def test_plan_says_it_is_an_estimate_and_from_what(fresh_cache):
 def test_probe_cached_keyed_and_reused(fresh_cache, tmp_path, monkeypatch):
     monkeypatch.setattr(es, "cache_path", lambda: tmp_path / "sht_estimate.json")
     c1, basis = es.machine_constants("ducc0")
-    assert basis == "timed on this machine" and c1 == C and fresh_cache == ["ducc0"]
+    assert basis == "from a timing probe of this computer" and c1 == C and fresh_cache == ["ducc0"]
     data = json.loads((tmp_path / "sht_estimate.json").read_text())
     key = es.cache_key("ducc0")
     assert list(data) == [key]

@@ -103,7 +103,7 @@ class Estimate:
     n_sources : int
         Points or voxels of the object.
     basis : str
-        Where the constants come from ("timed on this machine" or the built-in figures).
+        Where the constants come from ("from a timing probe of this computer" or the built-in figures).
     """
 
     lmax: int
@@ -113,7 +113,7 @@ class Estimate:
     terms: tuple = ()
     spectrum: str = "direct sums"
     n_sources: int = 0
-    basis: str = "built-in figures of the development machine"
+    basis: str = "from built-in figures of the development computer"
 
     def describe(self) -> str:
         """One line for the user: grid points, estimated MiB and seconds, and from what.
@@ -306,22 +306,22 @@ def machine_constants(backend: str = "ducc0") -> tuple[dict[str, float], str]:
         The constants (keys of :data:`BUILTIN`) and where they come from.
     """
     if os.environ.get(_NO_PROBE):  # the probe's own child process, or probing turned off
-        return dict(BUILTIN), "built-in figures of the development machine"
+        return dict(BUILTIN), "from built-in figures of the development computer"
     key = cache_key(backend)
     if key in _cache:
-        return _cache[key], "timed on this machine"
+        return _cache[key], "from a timing probe of this computer"
     path = cache_path()
     data = _read_cache(path)
     entry = data.get(key)
     if _valid(entry):
         _cache[key] = {k: float(entry[k]) for k in BUILTIN}
-        return _cache[key], "timed on this machine"
+        return _cache[key], "from a timing probe of this computer"
     try:
         consts = probe(backend)
     except Exception as err:  # a probe that cannot run leaves the built-in figures
         why = (str(err).strip().splitlines() or [type(err).__name__])[0][:160]
         log.warning("SHT estimate: timing probe failed (%s); using built-in figures", why)
-        return dict(BUILTIN), "built-in figures of the development machine"
+        return dict(BUILTIN), "from built-in figures of the development computer"
     _cache[key] = consts
     data[key] = consts
     try:
@@ -331,7 +331,7 @@ def machine_constants(backend: str = "ducc0") -> tuple[dict[str, float], str]:
         os.replace(tmp, path)
     except OSError as err:
         log.warning("%s: cannot save the SHT timing cache (%s)", path, err)
-    return consts, "timed on this machine"
+    return consts, "from a timing probe of this computer"
 
 
 def _best(fn, repeat: int = 3) -> float:

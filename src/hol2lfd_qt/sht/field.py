@@ -180,6 +180,22 @@ class Plan:
         )
 
 
+def _estimate(obj, lm: int, ka: float, backend: str, method: str, limit: int | None):
+    """The run's :class:`~hol2lfd_qt.sht.estimate.Estimate`, refused above ``limit``."""
+    vox = isinstance(obj, VoxelObject)
+    est = es.estimate(
+        lm,
+        n_sources=obj.n,
+        voxels=vox,
+        backend=backend,
+        ka=ka,
+        voxel_shape=obj.values.shape if vox else None,
+        spectrum_method=method,
+    )
+    es.check_resources(est, memory_limit_bytes=limit)
+    return est
+
+
 def plan(
     obj: PointCloud | VoxelObject,
     *,
@@ -202,15 +218,13 @@ def plan(
         Wavelength λ and sphere radius R in metres (R > object radius).
     lmax : int, optional
         Expansion degree; default :func:`~hol2lfd_qt.sht.bandlimit.lmax_for`.
-    kernel, backend : str
-        As in :func:`spherical_field`.
+    kernel, backend, spectrum_method : str
+        As in :func:`spherical_field` (the spectrum method for the estimate only).
     memory_limit_bytes : int, optional
         Refuse runs needing more (default: half the available memory).
     rtol : float
         Relative error promised by the exact kernel (docs/sht.md, "Near-field accuracy");
         predicted above it: :class:`SHTAccuracyWarning` (low ``lmax``, or R too near a).
-    spectrum_method : {"auto", "direct", "nufft"}
-        How the run will sample the spectrum (for the estimate only).
 
     Returns
     -------
@@ -247,17 +261,7 @@ def plan(
         if int(lmax) != lmax or lmax < 0:
             raise SHTError(f"lmax: must be an integer >= 0, got {lmax}")
         lm = int(lmax)
-    vox = isinstance(obj, VoxelObject)
-    est = es.estimate(
-        lm,
-        n_sources=obj.n,
-        voxels=vox,
-        backend=backend,
-        ka=k * a,
-        voxel_shape=obj.values.shape if vox else None,
-        spectrum_method=spectrum_method,
-    )
-    es.check_resources(est, memory_limit_bytes=memory_limit_bytes)
+    est = _estimate(obj, lm, k * a, backend, spectrum_method, memory_limit_bytes)
     err = near_field_error(lm, k=k, a=a, radius_m=radius_m) if kernel == "exact" else 0.0
     if kernel == "exact" and err > rtol:
         why = (
