@@ -23,6 +23,7 @@ import numpy as np
 
 from hol2lfd_qt.errors import SHTError
 from hol2lfd_qt.progress import CancelToken, Progress, ProgressGen, check, drive
+from hol2lfd_qt.sht import estimate as es
 from hol2lfd_qt.sht import kernels
 from hol2lfd_qt.sht import transform as tr
 from hol2lfd_qt.sht.bandlimit import SHTAccuracyWarning, lmax_for, lmax_rule, near_field_error
@@ -162,7 +163,7 @@ class Plan:
     lmax_rule: int
     kernel: str
     backend: str
-    estimate: tr.Estimate
+    estimate: es.Estimate
     predicted_error: float
 
     def describe(self) -> str:
@@ -179,6 +180,22 @@ class Plan:
         )
 
 
+def _estimate(obj, lm: int, ka: float, backend: str, method: str, limit: int | None):
+    """The run's :class:`~hol2lfd_qt.sht.estimate.Estimate`, refused above ``limit``."""
+    vox = isinstance(obj, VoxelObject)
+    est = es.estimate(
+        lm,
+        n_sources=obj.n,
+        voxels=vox,
+        backend=backend,
+        ka=ka,
+        voxel_shape=obj.values.shape if vox else None,
+        spectrum_method=method,
+    )
+    es.check_resources(est, memory_limit_bytes=limit)
+    return est
+
+
 def plan(
     obj: PointCloud | VoxelObject,
     *,
@@ -189,6 +206,7 @@ def plan(
     backend: str = tr.DEFAULT_BACKEND,
     memory_limit_bytes: int | None = None,
     rtol: float = 1e-6,
+    spectrum_method: str = "auto",
 ) -> Plan:
     """Validate a run and say what it needs, before anything is computed.
 
@@ -200,8 +218,8 @@ def plan(
         Wavelength λ and sphere radius R in metres (R > object radius).
     lmax : int, optional
         Expansion degree; default :func:`~hol2lfd_qt.sht.bandlimit.lmax_for`.
-    kernel, backend : str
-        As in :func:`spherical_field`.
+    kernel, backend, spectrum_method : str
+        As in :func:`spherical_field` (the spectrum method for the estimate only).
     memory_limit_bytes : int, optional
         Refuse runs needing more (default: half the available memory).
     rtol : float
@@ -243,8 +261,7 @@ def plan(
         if int(lmax) != lmax or lmax < 0:
             raise SHTError(f"lmax: must be an integer >= 0, got {lmax}")
         lm = int(lmax)
-    est = tr.estimate(lm, n_sources=obj.n, voxels=isinstance(obj, VoxelObject), backend=backend)
-    tr.check_resources(est, memory_limit_bytes=memory_limit_bytes)
+    est = _estimate(obj, lm, k * a, backend, spectrum_method, memory_limit_bytes)
     err = near_field_error(lm, k=k, a=a, radius_m=radius_m) if kernel == "exact" else 0.0
     if kernel == "exact" and err > rtol:
         why = (
@@ -328,6 +345,7 @@ def spherical_field(
         kernel=kernel,
         backend=backend,
         memory_limit_bytes=memory_limit_bytes,
+        spectrum_method=spectrum_method,
     )
     return _run(obj, p, spectrum_method, cancel)
 
@@ -352,6 +370,7 @@ def _run(obj, p: Plan, spectrum_method: str, cancel) -> ProgressGen[SphericalFie
     yield Progress("sht", 2, 3, "synthesis")
     grid = tr.synthesis(coef, backend=p.backend)
     t2 = time.perf_counter()
+    es.note_run(p.backend)
     yield Progress("sht", 3, 3, "done")
     theta, phi = tr.glq_grid(p.lmax)
     return SphericalField(
