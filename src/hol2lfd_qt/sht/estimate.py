@@ -30,6 +30,13 @@ from importlib import metadata
 import numpy as np
 
 from hol2lfd_qt.errors import SHTError
+from hol2lfd_qt.paths import cache_dir
+from hol2lfd_qt.progress import drive
+from hol2lfd_qt.sht import spectrum as sp
+from hol2lfd_qt.sht import transform as tr
+from hol2lfd_qt.sht.objects import PointCloud, VoxelObject
+from hol2lfd_qt.sht.spectrum import nufft_pays
+from hol2lfd_qt.sht.transform import _memory_limit, _nthreads
 
 __all__ = [
     "Estimate",
@@ -140,8 +147,6 @@ def _spectrum_kind(n: int, n_grid: int, voxels: bool, ka: float | None, method: 
     if method == "nufft":
         return "point NUFFT"
     if method == "auto" and ka is not None:
-        from hol2lfd_qt.sht.spectrum import nufft_pays
-
         if nufft_pays(ka, n, n_grid):
             return "point NUFFT"
     return "direct sums"
@@ -242,8 +247,6 @@ def cache_key(backend: str) -> str:
         except metadata.PackageNotFoundError:
             return "-"
 
-    from hol2lfd_qt.sht.transform import _nthreads
-
     libs = ["numpy", "scipy", "ducc0"] + (["pyshtools"] if backend != "ducc0" else [])
     return "|".join(
         [
@@ -267,7 +270,6 @@ def cache_path():
     -------
     pathlib.Path
     """
-    from hol2lfd_qt.paths import cache_dir
 
     return cache_dir() / "sht_estimate.json"
 
@@ -363,10 +365,6 @@ def probe(backend: str = "ducc0") -> dict[str, float]:
     """
     c = dict(BUILTIN)
     c["first_run"], c["fixed"], c["first_run_bytes"] = _probe_first_run(backend)
-    from hol2lfd_qt.progress import drive
-    from hol2lfd_qt.sht import spectrum as sp
-    from hol2lfd_qt.sht import transform as tr
-    from hol2lfd_qt.sht.objects import PointCloud
 
     rng = np.random.default_rng(0)
 
@@ -445,8 +443,6 @@ def _probe_first_run(backend: str) -> tuple[float, float, float]:
 
 def _probe_nufft(c: dict, rng) -> None:
     """The NUFFT constants: two sizes each, cells against points."""
-    from hol2lfd_qt.sht import spectrum as sp
-    from hol2lfd_qt.sht.objects import PointCloud, VoxelObject
 
     b = sp.directions(np.linspace(0.1, 3.0, 40), np.linspace(0, 6, 81)).reshape(-1, 3)
     m = b.shape[0]
@@ -480,7 +476,6 @@ def check_resources(est: Estimate, *, memory_limit_bytes: int | None = None) -> 
     SHTError
         ``est.memory_bytes`` exceeds the limit (the message starts with ``lmax:``).
     """
-    from hol2lfd_qt.sht.transform import _memory_limit
 
     limit = _memory_limit(memory_limit_bytes)
     if est.memory_bytes > limit:
