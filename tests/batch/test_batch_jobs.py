@@ -211,3 +211,23 @@ def test_args_tell_preset_files_from_job_files(tmp_path, holo_dir):
     assert (a.name, b.name) == ("dices8k", "x")
     assert a.real == holo_dir / "dices8k_real.exr"
     assert a.sweep == b.sweep == load_preset("dices8k").sweep
+
+
+def test_dry_run_names_a_single_file_job_by_its_file(tmp_path, capsys):
+    """A job on one .npy hologram is listed by that file (it read ``None + None``)."""
+    import numpy as np
+
+    from hol2lfd_qt.io.nrsh_config import NRSHConfig, save_config
+
+    holo = tmp_path / "field.npy"
+    np.save(holo, np.ones((32, 32), np.complex64))
+    save_config(NRSHConfig(wlen=(633e-9,), pixel_pitch=(1e-6,)), tmp_path / "c.txt")
+    (tmp_path / "jobs.toml").write_text(
+        '[[job]]\nname = "one"\nhologram = "field.npy"\nvariable = "array"\n'
+        '[job.config]\nfile = "c.txt"\n[job.sweep]\ndistance_m = 0.001\ncols = 2\nrows = 1\n',
+        encoding="utf-8",
+    )
+    capsys.readouterr()
+    assert main(["batch", str(tmp_path / "jobs.toml"), "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert f"one: {holo} (array), 2x1 views" in out and "None" not in out

@@ -66,3 +66,19 @@ def test_a_bcom_pair_uses_none(qtbot, window, pair128):
     rows = window.pages["params"].nrsh13.labels
     steps = ("Binary pre-filter", "On-axis conversion", "DC filter", "Twin filter")
     assert [rows[k].text() for k in steps] == ["not used"] * 4
+
+
+def test_a_wut_sweep_says_the_engine_its_steps_run_on(qtbot, window, tmp_path, drop):
+    """The Run page named the sweep fields' engine ("fast") while NRSH 13's WUT steps ran
+    on the reference engine: the status and the Log say which engine runs, and why."""
+    load_family(qtbot, window, tmp_path, "wut", drop)
+    params = window.pages["params"]
+    params.cols.setValue(2)
+    params.rows.setValue(1)
+    params.validate()
+    run = window.pages["run"]
+    window.show_page("run")
+    with qtbot.waitSignal(run.finished, timeout=WAIT_MS):
+        qtbot.mouseClick(run.run_button, Qt.MouseButton.LeftButton)
+    log = window.pages["log"].text.toPlainText()
+    assert "sweep: engine: reference (the reference engine runs the WUT DC filter" in log

@@ -134,7 +134,7 @@ def cmd_batch(args) -> int:
     if args.dry_run:
         for j in jobs:
             print(
-                f"{j.name}: {j.real} + {j.imag}, {j.sweep.cols}x{j.sweep.rows} views, "
+                f"{j.name}: {_inputs(j)}, {j.sweep.cols}x{j.sweep.rows} views, "
                 f"z={j.sweep.distance_m:g} m, {j.sweep.engine} ({j.source})"
             )
         return 0
@@ -169,3 +169,11 @@ def cmd_batch(args) -> int:
     if cancel.cancelled:
         return 130
     return 0 if report.ok else 1
+
+
+def _inputs(recipe) -> str:
+    """The hologram a job reads, as ``--dry-run`` names it: its one file, else the pair
+    (``None`` sides: the dataset's files, found in the data folder when the job runs)."""
+    if recipe.hologram is not None:
+        return str(recipe.hologram) + (f" ({recipe.variable})" if recipe.variable else "")
+    return f"{recipe.real} + {recipe.imag}"

@@ -243,6 +243,8 @@ class PathField(QWidget):
         lay.addWidget(self.button)
         self.setAcceptDrops(True)
         self.drop_sets_text = True  # False: only ``dropped`` is emitted (the owner decides)
+        #: The session's data folder, asked when nothing was browsed here yet (a callable)
+        self.fallback_dir = None
         self.button.clicked.connect(self.browse)
         self.edit.editingFinished.connect(lambda: self.changed.emit(self.text()))
         self.edit.returnPressed.connect(self.submitted.emit)
@@ -255,10 +257,21 @@ class PathField(QWidget):
         self.changed.emit(self.text())
 
     def start_dir(self) -> str:
-        """Where the dialog opens: at this field's file, else the last folder used here."""
+        """Where the dialog opens: at this field's file, else the last folder used here,
+        else the data folder, else the home folder — never the working directory (a
+        source checkout under ``make run``)."""
         if self.text():
             return self.text()
-        return self.settings.get("dirs/" + self.settings_key, "") if self.settings else ""
+        saved = self.settings or {}
+        session = self.fallback_dir() if self.fallback_dir is not None else None
+        for folder in (
+            saved.get("dirs/" + self.settings_key, ""),
+            session,
+            saved.get("data/dir", ""),
+        ):
+            if folder and Path(folder).is_dir():
+                return str(folder)
+        return str(Path.home())
 
     def browse(self) -> None:
         start = self.start_dir()

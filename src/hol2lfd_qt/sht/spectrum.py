@@ -114,7 +114,23 @@ def _nufft_pays(pc: PointCloud, n_dirs: int, k: float) -> bool:
 
 def nufft_pays(ka: float, n: int, n_dirs: int) -> bool:
     """:func:`_nufft_pays` from the sizes alone: ``k a``, points and directions
-    (also used by the run's estimate, :mod:`hol2lfd_qt.sht.estimate`)."""
+    (also used by the run's estimate, :mod:`hol2lfd_qt.sht.estimate`).
+
+    Parameters
+    ----------
+    ka : float
+        Wavenumber times the object's radius.
+    n : int
+        Point sources.
+    n_dirs : int
+        Directions (grid points) the spectrum is evaluated at.
+
+    Returns
+    -------
+    bool
+        True when the NUFFT is predicted at most half the direct sums' time and its grid
+        under 1 GiB.
+    """
     t_nufft = 2.6 * (ka / 200.0) ** 3 + 1e-7 * (n + n_dirs)
     mem_nufft = 16 * (2.4 * ka) ** 3
     t_direct = 5e-8 * n * n_dirs

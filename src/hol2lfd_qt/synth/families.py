@@ -140,6 +140,9 @@ def write_family(family: str, out_dir: str | Path, *, size: int = 256, seed: int
         hist_stretch=True,
         bit_depth=8,
         name=f"{name}_000",
+        # WUT display's colour alignment divides by the reference wave's radius (the
+        # database's doll: 1.06 m); the synthetic shifts are 0, so its value moves nothing
+        ref_wave_rad=1.06 if family == "wut" else None,
     )
     save_config(
         cfg,

@@ -96,6 +96,7 @@ class ComparePage(Page):
             "Original hologram", HOLO_FILTER, settings=self.settings, settings_key="compare"
         )
         self.original.setObjectName("compare_original")
+        self.original.fallback_dir = lambda: self.model.data_dir
         self.original.changed.connect(lambda _t: self._update_buttons())
         g.addWidget(self.original, 2, 1)
         g.addWidget(QLabel("Decoded:"), 3, 0, Qt.AlignmentFlag.AlignTop)

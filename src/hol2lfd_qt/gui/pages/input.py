@@ -176,6 +176,7 @@ class InputPage(Page):
         self.family_combo.activated.connect(self._files_changed)
         for f in (self.real_field, self.imag_field, self.config_field):
             f.submitted.connect(self.submit)  # Enter loads (the user guide says so)
+            f.fallback_dir = lambda: self.model.data_dir  # Browse… opens there at first
         self.data_dir_field.changed.connect(lambda t: self.model.set_data_dir(t or None))
         self.model.on("data_dir", self._data_dir_changed)
 

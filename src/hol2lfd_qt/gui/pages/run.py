@@ -175,6 +175,12 @@ class RunPage(Page):
     def _progress(self, ev) -> None:
         if ev.total:
             self.progress_bar.setValue(int(1000 * ev.done / ev.total))
+        if ev.stage == "load" and (ev.message or "").startswith(("engine:", "NRSH 13:")):
+            # NRSH 13's steps chose the engine (or changed the hologram): say so, not the
+            # engine the sweep fields named
+            self.log(f"sweep: {ev.message}")
+            self.progress("sweep", None, f"running ({ev.message})…")
+            return
         if ev.stage != "views" or ev.payload is None:
             if ev.stage == "quilt":  # the bar and the status bar agree: the views are done
                 self.progress_bar.setValue(1000)

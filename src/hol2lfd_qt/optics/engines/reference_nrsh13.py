@@ -140,6 +140,13 @@ def check_steps(hologram, config, steps: Steps) -> None:
         )
     if steps.wut:
         _check_wut_sizes(shape, config, steps, colours)
+    r = config.ref_wave_rad
+    if steps.wut and colours == 3 and not (r is not None and np.isfinite(r) and r != 0):
+        raise ParameterError(
+            f"colour alignment (dataset wut_disp) divides by the reference wave's radius, "
+            f"got {r!r}: give ref_wave_rad in the config (NRSH: ref_wave_rad must be a scalar)",
+            field="ref_wave_rad",
+        )
 
 
 def _field_shape(shape: tuple, config, steps: Steps) -> tuple[int, int]:
