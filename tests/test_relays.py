@@ -8,6 +8,8 @@ import ast
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "hol2lfd_qt"
+
+
 def relays(tree: ast.AST) -> list[int]:
     """Lines of ``except StopIteration as <name>`` handlers in ``tree``."""
     return [
