@@ -102,7 +102,9 @@ def test_render_bmp_families(pair, tmp_path):
     assert (folder / "b8.png").read_bytes() == (folder / "q.png").read_bytes()
     for i, c in enumerate("RGB"):
         Image.fromarray(a8[:, :, i]).save(folder / f"wut_{c}.bmp")
-    assert _render(["--hologram", str(folder / "wut_B.bmp"), "--config", str(cfg)],
+    wut_cfg = folder / "wut_000.txt"  # WUT display aligns its colours: it needs the radius
+    wut_cfg.write_text(cfg.read_text() + "ref_wave_rad : 1.06\n")
+    assert _render(["--hologram", str(folder / "wut_B.bmp"), "--config", str(wut_cfg)],
                    folder / "wut.png") == 0  # fmt: skip
     assert Image.open(folder / "wut.png").size == (N, N)
 
