@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import pytest
 
+from hol2lfd_qt.app.devices import device_sweep_defaults
 from hol2lfd_qt.app.parse import recipe_from_dict
 from hol2lfd_qt.app.presets import load_preset, preset_to_dict
-from hol2lfd_qt.app.recipe import device_sweep_defaults
 from hol2lfd_qt.errors import PresetError
 from hol2lfd_qt.lgp.models import get_model
 

@@ -12,11 +12,11 @@ import pytest
 from tests.points_preset import write_points_preset
 
 from hol2lfd_qt.app.device_quilt import display_info, for_display
+from hol2lfd_qt.app.devices import device_sweep_defaults
 from hol2lfd_qt.app.live import LiveSession
 from hol2lfd_qt.app.loading import load_hologram
 from hol2lfd_qt.app.pipeline import run_recipe
 from hol2lfd_qt.app.presets import load_preset
-from hol2lfd_qt.app.recipe import device_sweep_defaults
 from hol2lfd_qt.lgp.mock import MockService
 from hol2lfd_qt.lgp.models import get_model
 from hol2lfd_qt.lgp.service import ServiceDisplay

@@ -127,7 +127,7 @@ def test_quilt_and_interleave_for_a_device(tmp_path, capsys):
     make_views(views48, 48, with_json=False)
     argv = ["quilt", str(views48), "--device", "go", "--cols", "8", "--rows", "6"]
     assert main([*argv, "-o", str(other)]) == 0
-    from hol2lfd_qt.app.recipe import device_model
+    from hol2lfd_qt.app.devices import device_model
 
     lay8 = load_quilt(other)[1]
     go = device_model("go").quilt

@@ -15,7 +15,7 @@ User actions::
     find_focus(recipe, hologram, z_range_m=, ...) -> FocusResult       app.focus
     sht_plan / sht_field / sht_views / write_sht_views / sht_quilt     app.sht (SHTSpec)
     nrsh_view / pixel_window / clip_levels / apply_clip / quantise     app.nrsh (CTC)
-    layout_for(cols, rows, device=, width=, height=) -> QuiltLayout    app.recipe
+    layout_for(cols, rows, device=, width=, height=) -> QuiltLayout    app.devices
     quilt_from_views(views, layout, fit=, tone=) -> quilt              app.quilts
     send(display, quilt, layout) -> generator                          app.pipeline
 
@@ -40,7 +40,7 @@ _EXPORTS = {
     "find_focus": "hol2lfd_qt.app.focus",
     "focus_range": "hol2lfd_qt.app.focus",
     "FocusResult": "hol2lfd_qt.app.focus",
-    "layout_for": "hol2lfd_qt.app.recipe",
+    "layout_for": "hol2lfd_qt.app.devices",
     "list_presets": "hol2lfd_qt.app.presets",
     "load_hologram": "hol2lfd_qt.app.loading",
     "load_pair": "hol2lfd_qt.app.loading",

@@ -20,12 +20,11 @@ from hol2lfd_qt.app.checks import (
     join,
     read_document,
 )
+from hol2lfd_qt.app.devices import device_model, device_sweep_defaults
 from hol2lfd_qt.app.nrsh13 import check_nrsh_table
 from hol2lfd_qt.app.recipe import (
     RECIPE_KEYS,
     Recipe,
-    device_model,
-    device_sweep_defaults,
     override_config,
     resolve_path,
     sweep_from_table,

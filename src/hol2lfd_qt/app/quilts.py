@@ -15,6 +15,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from hol2lfd_qt.app.devices import layout_for
 from hol2lfd_qt.app.pipeline import (
     quilt_from_sweep,
     quilt_from_tiles,
@@ -22,7 +23,6 @@ from hol2lfd_qt.app.pipeline import (
     tile_views,
     view_to_tile,
 )
-from hol2lfd_qt.app.recipe import layout_for
 from hol2lfd_qt.quilt import (
     GoExport,
     QuiltLayout,

@@ -38,17 +38,16 @@ from hol2lfd_qt.app.checks import (
     expect_table,
     join,
 )
-from hol2lfd_qt.app.fields import check, check_table
+from hol2lfd_qt.app.devices import device_model, layout_for
+from hol2lfd_qt.app.fields import check_table
 from hol2lfd_qt.app.specs import (
     COLOURS,
-    PORTRAIT_TILE,
     DatasetSpec,
     OutputSpec,
     QuiltSpec,
 )
 from hol2lfd_qt.errors import Hol2LFDError, PresetError
 from hol2lfd_qt.io.nrsh_config import NRSHConfig, override
-from hol2lfd_qt.lgp.models import model_keys, models
 from hol2lfd_qt.optics.params import SweepParams
 from hol2lfd_qt.quilt.layout import QuiltLayout
 from hol2lfd_qt.synth.demo import demo_files
@@ -114,7 +113,7 @@ class Recipe:
     device : str or None
         A Looking Glass model key (``hol2lfd_qt.lgp.models``, e.g. ``"go"``; the display
         name works too and is stored as the key): the quilt layout is that model's
-        default quilt (see :meth:`layout`); :func:`device_sweep_defaults` gives the sweep
+        default quilt (see :meth:`layout`); :func:`~hol2lfd_qt.app.devices.device_sweep_defaults` gives the sweep
         it implies. None: the Portrait layout rule.
     nrsh : dict
         NRSH 13's options beyond the BCOM path (a ``[nrsh]`` table checked by
@@ -179,7 +178,7 @@ class Recipe:
         return self.output.name or self.hologram_name
 
     def layout(self) -> QuiltLayout:
-        """The quilt layout of this recipe: :func:`layout_for` of the sweep's cols x rows,
+        """The quilt layout of this recipe: :func:`~hol2lfd_qt.app.devices.layout_for` of the sweep's cols x rows,
         the ``device`` and the quilt's width/height.
 
         Returns
@@ -336,134 +335,6 @@ class Recipe:
         Recipe
         """
         return replace(self, sweep=self.sweep.replace(**changes))
-
-
-def layout_for(
-    cols: int,
-    rows: int,
-    device: str | None = None,
-    *,
-    width: int | None = None,
-    height: int | None = None,
-) -> QuiltLayout:
-    """The quilt layout of ``cols`` x ``rows`` views -- the one layout rule (a sweep's,
-    the SHT views', a folder of views').
-
-    The size from ``width``/``height`` when both are given and are multiples of
-    cols/rows; else, with a ``device``, that model's default quilt (its size when the
-    views are the model's cols x rows, else tiles of the model's tile size), shown at the
-    model's panel aspect; else tiles of the Portrait's 420 x 560 pixels (so 8 x 6 views
-    make the Portrait's 3360 x 3360 quilt).
-
-    Parameters
-    ----------
-    cols, rows : int
-        The views' grid (checked as the table's ``cols``/``rows``).
-    hologram : Path or None
-        One hologram file instead of an EXR pair (app.sources; ``.mat`` v5-v7.3,
-        ``.npy``/``.npz``, BMP families); None: the pair, or the dataset's ``file``.
-    variable, family : str
-        The array of a ``.mat``/``.npz`` and the NRSH dataset tag ('' : the dataset's,
-        else the loader rules).
-    device : str or None
-        A Looking Glass model key or display name.
-    width, height : int or None
-        An explicit quilt size.
-
-    Returns
-    -------
-    QuiltLayout
-
-    Raises
-    ------
-    PresetError
-        Unknown device.
-    ParameterError
-        cols or rows outside the table's bounds.
-
-    Examples
-    --------
-    >>> layout_for(8, 6).width, layout_for(8, 6).height
-    (3360, 3360)
-    >>> layout_for(2, 1, width=100, height=50).tile_width
-    50
-    """
-    cols, rows = check("cols", cols), check("rows", rows)
-    aspect = None
-    if device is not None:
-        model = device_model(device).quilt
-        aspect = model.aspect
-        if (cols, rows) == (model.cols, model.rows) and (width is None or height is None):
-            return model
-        tile = (model.tile_width, model.tile_height)
-    else:
-        tile = PORTRAIT_TILE
-    if width is not None and height is not None and width % cols == 0 and height % rows == 0:
-        return QuiltLayout(cols=cols, rows=rows, width=width, height=height, quilt_aspect=aspect)
-    return QuiltLayout(cols, rows, cols * tile[0], rows * tile[1], quilt_aspect=aspect)
-
-
-def device_model(
-    key: str, *, path: Path | None = None, field: str = "device", error: type = PresetError
-):
-    """The Looking Glass model named ``key`` (``hol2lfd_qt.lgp.models``).
-
-    Parameters
-    ----------
-    key : str
-        A model key (``go``, ``portrait``, ...) or display name, case-insensitive.
-    path : Path, optional
-        The file named in the error.
-    field : str
-        The field named in the error.
-    error : type
-        ``PresetError`` (documents) or ``ParameterError`` (a flag, no path).
-
-    Returns
-    -------
-    DeviceModel
-
-    Raises
-    ------
-    PresetError or error
-        Not a string or not a known model (the message lists the keys).
-    """
-
-    key = expect_str(key, path=path, field=field, max_chars=100)
-    wanted = key.strip().lower()
-    for m in models():
-        if wanted in (m.key, m.name.lower()):
-            return m
-    msg = f"unknown Looking Glass model {key!r}; expected one of {', '.join(model_keys())}"
-    if issubclass(error, PresetError):
-        raise error(msg, path=path, field=field)
-    raise error(msg, field=field)
-
-
-def device_sweep_defaults(device: str | None) -> dict:
-    """The sweep keys a Looking Glass model implies: its view count and view cone.
-
-    Parameters
-    ----------
-    device : str or None
-        A model key (see :func:`device_model`); None gives ``{}``.
-
-    Returns
-    -------
-    dict
-        ``cols`` and ``rows`` of the model's default quilt and ``h_range_deg`` spanning its
-        view cone (degrees, symmetric about 0), as a sweep table; given keys win over them.
-
-    Raises
-    ------
-    PresetError
-        Unknown model.
-    """
-    if device is None:
-        return {}
-    model = device_model(device)
-    half = model.view_cone_deg / 2
-    return {"cols": model.quilt.cols, "rows": model.quilt.rows, "h_range_deg": [-half, half]}
 
 
 def data_dir_for(data_dir: str | Path | None, recipe_path: Path | None) -> Path:

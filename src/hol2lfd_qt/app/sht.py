@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hol2lfd_qt.app.recipe import layout_for
+from hol2lfd_qt.app.devices import layout_for
 from hol2lfd_qt.errors import SHTError
 from hol2lfd_qt.io.atomic import atomic_path
 from hol2lfd_qt.optics.params import AngleAperture

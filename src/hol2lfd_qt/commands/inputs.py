@@ -16,10 +16,10 @@ import argparse
 from dataclasses import replace
 from pathlib import Path
 
+from hol2lfd_qt.app.devices import device_model
 from hol2lfd_qt.app.fields import FIELDS, add_flag, flag_values
 from hol2lfd_qt.app.parse import recipe_from_dict
 from hol2lfd_qt.app.presets import load_preset
-from hol2lfd_qt.app.recipe import device_model
 from hol2lfd_qt.app.views import AngleAperture, PixelAperture
 from hol2lfd_qt.errors import ParameterError, PresetError
 

@@ -6,6 +6,7 @@ import argparse
 import re
 from pathlib import Path
 
+from hol2lfd_qt.app.devices import device_model, layout_for
 from hol2lfd_qt.app.quilts import (
     export_go,
     load_quilt,
@@ -15,7 +16,6 @@ from hol2lfd_qt.app.quilts import (
     save_quilt,
     virtual_lens_view,
 )
-from hol2lfd_qt.app.recipe import device_model, layout_for
 from hol2lfd_qt.errors import InputFileError, ParameterError
 from hol2lfd_qt.io.atomic import atomic_path
 from hol2lfd_qt.io.png import read_png

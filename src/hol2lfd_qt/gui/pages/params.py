@@ -18,7 +18,7 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
 )
 
-from hol2lfd_qt.app.recipe import device_sweep_defaults
+from hol2lfd_qt.app.devices import device_sweep_defaults
 from hol2lfd_qt.app.synth import scaled_distance
 from hol2lfd_qt.app.views import SweepParams, check_sweep
 from hol2lfd_qt.errors import Hol2LFDError
