@@ -17,6 +17,22 @@ def holo(tmp_path_factory):
     return {"dir": d, "z": z, "real": d / "pts_real.exr", "imag": d / "pts_imag.exr"}
 
 
+def sweep_args(holo, out, *extra) -> list[str]:
+    """``hol2lfd sweep`` of the fixture hologram (±10°, ψ = 4°) into ``out``; ``extra``
+    adds or overrides flags (``--cols``, ``--rows``, ``--quilt``...)."""
+    return [
+        "sweep",
+        "--real", str(holo["real"]),
+        "--imag", str(holo["imag"]),
+        "--config", str(holo["dir"] / "pts_000.txt"),
+        "--distance", str(holo["z"]),
+        "--h-range", "-10", "10",
+        "--aperture", "4",
+        *extra,
+        "-o", str(out),
+    ]  # fmt: skip
+
+
 def job_entry(holo, name: str, cols: int = 2, rows: int = 1, **sweep) -> dict:
     """A job-file entry on the fixture hologram (``cols`` x ``rows`` views, ±10°)."""
     return {

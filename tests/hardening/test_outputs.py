@@ -20,7 +20,7 @@ from hol2lfd_qt.app.outputs import (
 )
 from hol2lfd_qt.cli import main
 
-from .conftest import job_entry, write_jobs
+from .conftest import job_entry, sweep_args, write_jobs
 
 
 def _views(folder):
@@ -140,29 +140,7 @@ def test_batch_subprocess_reproduction_of_the_issue(holo, tmp_path):
 
 
 def _sweep(holo, out, *extra):
-    return main(
-        [
-            "sweep",
-            "--real",
-            str(holo["real"]),
-            "--imag",
-            str(holo["imag"]),
-            "--config",
-            str(holo["dir"] / "pts_000.txt"),
-            "--distance",
-            str(holo["z"]),
-            "--h-range",
-            "-10",
-            "10",
-            "--aperture",
-            "4",
-            "--rows",
-            "1",
-            "-o",
-            str(out),
-            *extra,
-        ]
-    )
+    return main(sweep_args(holo, out, "--rows", "1", *extra))
 
 
 def test_sweep_refuses_a_foreign_folder_and_never_mixes_runs(holo, tmp_path, capsys):

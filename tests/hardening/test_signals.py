@@ -23,7 +23,7 @@ import pytest
 from hol2lfd_qt.app.outputs import files_under
 from hol2lfd_qt.io.atomic import write_bytes
 
-from .conftest import job_entry, write_jobs
+from .conftest import job_entry, sweep_args, write_jobs
 
 #: A guard against a hung run (not a timing assertion): how long a poll may wait.
 GUARD_S = 300
@@ -98,29 +98,7 @@ def _no_traceback(err: str) -> None:
 
 
 def _sweep_args(holo, out, cols=8, rows=6):
-    return [
-        "sweep",
-        "--real",
-        str(holo["real"]),
-        "--imag",
-        str(holo["imag"]),
-        "--config",
-        str(holo["dir"] / "pts_000.txt"),
-        "--distance",
-        str(holo["z"]),
-        "--h-range",
-        "-10",
-        "10",
-        "--aperture",
-        "4",
-        "--cols",
-        str(cols),
-        "--rows",
-        str(rows),
-        "--quilt",
-        "-o",
-        str(out),
-    ]
+    return sweep_args(holo, out, "--cols", str(cols), "--rows", str(rows), "--quilt")
 
 
 @pytest.mark.parametrize(

@@ -31,7 +31,7 @@ from hypothesis import strategies as st
 
 from hol2lfd_qt import cli
 
-from .conftest import job_entry, write_jobs
+from .conftest import job_entry, sweep_args, write_jobs
 
 #: A guard against a hung run (not a timing assertion).
 GUARD_S = 300
@@ -39,28 +39,7 @@ SIGNALS = [signal.SIGINT, signal.SIGTERM]
 
 
 def _sweep_args(holo, out: Path) -> list[str]:
-    return [
-        "sweep",
-        "--real",
-        str(holo["real"]),
-        "--imag",
-        str(holo["imag"]),
-        "--config",
-        str(holo["dir"] / "pts_000.txt"),
-        "--distance",
-        str(holo["z"]),
-        "--h-range",
-        "-10",
-        "10",
-        "--aperture",
-        "4",
-        "--cols",
-        "4",
-        "--rows",
-        "2",
-        "-o",
-        str(out),
-    ]
+    return sweep_args(holo, out, "--cols", "4", "--rows", "2")
 
 
 def _batch_args(holo, tmp: Path) -> list[str]:
