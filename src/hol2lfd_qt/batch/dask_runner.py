@@ -53,12 +53,14 @@ def dashboard_address(text: str | None) -> str | None:
     if text is None:
         return None
     host, sep, port = str(text).strip().rpartition(":")
-    if not sep or not port.isdigit() or not 0 <= int(port) <= 65535:
+    host = host.strip("[]")
+    bad_port = not sep or not port.isdigit() or not 0 <= int(port) <= 65535
+    if bad_port or any(c.isspace() for c in host):
         raise ParameterError(
-            f"expected HOST:PORT with a port 0..65535 (e.g. 127.0.0.1:8787), got {text!r}",
+            f"expected HOST:PORT or :PORT (port 0..65535, e.g. 127.0.0.1:8787), got {text!r}",
             field="--dashboard",
         )
-    host = host.strip("[]") or LOOPBACK
+    host = host or LOOPBACK
     return f"[{host}]:{int(port)}" if ":" in host else f"{host}:{int(port)}"
 
 

@@ -20,23 +20,19 @@ import argparse
 import sys
 from pathlib import Path
 
-from hol2lfd_qt.batch import jobs_from_args, run_batch
+from hol2lfd_qt.batch import dask_runner, jobs_from_args, run_batch
 from hol2lfd_qt.batch.report import BatchReport
 from hol2lfd_qt.errors import ParameterError
 from hol2lfd_qt.progress import CancelToken, TerminalBar, drive
 
 
 def dashboard_address(text: str) -> str:
-    """``--dashboard`` values: ``HOST:PORT`` or ``:PORT``; an empty host means loopback
-    (127.0.0.1), never every interface; the port 0..65535."""
-    host, sep, port = text.rpartition(":")
-    host = host.strip("[]")
-    if not sep or not port.isdigit() or int(port) > 65535 or any(c.isspace() for c in host):
-        raise argparse.ArgumentTypeError(
-            f"expected HOST:PORT or :PORT (port 0..65535), got {text!r}"
-        )
-    host = host or "127.0.0.1"
-    return f"[{host}]:{port}" if ":" in host else f"{host}:{port}"
+    """``--dashboard`` as argparse checks it: :func:`hol2lfd_qt.batch.dask_runner.
+    dashboard_address` (an empty host is loopback, never every interface)."""
+    try:
+        return dask_runner.dashboard_address(text)
+    except ParameterError as err:
+        raise argparse.ArgumentTypeError(err.reason) from None
 
 
 def register(sub: argparse._SubParsersAction) -> None:
