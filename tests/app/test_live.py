@@ -209,7 +209,9 @@ def test_the_hologram_is_read_once_and_the_engine_kept_while_only_angles_change(
             batch = batch_quilt(events[-1].recipe, s.hologram)  # a fresh engine there
             assert np.array_equal(events[-1].quilt.quilt, batch), line
             made.append(s.renderer.engines_made)
-    assert made == [1, 1, 1, 1, 1, 2, 3, 4, 5, 6, 6]
+    # a new engine for a new view model or distance only: a perspective angle or ψ change
+    # makes the kept engine forget its sizes, and its quilt is still the batch's bytes
+    assert made == [1, 1, 1, 1, 1, 2, 2, 2, 3, 4, 4]
     assert len(reads) == 1
 
 

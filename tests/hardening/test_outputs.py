@@ -186,6 +186,30 @@ def test_a_cancelled_rerun_leaves_the_previous_result(holo, tmp_path):
     _no_hidden_leftovers(tmp_path)
 
 
+def test_the_record_holds_each_files_digest_without_reading_the_views_again(
+    holo, tmp_path, monkeypatch
+):
+    """The writer hashes each view from the bytes it writes; the record reuses those
+    digests (it reads back only the files nobody hashed: views.json and the quilt)."""
+    import hashlib
+
+    from hol2lfd_qt.app import outputs
+
+    read_back = []
+    real = outputs._sha256
+    monkeypatch.setattr(outputs, "_sha256", lambda p: read_back.append(p.name) or real(p))
+    out = tmp_path / "s"
+    assert _sweep(holo, out, "--cols", "3", "--quilt") == 0
+    record = json.loads((out / RECORD).read_text())["files"]
+    views = _views(out)
+    assert len(views) == 3 and set(views) <= set(record)
+    for rel, entry in record.items():
+        data = (out / rel).read_bytes()
+        assert entry == {"bytes": len(data), "sha256": hashlib.sha256(data).hexdigest()}, rel
+    assert not set(read_back) & set(views) and "views.json" in read_back
+    assert owned_files(out) == set(record) | {RECORD}
+
+
 # -- the staging folder itself ------------------------------------------------------------
 
 

@@ -236,6 +236,7 @@ class LiveRenderer:
         self.coarse_scale = int(coarse_scale)
         self._engine = None
         self._engine_key = None
+        self._views_key = None  # the perspective views the exact engine was last sized for
         self._colour = None
         # two tile threads: a fit (Pillow releases the GIL) costs about an engine view
         self._pool = ThreadPoolExecutor(TILE_THREADS, thread_name_prefix="hol2lfd-live-tile")
@@ -264,18 +265,22 @@ class LiveRenderer:
 
     def engine(self, recipe: Recipe):
         """The engine for ``recipe``: the kept one while the hologram's colour, the config,
-        the distance, the engine and the phase precision stay the same and, for the
-        perspective model, also its views' angles and ψ; a new one otherwise.
+        the distance, the engine and the phase precision stay the same; a new one
+        otherwise.
 
-        Why perspective views need more: the fast engine grows its perspective work
+        Perspective views need one more step: the fast engine grows its perspective work
         arrays to the widest window it has computed, and a view computed on a larger
-        grid differs from the batch sweep's (up to ~1 % in amplitude), so a narrower
-        angle range on a kept engine would not give the batch quilt's bytes. The
-        orthographic preparation (per ψ and φ, kept by the engine) gives the same bytes
-        after any angle or ψ change (tested), so orthographic changes of θ/φ range, ψ,
-        cols/rows, fit reuse the engine; so do the fit and the layout for both models.
-        With ``exact`` False the perspective engine is kept too (faster; its full
-        quilts are then labelled as within the fast engine's tolerance of the batch's).
+        grid differs from the batch sweep's (up to ~1 % in amplitude), so when the views'
+        angles or ψ change the kept engine forgets its sizes
+        (:meth:`~hol2lfd_qt.optics.engines.fast.FastEngine.forget_history`): the next
+        views are a fresh engine's, to the byte, while the arrays whose keys the new
+        plan asks for again (T_res, the y spectrum of the same window rows and grid) are
+        not computed twice. The orthographic preparation (per ψ and φ, kept by the
+        engine) gives the same bytes after any angle or ψ change (tested), so
+        orthographic changes of θ/φ range, ψ, cols/rows, fit reuse the engine as it is;
+        so do the fit and the layout for both models. With ``exact`` False the
+        perspective engine keeps its sizes too (faster; its full quilts are then
+        labelled as within the fast engine's tolerance of the batch's).
 
         Parameters
         ----------
@@ -288,8 +293,9 @@ class LiveRenderer:
 
         p = recipe.sweep
         key = (recipe.colour, recipe.config, p.distance_m, p.engine, p.float64_phase, p.view)
+        views = None
         if p.view == "perspective" and self.exact:
-            key += (p.h_range_deg, p.v_range_deg, p.cols, p.rows, p.grid, p.aperture_deg)
+            views = (p.h_range_deg, p.v_range_deg, p.cols, p.rows, p.grid, p.aperture_deg)
         if self._engine is None or self._engine_key != key:
             holo, config = self.selected(recipe)
             self._engine = None  # free the old engine's arrays first
@@ -298,6 +304,9 @@ class LiveRenderer:
             )
             self._engine_key = key
             self.engines_made += 1
+        elif views is not None and views != self._views_key:
+            self._engine.forget_history()  # a fresh engine's bytes; its kept arrays stay
+        self._views_key = views
         return self._engine
 
     def render(self, recipe: Recipe, cancel: CancelToken | None = None) -> Iterator[LiveQuilt]:

@@ -157,7 +157,9 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-def write_record(folder: Path, files: Iterable[str] | None = None) -> Path:
+def write_record(
+    folder: Path, files: Iterable[str] | None = None, known: dict | None = None
+) -> Path:
     """Write ``folder``'s record of the files the program made (sizes and SHA-256).
 
     Parameters
@@ -166,6 +168,9 @@ def write_record(folder: Path, files: Iterable[str] | None = None) -> Path:
         A staged result.
     files : iterable of str, optional
         Relative paths to record (default: every file under ``folder``).
+    known : dict of Path to str, optional
+        Hex SHA-256 digests already known (absolute path -> hex, e.g. hashed by the
+        writer pool from the bytes it wrote); the other files are read and hashed.
 
     Returns
     -------
@@ -174,9 +179,10 @@ def write_record(folder: Path, files: Iterable[str] | None = None) -> Path:
     """
     names = sorted(set(files if files is not None else files_under(folder)) - {RECORD})
     entries = {}
+    known = {Path(k): v for k, v in (known or {}).items()}
     for rel in names:
         p = folder / rel
-        entries[rel] = {"bytes": p.stat().st_size, "sha256": _sha256(p)}
+        entries[rel] = {"bytes": p.stat().st_size, "sha256": known.get(p) or _sha256(p)}
     path = folder / RECORD
     path.write_text(json.dumps({"format": 1, "files": entries}, indent=1) + "\n", "utf-8")
     return path
@@ -344,7 +350,11 @@ def prepare(final: str | Path, *, ours: Iterable[str] = (), overwrite: bool = Fa
 
 @contextlib.contextmanager
 def staged_folder(
-    final: str | Path, *, ours: Iterable[str] = (), overwrite: bool = False
+    final: str | Path,
+    *,
+    ours: Iterable[str] = (),
+    overwrite: bool = False,
+    known: dict | None = None,
 ) -> Iterator[Path]:
     """Yield a fresh staging folder for ``final``; on success install it (see :func:`install`).
 
@@ -360,6 +370,10 @@ def staged_folder(
         folder's record lists.
     overwrite : bool
         Write into a target that holds other files.
+    known : dict of Path to str, optional
+        Digests of staged files (absolute path -> hex SHA-256) that the body fills as it
+        learns them (:attr:`~hol2lfd_qt.optics.sweep_types.SweepResult.sha256`); the
+        record uses them instead of reading those files again.
 
     Yields
     ------
@@ -378,7 +392,7 @@ def staged_folder(
     staging, inside = _make_staging(final)
     try:
         yield staging
-        write_record(staging)
+        write_record(staging, known=known)
         if inside:
             _merge_into(staging, final, owned)
         else:

@@ -535,8 +535,11 @@ def run_recipe_staged(
     """
 
     final = Path(out_dir).resolve()
-    with staged_folder(final, overwrite=overwrite) as staging:
+    known: dict[Path, str] = {}  # the files' digests, hashed as they were written
+    with staged_folder(final, overwrite=overwrite, known=known) as staging:
         views = staging / views_subdir if views_subdir else staging
         result = yield from run_recipe(recipe, out_dir=staging, views_dir=views, **kwargs)
+        if result.sweep is not None:
+            known.update(result.sweep.sha256)
     result.files = {k: final / Path(v).relative_to(staging) for k, v in result.files.items()}
     return result

@@ -209,7 +209,8 @@ def run_sweep(
         )
         result = SweepResult(params, views, levels if levels is not None else (0.0, 0.0), skipped)
         if files is not None:
-            result = replace(result, views_json=files.finish(result, hologram))
+            views_json = files.finish(result, hologram)
+            result = replace(result, views_json=views_json, sha256=dict(files.writer.sha256))
     except BaseException:
         if files is not None:
             files.abort()

@@ -123,6 +123,10 @@ class SweepResult:
         Tile indices of out-of-bounds views that were skipped.
     views_json : Path or None
         The views.json written while the sweep ran (``run_sweep(..., out_dir=…)``).
+    sha256 : dict of Path to str
+        The hex SHA-256 of each file the sweep wrote (by path), hashed from the bytes as
+        they were written; a staged folder's record reuses them instead of reading the
+        files again.
     """
 
     params: SweepParams
@@ -130,6 +134,7 @@ class SweepResult:
     clip: tuple[float, float]
     skipped: list[int] = field(default_factory=list)
     views_json: Path | None = None
+    sha256: dict[Path, str] = field(default_factory=dict)
 
 
 def release_pages(image: np.ndarray) -> None:

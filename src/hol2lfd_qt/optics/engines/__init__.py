@@ -238,6 +238,11 @@ class EngineBase:
             method,
         )
 
+    def forget_history(self) -> None:
+        """Make the next views exactly what a freshly made engine gives for them (an
+        engine whose views depend on what it computed before overrides this; the others
+        have nothing to forget)."""
+
     def window(
         self, *, h_angle_deg: float, v_angle_deg: float, aperture_deg, view: str = "perspective"
     ) -> ap.Window | None:

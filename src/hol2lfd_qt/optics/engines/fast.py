@@ -230,6 +230,19 @@ class FastEngine(EngineBase):
             )
         )
 
+    def forget_history(self) -> None:
+        """Make the next views exactly what a freshly made engine gives for them.
+
+        The perspective work arrays only grow within an engine (to the widest window
+        computed so far), and a view computed on a larger grid differs from a fresh
+        engine's by up to ~1 % in amplitude; this sizes them again from the next views.
+        The kept arrays stay: each is a pure function of its cache key (T_res per colour
+        and grid, the y spectrum per colour, window rows and grid), so a later view whose
+        plan asks for the same key gets the bytes a fresh engine would compute. The
+        orthographic views have no history (their preparation is kept per ψ and φ).
+        """
+        self.persp.g_size.clear()
+
     @property
     def prepared(self) -> bool:
         """Whether every colour's kept spectrum or y-spectrum exists."""

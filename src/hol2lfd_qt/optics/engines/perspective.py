@@ -149,10 +149,13 @@ class PerspectiveViews:
         holo = self.e.hologram
 
         def build():
-            t = residual_transfer(
-                shape, holo.pitch, wavelength_m=holo.wavelengths[c], distance_m=self.e.distance_m
+            return residual_transfer(
+                shape,
+                holo.pitch,
+                wavelength_m=holo.wavelengths[c],
+                distance_m=self.e.distance_m,
+                centred=True,
             )
-            return np.fft.fftshift(t)
 
         return self.e.cache.get_or_build(("tres", c, tuple(shape)), build)
 
@@ -256,18 +259,19 @@ class PerspectiveViews:
             out = yield from self.render_full(win, n_out_y, n_out_x, check)
             return out, pitch
         nch = holo.channels
-        jobs = []  # plans and residual transfer functions in this thread
+        jobs = []  # the plans in this thread (they grow g_size in the colours' order)
         for c in range(nch):
             if check:
                 check()
-            plans = self.plans(win, c, a_deg)
-            jobs.append((c, plans, self.tres(c, (plans[0]["N"], plans[1]["N"]))))
+            jobs.append((c, self.plans(win, c, a_deg)))
         threads = min(self.e.threads, nch)
         res = np.empty((n_out_y, n_out_x, nch), dtype=np.float32)  # each colour writes its plane
         if threads > 1:  # colours in parallel, their element-wise steps single-threaded
 
-            def run(job):
-                return _drive(self.colour(win, *job, check=check, nw=1, out=res[:, :, job[0]]))
+            def run(job):  # T_res is built (when not kept) in the colour's thread
+                c, plans = job
+                tres = self.tres(c, (plans[0]["N"], plans[1]["N"]))
+                return _drive(self.colour(win, c, plans, tres, check=check, nw=1, out=res[:, :, c]))
 
             for k, _ in enumerate(map_threads(run, jobs, threads)):
                 yield Progress("fft", k + 1, nch, f"{holo.wavelengths[k] * 1e9:g} nm perspective")
@@ -275,8 +279,9 @@ class PerspectiveViews:
                     check()
         else:
             step = 0
-            for job in jobs:
-                gen = self.colour(win, *job, check=check, nw=workers(), out=res[:, :, job[0]])
+            for c, plans in jobs:
+                tres = self.tres(c, (plans[0]["N"], plans[1]["N"]))
+                gen = self.colour(win, c, plans, tres, check=check, nw=workers(), out=res[:, :, c])
                 for label in gen:
                     step += 1
                     yield Progress("fft", step, 3 * nch, label)

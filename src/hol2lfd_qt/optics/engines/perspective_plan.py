@@ -20,9 +20,14 @@ _BIN = 1.0
 
 
 def residual_transfer(
-    shape: tuple[int, int], pitch: tuple[float, float], *, wavelength_m: float, distance_m: float
+    shape: tuple[int, int],
+    pitch: tuple[float, float],
+    *,
+    wavelength_m: float,
+    distance_m: float,
+    centred: bool = False,
 ) -> np.ndarray:
-    """T_res = T / T_quad, the non-paraxial part of the ASM, in FFT order.
+    """T_res = T / T_quad, the non-paraxial part of the ASM, in FFT order (or centred).
 
     T = exp(−i2πz·sqrt(1/λ² − f²)) (NRSH's sign), T_quad = exp(−i2πz/λ)·exp(iπλz f²);
     the phase −2πz(kz − 1/λ + λf²/2) = 2πz/λ · u²/(2(1 + sqrt(1 − u))²), u = λ²f², is
@@ -36,6 +41,9 @@ def residual_transfer(
         Sample spacing, metres.
     wavelength_m, distance_m : float
         λ and z, metres.
+    centred : bool
+        Signed bin k at index k + N/2 (``np.fft.fftshift`` of the FFT-order array, to the
+        bit: each entry is computed from its own frequency, only the order differs).
 
     Returns
     -------
@@ -45,8 +53,9 @@ def residual_transfer(
     ny, nx = shape
     px, py = pitch
     lam, z = float(wavelength_m), float(distance_m)
-    fx2 = (lam * np.fft.fftfreq(nx, px)) ** 2
-    fy2 = (lam * np.fft.fftfreq(ny, py)) ** 2
+    order = np.fft.fftshift if centred else (lambda f: f)
+    fx2 = (lam * order(np.fft.fftfreq(nx, px))) ** 2
+    fy2 = (lam * order(np.fft.fftfreq(ny, py))) ** 2
     out = np.empty((ny, nx), dtype=np.complex64)
     k = 2 * np.pi * z / lam
     for r0 in range(0, ny, 256):  # row blocks keep the float64 temporaries small
