@@ -5,8 +5,9 @@ The 2048² demo hologram (``hol2lfd_qt.synth``, cached as the ``demo`` preset's 
 its 48-view (8 × 6) Portrait sweep. For each view model: the first parameter set (the
 engine's preparation included), then ten changes of the angles and the aperture, each
 waited for before the next (the orthographic engine is kept); one distance change
-(a new engine). Perspective twice: exact (a fresh engine per angle change, every full
-quilt the batch's bytes; the default) and with the engine kept (``exact=False``).
+(a new engine). Perspective twice: exact (the engine kept but its sizes forgotten at
+each angle change, so every full quilt is the batch's bytes; the default) and with the
+engine kept as it is (``exact=False``).
 "before": the same quilt through ``run_recipe`` with the display (the
 Run + Send path: each view fitted, the quilt deflated as PNG by the transport).
 

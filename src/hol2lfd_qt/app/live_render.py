@@ -4,8 +4,9 @@
 hologram (always), its colour selection, and the engine with its prepared state (the
 fast engine's kept spectra and orthographic column passes) as long as what the engine's
 numbers depend on is the same (:meth:`LiveRenderer.engine`): an orthographic change of
-angles or ψ only does per-view work; a perspective one gets a fresh engine, so that
-every full quilt is the batch quilt's bytes.
+angles or ψ only does per-view work; a perspective one keeps the engine but makes it
+forget the sizes it grew to, so that every full quilt is the batch quilt's bytes (the
+residual transfer functions and y spectra the new views ask for again are kept).
 
 Which view is in which tile
 ---------------------------
