@@ -103,6 +103,22 @@ def test_choosing_the_other_variable_reopens_the_file(qtbot, window, mat73, drop
     assert window.model.hologram.family == "interfere" and window.model.hologram.shape == (8, 8)
     r = window.model.recipe()
     assert (r.variable, r.family) == ("mask", "interfere")
+    # the recent list remembers them: another file, then the entry chosen from the list
+    recent = page.recent_combo
+    assert "[variable mask, family interfere]" in recent.itemText(1)
+    drop(page.real_field, [path])  # the file again, with its own variable and family
+    assert (page.variable(), page.family()) == ("", "")
+    before = window.model.hologram
+    recent.setCurrentIndex(1)
+    recent.activated.emit(1)  # what a click on the entry emits
+    assert (page.variable(), page.family()) == ("mask", "interfere")
+    assert card(page, "Variable") == "mask"
+    qtbot.waitUntil(
+        lambda: window.model.hologram is not before or bool(window.errors), timeout=WAIT_MS
+    )
+    assert not window.errors, window.errors
+    h = window.model.hologram
+    assert h.family == "interfere" and h.shape == (8, 8)
 
 
 def test_a_dropped_npy_file_and_a_dropped_exr_half(qtbot, window, tmp_path, pair128, drop):

@@ -59,15 +59,19 @@ class Settings:
     # -- recent files -------------------------------------------------------------------
     def recent_pairs(self) -> list[dict]:
         """Recently loaded inputs, newest first: dicts with ``real``, ``imag`` ('' for one
-        hologram file), ``config``."""
+        hologram file), ``config``, ``variable`` and ``family`` ('' = the file's own; an
+        entry saved before they were remembered gets '')."""
         items = self.get("input/recent", [])
-        return [d for d in items if isinstance(d, dict) and d.get("real") and "imag" in d]
+        keep = [d for d in items if isinstance(d, dict) and d.get("real") and "imag" in d]
+        return [{"variable": "", "family": "", **d} for d in keep]
 
-    def add_recent_pair(self, real, imag, config=None) -> None:
+    def add_recent_pair(self, real, imag, config=None, *, variable="", family="") -> None:
         entry = {
             "real": str(real),
             "imag": str(imag or ""),
             "config": str(config) if config else "",
+            "variable": str(variable or ""),
+            "family": str(family or ""),
         }
         items = [
             d

@@ -212,10 +212,14 @@ class InputPage(Page):
         for d in items:
             real = Path(d["real"])
             both = f"{real.name}  +  {Path(d['imag']).name}" if d["imag"] else real.name
-            self.recent_combo.addItem(f"{both}  ({real.parent})", d)
+            chosen = ", ".join(
+                f"{k} {d[k]}" for k in ("variable", "family") if d[k]
+            )  # what was chosen beyond the file's own
+            label = f"{both}{f' [{chosen}]' if chosen else ''}  ({real.parent})"
+            self.recent_combo.addItem(label, d)
             self.recent_combo.setItemData(
                 self.recent_combo.count() - 1,
-                f"{d['real']}\n{d['imag']}",
+                f"{d['real']}\n{d['imag']}" + (f"\n{chosen}" if chosen else ""),
                 Qt.ItemDataRole.ToolTipRole,
             )
 
@@ -223,7 +227,10 @@ class InputPage(Page):
         d = self.recent_combo.itemData(index)
         if not d:
             return
-        self.set_files(d["real"], d["imag"], d.get("config", ""))
+        self.set_files(
+            d["real"], d["imag"], d.get("config", ""),
+            variable=d.get("variable", ""), family=d.get("family", ""),
+        )  # fmt: skip
         self.load()
 
     def _dropped(self, paths: list[str]) -> None:
@@ -304,14 +311,26 @@ class InputPage(Page):
         self.load()
 
     # -- loading ------------------------------------------------------------------------
-    def set_files(self, real: str, imag: str, config: str | None = None) -> None:
+    def set_files(
+        self,
+        real: str,
+        imag: str,
+        config: str | None = None,
+        *,
+        variable: str = "",
+        family: str = "",
+    ) -> None:
         """Fill the file fields together: the pair is checked once, when both are in
         (filling one after the other compared the new real part with the old imaginary
-        one: a spurious "differ in size")."""
+        one: a spurious "differ in size"). ``variable`` and ``family`` choose a single
+        file's array and loader rules ('' = the file's own); a variable the file no
+        longer holds is said in the log and the family's own is used."""
         self._filling = True
         try:
             for box in (self.variable_combo, self.family_combo):
                 box.setCurrentIndex(0)
+            if family:
+                self.family_combo.setCurrentIndex(max(self.family_combo.findData(family), 0))
             self.real_field.set_text(real)
             self.imag_field.set_text(imag)
             if config is not None:
@@ -319,6 +338,13 @@ class InputPage(Page):
         finally:
             self._filling = False
         self._files_changed()
+        if variable and self.variable() != variable:
+            i = self.variable_combo.findData(variable)
+            if i < 0:
+                self.log(f"{Path(real).name} no longer holds {variable!r}: its own used", "warning")
+                return
+            self.variable_combo.setCurrentIndex(i)
+            self._files_changed()  # the card of that array
 
     def _files_changed(self, _text: str = "") -> None:
         """Fill the card from the EXR headers as soon as both files are named; the card
@@ -508,7 +534,11 @@ class InputPage(Page):
         self.finish("load", f"loaded {holo.name}: {w} × {h} × {holo.channels}")
         self.log(f"loaded {holo!r}")
         self.settings.add_recent_pair(
-            self.real_field.text(), self.imag_field.text(), self.config_field.text() or None
+            self.real_field.text(),
+            self.imag_field.text(),
+            self.config_field.text() or None,
+            variable=self.variable(),
+            family=self.family(),
         )
         self.refresh_recent()
         self.loaded.emit(holo)
