@@ -139,6 +139,13 @@ def test_failing_job_does_not_stop_the_others(holo_dir, make_job, tmp_path):
     assert report["beta"].state == "failed"
     assert report["beta"].error_type == "ApertureOutOfBounds"
     assert "fit" in report["beta"].reason
+    # the largest angle that fits comes back from the worker process, and it does fit
+    mx = report["beta"].max_angle_deg
+    assert isinstance(mx, float) and 0 < mx < 60 and f"±{mx:g}°" in report["beta"].reason
+    assert report["beta"].to_dict()["max_angle_deg"] == mx
+    fixed = make_job(holo_dir, "beta", h_range_deg=(-mx, mx))
+    again, _ = _run([fixed], tmp_path / "out", workers=1)
+    assert again["beta"].state == "rendered"
 
 
 def test_views_match_a_direct_sweep(holo_dir, make_job, tmp_path):

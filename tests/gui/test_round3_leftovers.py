@@ -60,3 +60,38 @@ def test_a_batch_failure_out_of_bounds_says_what_to_do_here(
     assert page.jobs[0]["state"] == "rendered", page.table.item(0, 3).text()
     assert page.report.jobs[0].skipped_views  # some views skipped, the others rendered
     window.close()
+
+
+def test_a_batch_job_out_of_bounds_is_narrowed_to_the_angles_that_fit(
+    qtbot, pair128, presets_dir, tmp_path, preset_factory
+):
+    """The Batch page's own remedy: “Use the angles that fit” narrows the failed job's θ
+    range to the largest angle the worker reported, and the next Run all renders every
+    view (none skipped)."""
+    preset_factory(presets_dir, "wide", pair128, size=128, cols=3, rows=1, theta=60)
+    from hol2lfd_qt.gui.main_window import MainWindow
+
+    window = MainWindow()
+    qtbot.addWidget(window)
+    window.show()
+    page = window.pages["batch"]
+    window.tabs.setCurrentWidget(page)
+    page.out_dir.setText(str(tmp_path / "out"))
+    page.preset_combo.setCurrentIndex(page.preset_combo.findText("wide"))
+    qtbot.mouseClick(page.add_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(page.run_button.isEnabled, timeout=WAIT_MS)
+    assert not page.fit_button.isVisible()
+    with qtbot.waitSignal(page.finished, timeout=120_000):
+        qtbot.mouseClick(page.run_button, Qt.MouseButton.LeftButton)
+    mx = page.report.jobs[0].max_angle_deg
+    assert page.jobs[0]["state"] == "failed" and 0 < mx < 60
+    assert f"±{mx:g}°" in page.table.item(0, 3).text() and page.fit_button.isVisible()
+    qtbot.mouseClick(page.fit_button, Qt.MouseButton.LeftButton)
+    lo, hi = page.jobs[0]["job"].sweep.h_range_deg
+    assert lo == -hi and mx - 0.01 <= hi <= mx and not page.fit_button.isVisible()
+    assert page.jobs[0]["state"] == "queued"
+    with qtbot.waitSignal(page.finished, timeout=120_000):
+        qtbot.mouseClick(page.run_button, Qt.MouseButton.LeftButton)
+    rep = page.report.jobs[0]
+    assert rep.state == "rendered" and not rep.skipped_views and rep.views_rendered == 3
+    window.close()

@@ -52,6 +52,9 @@ class JobOutcome:
         Seconds: ``load_s``, ``sweep_s``, ``write_s``, ``total_s``.
     error, error_type : str
         Why it failed (one line) and the error's class name.
+    max_angle_deg : float or None
+        For views that fall outside the hologram: the largest horizontal angle that fits
+        (what the window offers to use instead).
     cancelled : bool
         The job was cancelled.
     worker : str
@@ -69,6 +72,7 @@ class JobOutcome:
     timings: dict = field(default_factory=dict)
     error: str = ""
     error_type: str = ""
+    max_angle_deg: float | None = None
     cancelled: bool = False
     worker: str = ""
     peak_rss_bytes: int = 0
@@ -109,6 +113,7 @@ def _failure(job, err: BaseException, timings: dict) -> JobOutcome:
         False,
         error=msg,
         error_type=type(err).__name__,
+        max_angle_deg=getattr(err, "max_angle_deg", None),
         cancelled=isinstance(err, Cancelled),
         timings=timings,
         worker=worker_label(),

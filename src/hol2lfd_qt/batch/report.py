@@ -12,7 +12,11 @@
                "outputs": [{"file": "<job>/<name>.png", "bytes": n, "sha256": ...}],
                "views_rendered": n, "skipped_views": [...], "clip": [lo, hi],
                "timings": {"load_s": ..., "sweep_s": ..., "write_s": ..., "total_s": ...},
-               "worker": "host:pid", "peak_rss_bytes": n, "error_type": ...}, ...]}
+               "worker": "host:pid", "peak_rss_bytes": n, "error_type": ...,
+               "max_angle_deg": θ or null}, ...]}
+
+``max_angle_deg``: for a job whose views fall outside the hologram, the largest
+horizontal angle that fits (the window offers to use it).
 
 Timings live here only, never in the rendered files.
 """
@@ -54,6 +58,8 @@ class JobReport:
     worker: str = ""
     peak_rss_bytes: int = 0
     error_type: str = ""
+    #: views outside the hologram: the largest horizontal angle that fits
+    max_angle_deg: float | None = None
 
     def to_dict(self) -> dict:
         return {
@@ -73,6 +79,7 @@ class JobReport:
             "worker": self.worker,
             "peak_rss_bytes": self.peak_rss_bytes,
             "error_type": self.error_type,
+            "max_angle_deg": self.max_angle_deg,
         }
 
 

@@ -138,6 +138,7 @@ class _Run:
         else:
             rep.state = "cancelled" if out.cancelled else "failed"
             rep.reason, rep.error_type = out.error, out.error_type
+            rep.max_angle_deg = getattr(out, "max_angle_deg", None)
             self.manifest.forget(out.name)  # its folder may be the old one or gone
         self.manifest.save()
 

@@ -8,6 +8,7 @@ the batch runner and its page. Each is a function (or a Progress generator) that
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -257,11 +258,43 @@ OUT_OF_BOUNDS_ADVICE = (
 )
 
 
+#: the same, when the largest angle that fits is known (the Batch page's button uses it)
+FIT_ADVICE = (
+    "some views fall outside the hologram (the largest horizontal angle that fits: "
+    "±{mx:g}°): “Use the angles that fit” narrows this job's sweep to it, or tick “Skip "
+    "views outside the hologram”; then Run all again"
+)
+
+
+def fitting_range(h_range_deg: tuple[float, float], max_angle_deg: float) -> tuple[float, float]:
+    """A sweep's horizontal range narrowed to ±``max_angle_deg`` (each end clamped, the
+    bound rounded down to 0.01°, as the Parameters page's “Use the largest valid angle”).
+
+    Parameters
+    ----------
+    h_range_deg : (float, float)
+        The job's θ range.
+    max_angle_deg : float
+        The largest horizontal angle that fits (the error's).
+
+    Returns
+    -------
+    (float, float)
+
+    >>> fitting_range((-60.0, 60.0), 17.4567), fitting_range((-60.0, 5.0), 17.4567)
+    ((-17.45, 17.45), (-17.45, 5.0))
+    """
+    mx = math.floor(float(max_angle_deg) * 100) / 100
+    lo, hi = h_range_deg
+    return max(float(lo), -mx), min(float(hi), mx)
+
+
 def job_result_text(rep, out_dir) -> str:
     """What the batch table shows for a finished job: its quilt file, or why it failed
     (told by the error's class, not its text, where the window has its own remedy)."""
     if rep.state == "failed" and getattr(rep, "error_type", "") == "ApertureOutOfBounds":
-        return OUT_OF_BOUNDS_ADVICE
+        mx = getattr(rep, "max_angle_deg", None)
+        return OUT_OF_BOUNDS_ADVICE if mx is None else FIT_ADVICE.format(mx=mx)
     if rep.state in ("failed", "cancelled"):
         return rep.reason or rep.state
     files = [o.file if hasattr(o, "file") else o.get("file") for o in rep.outputs]

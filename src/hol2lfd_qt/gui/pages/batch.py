@@ -23,7 +23,7 @@ from PySide6.QtWidgets import (
 
 from hol2lfd_qt.app.presets import list_presets
 from hol2lfd_qt.batch import run_batch
-from hol2lfd_qt.gui.jobs import batch_event, batch_jobs, job_result_text
+from hol2lfd_qt.gui.jobs import batch_event, batch_jobs, fitting_range, job_result_text
 from hol2lfd_qt.gui.pages.base import Page, open_location
 from hol2lfd_qt.gui.widgets import ComboBox, PathField
 from hol2lfd_qt.gui.workers import Job, make_job
@@ -128,14 +128,49 @@ class BatchPage(Page):
             "Render the views that fit and skip the others (each job's sweep, this run only)"
         )
         brow.addWidget(self.skip_box)
+        self.fit_button = QPushButton("Use the angles that fit")
+        self.fit_button.setObjectName("batch_fit")
+        self.fit_button.setToolTip(
+            "Narrow the sweep of each job whose views fell outside the hologram to the "
+            "largest horizontal angle that fits (this queue only; the preset is unchanged)"
+        )
+        self.fit_button.setVisible(False)
+        brow.addWidget(self.fit_button)
         brow.addStretch(1)
         return brow
+
+    def _unfitting(self) -> dict[str, float]:
+        """Job name -> largest horizontal angle that fits, for the jobs of the last report
+        whose views fell outside the hologram."""
+        jobs = self.report.jobs if self.report is not None else []
+        return {
+            j.name: j.max_angle_deg
+            for j in jobs
+            if j.state == "failed" and getattr(j, "max_angle_deg", None) is not None
+        }
+
+    def use_fitting_angles(self) -> None:
+        """Narrow each such job's θ range to ±(largest angle that fits), in the queue."""
+        if self.worker is not None:
+            return
+        for name, mx in self._unfitting().items():
+            row = self._row(name)
+            if row < 0:
+                continue
+            job = self.jobs[row]["job"]
+            lo, hi = fitting_range(job.sweep.h_range_deg, mx)
+            self.jobs[row]["job"] = job.with_sweep(h_range_deg=(lo, hi))
+            self.set_job(row, state="queued", fraction=0.0, result=f"θ {lo:g}° … {hi:g}°")
+            self.log(f"batch: {name}: θ range narrowed to {lo:g}° … {hi:g}° (fits)")
+        self.report = None
+        self.fit_button.setVisible(False)
 
     def _connect(self) -> None:
         self.add_button.clicked.connect(self.add_selected_preset)
         self.add_file_button.clicked.connect(self.add_job_file)
         self.remove_button.clicked.connect(self.remove_selected)
         self.run_button.clicked.connect(self.run_all)
+        self.fit_button.clicked.connect(self.use_fitting_angles)
         self.cancel_button.clicked.connect(self.cancel)
         self.open_button.clicked.connect(self.open_results)
         self.out_browse.clicked.connect(self._browse_out)
@@ -268,6 +303,7 @@ class BatchPage(Page):
 
         out_dir = Path(self.out_dir.text().strip() or "out").resolve()
         self._run_out_dir = out_dir
+        self.fit_button.setVisible(False)
         for i in range(len(self.jobs)):
             self.set_job(i, state="queued", fraction=0.0, result="")
         jobs = [j["job"] for j in self.jobs]
@@ -316,6 +352,7 @@ class BatchPage(Page):
                 fraction=1.0 if rep.state in ("rendered", "skipped") else None,
                 result=job_result_text(rep, report.out_dir),
             )
+        self.fit_button.setVisible(bool(self._unfitting()))
         s = report.summary()
         msg = (
             f"finished in {report.wall_s:.1f} s: {s['rendered']} rendered, "
