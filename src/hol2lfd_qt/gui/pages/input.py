@@ -27,6 +27,7 @@ from hol2lfd_qt.gui.pages.input_source import (
     chooser,
     config_beside,
     fill_families,
+    fill_recent,
     fill_variables,
     partner,
     single_file,
@@ -206,22 +207,7 @@ class InputPage(Page):
             self.preset_combo.addItem(p.stem, str(p))
 
     def refresh_recent(self) -> None:
-        self.recent_combo.clear()
-        items = self.settings.recent_pairs()
-        self.recent_combo.addItem("(recent files)" if items else "(none yet)", None)
-        for d in items:
-            real = Path(d["real"])
-            both = f"{real.name}  +  {Path(d['imag']).name}" if d["imag"] else real.name
-            chosen = ", ".join(
-                f"{k} {d[k]}" for k in ("variable", "family") if d[k]
-            )  # what was chosen beyond the file's own
-            label = f"{both}{f' [{chosen}]' if chosen else ''}  ({real.parent})"
-            self.recent_combo.addItem(label, d)
-            self.recent_combo.setItemData(
-                self.recent_combo.count() - 1,
-                f"{d['real']}\n{d['imag']}" + (f"\n{chosen}" if chosen else ""),
-                Qt.ItemDataRole.ToolTipRole,
-            )
+        fill_recent(self.recent_combo, self.settings.recent_pairs())
 
     def _recent_chosen(self, index: int) -> None:
         d = self.recent_combo.itemData(index)
@@ -311,26 +297,17 @@ class InputPage(Page):
         self.load()
 
     # -- loading ------------------------------------------------------------------------
-    def set_files(
-        self,
-        real: str,
-        imag: str,
-        config: str | None = None,
-        *,
-        variable: str = "",
-        family: str = "",
-    ) -> None:
+    def set_files(self, real: str, imag: str, config=None, *, variable="", family="") -> None:
         """Fill the file fields together: the pair is checked once, when both are in
         (filling one after the other compared the new real part with the old imaginary
         one: a spurious "differ in size"). ``variable`` and ``family`` choose a single
-        file's array and loader rules ('' = the file's own); a variable the file no
-        longer holds is said in the log and the family's own is used."""
+        file's array and loader rules ('' = the file's own; a variable the file no
+        longer holds is said in the log)."""
         self._filling = True
         try:
             for box in (self.variable_combo, self.family_combo):
                 box.setCurrentIndex(0)
-            if family:
-                self.family_combo.setCurrentIndex(max(self.family_combo.findData(family), 0))
+            self.family_combo.setCurrentIndex(max(self.family_combo.findData(family), 0))
             self.real_field.set_text(real)
             self.imag_field.set_text(imag)
             if config is not None:
@@ -338,11 +315,10 @@ class InputPage(Page):
         finally:
             self._filling = False
         self._files_changed()
-        if variable and self.variable() != variable:
-            i = self.variable_combo.findData(variable)
-            if i < 0:
-                self.log(f"{Path(real).name} no longer holds {variable!r}: its own used", "warning")
-                return
+        i = self.variable_combo.findData(variable) if variable else 0
+        if i < 0:
+            self.log(f"{Path(real).name} no longer holds {variable!r}: its own used", "warning")
+        elif i > 0 and self.variable() != variable:
             self.variable_combo.setCurrentIndex(i)
             self._files_changed()  # the card of that array
 

@@ -1,11 +1,13 @@
 """The Input page's hologram sources: every file the application layer opens (an EXR
 pair, one .mat v5–v7.3, .npy/.npz or BMP family file, a WUT R/G/B set), the dataset card
 rows of a source's header (:meth:`HologramSource.describe`), and the variable and family
-choosers. Qt widgets only; the opening is ``app.sources``'."""
+choosers, the recent list. Qt widgets only; the opening is ``app.sources``'."""
 
 from __future__ import annotations
 
 from pathlib import Path
+
+from PySide6.QtCore import Qt
 
 from hol2lfd_qt.app.sources import FAMILIES
 from hol2lfd_qt.gui.models import dataset_card
@@ -116,3 +118,18 @@ def fill_variables(box: ComboBox, card: dict | None) -> None:
 def fill_families(box: ComboBox) -> None:
     for tag in FAMILIES:
         box.addItem(tag, tag)
+
+
+def fill_recent(box: ComboBox, items: list[dict]) -> None:
+    """The recent inputs in the Recent chooser (newest first; each entry's data is its
+    settings dict), a single file's chosen variable and family shown on its entry."""
+    box.clear()
+    box.addItem("(recent files)" if items else "(none yet)", None)
+    for d in items:
+        real = Path(d["real"])
+        both = f"{real.name}  +  {Path(d['imag']).name}" if d["imag"] else real.name
+        # what was chosen beyond the file's own
+        chosen = ", ".join(f"{k} {d[k]}" for k in ("variable", "family") if d.get(k))
+        box.addItem(f"{both}{f' [{chosen}]' if chosen else ''}  ({real.parent})", d)
+        tip = f"{d['real']}\n{d['imag']}" + (f"\n{chosen}" if chosen else "")
+        box.setItemData(box.count() - 1, tip, Qt.ItemDataRole.ToolTipRole)
