@@ -92,3 +92,18 @@ def points_pair_args(d, bit_depth: int = 8) -> list[str]:
         cfg,
     )
     return ["--real", str(real), "--imag", str(imag), "--config", str(cfg)]
+
+
+def points_config(pitch: float = PITCH, **changes) -> NRSHConfig:
+    """The NRSH settings of the point-scene engine tests: BCOM's wavelengths, ASM, zero
+    padding and Hann apodisation (dices4k's switches), named ``points``; ``changes``
+    override any field."""
+    base = dict(
+        wlen=(640e-9, 532e-9, 473e-9),
+        pixel_pitch=(pitch, pitch),
+        method="asm",
+        zero_pad=True,
+        apod=True,
+        name="points",
+    )
+    return NRSHConfig(**{**base, **changes})

@@ -93,3 +93,21 @@ def run_sweep(qtbot, win) -> str:
     with qtbot.waitSignal(run.finished, timeout=WAIT_MS) as fin:
         qtbot.mouseClick(run.run_button, Qt.MouseButton.LeftButton)
     return fin.args[0]
+
+
+def batch_page(qtbot, preset: str, out_dir):
+    """A new window (made after the preset was written, so its list holds it) on the
+    Batch page with ``preset`` queued by its button and the output folder set; returns
+    (window, page)."""
+    from hol2lfd_qt.gui.main_window import MainWindow
+
+    window = MainWindow()
+    qtbot.addWidget(window)
+    window.show()
+    page = window.pages["batch"]
+    window.tabs.setCurrentWidget(page)
+    page.out_dir.setText(str(out_dir))
+    page.preset_combo.setCurrentIndex(page.preset_combo.findText(preset))
+    qtbot.mouseClick(page.add_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(page.run_button.isEnabled, timeout=WAIT_MS)
+    return window, page

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from PySide6.QtCore import Qt, QTimer
-from tests.gui.helpers import WAIT_MS, load_ok, load_pair, set_sweep, wait_valid
+from tests.gui.helpers import WAIT_MS, batch_page, load_ok, load_pair, set_sweep, wait_valid
 
 pytestmark = pytest.mark.gui
 
@@ -520,17 +520,7 @@ def test_discover_lists_a_calibration_drive_and_the_lens_uses_it(
 
 def test_batch_cancel_stops_the_jobs(qtbot, pair256, presets_dir, tmp_path, preset_factory):
     preset_factory(presets_dir, "long", pair256, size=256, cols=8, rows=8, theta=20)
-    from hol2lfd_qt.gui.main_window import MainWindow
-
-    win = MainWindow()
-    qtbot.addWidget(win)
-    win.show()
-    page = win.pages["batch"]
-    win.tabs.setCurrentWidget(page)
-    page.out_dir.setText(str(tmp_path / "out"))
-    page.preset_combo.setCurrentIndex(page.preset_combo.findText("long"))
-    qtbot.mouseClick(page.add_button, Qt.MouseButton.LeftButton)
-    qtbot.waitUntil(page.run_button.isEnabled, timeout=WAIT_MS)
+    win, page = batch_page(qtbot, "long", tmp_path / "out")
     qtbot.mouseClick(page.run_button, Qt.MouseButton.LeftButton)
     qtbot.waitUntil(lambda: page.jobs[0]["state"] == "running", timeout=WAIT_MS)
     with qtbot.waitSignal(page.finished, timeout=120_000):

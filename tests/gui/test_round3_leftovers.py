@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 from PySide6.QtCore import Qt
-from tests.gui.helpers import WAIT_MS, load_ok, wait_valid
+from tests.gui.helpers import batch_page, load_ok, wait_valid
 
 pytestmark = pytest.mark.gui
 
@@ -33,17 +33,7 @@ def test_a_batch_failure_out_of_bounds_says_what_to_do_here(
     qtbot, pair128, presets_dir, tmp_path, preset_factory
 ):
     preset_factory(presets_dir, "wide", pair128, size=128, cols=3, rows=1, theta=60)
-    from hol2lfd_qt.gui.main_window import MainWindow
-
-    window = MainWindow()  # after the preset is written: its list holds it
-    qtbot.addWidget(window)
-    window.show()
-    page = window.pages["batch"]
-    window.tabs.setCurrentWidget(page)
-    page.out_dir.setText(str(tmp_path / "out"))
-    page.preset_combo.setCurrentIndex(page.preset_combo.findText("wide"))
-    qtbot.mouseClick(page.add_button, Qt.MouseButton.LeftButton)
-    qtbot.waitUntil(page.run_button.isEnabled, timeout=WAIT_MS)
+    window, page = batch_page(qtbot, "wide", tmp_path / "out")
     with qtbot.waitSignal(page.finished, timeout=120_000):
         qtbot.mouseClick(page.run_button, Qt.MouseButton.LeftButton)
     assert page.jobs[0]["state"] == "failed"
@@ -69,17 +59,7 @@ def test_a_batch_job_out_of_bounds_is_narrowed_to_the_angles_that_fit(
     range to the largest angle the worker reported, and the next Run all renders every
     view (none skipped)."""
     preset_factory(presets_dir, "wide", pair128, size=128, cols=3, rows=1, theta=60)
-    from hol2lfd_qt.gui.main_window import MainWindow
-
-    window = MainWindow()
-    qtbot.addWidget(window)
-    window.show()
-    page = window.pages["batch"]
-    window.tabs.setCurrentWidget(page)
-    page.out_dir.setText(str(tmp_path / "out"))
-    page.preset_combo.setCurrentIndex(page.preset_combo.findText("wide"))
-    qtbot.mouseClick(page.add_button, Qt.MouseButton.LeftButton)
-    qtbot.waitUntil(page.run_button.isEnabled, timeout=WAIT_MS)
+    window, page = batch_page(qtbot, "wide", tmp_path / "out")
     assert not page.fit_button.isVisible()
     with qtbot.waitSignal(page.finished, timeout=120_000):
         qtbot.mouseClick(page.run_button, Qt.MouseButton.LeftButton)

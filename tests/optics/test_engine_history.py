@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from tests.points_preset import points_config
 
-from hol2lfd_qt.io.nrsh_config import NRSHConfig
 from hol2lfd_qt.optics.engines.fast import FastEngine
 from hol2lfd_qt.optics.engines.perspective_plan import residual_transfer
 from hol2lfd_qt.optics.params import SweepParams
@@ -31,15 +31,8 @@ def holo():
     return point_cloud_hologram(pts, shape=(N, N))
 
 
-def config() -> NRSHConfig:
-    return NRSHConfig(
-        wlen=(640e-9, 532e-9, 473e-9),
-        pixel_pitch=(P, P),
-        method="asm",
-        zero_pad=True,
-        apod=True,
-        name="points",
-    )
+def config():
+    return points_config(P)
 
 
 def sweep_views(engine, h_range, psi):

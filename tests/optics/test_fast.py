@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pytest
+from tests.points_preset import points_config
 
 from hol2lfd_qt.errors import ApertureOutOfBounds, Cancelled, ParameterError
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
@@ -37,16 +38,7 @@ OFF_FOCUS = [(-0.12, -0.30, 0.8), (0.14, -0.12, 1.25)]
 
 
 def cfg(**kw) -> NRSHConfig:
-    base = dict(
-        wlen=(640e-9, 532e-9, 473e-9),
-        pixel_pitch=(P, P),
-        method="asm",
-        zero_pad=True,
-        apod=True,
-        name="points",
-    )
-    base.update(kw)
-    return NRSHConfig(**base)
+    return points_config(P, **kw)
 
 
 @pytest.fixture(scope="module")
