@@ -85,6 +85,7 @@ def test_bridge_events_on_the_display_page(qtbot, window, pair128):
     assert [e.kind for e in disp.live.events][0] in ("coarse", "full")
     disp.live.check.click()
     assert not disp.live.on
+    qtbot.waitUntil(lambda: disp.live.label.text() == "off", timeout=WAIT_MS)  # closed
     assert sorted(os.listdir(real.parent)) == before
     casts = [p for p in file_names(disp.mock_bridge.calls) if "hol2lfd-live" in p]
     assert casts and not any(os.path.exists(p) for p in casts)  # temporary, removed

@@ -74,7 +74,8 @@ def test_live_follows_the_sweep_and_cancels_stale_quilts(
     assert letterboxed.shape == cropped.shape and (letterboxed != cropped).any()
     # off, and nothing was written to the hologram's folder or the working folder
     live.check.click()
-    assert not live.on and live.label.text() == "off"
+    assert not live.on
+    qtbot.waitUntil(lambda: live.label.text() == "off", timeout=WAIT_MS)
     assert sorted(os.listdir(real.parent)) == before
     assert set(os.listdir(tmp_path)) <= {"settings", "presets"}  # the fixtures' own
 
@@ -101,3 +102,50 @@ def test_the_preview_slider_names_the_tile_the_display_shows(qtbot, window, pair
         prev.slider.setValue(round(theta * 10))  # what the arrow keys reach (0.1° steps)
         assert prev.tile() == i
         assert prev.angle_label.text().endswith(f"quilt tile {i}")
+
+
+def test_turning_live_off_does_not_wait_for_a_slow_display(qtbot, window, pair128, monkeypatch):
+    """A quilt on its way to a display that takes its time (a Bridge answering within its
+    timeout): unticking "Live" returns while that show is still blocked, the page says it
+    is finishing, and "off" follows once the show is done; a disconnect waits for it."""
+    import threading
+
+    real, imag, cfg = pair128
+    inp, params, disp = (window.pages[k] for k in ("input", "params", "display"))
+    inp.set_files(str(real), str(imag), str(cfg))
+    qtbot.mouseClick(inp.load_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(lambda: window.model.hologram is not None, timeout=WAIT_MS)
+    window.show_page("display")
+    with qtbot.waitSignal(disp.connected, timeout=WAIT_MS):
+        qtbot.mouseClick(disp.mock_button, Qt.MouseButton.LeftButton)
+    params.cols.setValue(4)
+    params.rows.setValue(1)
+    params.validate()
+    entered, release, done = threading.Event(), threading.Event(), threading.Event()
+    real_show = disp.display.show
+
+    def slow_show(*args, **kw):
+        entered.set()
+        release.wait(60)  # the test lets it go
+        try:
+            return real_show(*args, **kw)
+        finally:
+            done.set()
+
+    monkeypatch.setattr(disp.display, "show", slow_show)
+    live = disp.live
+    live.check.click()
+    qtbot.waitUntil(entered.is_set, timeout=WAIT_MS)
+    live.check.click()  # off while the show is blocked
+    returned_before_the_show_ended = not done.is_set()
+    release.set()
+    assert returned_before_the_show_ended and not live.on
+    assert live.label.text().startswith("off (finishing")
+    qtbot.waitUntil(lambda: live.label.text() == "off", timeout=WAIT_MS)
+    assert done.is_set()
+    # on again and a disconnect: the disconnect closes the session before the display
+    entered.clear()
+    live.check.click()
+    qtbot.waitUntil(entered.is_set, timeout=WAIT_MS)
+    disp.disconnect_display()
+    assert not live.on and live.label.text() == "off" and disp.display is None

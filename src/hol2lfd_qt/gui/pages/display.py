@@ -524,6 +524,8 @@ class DisplayPage(Page):
         )
 
     def shutdown(self) -> None:
-        """Disconnect and stop the mock (the window closes)."""
+        """Disconnect and stop the mock (the window closes), once a live session turned
+        off just before has closed (its temporary files removed)."""
         self.disconnect_display()
+        self.live.wait_closed()
         self.stop_mock()

@@ -8,13 +8,19 @@ gets temporary files, removed after).
 
 The session's events come through a superqt ``thread_worker`` over
 :meth:`LiveSession.events`, so :attr:`LiveSwitch.arrived` is emitted in the GUI thread,
-in order.
+in order. Turning the switch off closes the session in a helper thread: the render in
+flight stops at its next FFT step, but a quilt already on its way to the display (a Bridge
+that takes its time answers within its 5 s timeout) is not waited for in the GUI thread.
+A new session, a disconnect and the window's close wait for that close first.
 """
 
 from __future__ import annotations
 
+import threading
+
 from PySide6.QtCore import Signal
 from PySide6.QtWidgets import QCheckBox, QComboBox, QHBoxLayout, QLabel, QWidget
+from superqt.utils import thread_worker
 
 from hol2lfd_qt.app.live import LiveSession
 from hol2lfd_qt.errors import Hol2LFDError
@@ -36,6 +42,8 @@ class LiveSwitch(QWidget):
         self.page = page
         self.session = None
         self.worker = None
+        self._closing: threading.Event | None = None  # set when a background close is done
+        self._close_worker = None
         self.events: list = []  # what this switch received (the page's history of it)
         row = QHBoxLayout(self)
         row.setContentsMargins(0, 0, 0, 0)
@@ -72,7 +80,7 @@ class LiveSwitch(QWidget):
         if checked:
             self.start()
         else:
-            self.stop()
+            self.stop(wait=False)
 
     def start(self) -> None:
         """Open a live session on the connected display with the session's recipe."""
@@ -95,8 +103,7 @@ class LiveSwitch(QWidget):
             self.check.setChecked(False)
             self.check.blockSignals(False)
             return
-        from superqt.utils import thread_worker
-
+        self.wait_closed()  # the previous session's last show comes before this one's
         self.session = LiveSession(recipe, page.display, hologram=page.model.hologram)
         self.worker = thread_worker(self.session.events, start_thread=False)()
         self.worker.yielded.connect(self._event)
@@ -105,18 +112,58 @@ class LiveSwitch(QWidget):
         page.log("live mode on")
         self.session.submit(label="start")
 
-    def stop(self) -> None:
-        """Close the session (cancels the render in flight; the worker then ends)."""
+    def stop(self, *, wait: bool = True) -> None:
+        """Close the session (cancels the render in flight; the worker then ends).
+
+        Parameters
+        ----------
+        wait : bool
+            Return once it is closed (a disconnect: the display is closed next). False:
+            close it in a helper thread (the switch turned off) and say "off" when done.
+        """
         session, self.session = self.session, None
         if session is not None:
-            session.close()
             self.page.log("live mode off")
-            self.label.setText("off")
+            if wait:
+                session.close()
+                self.label.setText("off")
+            else:
+                self.label.setText("off (finishing the quilt on its way to the display…)")
+                self._close_in_background(session)
             self.stopped.emit()
+        if wait:
+            self.wait_closed()
         if self.check.isChecked():
             self.check.blockSignals(True)
             self.check.setChecked(False)
             self.check.blockSignals(False)
+
+    def _close_in_background(self, session) -> None:
+        done = threading.Event()
+
+        def close() -> None:
+            try:
+                session.close()
+            finally:
+                done.set()
+
+        self._closing = done
+        self._close_worker = thread_worker(close, start_thread=False)()
+        self._close_worker.finished.connect(self._closed)  # in the GUI thread
+        self._close_worker.start()
+
+    def _closed(self) -> None:
+        if self._closing is not None and self._closing.is_set():
+            self._closing = None
+            if self.session is None:
+                self.label.setText("off")
+
+    def wait_closed(self) -> None:
+        """Wait for a session closing in the helper thread (if any)."""
+        closing = self._closing
+        if closing is not None:
+            closing.wait()
+            self._closed()
 
     def recipe(self):
         """The session's recipe with the fit chosen here (ParameterError before a load)."""
