@@ -153,6 +153,7 @@ class BatchPage(Page):
         """Narrow each such job's θ range to ±(largest angle that fits), in the queue."""
         if self.worker is not None:
             return
+        narrowed = []
         for name, mx in self._unfitting().items():
             row = self._row(name)
             if row < 0:
@@ -160,10 +161,14 @@ class BatchPage(Page):
             job = self.jobs[row]["job"]
             lo, hi = fitting_range(job.sweep.h_range_deg, mx)
             self.jobs[row]["job"] = job.with_sweep(h_range_deg=(lo, hi))
-            self.set_job(row, state="queued", fraction=0.0, result=f"θ {lo:g}° … {hi:g}°")
-            self.log(f"batch: {name}: θ range narrowed to {lo:g}° … {hi:g}° (fits)")
+            text = f"θ narrowed to {lo:g}° … {hi:g}° (fits): Run all again"
+            self.set_job(row, state="queued", fraction=0.0, result=text)
+            self.log(f"batch: {name}: {text}")
+            narrowed.append(name)
         self.report = None
         self.fit_button.setVisible(False)
+        if narrowed:
+            self.finish("batch", f"{', '.join(narrowed)}: θ narrowed to fit; Run all again")
 
     def _connect(self) -> None:
         self.add_button.clicked.connect(self.add_selected_preset)
