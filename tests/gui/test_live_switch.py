@@ -41,6 +41,10 @@ def test_live_follows_the_sweep_and_cancels_stale_quilts(
     qtbot.waitUntil(lambda: any(e.kind == "full" for e in live.events), timeout=WAIT_MS)
     first = [e.kind for e in live.events]
     assert first[0] == "coarse" and first[-1] == "full"
+    # the page shows what the panel makes of the full quilt, as after a Send
+    assert disp.last_sent is None  # nothing was sent by hand: the live quilt made it
+    qtbot.waitUntil(lambda: disp.native is not None, timeout=WAIT_MS)
+    assert disp.native.shape[:2] == (2048, 1536)  # the Portrait's panel
     assert "coarse" in live.events[0].quilt.note
     # three changes in a row, as fast as a person dragging a slider
     for t in (5, 6, 7):

@@ -80,6 +80,7 @@ class DisplayPage(Page):
         self.mock_bridge = None
         self.last_sent: np.ndarray | None = None
         self.native: np.ndarray | None = None
+        self._native_ticket = 0  # the newest native image asked for
         self._sending = None
         self._discovered_cal = None
         self._busy: Job | None = None
@@ -489,13 +490,23 @@ class DisplayPage(Page):
         self.last_sent = quilt
         self.shown.show_sent(quilt)
         self.sent.emit(reply)
-        cal = self.calibration()
-        if cal is not None:
-            worker = make_job(display_jobs.native, quilt, layout, cal, name="native image")
-            self.start_worker(worker, result=self._show_native,
-                              error=lambda err: self._failed("native image", err))  # fmt: skip
+        self.preview_native(quilt, layout)
 
-    def _show_native(self, image) -> None:
+    def preview_native(self, quilt, layout) -> None:
+        """The native panel image of ``quilt`` (in a worker; with the calibration of the
+        connected display). Only the newest one asked for is shown: a live session's
+        quilts can follow each other faster than their native images are made."""
+        cal = self.calibration()
+        if cal is None:
+            return
+        self._native_ticket = ticket = self._native_ticket + 1
+        worker = make_job(display_jobs.native, quilt, layout, cal, name="native image")
+        self.start_worker(worker, result=lambda image: self._show_native(image, ticket),
+                          error=lambda err: self._failed("native image", err))  # fmt: skip
+
+    def _show_native(self, image, ticket: int | None = None) -> None:
+        if ticket is not None and ticket != self._native_ticket:
+            return  # a newer quilt's image is on its way
         self.native = image
         self.shown.show_native(image)
         self.previewed.emit()

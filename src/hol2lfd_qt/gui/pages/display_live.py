@@ -19,7 +19,7 @@ from __future__ import annotations
 import threading
 
 from PySide6.QtCore import Signal
-from PySide6.QtWidgets import QCheckBox, QComboBox, QHBoxLayout, QLabel, QWidget
+from PySide6.QtWidgets import QCheckBox, QComboBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 from superqt.utils import thread_worker
 
 from hol2lfd_qt.app.live import LiveSession
@@ -45,8 +45,9 @@ class LiveSwitch(QWidget):
         self._closing: threading.Event | None = None  # set when a background close is done
         self._close_worker = None
         self.events: list = []  # what this switch received (the page's history of it)
-        row = QHBoxLayout(self)
-        row.setContentsMargins(0, 0, 0, 0)
+        rows = QVBoxLayout(self)  # the switch and the fit, then the status line below
+        rows.setContentsMargins(0, 0, 0, 0)
+        row = QHBoxLayout()
         self.check = QCheckBox("re-render at every change")
         self.check.setObjectName("live")
         self.check.setToolTip(
@@ -63,7 +64,9 @@ class LiveSwitch(QWidget):
             self.fit.addItem(name, name)
         row.addWidget(self.check)
         row.addWidget(self.fit)
-        row.addWidget(self.label, 1)
+        row.addStretch(1)
+        rows.addLayout(row)
+        rows.addWidget(self.label)
         self.check.toggled.connect(self._toggled)
         self.fit.currentIndexChanged.connect(self._changed)
         st = page.model.state.events
@@ -196,6 +199,8 @@ class LiveSwitch(QWidget):
             self.label.setText(f"on: {note} — shown in {ev.seconds:.2f} s")
             if ev.quilt is not None:
                 self.page.shown.show_sent(ev.quilt.quilt)
+                if ev.kind == "full":  # what the panel shows of it, as after a Send
+                    self.page.preview_native(ev.quilt.quilt, ev.quilt.layout)
         elif ev.kind == "error":
             self.label.setText(f"on: {ev.message}")
             self.page.log(f"live: {ev.message}", "warning")
