@@ -76,3 +76,25 @@ def test_the_centred_residual_transfer_is_the_shifted_one_to_the_bit():
         a = np.fft.fftshift(residual_transfer(shape, (P, P), wavelength_m=532e-9, distance_m=Z))
         b = residual_transfer(shape, (P, P), wavelength_m=532e-9, distance_m=Z, centred=True)
         assert np.array_equal(a.view(np.uint64), b.view(np.uint64))
+
+
+def test_a_kept_engine_keeps_two_residual_transfer_grids_per_colour(holo):
+    """Many ψ in a row (a slider dragged in live mode) on one engine: the cache holds the
+    T_res of the last two grids of each colour, not one per grid seen."""
+    engine = FastEngine(holo, config(), distance_m=Z)
+
+    def grids() -> dict:
+        out: dict[int, set] = {}
+        for key in engine.cache.keys():
+            if key[0] == "tres":
+                out.setdefault(key[1], set()).add(key[2])
+        return out
+
+    seen: dict[int, set] = {}
+    for psi in (3.0, 4.0, 4.5, 5.0, 6.0):
+        engine.forget_history()
+        sweep_views(engine, (-10.0, 10.0), psi)
+        for c, shapes in grids().items():
+            seen.setdefault(c, set()).update(shapes)
+    assert len(seen[0]) >= 3  # red went through three grids at 512² …
+    assert all(len(v) <= 2 for v in grids().values()), grids()  # … two are kept

@@ -32,6 +32,9 @@ from hol2lfd_qt.optics.kernels.backend import map_threads, workers
 from hol2lfd_qt.progress import Progress, relay
 from hol2lfd_qt.progress import drive as _drive
 
+#: T_res grids kept per colour (each up to ~60 MB at 4096²)
+TRES_KEPT = 2
+
 
 class PerspectiveViews:
     """Perspective views of a :class:`~hol2lfd_qt.optics.engines.fast.FastEngine`'s
@@ -51,6 +54,10 @@ class PerspectiveViews:
         self.g_size: dict[tuple, int] = {}
         #: the cache key of each colour's y-spectrum strip (perspective_chain.y_spectrum)
         self.strip_keys: dict[int, tuple] = {}
+        #: the T_res grids kept per colour, newest last (at most :data:`TRES_KEPT`): an
+        #: engine kept across sweeps (the live quilt) does not fill its cache with the
+        #: T_res of every ψ it has seen, and going back to the previous sweep reuses its
+        self.tres_keys: dict[int, list] = {}
 
     def grid(self, aperture_deg: float) -> tuple[int, int]:
         """(rows, cols) of the output grid for aperture ψ (degrees): the perspective
@@ -157,7 +164,14 @@ class PerspectiveViews:
                 centred=True,
             )
 
-        return self.e.cache.get_or_build(("tres", c, tuple(shape)), build)
+        key = ("tres", c, tuple(shape))
+        kept = self.tres_keys.setdefault(c, [])
+        if key in kept:
+            kept.remove(key)
+        kept.append(key)
+        while len(kept) > TRES_KEPT:
+            self.e.cache.pop(kept.pop(0))
+        return self.e.cache.get_or_build(key, build)
 
     def scratch(self, c: int, name: str, shape: tuple[int, int]) -> np.ndarray:
         """A complex64 work array of ``shape`` kept for (colour, name) and reused by later
