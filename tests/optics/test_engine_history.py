@@ -3,7 +3,9 @@
 A kept engine grows its perspective work arrays to the widest window it has computed, so
 its views of a narrower sweep differ from a fresh engine's. After ``forget_history`` the
 views of each next sweep are a fresh engine's to the bit, while the kept arrays whose
-keys the new plans ask for again (T_res, the y spectrum) are reused, not recomputed.
+keys the new plans ask for again (T_res, the y spectrum) are reused, not recomputed. An
+engine kept across many sweeps keeps the T_res of two grids per colour and the
+orthographic column passes of two ψ, not one per value seen.
 """
 
 from __future__ import annotations
@@ -98,3 +100,28 @@ def test_a_kept_engine_keeps_two_residual_transfer_grids_per_colour(holo):
             seen.setdefault(c, set()).update(shapes)
     assert len(seen[0]) >= 3  # red went through three grids at 512² …
     assert all(len(v) <= 2 for v in grids().values()), grids()  # … two are kept
+
+
+def test_an_orthographic_engine_keeps_the_column_passes_of_two_apertures(holo):
+    """ψ changed again and again on one engine (the live quilt keeps the orthographic
+    engine): the column passes of the last two ψ stay, the older ones go, and the views
+    of a dropped ψ computed again are the same bytes."""
+    engine = FastEngine(holo, config(), distance_m=Z)
+
+    def views(psi):
+        sp = SweepParams(distance_m=Z, h_range_deg=(-5, 5), cols=2, rows=1, aperture_deg=psi)
+        return [
+            engine.view_image(
+                h_angle_deg=th, v_angle_deg=ph, aperture_deg=psi, view="orthographic"
+            ).image
+            for th, ph in sp.angles_deg()
+        ]
+
+    first = views(3.0)
+    for psi in (4.0, 5.0, 6.0):
+        views(psi)
+    kept = {key[3] for key in engine.cache.keys() if key[0] == "cols"}
+    assert kept == {5.0, 6.0}
+    again = views(3.0)  # its passes computed anew
+    assert all(np.array_equal(a, b) for a, b in zip(first, again, strict=True))
+    assert {key[3] for key in engine.cache.keys() if key[0] == "cols"} == {6.0, 3.0}

@@ -13,6 +13,7 @@ the coarse grid's cell centres, equal to it to float rounding (docs/fast_engine.
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -91,6 +92,10 @@ def transfer_block(
     return blk
 
 
+#: ψ values whose column passes an engine keeps (the current one and the one before)
+PSI_KEPT = 2
+
+
 class OrthographicViews:
     """Orthographic views of a :class:`~hol2lfd_qt.optics.engines.fast.FastEngine`'s
     hologram; its arrays live in the engine's cache (``engine.cache``).
@@ -104,6 +109,9 @@ class OrthographicViews:
 
     def __init__(self, engine):
         self.e = engine
+        #: the ψ whose column passes are kept, newest last (at most :data:`PSI_KEPT`)
+        self.psi_kept: list[float] = []
+        self._psi_lock = threading.Lock()  # colours may ask from their own threads
 
     # -- geometry ---------------------------------------------------------------------
     def grid(self, aperture_deg: float) -> tuple[int, int]:
@@ -284,6 +292,7 @@ class OrthographicViews:
             The band's rows and the inverse-transformed columns (kept).
         """
         key = ("cols", c, float(v_angle_deg), float(aperture_deg), my, *map(float, start), keep_y)
+        self._keep_psi(float(aperture_deg))
         hit = self.e.cache.get(key)
         if hit is not None:
             return hit
@@ -296,6 +305,22 @@ class OrthographicViews:
             fft(work, 0, inverse=True, nw=nw)
             g[:, a0:a1] = work[:keep_y]
         return self.e.cache.put(key, ColumnPass(rows=rows, g=g, keep_y=keep_y))
+
+    def _keep_psi(self, psi: float) -> None:
+        """Mark ψ as the newest; drop the column passes of the ψ beyond :data:`PSI_KEPT`
+        (a sweep has one ψ; an engine kept across live changes of ψ would otherwise keep
+        every ψ's passes, about 50 MB each at 2048² and 200 MB at 4096²)."""
+        with self._psi_lock:
+            if self.psi_kept and self.psi_kept[-1] == psi:
+                return
+            if psi in self.psi_kept:
+                self.psi_kept.remove(psi)
+            self.psi_kept.append(psi)
+            dropped = self.psi_kept[:-PSI_KEPT]
+            del self.psi_kept[:-PSI_KEPT]
+        for key in self.e.cache.keys():
+            if key[0] == "cols" and key[3] in dropped:
+                self.e.cache.pop(key)
 
     def _band_rows(self, c, v_deg, a_deg, my, start, nw):
         """(band rows × T × weights × phases, FFT-order row indices) of colour ``c``."""
