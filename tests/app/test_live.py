@@ -92,6 +92,24 @@ def test_coarse_then_full_on_the_mock_service_and_the_full_quilt_is_the_batch_qu
     assert np.array_equal(shown[0], coarse.quilt)
 
 
+def test_progress_counts_the_full_quilts_views_without_adding_events(recipe, hologram):
+    """``on_progress`` tells each view of the full quilt as it is computed (the coarse
+    quilt's 4 count as done), in order, for the change that computes them; the events
+    stay coarse then full."""
+    calls = []
+    with LiveSession(
+        recipe,
+        Recorder(),
+        hologram=hologram,
+        coarse_views=4,
+        on_progress=lambda *a: calls.append(a),
+    ) as s:
+        change = s.submit()
+        events = s.wait(change, timeout=120)
+    assert [e.kind for e in events] == ["coarse", "full"]
+    assert calls == [(change, done, 16) for done in range(5, 17)]
+
+
 def test_the_coarse_quilt_is_half_size_by_default_and_the_full_one_unchanged(recipe, hologram):
     display = Recorder()
     with LiveSession(recipe, display, hologram=hologram, coarse_views=4) as s:

@@ -36,9 +36,15 @@ def test_live_follows_the_sweep_and_cancels_stale_quilts(
     params.theta_min.setValue(-4)
     params.theta_max.setValue(4)
     params.validate()  # what its change timer does
+    lines = []  # the status line as each progress step reaches the window
+    live.progressed.connect(lambda *_: lines.append(live.label.text()))
     live.check.click()
     assert live.on
     qtbot.waitUntil(lambda: any(e.kind == "full" for e in live.events), timeout=WAIT_MS)
+    # while the full quilt computed, the line said how far it was (after the note of the
+    # coarse quilt, or "rendering…" while that one is still on its way to the display)
+    assert any(t.startswith("on: ") and "; full quilt: 7 of 8 views…" in t for t in lines)
+    assert live.label.text().startswith("on: full: 8 views")  # then the full quilt's
     first = [e.kind for e in live.events]
     assert first[0] == "coarse" and first[-1] == "full"
     # the page shows what the panel makes of the full quilt, as after a Send

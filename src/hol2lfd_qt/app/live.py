@@ -255,6 +255,10 @@ class LiveSession:
     on_event : callable, optional
         Called with each :class:`LiveEvent`, in one of the session's threads (the
         render's, or the one showing the coarse quilt), one at a time, in order.
+    on_progress : callable, optional
+        ``on_progress(change, done, total)`` as the full quilt's views are computed, in
+        the render's thread (a window shows it while a large hologram's full quilt
+        takes seconds); not an event, so the events stay coarse/full/cancelled/error.
     """
 
     def __init__(
@@ -268,6 +272,7 @@ class LiveSession:
         coarse_scale: int = COARSE_SCALE,
         exact: bool = True,
         on_event=None,
+        on_progress=None,
     ):
         self.sink = display if isinstance(display, LiveSink) else LiveSink(display)
         self.device_info = display_info(self.sink)  # its reported quilt is rendered for
@@ -279,6 +284,7 @@ class LiveSession:
         self.exact = exact
         self._shower = ThreadPoolExecutor(1, thread_name_prefix="hol2lfd-live-show")
         self.on_event = on_event
+        self.on_progress = on_progress
         self.renderer: LiveRenderer | None = None
         self._display: dict = {}
         self._queue: queue.Queue[LiveEvent] = queue.Queue()
@@ -488,7 +494,7 @@ class LiveSession:
         self.sink.zoom = job.display.get("zoom", self.sink.zoom)
         pending = None  # the coarse quilt being shown while the full one computes
         try:
-            for lq in self.renderer.render(job.recipe, token):
+            for lq in self.renderer.render(job.recipe, token, self._progress_of(job)):
                 token.check()
                 if lq.kind == "coarse":
                     pending = self._shower.submit(self._show, job, lq, token)
@@ -501,6 +507,19 @@ class LiveSession:
         finally:
             if pending is not None:  # its event comes before this change's last one
                 futures_wait([pending])
+
+    def _progress_of(self, job: _Pending):
+        """The renderer's ``on_view`` for ``job`` (None without ``on_progress``)."""
+        if self.on_progress is None:
+            return None
+
+        def tell(done: int, total: int) -> None:
+            try:
+                self.on_progress(job.change, done, total)
+            except Exception:  # a window's callback must not stop the session
+                log.exception("live progress callback failed")
+
+        return tell
 
     def _show(self, job: _Pending, lq: LiveQuilt, token: CancelToken) -> None:
         """Show one quilt and tell it (nothing when the change was superseded first)."""

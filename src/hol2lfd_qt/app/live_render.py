@@ -310,9 +310,13 @@ class LiveRenderer:
         self._views_key = views
         return self._engine
 
-    def render(self, recipe: Recipe, cancel: CancelToken | None = None) -> Iterator[LiveQuilt]:
+    def render(
+        self, recipe: Recipe, cancel: CancelToken | None = None, on_view=None
+    ) -> Iterator[LiveQuilt]:
         """Generator: the coarse quilt (unless ``coarse_views`` is 0 or it would be the
         full one), then the full quilt; ``cancel`` is checked between FFT steps.
+        ``on_view(done, total)`` is called as the full quilt's views are computed (those
+        the coarse quilt computed count as done).
 
         Parameters
         ----------
@@ -367,6 +371,8 @@ class LiveRenderer:
                 tiles[vc.index] = yield from self._view(
                     engine, config, recipe, vc, fit, state, cancel
                 )
+                if on_view is not None:
+                    on_view(len(tiles), len(todo))
         yield self._quilt("full", tiles, layout, todo, state)
 
     def _view(self, engine, config, recipe, vc, fit, state, cancel):

@@ -36,6 +36,9 @@ class LiveSwitch(QWidget):
 
     arrived = Signal(object)  # a LiveEvent, in the GUI thread, in order
     stopped = Signal()
+    #: (change, views done, views in the full quilt), emitted from the session's thread
+    #: (queued to the GUI thread) while the full quilt computes
+    progressed = Signal(int, int, int)
 
     def __init__(self, page, parent=None):
         super().__init__(parent)
@@ -44,7 +47,10 @@ class LiveSwitch(QWidget):
         self.worker = None
         self._closing: threading.Event | None = None  # set when a background close is done
         self._close_worker = None
-        self.events: list = []  # what this switch received (the page's history of it)
+        self.events: list = []
+        self._note = ""  # what the status line says of the last quilt shown
+        self._latest = 0  # the newest change submitted
+        self._ended = 0  # the newest change whose full quilt, cancel or error arrived  # what this switch received (the page's history of it)
         rows = QVBoxLayout(self)  # the switch and the fit, then the status line below
         rows.setContentsMargins(0, 0, 0, 0)
         row = QHBoxLayout()
@@ -68,6 +74,7 @@ class LiveSwitch(QWidget):
         rows.addLayout(row)
         rows.addWidget(self.label)
         self.check.toggled.connect(self._toggled)
+        self.progressed.connect(self._progress)
         self.fit.currentIndexChanged.connect(self._changed)
         st = page.model.state.events
         for name in ("sweep", "colour", "device"):
@@ -107,13 +114,16 @@ class LiveSwitch(QWidget):
             self.check.blockSignals(False)
             return
         self.wait_closed()  # the previous session's last show comes before this one's
-        self.session = LiveSession(recipe, page.display, hologram=page.model.hologram)
+        self._note = "rendering…"
+        self.session = LiveSession(
+            recipe, page.display, hologram=page.model.hologram, on_progress=self.progressed.emit
+        )
         self.worker = thread_worker(self.session.events, start_thread=False)()
         self.worker.yielded.connect(self._event)
         self.worker.start()
         self.label.setText("on: rendering…")
         page.log("live mode on")
-        self.session.submit(label="start")
+        self._latest, self._ended = self.session.submit(label="start"), 0
 
     def stop(self, *, wait: bool = True) -> None:
         """Close the session (cancels the render in flight; the worker then ends).
@@ -184,7 +194,7 @@ class LiveSwitch(QWidget):
         except Hol2LFDError as err:
             self.label.setText(f"on, waiting: {err}")
             return
-        self.session.submit(recipe, label="changed")  # the newest wins; never blocks
+        self._latest = self.session.submit(recipe, label="changed")  # newest wins; no wait
 
     def _new_hologram(self, _holo) -> None:
         """Another hologram: a new session for it (or off when none)."""
@@ -194,9 +204,12 @@ class LiveSwitch(QWidget):
 
     def _event(self, ev) -> None:
         self.events.append(ev)
+        if ev.kind != "coarse":
+            self._ended = max(self._ended, ev.change)
         if ev.kind in ("coarse", "full"):
             note = ev.quilt.note if ev.quilt is not None else ev.kind
-            self.label.setText(f"on: {note} — shown in {ev.seconds:.2f} s")
+            self._note = f"{note} — shown in {ev.seconds:.2f} s"
+            self.label.setText(f"on: {self._note}")
             if ev.quilt is not None:
                 self.page.shown.show_sent(ev.quilt.quilt)
                 if ev.kind == "full":  # what the panel shows of it, as after a Send
@@ -205,3 +218,9 @@ class LiveSwitch(QWidget):
             self.label.setText(f"on: {ev.message}")
             self.page.log(f"live: {ev.message}", "warning")
         self.arrived.emit(ev)
+
+    def _progress(self, change: int, done: int, total: int) -> None:
+        """The full quilt's views so far, after what the line says of the last quilt."""
+        if self.session is None or change != self._latest or change <= self._ended:
+            return  # a superseded change's, or one whose full quilt is shown already
+        self.label.setText(f"on: {self._note}; full quilt: {done} of {total} views…")
