@@ -46,9 +46,8 @@ from hol2lfd_qt.app.pipeline import view_to_tile
 from hol2lfd_qt.app.recipe import Recipe
 from hol2lfd_qt.errors import ParameterError
 from hol2lfd_qt.optics.engines import get_engine
-from hol2lfd_qt.optics.kernels.postprocess import apply_clip, clip_levels
-from hol2lfd_qt.optics.sweep import validate_sweep
-from hol2lfd_qt.progress import CancelToken, check, relay
+from hol2lfd_qt.optics.sweep import clipped_view, validate_sweep
+from hol2lfd_qt.progress import CancelToken
 from hol2lfd_qt.quilt import QuiltLayout
 from hol2lfd_qt.quilt.assemble import place_tiles
 
@@ -380,22 +379,10 @@ class LiveRenderer:
         or with ``fit`` None its clipped image; the clip levels are the first computed
         view's, as in the batch sweep."""
 
-        check(cancel)
         t0 = time.perf_counter()
-        p = recipe.sweep
-        gen = engine.iter_view_image(
-            h_angle_deg=vc.h_angle_deg,
-            v_angle_deg=vc.v_angle_deg,
-            aperture_deg=p.aperture_deg,
-            view=p.view,
-            cancel=cancel,
-            window=vc.window,
+        _, img, state["levels"] = yield from clipped_view(
+            engine, vc, recipe.sweep, config, state["levels"], cancel, lambda ev: None
         )
-        vimg = yield from relay(gen, lambda ev: None, cancel=cancel)
-        check(cancel)
-        if state["levels"] is None:
-            state["levels"] = clip_levels(vimg.image, config)
-        img = apply_clip(vimg.image, state["levels"], config)
         state["engine_s"] += time.perf_counter() - t0
         if fit is None:
             return img

@@ -25,7 +25,7 @@ from hol2lfd_qt.io.exr import read_pair
 from hol2lfd_qt.io.mat import read_variable
 from hol2lfd_qt.io.npyfile import read_npy
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
-from hol2lfd_qt.io.readfile import require_regular
+from hol2lfd_qt.io.readfile import hologram_suffix, require_regular
 from hol2lfd_qt.io.source_mat import open_mat
 
 SUFFIXES = (".exr", ".npy", ".npz", ".mat")
@@ -153,13 +153,7 @@ def load_field(
         non-finite values; the message names the file.
     """
     path = Path(path)
-    if not path.exists():
-        raise HologramFileError(f"{path}: file not found", path)
-    suffix = path.suffix.lower()
-    if suffix not in SUFFIXES:
-        raise HologramFileError(
-            f"{path}: unsupported file type (expected {', '.join(SUFFIXES)})", path
-        )
+    suffix = hologram_suffix(path, SUFFIXES)
     nch = len(config.wlen)
     if suffix == ".exr":
         imag = _imag_partner(path)

@@ -19,6 +19,7 @@ from hol2lfd_qt.ctc.quantise import probe_quantised
 from hol2lfd_qt.errors import HologramFileError, ParameterError
 from hol2lfd_qt.io.exr import check_pair
 from hol2lfd_qt.io.nrsh_config import NRSHConfig
+from hol2lfd_qt.io.readfile import hologram_suffix
 
 SUFFIXES = (".exr", ".npy", ".npz", ".mat")
 
@@ -110,13 +111,7 @@ def probe_field(
         fewer channels than the cfg has wavelengths; the message names the file.
     """
     path = Path(path)
-    if not path.exists():
-        raise HologramFileError(f"{path}: file not found", path)
-    suffix = path.suffix.lower()
-    if suffix not in SUFFIXES:
-        raise HologramFileError(
-            f"{path}: unsupported file type (expected {', '.join(SUFFIXES)})", path
-        )
+    suffix = hologram_suffix(path, SUFFIXES)
     if suffix == ".exr":
         got = _exr_header(path)
     elif suffix == ".npy":

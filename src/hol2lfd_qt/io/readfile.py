@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hol2lfd_qt.errors import FileRefusedError, InputFileError
+from hol2lfd_qt.errors import FileRefusedError, HologramFileError, InputFileError
 
 _KINDS = (
     (stat.S_ISFIFO, "a FIFO (named pipe)"),
@@ -73,6 +73,37 @@ def require_regular(path: str | Path, *, what: str = "the file") -> Path:
     path = Path(path)
     _refuse_mode(path, os.stat(path).st_mode, what)
     return path
+
+
+def hologram_suffix(path: Path, suffixes: tuple[str, ...]) -> str:
+    """The lower-case suffix of a hologram file that exists and is of one of ``suffixes``.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+    suffixes : tuple of str
+        The types the caller reads (``".exr"``, ``".mat"`` …).
+
+    Returns
+    -------
+    str
+        ``path``'s suffix, lower case.
+
+    Raises
+    ------
+    HologramFileError
+        The file is missing, or of another type (the message names the file and the
+        types read).
+    """
+    if not path.exists():
+        raise HologramFileError(f"{path}: file not found", path)
+    suffix = path.suffix.lower()
+    if suffix not in suffixes:
+        raise HologramFileError(
+            f"{path}: unsupported file type (expected {', '.join(suffixes)})", path
+        )
+    return suffix
 
 
 def read_limited(path: str | Path, *, limit: int | None, what: str = "the file") -> bytes:

@@ -25,6 +25,7 @@ from hol2lfd_qt.io import families as fam
 from hol2lfd_qt.io.exr import check_pair, read_pair
 from hol2lfd_qt.io.mat import read_variable
 from hol2lfd_qt.io.npyfile import NPY_VARIABLE, npy_arrays, read_npy
+from hol2lfd_qt.io.readfile import hologram_suffix
 from hol2lfd_qt.io.source_mat import open_mat
 
 #: Formats a source can have.
@@ -283,13 +284,7 @@ def open_source(
         fam.check_family(family)
     if imag is None and path.is_dir():
         path, imag = _from_folder(path)
-    if not path.exists():
-        raise HologramFileError(f"{path}: file not found", path)
-    suffix = path.suffix.lower()
-    if suffix not in SUFFIXES:
-        raise HologramFileError(
-            f"{path}: unsupported file type (expected {', '.join(SUFFIXES)})", path
-        )
+    suffix = hologram_suffix(path, SUFFIXES)
     if suffix == ".exr":
         src = _open_exr(path, Path(imag) if imag is not None else None)
     elif suffix == ".bmp":

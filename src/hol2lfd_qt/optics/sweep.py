@@ -285,6 +285,47 @@ class _Keeper:
             self.pool.shutdown(wait=True, cancel_futures=True)
 
 
+def clipped_view(engine, vc, params, config, levels, cancel, step):
+    """Generator: one view of a sweep rendered and clipped, as every route renders it.
+
+    Parameters
+    ----------
+    engine : Engine
+        The sweep's engine.
+    vc : ViewCheck
+        The view (its angles and checked window).
+    params : SweepParams
+        Its aperture and view model.
+    config : NRSHConfig
+        The clip settings.
+    levels : (float, float) or None
+        The sweep's clip levels; None: this view's (the first computed view sets them).
+    cancel : CancelToken or None
+        Checked before, between FFT steps and after.
+    step : callable
+        The engine's FFT-step event -> what to yield for it (None: nothing).
+
+    Returns
+    -------
+    (ViewImage, float32 ndarray, (float, float))
+        The engine's view (its amplitude and pitch), the clipped image, the levels.
+    """
+    check(cancel)
+    gen = engine.iter_view_image(
+        h_angle_deg=vc.h_angle_deg,
+        v_angle_deg=vc.v_angle_deg,
+        aperture_deg=params.aperture_deg,
+        view=params.view,
+        cancel=cancel,
+        window=vc.window,
+    )
+    vimg = yield from relay(gen, step, cancel=cancel)
+    check(cancel)
+    if levels is None:
+        levels = clip_levels(vimg.image, config)
+    return vimg, apply_clip(vimg.image, levels, config), levels
+
+
 def _render_views(
     engine, todo, config, params, cancel, files, keep_amplitudes, spill_bytes, reduce_image
 ):
@@ -293,27 +334,18 @@ def _render_views(
     keeper = _Keeper(len(todo), keep_amplitudes, spill_bytes, reduce_image)
     try:
         for n, vc in enumerate(todo):
-            check(cancel)
-            gen = engine.iter_view_image(
-                h_angle_deg=vc.h_angle_deg,
-                v_angle_deg=vc.v_angle_deg,
-                aperture_deg=params.aperture_deg,
-                view=params.view,
-                cancel=cancel,
-                window=vc.window,
-            )
-            vimg = yield from relay(
-                gen,
+            vimg, img, levels = yield from clipped_view(
+                engine,
+                vc,
+                params,
+                config,
+                levels,
+                cancel,
                 lambda ev, n=n, vc=vc: Progress(
                     "fft", n, len(todo), f"view {vc.index}: {ev.message}"
                 ),
-                cancel=cancel,
             )
-            check(cancel)
             amp = vimg.image
-            if levels is None:
-                levels = clip_levels(amp, config)
-            img = apply_clip(amp, levels, config)
             vr = ViewResult(
                 vc.index, vc.h_angle_deg, vc.v_angle_deg, amp, img, vc.window, vimg.pitch_m
             )
