@@ -36,9 +36,9 @@ class LiveSwitch(QWidget):
 
     arrived = Signal(object)  # a LiveEvent, in the GUI thread, in order
     stopped = Signal()
-    #: (change, views done, views in the full quilt), emitted from the session's thread
-    #: (queued to the GUI thread) while the full quilt computes
-    progressed = Signal(int, int, int)
+    #: (session, change, views done, views in the full quilt), emitted from the session's
+    #: thread (queued to the GUI thread) while the full quilt computes
+    progressed = Signal(int, int, int, int)
 
     def __init__(self, page, parent=None):
         super().__init__(parent)
@@ -47,10 +47,11 @@ class LiveSwitch(QWidget):
         self.worker = None
         self._closing: threading.Event | None = None  # set when a background close is done
         self._close_worker = None
-        self.events: list = []
+        self.events: list = []  # what this switch received (the page's history of it)
         self._note = ""  # what the status line says of the last quilt shown
+        self._sessions = 0  # sessions opened: a closed one's late counts are not shown
         self._latest = 0  # the newest change submitted
-        self._ended = 0  # the newest change whose full quilt, cancel or error arrived  # what this switch received (the page's history of it)
+        self._ended = 0  # the newest change whose full quilt, cancel or error arrived
         rows = QVBoxLayout(self)  # the switch and the fit, then the status line below
         rows.setContentsMargins(0, 0, 0, 0)
         row = QHBoxLayout()
@@ -115,8 +116,13 @@ class LiveSwitch(QWidget):
             return
         self.wait_closed()  # the previous session's last show comes before this one's
         self._note = "rendering…"
+        self._sessions += 1
+        n = self._sessions
         self.session = LiveSession(
-            recipe, page.display, hologram=page.model.hologram, on_progress=self.progressed.emit
+            recipe,
+            page.display,
+            hologram=page.model.hologram,
+            on_progress=lambda change, done, total: self.progressed.emit(n, change, done, total),
         )
         self.worker = thread_worker(self.session.events, start_thread=False)()
         self.worker.yielded.connect(self._event)
@@ -219,8 +225,9 @@ class LiveSwitch(QWidget):
             self.page.log(f"live: {ev.message}", "warning")
         self.arrived.emit(ev)
 
-    def _progress(self, change: int, done: int, total: int) -> None:
+    def _progress(self, session: int, change: int, done: int, total: int) -> None:
         """The full quilt's views so far, after what the line says of the last quilt."""
-        if self.session is None or change != self._latest or change <= self._ended:
+        stale = session != self._sessions or change != self._latest or change <= self._ended
+        if self.session is None or stale:
             return  # a superseded change's, or one whose full quilt is shown already
         self.label.setText(f"on: {self._note}; full quilt: {done} of {total} views…")

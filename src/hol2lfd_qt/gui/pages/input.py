@@ -305,8 +305,7 @@ class InputPage(Page):
         longer holds is said in the log)."""
         self._filling = True
         try:
-            for box in (self.variable_combo, self.family_combo):
-                box.setCurrentIndex(0)
+            self.variable_combo.setCurrentIndex(0)
             self.family_combo.setCurrentIndex(max(self.family_combo.findData(family), 0))
             self.real_field.set_text(real)
             self.imag_field.set_text(imag)

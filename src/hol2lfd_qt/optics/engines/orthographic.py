@@ -13,7 +13,6 @@ the coarse grid's cell centres, equal to it to float rounding (docs/fast_engine.
 from __future__ import annotations
 
 import math
-import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +22,7 @@ from hol2lfd_qt.optics.engines.sampling import mod_pieces, round_up
 from hol2lfd_qt.optics.kernels import aperture as ap
 from hol2lfd_qt.optics.kernels import propagation as prop
 from hol2lfd_qt.optics.kernels.backend import fast_len, fft, map_threads, parallel_rows, workers
+from hol2lfd_qt.optics.kernels.cache import Recent
 from hol2lfd_qt.progress import Progress
 
 #: rows per block when the transfer function is built (bounds the float64 temporaries)
@@ -109,9 +109,8 @@ class OrthographicViews:
 
     def __init__(self, engine):
         self.e = engine
-        #: the ψ whose column passes are kept, newest last (at most :data:`PSI_KEPT`)
-        self.psi_kept: list[float] = []
-        self._psi_lock = threading.Lock()  # colours may ask from their own threads
+        #: the ψ whose column passes are kept (at most :data:`PSI_KEPT`)
+        self.psi_kept = Recent(PSI_KEPT)
 
     # -- geometry ---------------------------------------------------------------------
     def grid(self, aperture_deg: float) -> tuple[int, int]:
@@ -292,7 +291,7 @@ class OrthographicViews:
             The band's rows and the inverse-transformed columns (kept).
         """
         key = ("cols", c, float(v_angle_deg), float(aperture_deg), my, *map(float, start), keep_y)
-        self._keep_psi(float(aperture_deg))
+        self._keep_psi(float(aperture_deg))  # colours may ask from their own threads
         hit = self.e.cache.get(key)
         if hit is not None:
             return hit
@@ -310,15 +309,8 @@ class OrthographicViews:
         """Mark ψ as the newest; drop the column passes of the ψ beyond :data:`PSI_KEPT`
         (a sweep has one ψ; an engine kept across live changes of ψ would otherwise keep
         every ψ's passes, about 50 MB each at 2048² and 200 MB at 4096²)."""
-        with self._psi_lock:
-            if self.psi_kept and self.psi_kept[-1] == psi:
-                return
-            if psi in self.psi_kept:
-                self.psi_kept.remove(psi)
-            self.psi_kept.append(psi)
-            dropped = self.psi_kept[:-PSI_KEPT]
-            del self.psi_kept[:-PSI_KEPT]
-        for key in self.e.cache.keys():
+        dropped = self.psi_kept.use(psi)
+        for key in self.e.cache.keys() if dropped else ():
             if key[0] == "cols" and key[3] in dropped:
                 self.e.cache.pop(key)
 

@@ -29,6 +29,7 @@ from hol2lfd_qt.optics.engines.perspective_plan import (  # noqa: F401  (re-expo
 from hol2lfd_qt.optics.kernels import aperture as ap
 from hol2lfd_qt.optics.kernels import propagation as prop
 from hol2lfd_qt.optics.kernels.backend import map_threads, workers
+from hol2lfd_qt.optics.kernels.cache import Recent
 from hol2lfd_qt.progress import Progress, relay
 from hol2lfd_qt.progress import drive as _drive
 
@@ -54,10 +55,10 @@ class PerspectiveViews:
         self.g_size: dict[tuple, int] = {}
         #: the cache key of each colour's y-spectrum strip (perspective_chain.y_spectrum)
         self.strip_keys: dict[int, tuple] = {}
-        #: the T_res grids kept per colour, newest last (at most :data:`TRES_KEPT`): an
+        #: the T_res grids kept per colour (at most :data:`TRES_KEPT`): an
         #: engine kept across sweeps (the live quilt) does not fill its cache with the
         #: T_res of every ψ it has seen, and going back to the previous sweep reuses its
-        self.tres_keys: dict[int, list] = {}
+        self.tres_keys = {c: Recent(TRES_KEPT) for c in range(engine.hologram.channels)}
 
     def grid(self, aperture_deg: float) -> tuple[int, int]:
         """(rows, cols) of the output grid for aperture ψ (degrees): the perspective
@@ -165,12 +166,8 @@ class PerspectiveViews:
             )
 
         key = ("tres", c, tuple(shape))
-        kept = self.tres_keys.setdefault(c, [])
-        if key in kept:
-            kept.remove(key)
-        kept.append(key)
-        while len(kept) > TRES_KEPT:
-            self.e.cache.pop(kept.pop(0))
+        for old in self.tres_keys[c].use(key):
+            self.e.cache.pop(old)
         return self.e.cache.get_or_build(key, build)
 
     def scratch(self, c: int, name: str, shape: tuple[int, int]) -> np.ndarray:

@@ -217,6 +217,50 @@ def available_bytes() -> int:
     return int(psutil.virtual_memory().available)
 
 
+class Recent:
+    """The ``n`` most recently used items of a kind (an engine's grids, apertures …):
+    :meth:`use` marks one as the newest and returns those that fell out, whose kept
+    arrays the caller drops. Thread-safe.
+
+    Parameters
+    ----------
+    n : int
+        Items kept.
+
+    Examples
+    --------
+    >>> r = Recent(2)
+    >>> r.use("a"), r.use("b"), r.use("a"), r.use("c")
+    ([], [], [], ['b'])
+    """
+
+    def __init__(self, n: int):
+        self.n = int(n)
+        self._items: list = []
+        self._lock = threading.Lock()
+
+    def use(self, item) -> list:
+        """Mark ``item`` as the newest; returns the items dropped (oldest first).
+
+        Parameters
+        ----------
+        item : hashable
+
+        Returns
+        -------
+        list
+        """
+        with self._lock:
+            if self._items and self._items[-1] == item:
+                return []
+            if item in self._items:
+                self._items.remove(item)
+            self._items.append(item)
+            dropped = self._items[: -self.n]
+            del self._items[: -self.n]
+            return dropped
+
+
 def engine_budget() -> int:
     """Default byte budget of one engine's cache: ``$HOL2LFD_ENGINE_CACHE_BYTES`` when
     set, else 60 % of the memory available when the engine is built (at least 256 MiB):
