@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
+from tests.io.mutations import apply, mutation
 
 from hol2lfd_qt import Hologram
 from hol2lfd_qt.errors import HologramFileError
@@ -28,36 +29,6 @@ def pair_bytes(half: bool) -> tuple[bytes, bytes]:
             r, i = write_pair(h, tmp, half=half)
             _PAIRS[half] = (Path(r).read_bytes(), Path(i).read_bytes())
     return _PAIRS[half]
-
-
-@st.composite
-def mutation(draw, n: int):
-    """A list of edits of a file of ``n`` bytes."""
-    kind = draw(st.sampled_from(["flip", "int32", "cut", "header-flip"]))
-    if kind == "cut":
-        return [("cut", draw(st.integers(0, n - 1)))]
-    edits = []
-    for _ in range(draw(st.integers(1, 4))):
-        hi = min(n - 4, 400) if kind in ("int32", "header-flip") else n - 4
-        at = draw(st.integers(0, hi))
-        if kind == "int32":
-            v = draw(st.sampled_from([0, -1, 1, 2**31 - 1, -(2**31), 1_999_999, 65535]))
-            edits.append(("int32", at, v))
-        else:
-            edits.append(("byte", at, draw(st.integers(0, 255))))
-    return edits
-
-
-def apply(data: bytes, edits) -> bytes:
-    b = bytearray(data)
-    for e in edits:
-        if e[0] == "cut":
-            del b[e[1] :]
-        elif e[0] == "int32":
-            b[e[1] : e[1] + 4] = int(e[2]).to_bytes(4, "little", signed=True)
-        else:
-            b[e[1]] = e[2]
-    return bytes(b)
 
 
 CASE = st.tuples(st.booleans(), st.sampled_from(["real", "imag", "both"])).flatmap(
