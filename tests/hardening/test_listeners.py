@@ -49,25 +49,24 @@ def _job(holo, tmp_path, name="j"):
     return job_from_dict(job_entry(holo, name), base_dir=tmp_path)
 
 
-@pytest.mark.parametrize("processes", [False, True], ids=["threads", "processes"])
-def test_dask_local_cluster_listens_on_loopback_only(holo, tmp_path, processes):
+def _batch_listening(holo, tmp_path, *, stages=("job", "view"), **batch):
+    """(report, sockets listening beyond those before) of a one-job batch run with
+    ``batch``'s options, looked at on every event of ``stages`` (None: every event)."""
     before = listening()
     seen: set = set()
 
     def snapshot(ev):
-        if ev.stage in ("job", "view"):
+        if stages is None or ev.stage in stages:
             seen.update(listening() - before)
 
-    report = drive(
-        run_batch(
-            [_job(holo, tmp_path)],
-            out_dir=tmp_path / "out",
-            scheduler="local",
-            workers=1,
-            processes=processes,
-        ),
-        snapshot,
-    )
+    jobs = [_job(holo, tmp_path)]
+    report = drive(run_batch(jobs, out_dir=tmp_path / "out", workers=1, **batch), snapshot)
+    return report, seen
+
+
+@pytest.mark.parametrize("processes", [False, True], ids=["threads", "processes"])
+def test_dask_local_cluster_listens_on_loopback_only(holo, tmp_path, processes):
+    report, seen = _batch_listening(holo, tmp_path, scheduler="local", processes=processes)
     assert report.ok, [j.reason for j in report.jobs]
     assert seen, "the cluster should have been listening while the job ran"
     assert not _not_loopback(seen), seen
@@ -75,13 +74,7 @@ def test_dask_local_cluster_listens_on_loopback_only(holo, tmp_path, processes):
 
 
 def test_local_pool_opens_no_listening_socket(holo, tmp_path):
-    before = listening()
-    seen: set = set()
-
-    def snapshot(ev):
-        seen.update(listening() - before)
-
-    report = drive(run_batch([_job(holo, tmp_path)], out_dir=tmp_path / "out", workers=1), snapshot)
+    report, seen = _batch_listening(holo, tmp_path, stages=None)
     assert report.ok
     assert not seen, seen
 
@@ -155,23 +148,8 @@ def test_a_dashboard_on_an_empty_host_listens_on_loopback(holo, tmp_path):
     cluster opens, dashboard included, is on loopback."""
     from hol2lfd_qt.commands.batch import dashboard_address
 
-    before = listening()
-    seen: set = set()
-
-    def snapshot(ev):
-        if ev.stage in ("job", "view"):
-            seen.update(listening() - before)
-
-    report = drive(
-        run_batch(
-            [_job(holo, tmp_path)],
-            out_dir=tmp_path / "out",
-            scheduler="local",
-            workers=1,
-            processes=False,
-            dashboard=dashboard_address(":0"),
-        ),
-        snapshot,
+    report, seen = _batch_listening(
+        holo, tmp_path, scheduler="local", processes=False, dashboard=dashboard_address(":0")
     )
     assert report.ok and seen
     assert not _not_loopback(seen), seen
