@@ -130,3 +130,22 @@ def test_the_display_model_is_the_recipes_device_and_its_layout():
     assert seen == ["go", None] and m.recipe().layout().width == 4400
     m.preset = replace(m.preset, device="go")  # a preset naming a model keeps it
     assert m.recipe().device == "go"
+
+
+def test_a_recent_entry_of_another_age_or_a_hand_edit_reads_as_the_files_own(tmp_path, monkeypatch):
+    """Entries saved before the variable and family were remembered, or edited by hand
+    to hold something else, read as '' (the file's own) instead of failing later."""
+    from hol2lfd_qt.gui.settings import Settings
+
+    monkeypatch.setenv("HOL2LFD_SETTINGS_FILE", str(tmp_path / "x.ini"))
+    s = Settings()
+    s.set(
+        "input/recent",
+        [
+            {"real": "/old.mat", "imag": "", "config": ""},
+            {"real": "/odd.mat", "imag": "", "config": "", "variable": ["H"], "family": 3},
+            {"real": "/new.mat", "imag": "", "config": "", "variable": "H", "family": "wut"},
+        ],
+    )
+    got = [(d["real"], d["variable"], d["family"]) for d in s.recent_pairs()]
+    assert got == [("/old.mat", "", ""), ("/odd.mat", "", ""), ("/new.mat", "H", "wut")]

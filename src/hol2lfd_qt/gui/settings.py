@@ -28,6 +28,12 @@ def settings_path() -> Path:
     return Path(base) / "hol2lfd.ini"
 
 
+def _text(value) -> str:
+    """A remembered choice as text ('' for none, or for a value of another type that a
+    hand-edited settings file holds)."""
+    return value if isinstance(value, str) else ""
+
+
 class Settings:
     """Typed access to the QSettings the window uses.
 
@@ -63,7 +69,10 @@ class Settings:
         entry saved before they were remembered gets '')."""
         items = self.get("input/recent", [])
         keep = [d for d in items if isinstance(d, dict) and d.get("real") and "imag" in d]
-        return [{"variable": "", "family": "", **d} for d in keep]
+        return [
+            {**d, "variable": _text(d.get("variable")), "family": _text(d.get("family"))}
+            for d in keep
+        ]
 
     def add_recent_pair(self, real, imag, config=None, *, variable="", family="") -> None:
         entry = {
